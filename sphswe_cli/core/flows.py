@@ -1,0 +1,88 @@
+"""The two exactly solvable sub-flows of the splitting (DESIGN.md §3).
+
+* A, drift with rotation: ``dX/dt = U, dU/dt = -f0 U_perp`` with ``U_perp = (-v, u)``.
+  In complex form ``w = u + i v``, ``z = x + i y``:
+  ``w(t) = w0 e^{-i f0 t}``, ``z(t) = z0 + w0 (1 - e^{-i f0 t}) / (i f0)``.
+  Writing ``theta = f0 t``, ``(1 - e^{-i theta}) / (i f0) = t (S - i C)`` with
+  ``S = sin(theta)/theta`` and ``C = (1 - cos theta)/theta``, both evaluated without
+  cancellation (a series for small ``theta``, ``2 sin^2(theta/2)`` otherwise).
+  ``f0 = 0`` is a plain drift, handled by its own loop so a non-rotating scene pays nothing.
+* B, kick: ``dX/dt = 0, dU/dt = F(X)``, exact because ``F`` depends on ``X`` alone.
+
+Positions are folded back into the box after every drift.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+# Below this |theta| the series of S and C are used (truncation error < 1e-17).
+_SERIES_THETA = 1e-3
+
+
+def rotation_coefficients(f0, t):
+    """Constants ``(cos, sin, a, b)`` of the rotating drift over a time ``t``.
+
+    The exact flow is ``u' = cos u + sin v``, ``v' = cos v - sin u``,
+    ``x' = x + a u + b v``, ``y' = y + a v - b u``, with ``a = t S`` and ``b = t C``.
+    """
+    theta = f0 * t
+    if abs(theta) < _SERIES_THETA:
+        th2 = theta * theta
+        S = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
+        C = theta * (0.5 - th2 / 24.0 + th2 * th2 / 720.0)
+    else:
+        S = math.sin(theta) / theta
+        C = 2.0 * math.sin(0.5 * theta) ** 2 / theta
+    return math.cos(theta), math.sin(theta), t * S, t * C
+
+
+@nb.njit(cache=True, inline="always")
+def wrap(x, L):
+    """Fold ``x`` into ``[0, L)``."""
+    x = x - L * math.floor(x / L)
+    if x >= L:  # a tiny negative x rounds up to L
+        x -= L
+    return x
+
+
+@nb.njit(cache=True, parallel=True)
+def drift(x, y, u, v, t, Lx, Ly):
+    """Plain drift ``X += t U`` (the A flow for ``f0 = 0``), folded into the box."""
+    for i in nb.prange(x.size):
+        xi = x[i] + t * u[i]
+        yi = y[i] + t * v[i]
+        x[i] = wrap(xi, Lx)
+        y[i] = wrap(yi, Ly)
+
+
+@nb.njit(cache=True, parallel=True)
+def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly):
+    """Exact drift with rotation (the A flow for ``f0 != 0``); see :func:`rotation_coefficients`."""
+    for i in nb.prange(x.size):
+        ui = u[i]
+        vi = v[i]
+        xi = x[i] + a * ui + b * vi
+        yi = y[i] + a * vi - b * ui
+        x[i] = wrap(xi, Lx)
+        y[i] = wrap(yi, Ly)
+        u[i] = cos_t * ui + sin_t * vi
+        v[i] = cos_t * vi - sin_t * ui
+
+
+@nb.njit(cache=True, parallel=True)
+def kick(u, v, ax, ay, t):
+    """Kick ``U += t F`` (the B flow)."""
+    for i in nb.prange(u.size):
+        u[i] += t * ax[i]
+        v[i] += t * ay[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def wrap_array(x, L):
+    """A copy of ``x`` folded into ``[0, L)``."""
+    out = np.empty_like(x)
+    for i in nb.prange(x.size):
+        out[i] = wrap(x[i], L)
+    return out

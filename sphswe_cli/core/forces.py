@@ -1,0 +1,166 @@
+"""SPH sums over neighbours: depth (3.2) and the two momentum equations (3.6), (3.7).
+
+With ``W_kj = W(|X_k - X_j|)`` and ``grad_k W_kj = f(q) (X_k - X_j) / s**4``
+(:mod:`.kernels`):
+
+* depth (3.2):  ``h(X_k) = sum_j m_j W_kj`` (self term included);
+* (3.6):        ``dU_k/dt = -c0 sum_j m_j grad_k W_kj = -c0 grad h(X_k)``;
+* (3.7):        ``dU_k/dt = -(c0/2) sum_j (m_k + m_j) grad_k W_kj``.
+
+Each loop is parallel over the particles ``k`` and each thread writes only its own
+particle's entry, so there are no races and the result does not depend on the number of
+threads: a particle's sum always runs over its neighbours in the same (cell, then storage)
+order. Coriolis is not here: it lives in the exact drift of :mod:`.flows`.
+
+``*_direct`` functions are the O(N^2) all-pairs references used by the tests.
+"""
+
+import math
+
+import numba as nb
+
+from .kernels import kernel_f, kernel_w
+from .neighbours import min_image, stencil
+
+
+@nb.njit(cache=True, parallel=True)
+def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
+             support, kind, kp, c0, ax, ay):
+    """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay``."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    scale = -c0 / (s2 * s2)
+    ox, nox = stencil(ncx)
+    oy, noy = stencil(ncy)
+    for i in nb.prange(x.size):
+        xi = x[i]
+        yi = y[i]
+        ci = cell_of[i]
+        cx = ci % ncx
+        cy = ci // ncx
+        sx = 0.0
+        sy = 0.0
+        for a in range(noy):
+            row = ((cy + oy + a) % ncy) * ncx
+            for b in range(nox):
+                c = row + (cx + ox + b) % ncx
+                for k in range(cell_start[c], cell_start[c + 1]):
+                    dx = min_image(xi - xs[k], Lx, hx)
+                    dy = min_image(yi - ys[k], Ly, hy)
+                    r2 = dx * dx + dy * dy
+                    if r2 < s2:
+                        w = ms[k] * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
+                        sx += w * dx
+                        sy += w * dy
+        ax[i] = scale * sx
+        ay[i] = scale * sy
+
+
+@nb.njit(cache=True, parallel=True)
+def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
+             support, kind, kp, c0, ax, ay):
+    """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay``."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    scale = -0.5 * c0 / (s2 * s2)
+    ox, nox = stencil(ncx)
+    oy, noy = stencil(ncy)
+    for i in nb.prange(x.size):
+        xi = x[i]
+        yi = y[i]
+        mi = mass[i]
+        ci = cell_of[i]
+        cx = ci % ncx
+        cy = ci // ncx
+        sx = 0.0
+        sy = 0.0
+        for a in range(noy):
+            row = ((cy + oy + a) % ncy) * ncx
+            for b in range(nox):
+                c = row + (cx + ox + b) % ncx
+                for k in range(cell_start[c], cell_start[c + 1]):
+                    dx = min_image(xi - xs[k], Lx, hx)
+                    dy = min_image(yi - ys[k], Ly, hy)
+                    r2 = dx * dx + dy * dy
+                    if r2 < s2:
+                        w = (mi + ms[k]) * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
+                        sx += w * dx
+                        sy += w * dy
+        ax[i] = scale * sx
+        ay[i] = scale * sy
+
+
+@nb.njit(cache=True, parallel=True)
+def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
+                       support, kind, kp, out):
+    """(3.2) depth ``h(X_k) = sum_j m_j W_kj`` into ``out``."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    for i in nb.prange(x.size):
+        xi = x[i]
+        yi = y[i]
+        ci = cell_of[i]
+        cx = ci % ncx
+        cy = ci // ncx
+        acc = 0.0
+        ox, nox = stencil(ncx)
+        oy, noy = stencil(ncy)
+        for a in range(noy):
+            row = ((cy + oy + a) % ncy) * ncx
+            for b in range(nox):
+                c = row + (cx + ox + b) % ncx
+                for k in range(cell_start[c], cell_start[c + 1]):
+                    dx = min_image(xi - xs[k], Lx, hx)
+                    dy = min_image(yi - ys[k], Ly, hy)
+                    r2 = dx * dx + dy * dy
+                    if r2 < s2:
+                        acc += ms[k] * kernel_w(kind, math.sqrt(r2 * inv_s2), kp)
+        out[i] = acc * inv_s2
+
+
+@nb.njit(cache=True, parallel=True)
+def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
+    """All-pairs O(N^2) reference: (3.6) if ``symmetric`` is False, else (3.7)."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    for i in nb.prange(x.size):
+        sx = 0.0
+        sy = 0.0
+        for j in range(x.size):
+            dx = min_image(x[i] - x[j], Lx, hx)
+            dy = min_image(y[i] - y[j], Ly, hy)
+            r2 = dx * dx + dy * dy
+            if r2 < s2:
+                mj = 0.5 * (mass[i] + mass[j]) if symmetric else mass[j]
+                w = mj * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
+                sx += w * dx
+                sy += w * dy
+        ax[i] = -c0 * sx * inv_s2 * inv_s2
+        ay[i] = -c0 * sy * inv_s2 * inv_s2
+
+
+@nb.njit(cache=True, parallel=True)
+def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
+    """All-pairs O(N^2) reference for the depth at the particles."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    for i in nb.prange(x.size):
+        acc = 0.0
+        for j in range(x.size):
+            dx = min_image(x[i] - x[j], Lx, hx)
+            dy = min_image(y[i] - y[j], Ly, hy)
+            r2 = dx * dx + dy * dy
+            if r2 < s2:
+                acc += mass[j] * kernel_w(kind, math.sqrt(r2 * inv_s2), kp)
+        out[i] = acc * inv_s2
+

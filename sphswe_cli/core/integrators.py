@@ -1,0 +1,250 @@
+"""Time stepping: compositions of the exact flows A (drift with rotation) and B (kick).
+
+Every splitting scheme is one row of :data:`SCHEMES`: the flow it starts with and the
+coefficients of its alternating stages, so ``("B", (1/2, 1, 1/2))`` is
+``B(dt/2) A(dt) B(dt/2)``. A kick that follows a kick without a drift in between reuses the
+cached force (first-same-as-last), so Störmer–Verlet costs one force evaluation per step.
+Classical RK4 on the full system is there as the non-structure-preserving reference.
+
+Coefficients (DESIGN.md §8): Yoshida's triple jump ``w1 = 1/(2 - 2^(1/3))``,
+``w0 = 1 - 2 w1``; Blanes & Moan (2002) order 4: the six-stage general scheme S6 (A first)
+and the six-stage Nyström scheme SRKN6b (B first). Every order is checked by a
+convergence test (tests/integration/test_convergence.py).
+
+The time step is fixed for a run (adaptive steps destroy the long-time properties).
+"""
+
+import numpy as np
+
+from .flows import drift, drift_rotating, kick, rotation_coefficients, wrap_array
+from .forces import accel_36, accel_37, depth_at_particles
+from .neighbours import CellList, reorder
+
+
+class Scheme:
+    """One composition: ``first`` flow and the coefficients of the alternating stages."""
+
+    def __init__(self, name, order, first, coeffs, description):
+        self.name = name
+        self.order = order
+        self.first = first
+        self.coeffs = tuple(float(c) for c in coeffs)
+        self.description = description
+
+    @property
+    def splitting(self):
+        return self.first in ("A", "B")
+
+    def stages(self):
+        """``[(flow, coefficient), ...]`` with ``flow`` in ``{"A", "B"}``."""
+        if not self.splitting:
+            raise ValueError(f"{self.name} is not a splitting scheme")
+        other = {"A": "B", "B": "A"}
+        flow, out = self.first, []
+        for c in self.coeffs:
+            out.append((flow, c))
+            flow = other[flow]
+        return out
+
+    @property
+    def symmetric(self):
+        return self.splitting and self.coeffs == self.coeffs[::-1]
+
+    @property
+    def force_evaluations(self):
+        """Force evaluations per step, counting the first-same-as-last reuse."""
+        if not self.splitting:
+            return 4
+        kicks = sum(1 for f, _ in self.stages() if f == "B")
+        return kicks - 1 if self.first == "B" and self.stages()[-1][0] == "B" else kicks
+
+
+_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))  # 1.3512071919596578
+_W0 = 1.0 - 2.0 * _W1  # -1.7024143839193153
+
+_BM_A = (0.0792036964311957, 0.353172906049774, -0.0420650803577195)
+_BM_B = (0.209515106613362, -0.143851773179818)
+_BM_A4 = 1.0 - 2.0 * sum(_BM_A)
+_BM_B3 = 0.5 - sum(_BM_B)
+
+_BMN_B = (0.0829844064174052, 0.396309801498368, -0.0390563049223486)
+_BMN_A = (0.245298957184271, 0.604872665711080)
+_BMN_A3 = 0.5 - sum(_BMN_A)
+_BMN_B4 = 1.0 - 2.0 * sum(_BMN_B)
+
+
+def _palindrome(half):
+    return tuple(half) + tuple(reversed(half[:-1]))
+
+
+SCHEMES = {
+    s.name: s
+    for s in (
+        Scheme("verlet", 2, "B", (0.5, 1.0, 0.5),
+               "Störmer–Verlet kick-drift-kick B(dt/2) A(dt) B(dt/2)"),
+        Scheme("verlet_aba", 2, "A", (0.5, 1.0, 0.5),
+               "Störmer–Verlet drift-kick-drift A(dt/2) B(dt) A(dt/2)"),
+        Scheme("yoshida4", 4, "B",
+               (_W1 / 2, _W1, (_W1 + _W0) / 2, _W0, (_W0 + _W1) / 2, _W1, _W1 / 2),
+               "Yoshida's triple jump of Verlet (order 4, 3 forces per step)"),
+        Scheme("blanes_moan4", 4, "A",
+               _palindrome((_BM_A[0], _BM_B[0], _BM_A[1], _BM_B[1], _BM_A[2], _BM_B3, _BM_A4)),
+               "Blanes & Moan S6, general order 4 (6 forces per step)"),
+        Scheme("blanes_moan4_nystrom", 4, "B",
+               _palindrome((_BMN_B[0], _BMN_A[0], _BMN_B[1], _BMN_A[1], _BMN_B[2], _BMN_A3,
+                            _BMN_B4)),
+               "Blanes & Moan SRKN6b, Nyström order 4 (6 forces per step)"),
+        Scheme("rk4", 4, "RK", (), "classical Runge–Kutta 4 (not symplectic, not reversible)"),
+    )
+}
+
+
+def get_scheme(name):
+    try:
+        return SCHEMES[name]
+    except KeyError:
+        raise ValueError(f"unknown scheme {name!r}; choose one of {sorted(SCHEMES)}") from None
+
+
+class Stepper:
+    """Advances a :class:`~.model.State` under a :class:`~.model.Model` with a fixed ``dt``.
+
+    Parameters
+    ----------
+    model, state
+        What to integrate; ``state`` is advanced in place.
+    dt : float
+        The fixed time step.
+    scheme : str
+        A key of :data:`SCHEMES`.
+    reorder_every : int
+        Permute the particle storage into cell order every this many steps (0: never).
+    """
+
+    def __init__(self, model, state, dt, scheme="verlet", reorder_every=16):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"time step dt must be positive and finite, got {dt!r}")
+        self.model = model
+        self.state = state
+        self.dt = float(dt)
+        self.scheme = get_scheme(scheme)
+        self.reorder_every = int(reorder_every)
+        n = state.n
+        k = model.kernel
+        self.cells = CellList(n, k.support, model.Lx, model.Ly)
+        self.ax = np.zeros(n)
+        self.ay = np.zeros(n)
+        self._cells_valid = False
+        self._forces_valid = False
+        self.force_evaluations = 0
+        self._accel = accel_36 if model.momentum == "3.6" else accel_37
+        if self.scheme.splitting:
+            self._stages = [
+                (flow, c * self.dt,
+                 rotation_coefficients(model.f0, c * self.dt) if flow == "A" else None)
+                for flow, c in self.scheme.stages()
+            ]
+
+    # -- building blocks -----------------------------------------------------------------
+
+    def _ensure_cells(self):
+        if not self._cells_valid:
+            s = self.state
+            self.cells.build(s.x, s.y, s.mass)
+            self._cells_valid = True
+
+    def _kernel_args(self):
+        k = self.model.kernel
+        return k.support, k.kind, k.params
+
+    def accelerations(self, out=None):
+        """Force of the momentum form at the current positions, in storage order."""
+        self._ensure_cells()
+        s = self.state
+        ax, ay = (self.ax, self.ay) if out is None else out
+        if self.model.momentum == "3.6":
+            accel_36(s.x, s.y, *self.cells.args(), *self._kernel_args(), self.model.c0, ax, ay)
+        else:
+            accel_37(s.x, s.y, s.mass, *self.cells.args(), *self._kernel_args(),
+                     self.model.c0, ax, ay)
+        self.force_evaluations += 1
+        return ax, ay
+
+    def _forces(self):
+        if not self._forces_valid:
+            self.accelerations()
+            self._forces_valid = True
+
+    def depth(self):
+        """SPH depth (3.2) at the particles, in storage order (computed on demand)."""
+        self._ensure_cells()
+        s = self.state
+        out = np.empty(s.n)
+        depth_at_particles(s.x, s.y, *self.cells.args(), *self._kernel_args(), out)
+        return out
+
+    def _drift(self, t, rot):
+        s, m = self.state, self.model
+        if m.rotating:
+            drift_rotating(s.x, s.y, s.u, s.v, *rot, m.Lx, m.Ly)
+        else:
+            drift(s.x, s.y, s.u, s.v, t, m.Lx, m.Ly)
+        self._cells_valid = False
+        self._forces_valid = False
+
+    def _reorder(self):
+        self._ensure_cells()
+        order = self.cells.order.copy()
+        self.state.permute(order)
+        if self._forces_valid:
+            self.ax, self.ay = reorder(order, (self.ax, self.ay))
+        self._cells_valid = False
+
+    # -- stepping ------------------------------------------------------------------------
+
+    def step(self, n=1):
+        """Advance ``n`` steps of length ``dt``."""
+        s = self.state
+        for _ in range(int(n)):
+            if self.reorder_every and s.nstep % self.reorder_every == 0:
+                self._reorder()
+            if self.scheme.splitting:
+                for flow, t, rot in self._stages:
+                    if flow == "A":
+                        self._drift(t, rot)
+                    else:
+                        self._forces()
+                        kick(s.u, s.v, self.ax, self.ay, t)
+            else:
+                self._step_rk4()
+            s.nstep += 1
+            s.t = s.nstep * self.dt
+
+    def _rhs(self, x, y, u, v):
+        """Time derivative of the full system at (x, y, u, v): wraps a copy of x, y."""
+        s, m = self.state, self.model
+        s.x, s.y = wrap_array(x, m.Lx), wrap_array(y, m.Ly)
+        self._cells_valid = False
+        ax, ay = self.accelerations(out=(np.empty(s.n), np.empty(s.n)))
+        if m.rotating:
+            ax = ax + m.f0 * v
+            ay = ay - m.f0 * u
+        return u, v, ax, ay
+
+    def _step_rk4(self):
+        s, dt = self.state, self.dt
+        x0, y0, u0, v0 = s.x, s.y, s.u.copy(), s.v.copy()
+        k1 = self._rhs(x0, y0, u0, v0)
+        y2 = [a + 0.5 * dt * k for a, k in zip((x0, y0, u0, v0), k1)]
+        k2 = self._rhs(*y2)
+        y3 = [a + 0.5 * dt * k for a, k in zip((x0, y0, u0, v0), k2)]
+        k3 = self._rhs(*y3)
+        y4 = [a + dt * k for a, k in zip((x0, y0, u0, v0), k3)]
+        k4 = self._rhs(*y4)
+        new = [a + dt / 6.0 * (p + 2 * q + 2 * r + w)
+               for a, p, q, r, w in zip((x0, y0, u0, v0), k1, k2, k3, k4)]
+        m = self.model
+        s.x, s.y = wrap_array(new[0], m.Lx), wrap_array(new[1], m.Ly)
+        s.u, s.v = new[2], new[3]
+        self._cells_valid = False
+        self._forces_valid = False

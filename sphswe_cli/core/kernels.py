@@ -1,0 +1,229 @@
+"""Smoothing kernels ``W(r) = w(r/s) / s**2`` in the plane (DESIGN.md §2).
+
+Every kernel is written in the dimensionless radius ``q = r/s``, where ``s`` is the support
+(compact kernels) or cut-off radius (truncated global kernels), and normalised so that
+``∫ W dx = 2 pi ∫_0^1 w(q) q dq = 1``. The core needs two scalar functions of ``q``:
+
+* ``kernel_w(kind, q, p)``, the dimensionless value ``w(q)``, giving the depth (3.2);
+* ``kernel_f(kind, q, p)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so a
+  gradient is ``grad W(x) = kernel_f(|x|/s) * x / s**4`` with no division by ``r``.
+
+``kind`` is a small integer chosen once per run by the Python-level registry; the branch on it
+is loop-invariant and predicted. Numba cannot cache a function specialised on a dispatcher
+argument (it recompiles in every process), so first-class kernel functions would cost a full
+compile on every run; the integer switch keeps ``cache=True`` effective.
+
+The truncated kernels (Gaussian, inverse multiquadric) use a shifted-force correction in
+``q**2``: ``w_t(q) = g(q) - g(1) - (q**2 - 1) g'(1) / 2``, so that ``w_t(1) = w_t'(1) = 0``
+(value and force continuous at the cut-off) while ``w_t`` stays a smooth function of ``q**2``
+at the origin. The normalisation of the truncated kernel is then computed in closed form.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+WENDLAND_C2 = 0
+WENDLAND_C4 = 1
+CUBIC_SPLINE = 2
+GAUSSIAN = 3
+IMQ = 4
+
+_PI = math.pi
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_w(kind, q, p):
+    """Dimensionless kernel value ``w(q)``; zero for ``q >= 1``. ``p`` holds constants."""
+    if q >= 1.0:
+        return 0.0
+    if kind == WENDLAND_C2:
+        t = 1.0 - q
+        t2 = t * t
+        return p[0] * t2 * t2 * (1.0 + 4.0 * q)
+    if kind == WENDLAND_C4:
+        t = 1.0 - q
+        t2 = t * t
+        return p[0] * t2 * t2 * t2 * (1.0 + 6.0 * q + (35.0 / 3.0) * q * q)
+    if kind == CUBIC_SPLINE:
+        u = 2.0 * q
+        if u < 1.0:
+            return p[0] * (1.0 - 1.5 * u * u + 0.75 * u * u * u)
+        t = 2.0 - u
+        return p[0] * 0.25 * t * t * t
+    if kind == GAUSSIAN:
+        # p = (1/N, 1/beta**2, g(1), 0)
+        return p[0] * (math.exp(-q * q * p[1]) - p[2] + (q * q - 1.0) * p[2] * p[1])
+    # IMQ: p = (1/N, 1/rho**2, c**2, g(1)), g(q) = (q**2/rho**2 + c**2)**-1/2
+    g1 = p[3]
+    dg1 = -p[1] * g1 * g1 * g1  # g'(1) for q = 1
+    return p[0] * (1.0 / math.sqrt(q * q * p[1] + p[2]) - g1 - 0.5 * (q * q - 1.0) * dg1)
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_f(kind, q, p):
+    """``w'(q) / q``, finite at the origin; zero for ``q >= 1``."""
+    if q >= 1.0:
+        return 0.0
+    if kind == WENDLAND_C2:
+        t = 1.0 - q
+        return -20.0 * p[0] * t * t * t
+    if kind == WENDLAND_C4:
+        t = 1.0 - q
+        t2 = t * t
+        return -(56.0 / 3.0) * p[0] * t2 * t2 * t * (1.0 + 5.0 * q)
+    if kind == CUBIC_SPLINE:
+        u = 2.0 * q
+        if u < 1.0:
+            return p[0] * 4.0 * (-3.0 + 2.25 * u)
+        t = 2.0 - u
+        return -p[0] * 3.0 * t * t / u
+    if kind == GAUSSIAN:
+        return -2.0 * p[0] * p[1] * (math.exp(-q * q * p[1]) - p[2])
+    g1 = p[3]
+    g = 1.0 / math.sqrt(q * q * p[1] + p[2])
+    return -p[0] * p[1] * (g * g * g - g1 * g1 * g1)
+
+
+@nb.njit(cache=True)
+def kernel_w_array(kind, q, p):
+    """Vectorised :func:`kernel_w` over an array of ``q``."""
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = kernel_w(kind, q.flat[i], p)
+    return out.reshape(q.shape)
+
+
+@nb.njit(cache=True)
+def kernel_f_array(kind, q, p):
+    """Vectorised :func:`kernel_f` over an array of ``q``."""
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = kernel_f(kind, q.flat[i], p)
+    return out.reshape(q.shape)
+
+
+class Kernel:
+    """A normalised radial kernel with support (or cut-off) radius ``support``.
+
+    Build one with :func:`make_kernel`. ``params`` is the tuple of constants the numba
+    functions take; ``kind`` the integer that selects the formula.
+    """
+
+    def __init__(self, name, kind, support, params, compact, description):
+        if not support > 0.0:
+            raise ValueError(f"kernel support must be positive, got {support!r}")
+        self.name = name
+        self.kind = int(kind)
+        self.support = float(support)
+        self.params = tuple(float(v) for v in params)
+        self.compact = bool(compact)
+        self.description = description
+
+    def value(self, r):
+        """``W(r)`` for an array of distances."""
+        r = np.asarray(r, dtype=np.float64)
+        s = self.support
+        return kernel_w_array(self.kind, r / s, self.params) / (s * s)
+
+    def dvalue(self, r):
+        """Radial derivative ``W'(r)``."""
+        r = np.asarray(r, dtype=np.float64)
+        s = self.support
+        q = r / s
+        return kernel_f_array(self.kind, q, self.params) * q / s**3
+
+    def grad_factor(self, r):
+        """``W'(r) / r``, so that ``grad W(x) = grad_factor(|x|) * x``."""
+        r = np.asarray(r, dtype=np.float64)
+        s = self.support
+        return kernel_f_array(self.kind, r / s, self.params) / s**4
+
+    def __repr__(self):
+        return f"Kernel({self.name!r}, support={self.support:g})"
+
+
+def _wendland_c2(support):
+    """Wendland C2: ``w = 7/pi (1-q)^4 (1+4q)``. Compact, C2, does not pair."""
+    return Kernel("wendland_c2", WENDLAND_C2, support, (7.0 / _PI, 0, 0, 0), True,
+                  _wendland_c2.__doc__)
+
+
+def _wendland_c4(support):
+    """Wendland C4: ``w = 9/pi (1-q)^6 (1 + 6q + 35/3 q^2)``. Compact, C4, does not pair."""
+    return Kernel("wendland_c4", WENDLAND_C4, support, (9.0 / _PI, 0, 0, 0), True,
+                  _wendland_c4.__doc__)
+
+
+def _cubic_spline(support):
+    """Cubic B-spline M4 with ``h = support/2``: ``w = 40/(7 pi) M4(2q)``. Pairs when wide."""
+    return Kernel("cubic_spline", CUBIC_SPLINE, support, (40.0 / (7.0 * _PI), 0, 0, 0), True,
+                  _cubic_spline.__doc__)
+
+
+def _gaussian(support, width=None):
+    """Truncated Gaussian ``exp(-(r/l)^2)``, shifted-force cut-off at ``support``.
+
+    ``width`` is ``l``; by default a third of the cut-off (``exp(-9)`` at the cut-off).
+    """
+    if width is None:
+        width = support / 3.0
+    if not 0.0 < width:
+        raise ValueError(f"gaussian width must be positive, got {width!r}")
+    beta2 = (width / support) ** 2
+    g1 = math.exp(-1.0 / beta2)
+    # N = int 2 pi q w_t dq = pi beta^2 (1 - g1) - pi g1 + pi g'(1)/4, g'(1) = -2 g1 / beta^2
+    norm = _PI * beta2 * (1.0 - g1) - _PI * g1 - _PI * g1 / (2.0 * beta2)
+    return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1, 0.0), False,
+                  _gaussian.__doc__)
+
+
+def _imq(support, R=None, c=1.0):
+    """Truncated inverse multiquadric ``((r/R)^2 + c^2)^(-1/2)``, the paper's kernel.
+
+    This is an approximation of the paper's global kernel: the IMQ decays like ``1/r``, so
+    in the plane it cannot be normalised and on a periodic box its image sum diverges. Here it
+    is cut off at ``support`` with a shifted-force correction (W and W' continuous) and the
+    truncated kernel normalised to 1. The faithful periodic IMQ is its Fourier series
+    (DESIGN.md §8); that form is future work.
+    """
+    if R is None:
+        R = support / 2.5
+    if not (R > 0.0 and c > 0.0):
+        raise ValueError(f"imq needs R > 0 and c > 0, got R={R!r}, c={c!r}")
+    rho2 = (R / support) ** 2
+    c2 = c * c
+    g1 = 1.0 / math.sqrt(1.0 / rho2 + c2)
+    dg1 = -g1**3 / rho2
+    integral = 2.0 * _PI * rho2 * (math.sqrt(1.0 / rho2 + c2) - c)
+    norm = integral - _PI * g1 + _PI * dg1 / 4.0
+    return Kernel("imq", IMQ, support, (1.0 / norm, 1.0 / rho2, c2, g1), False, _imq.__doc__)
+
+
+KERNELS = {
+    "wendland_c2": _wendland_c2,
+    "wendland_c4": _wendland_c4,
+    "cubic_spline": _cubic_spline,
+    "gaussian": _gaussian,
+    "imq": _imq,
+}
+
+
+def make_kernel(name, support, **params):
+    """Build the kernel ``name`` with support (cut-off) radius ``support``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`KERNELS`.
+    support : float
+        Support radius (compact kernels) or cut-off radius (``gaussian``, ``imq``).
+    **params
+        ``width`` for ``gaussian``; ``R`` and ``c`` for ``imq`` (lengths in box units).
+    """
+    try:
+        factory = KERNELS[name]
+    except KeyError:
+        raise ValueError(f"unknown kernel {name!r}; choose one of {sorted(KERNELS)}") from None
+    return factory(support, **params)

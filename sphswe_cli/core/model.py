@@ -1,0 +1,134 @@
+"""The model (what the scene asks for) and the particle state it evolves.
+
+A :class:`Model` fixes the box, kernel, gravity ``c0``, Coriolis ``f0`` and momentum form
+(``"3.6"`` or ``"3.7"``). A :class:`State` holds particle arrays in *storage* order, which
+the stepper permutes into cell order now and then; ``ident[k]`` is the identity of storage
+slot ``k``, so the accessors return every array in identity order and output order never
+changes.
+"""
+
+import numpy as np
+
+from .kernels import Kernel
+from .neighbours import check_support, reorder
+
+MOMENTUM_FORMS = ("3.6", "3.7")
+
+
+class Model:
+    """Physics and discretisation of a run.
+
+    Parameters
+    ----------
+    Lx, Ly : float
+        Sides of the doubly periodic box.
+    kernel : Kernel
+        Smoothing kernel (:func:`~sphswe_cli.core.kernels.make_kernel`).
+    c0 : float
+        Gravity-like constant (> 0).
+    f0 : float
+        Coriolis parameter; 0 means not rotating.
+    momentum : {"3.6", "3.7"}
+        The paper's momentum equation.
+    """
+
+    def __init__(self, *, Lx, Ly, kernel, c0, f0=0.0, momentum="3.6"):
+        if not (Lx > 0 and Ly > 0):
+            raise ValueError(f"box sides must be positive, got Lx={Lx!r}, Ly={Ly!r}")
+        if not c0 > 0:
+            raise ValueError(f"c0 must be positive, got {c0!r}")
+        if not np.isfinite(f0):
+            raise ValueError(f"f0 must be finite, got {f0!r}")
+        if momentum not in MOMENTUM_FORMS:
+            raise ValueError(f"momentum must be one of {MOMENTUM_FORMS}, got {momentum!r}")
+        if not isinstance(kernel, Kernel):
+            raise TypeError("kernel must be a Kernel (see make_kernel)")
+        check_support(kernel.support, Lx, Ly)
+        self.Lx = float(Lx)
+        self.Ly = float(Ly)
+        self.kernel = kernel
+        self.c0 = float(c0)
+        self.f0 = float(f0)
+        self.momentum = momentum
+
+    @property
+    def rotating(self):
+        return self.f0 != 0.0
+
+    @property
+    def area(self):
+        return self.Lx * self.Ly
+
+    def with_f0(self, f0):
+        """A copy with another Coriolis parameter (time reversal flips ``f0``)."""
+        return Model(Lx=self.Lx, Ly=self.Ly, kernel=self.kernel, c0=self.c0, f0=f0,
+                     momentum=self.momentum)
+
+
+class State:
+    """Particle positions, velocities, masses and PV labels.
+
+    Build with :meth:`from_arrays`. Attributes ``x, y, u, v, mass, pv, ident`` are in
+    storage order; use :meth:`positions`, :meth:`velocities` and friends for identity order.
+    """
+
+    def __init__(self, x, y, u, v, mass, pv, ident, t=0.0, nstep=0):
+        self.x, self.y, self.u, self.v = x, y, u, v
+        self.mass, self.pv, self.ident = mass, pv, ident
+        self.t = float(t)
+        self.nstep = int(nstep)
+
+    @classmethod
+    def from_arrays(cls, pos, vel, mass, pv=None, *, box):
+        """A state from ``pos`` and ``vel`` of shape (N, 2), ``mass`` (N,), optional ``pv``.
+
+        Positions are folded into the box ``box = (Lx, Ly)``; masses must be positive.
+        """
+        pos = np.asarray(pos, dtype=np.float64)
+        vel = np.asarray(vel, dtype=np.float64)
+        n = pos.shape[0]
+        if pos.shape != (n, 2) or vel.shape != (n, 2):
+            raise ValueError(f"pos and vel must have shape (N, 2), got {pos.shape}, {vel.shape}")
+        mass = np.broadcast_to(np.asarray(mass, dtype=np.float64), (n,)).copy()
+        if not np.all(mass > 0):
+            raise ValueError("particle masses must be positive")
+        pv = np.zeros(n) if pv is None else np.broadcast_to(np.asarray(pv, float), (n,)).copy()
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+            raise ValueError("positions and velocities must be finite")
+        Lx, Ly = box
+        x = np.mod(pos[:, 0], Lx)
+        y = np.mod(pos[:, 1], Ly)
+        x[x >= Lx] -= Lx
+        y[y >= Ly] -= Ly
+        return cls(x, y, vel[:, 0].copy(), vel[:, 1].copy(), mass, pv, np.arange(n))
+
+    @property
+    def n(self):
+        return self.x.size
+
+    def by_identity(self, a):
+        """``a`` (storage order) returned in identity order."""
+        out = np.empty_like(a)
+        out[self.ident] = a
+        return out
+
+    def positions(self):
+        return np.column_stack([self.by_identity(self.x), self.by_identity(self.y)])
+
+    def velocities(self):
+        return np.column_stack([self.by_identity(self.u), self.by_identity(self.v)])
+
+    def masses(self):
+        return self.by_identity(self.mass)
+
+    def pv_labels(self):
+        return self.by_identity(self.pv)
+
+    def copy(self):
+        return State(self.x.copy(), self.y.copy(), self.u.copy(), self.v.copy(),
+                     self.mass.copy(), self.pv.copy(), self.ident.copy(), self.t, self.nstep)
+
+    def permute(self, order):
+        """Reorder storage in place so that new slot ``k`` holds old slot ``order[k]``."""
+        (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident) = reorder(
+            order, (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident))

@@ -1,0 +1,311 @@
+"""Linear theory of the discrete system: dispersion and the stability of a time step.
+
+Linearise the particle dynamics about a lattice ``X0`` at rest with equal masses ``m``
+(then (3.6) and (3.7) coincide). A displacement ``xi_k = xi e^{i k.X0_k}`` obeys
+``xi'' = -D(k) xi - f0 xi'_perp`` with the 2x2 *dynamical matrix*
+
+    D(k) = c0 m sum_{r != 0} (grad grad W)(r) (1 - cos(k.r)),
+
+summed over the lattice vectors ``r`` within the support. In the continuum limit
+``D -> c0 H k k^T What(k)``, so the gravity branch is ``omega^2 = f0^2 + c0 H k^2 What(k)``
+with one factor of the kernel's transform (DESIGN.md §8), and the lattice adds its aliasing.
+
+A composition of exact flows maps ``(xi, xi')`` linearly over one step; its 4x4 *step matrix*
+``G(k)`` is built from the same coefficient table the integrator uses, so the estimate is
+exact for the scheme that runs. The step is stable when the spectral radius of ``G`` over the
+Brillouin zone does not exceed the growth the exact flow itself has (a square lattice can be
+physically shear-unstable; the step is not to blame for that). With rotation the bound on
+``omega^2 dt^2`` depends on ``f0 dt`` and collapses in narrow bands near ``f0 dt = n pi``: the
+step matrix captures those resonances too.
+"""
+
+import math
+
+import numpy as np
+
+from .flows import rotation_coefficients
+from .integrators import get_scheme
+from .kernels import kernel_f_array
+
+# Spectral radii below 1 + this count as neutral (a zero-stiffness direction is a Jordan
+# block whose computed eigenvalues split by ~sqrt(eps)).
+NEUTRAL_TOL = 1e-6
+
+
+# -- lattice sums --------------------------------------------------------------------------
+
+
+def lattice_points(a1, a2, radius):
+    """Lattice vectors ``i a1 + j a2`` with ``0 < |r| < radius``, shape (M, 2)."""
+    a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
+    area = abs(a1[0] * a2[1] - a1[1] * a2[0])
+    nmax = int(math.ceil(radius * max(np.linalg.norm(a1), np.linalg.norm(a2)) / area)) + 2
+    i, j = np.meshgrid(np.arange(-nmax, nmax + 1), np.arange(-nmax, nmax + 1))
+    r = i.reshape(-1, 1) * a1 + j.reshape(-1, 1) * a2
+    d = np.hypot(r[:, 0], r[:, 1])
+    return r[(d > 0) & (d < radius)]
+
+
+def kernel_hessian(kernel, r):
+    """``grad grad W`` at the vectors ``r`` (M, 2), shape (M, 2, 2).
+
+    With ``grad W = f(q) x / s^4``: ``d_i d_j W = (f delta_ij + f'(q) x_i x_j / (q s^2)) / s^4``;
+    ``f'`` by a central difference (one-sided at the support).
+    """
+    s = kernel.support
+    r = np.asarray(r, float)
+    q = np.hypot(r[:, 0], r[:, 1]) / s
+    f = kernel_f_array(kernel.kind, q, kernel.params)
+    dq = 1e-6
+    hi = np.minimum(q + dq, 1.0)
+    lo = np.maximum(q - dq, 0.0)
+    df = (kernel_f_array(kernel.kind, hi, kernel.params)
+          - kernel_f_array(kernel.kind, lo, kernel.params)) / (hi - lo)
+    outer = r[:, :, None] * r[:, None, :]
+    eye = np.eye(2)[None]
+    return (f[:, None, None] * eye + (df / (q * s * s))[:, None, None] * outer) / s**4
+
+
+def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
+    """``D(k)`` for wave vectors ``kvecs`` (K, 2), shape (K, 2, 2); ``c0m = c0 * m``."""
+    r = lattice_points(a1, a2, kernel.support)
+    hess = kernel_hessian(kernel, r)
+    phase = 1.0 - np.cos(np.asarray(kvecs, float) @ r.T)  # (K, M)
+    return c0m * np.einsum("km,mij->kij", phase, hess)
+
+
+def brillouin_samples(a1, a2, n=24):
+    """Wave vectors ``(i b1 + j b2)/n`` for ``0 <= i, j < n`` except 0, shape (n^2-1, 2).
+
+    ``n = 24`` contains the M (1/2) and K (1/3) points of the hexagonal lattice.
+    """
+    a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
+    A = np.array([a1, a2])
+    B = 2.0 * math.pi * np.linalg.inv(A).T  # rows b1, b2 with a_i . b_j = 2 pi delta_ij
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    k = (i.reshape(-1, 1) * B[0] + j.reshape(-1, 1) * B[1]) / n
+    return k[1:]
+
+
+# -- continuum and lattice dispersion -----------------------------------------------------
+
+
+def kernel_transform(kernel, k):
+    """2-D Fourier transform ``What(k) = 2 pi int_0^s W(r) J0(k r) r dr`` (``What(0) = 1``).
+
+    Composite Gauss–Legendre in ``r`` (breaks at s/2 for the spline) and the midpoint rule
+    for ``J0(x) = (1/pi) int_0^pi cos(x cos phi) dphi``, exponentially accurate there.
+    """
+    k = np.atleast_1d(np.asarray(k, float))
+    s = kernel.support
+    xg, wg = np.polynomial.legendre.leggauss(48)
+    edges = np.linspace(0.0, s, 9)
+    r = np.concatenate([0.5 * (b - a) * xg + 0.5 * (a + b) for a, b in zip(edges[:-1], edges[1:])])
+    wr = np.concatenate([0.5 * (b - a) * wg for a, b in zip(edges[:-1], edges[1:])])
+    W = kernel.value(r)
+    nphi = int(max(64, 2 * np.max(k) * s + 32))
+    phi = math.pi * (np.arange(nphi) + 0.5) / nphi
+    j0 = np.mean(np.cos(k[:, None, None] * r[None, :, None] * np.cos(phi)[None, None, :]), axis=2)
+    return 2.0 * math.pi * (j0 * (W * r * wr)[None, :]).sum(axis=1)
+
+
+def omega_continuum(kernel, k, c0, depth, f0=0.0):
+    """Gravity-branch frequency ``sqrt(f0^2 + c0 H k^2 What(k))``."""
+    k = np.asarray(k, float)
+    return np.sqrt(f0 * f0 + c0 * depth * k * k * kernel_transform(kernel, k))
+
+
+def omega_lattice(kernel, a1, a2, kvecs, c0m, f0=0.0):
+    """Both branch frequencies ``(omega_fast, omega_slow)`` of the lattice, each (K,).
+
+    From ``omega^4 - omega^2 (tr D + f0^2) + det D = 0``.
+    """
+    D = dynamical_matrix(kernel, a1, a2, np.atleast_2d(kvecs), c0m)
+    tr = D[:, 0, 0] + D[:, 1, 1] + f0 * f0
+    det = D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0]
+    disc = np.sqrt(np.maximum(tr * tr - 4.0 * det, 0.0))
+    return np.sqrt(0.5 * (tr + disc)), np.sqrt(np.maximum(0.5 * (tr - disc), 0.0))
+
+
+# -- step matrices -------------------------------------------------------------------------
+
+
+def _drift_matrix(f0, t):
+    c, s, a, b = rotation_coefficients(f0, t)
+    G = np.eye(4)
+    G[0:2, 2:4] = [[a, b], [-b, a]]
+    G[2:4, 2:4] = [[c, s], [-s, c]]
+    return G
+
+
+def step_matrices(scheme, D, dt, f0):
+    """Linear one-step maps of ``scheme`` on ``(xi, xi')`` for each ``D`` (K, 2, 2)."""
+    sch = get_scheme(scheme)
+    K = D.shape[0]
+    if not sch.splitting:
+        J = np.zeros((K, 4, 4))
+        J[:, 0:2, 2:4] = np.eye(2)
+        J[:, 2:4, 0:2] = -D
+        J[:, 2:4, 2:4] = [[0.0, f0], [-f0, 0.0]]
+        hJ = dt * J
+        G = np.broadcast_to(np.eye(4), (K, 4, 4)).copy()
+        term = G.copy()
+        for n in range(1, 5):
+            term = term @ hJ / n
+            G = G + term
+        return G
+    G = np.broadcast_to(np.eye(4), (K, 4, 4)).copy()
+    for flow, c in sch.stages():
+        if flow == "A":
+            S = _drift_matrix(f0, c * dt)[None]
+        else:
+            S = np.broadcast_to(np.eye(4), (K, 4, 4)).copy()
+            S[:, 2:4, 0:2] = -c * dt * D
+        G = S @ G
+    return G
+
+
+def spectral_radius(G):
+    return np.max(np.abs(np.linalg.eigvals(G)), axis=-1)
+
+
+def flow_growth_rate(D, f0):
+    """Largest growth rate (1/time) of the exact linear flow: > 0 only where the lattice
+    itself is unstable (a negative stiffness)."""
+    K = D.shape[0]
+    J = np.zeros((K, 4, 4))
+    J[:, 0:2, 2:4] = np.eye(2)
+    J[:, 2:4, 0:2] = -D
+    J[:, 2:4, 2:4] = [[0.0, f0], [-f0, 0.0]]
+    return max(0.0, float(np.max(np.linalg.eigvals(J).real)))
+
+
+class StabilityEstimate:
+    """The result of :func:`estimate`.
+
+    Attributes
+    ----------
+    omega_max : float
+        Highest frequency the kernel and lattice admit (without rotation).
+    omega_max_dt, f0_dt : float
+        The two numbers that decide stability.
+    growth : float
+        Spectral radius of the step matrix, maximised over the Brillouin zone.
+    flow_growth : float
+        ``exp(gamma dt)`` of the exact linear flow (1 unless the lattice is unstable).
+    stable : bool
+        ``growth <= flow_growth * (1 + NEUTRAL_TOL)``.
+    worst_k : ndarray
+        The wave vector of the fastest numerical growth.
+    """
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    @property
+    def growth_rate_per_step(self):
+        """``log(growth)``: the e-folding of the worst mode per step."""
+        return math.log(self.growth)
+
+    def as_dict(self):
+        out = dict(self.__dict__)
+        out["worst_k"] = [float(v) for v in self.worst_k]
+        return out
+
+    def __repr__(self):
+        return (f"StabilityEstimate(omega_max_dt={self.omega_max_dt:.4g}, f0_dt={self.f0_dt:.4g}, "
+                f"growth={self.growth:.6g}, stable={self.stable})")
+
+
+class LatticeModes:
+    """The dynamical matrices of a lattice over a Brillouin-zone sample, computed once.
+
+    Parameters
+    ----------
+    kernel : Kernel
+    a1, a2 : array_like
+        Primitive lattice vectors (see :func:`~sphswe_cli.core.lattice.lattice_vectors`).
+    c0 : float
+    depth : float
+        Rest depth ``H`` the particles carry (``m = H * cell area``); use the largest depth
+        of a non-uniform state, since the stiffness grows with it.
+    n : int
+        Brillouin-zone sample per side.
+    """
+
+    def __init__(self, kernel, a1, a2, c0, depth, n=24):
+        a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
+        cell = abs(a1[0] * a2[1] - a1[1] * a2[0])
+        self.kvecs = brillouin_samples(a1, a2, n)
+        self.D = dynamical_matrix(kernel, a1, a2, self.kvecs, c0 * depth * cell)
+        eig = np.linalg.eigvalsh(self.D)
+        self.omega_max = float(math.sqrt(max(eig.max(), 0.0)))
+        self.min_stiffness = float(eig.min())
+
+    def estimate(self, dt, f0=0.0, scheme="verlet"):
+        """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``."""
+        rho = spectral_radius(step_matrices(scheme, self.D, dt, f0))
+        worst = int(np.argmax(rho))
+        flow = math.exp(flow_growth_rate(self.D, f0) * dt)
+        growth = float(rho[worst])
+        return StabilityEstimate(
+            omega_max=self.omega_max, omega_max_dt=self.omega_max * dt, f0_dt=f0 * dt,
+            growth=growth, flow_growth=flow,
+            stable=bool(growth <= flow * (1.0 + NEUTRAL_TOL)), worst_k=self.kvecs[worst],
+            scheme=scheme, dt=float(dt), f0=float(f0))
+
+    def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400):
+        """Largest ``dt`` such that every step up to it is stable.
+
+        Scans ``dt`` finely (the resonance bands near ``f0 dt = n pi`` are narrow), then
+        bisects the first unstable interval.
+        """
+        if dt_max is None:
+            dt_max = 4.0 / max(self.omega_max, 1e-300)
+        grid = np.linspace(dt_max / samples, dt_max, samples)
+        ok = [self.estimate(dt, f0, scheme).stable for dt in grid]
+        if all(ok):
+            return float(dt_max)
+        first_bad = ok.index(False)
+        lo = 0.0 if first_bad == 0 else grid[first_bad - 1]
+        hi = grid[first_bad]
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if self.estimate(mid, f0, scheme).stable:
+                lo = mid
+            else:
+                hi = mid
+        return float(lo)
+
+
+def longitudinal_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):
+    """Largest stable ``lambda dt^2`` for one longitudinal mode (``D = diag(lambda, 0)``) at
+    a given ``f0 dt``: the map DESIGN.md §8 quotes (4.0 at 0, 3.66 at 1, ...)."""
+    return _mode_bound(f0_dt, np.diag([1.0, 0.0]), scheme, lo, hi)
+
+
+def isotropic_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):
+    """Largest stable ``lambda dt^2`` for an isotropic mode (``D = lambda I``)."""
+    return _mode_bound(f0_dt, np.eye(2), scheme, lo, hi)
+
+
+def _mode_bound(f0_dt, shape, scheme, lo, hi, samples=800):
+    def stable(lam):
+        rho = spectral_radius(step_matrices(scheme, (lam * shape)[None], 1.0, f0_dt))
+        return rho[0] <= 1.0 + NEUTRAL_TOL
+
+    grid = np.linspace(lo, hi, samples + 1)[1:]
+    bad = next((g for g in grid if not stable(g)), None)
+    if bad is None:
+        return hi
+    a, b = bad - (hi - lo) / samples, bad
+    for _ in range(50):
+        mid = 0.5 * (a + b)
+        a, b = (mid, b) if stable(mid) else (a, mid)
+    return a
+
+
+def depth_for(kernel, a1, a2, mass):
+    """Depth at a lattice site with equal masses ``mass``: ``m (W(0) + sum_r W(|r|))``."""
+    r = lattice_points(a1, a2, kernel.support)
+    return mass * float(kernel.value(np.zeros(1))[0] + kernel.value(np.hypot(r[:, 0], r[:, 1])).sum())

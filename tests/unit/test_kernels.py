@@ -1,0 +1,80 @@
+"""Acceptance 1 (issue 2): normalisation, derivatives and compact support of every kernel."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from sphswe_cli import core
+
+SUPPORT = 1.7
+KERNELS = [
+    ("wendland_c2", {}),
+    ("wendland_c4", {}),
+    ("cubic_spline", {}),
+    ("gaussian", {}),
+    ("gaussian", {"width": 0.5}),
+    ("imq", {}),
+    ("imq", {"R": 0.3, "c": 0.5}),
+]
+
+
+@pytest.fixture(params=KERNELS, ids=lambda p: f"{p[0]}{p[1] or ''}")
+def kernel(request):
+    name, params = request.param
+    return core.make_kernel(name, SUPPORT, **params)
+
+
+def test_integrates_to_one(kernel):
+    s = kernel.support
+    total, err = quad(lambda r: 2 * math.pi * r * kernel.value(np.array([r]))[0], 0.0, s,
+                      points=[0.5 * s], epsabs=1e-13, epsrel=1e-12, limit=200)
+    assert abs(total - 1.0) < 1e-10, (total, err)
+
+
+def test_derivative_matches_finite_differences(kernel):
+    s = kernel.support
+    r = np.linspace(0.01, 0.99, 97) * s
+    step = 1e-6 * s
+    fd = (kernel.value(r + step) - kernel.value(r - step)) / (2 * step)
+    exact = kernel.dvalue(r)
+    scale = np.max(np.abs(exact))
+    assert np.max(np.abs(fd - exact)) < 1e-7 * scale
+    # grad_factor is W'/r and stays finite at the origin
+    assert np.allclose(kernel.grad_factor(r) * r, exact, rtol=1e-13, atol=1e-16 * scale)
+    assert np.isfinite(kernel.grad_factor(np.array([0.0]))[0])
+
+
+def test_support_is_exact_and_cutoff_continuous(kernel):
+    s = kernel.support
+    outside = np.array([s, s * (1 + 1e-15), 1.5 * s, 10 * s])
+    assert np.all(kernel.value(outside) == 0.0)
+    assert np.all(kernel.dvalue(outside) == 0.0)
+    # W and W' tend to zero at the cut-off (shifted-force truncation for the global kernels)
+    eps = 1e-4
+    inside = np.array([s * (1 - eps)])
+    w0 = kernel.value(np.array([0.0]))[0]
+    assert abs(kernel.value(inside)[0]) < 1e-6 * w0
+    assert abs(kernel.dvalue(inside)[0]) < 1e-3 * w0 / s
+
+
+def test_kernels_are_positive_and_decreasing(kernel):
+    r = np.linspace(0.0, 0.999, 500) * kernel.support
+    w = kernel.value(r)
+    assert np.all(w > 0)
+    assert np.all(np.diff(w) <= 0)
+
+
+def test_imq_docstring_states_it_is_an_approximation():
+    doc = core.make_kernel("imq", 1.0).description
+    assert "approximation" in doc and "Fourier" in doc
+
+
+def test_unknown_kernel_and_bad_parameters_are_refused():
+    with pytest.raises(ValueError, match="unknown kernel 'wendland'"):
+        core.make_kernel("wendland", 1.0)
+    with pytest.raises(ValueError, match="support must be positive"):
+        core.make_kernel("wendland_c2", 0.0)
+    with pytest.raises(ValueError, match="width"):
+        core.make_kernel("gaussian", 1.0, width=-1.0)
