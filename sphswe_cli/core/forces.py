@@ -7,6 +7,10 @@ With ``W_kj = W(|X_k - X_j|)`` and ``grad_k W_kj = f(q) (X_k - X_j) / s**4``
 * (3.6):        ``dU_k/dt = -c0 sum_j m_j grad_k W_kj = -c0 grad h(X_k)``;
 * (3.7):        ``dU_k/dt = -(c0/2) sum_j (m_k + m_j) grad_k W_kj``.
 
+The neighbour loop is the same in each: the rows of a particle's block of cells, each
+row one or two contiguous ranges of the cell-ordered copies with a fixed periodic shift
+(:mod:`.neighbours`); the minimum image only where a side holds a single cell.
+
 Each loop is parallel over the particles ``k`` and each thread writes only its own
 particle's entry, so there are no races and the result does not depend on the number of
 threads: a particle's sum always runs over its neighbours in the same (cell, then storage)
@@ -20,83 +24,87 @@ import math
 import numba as nb
 
 from .kernels import kernel_f, kernel_w
-from .neighbours import min_image, stencil
+from .neighbours import min_image, row_piece, row_pieces, stencil_row
 
 
 @nb.njit(cache=True, parallel=True)
-def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
-             support, kind, kp, c0, ax, ay):
+def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+               support, kind, kp, c0, ax, ay):
     """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay``."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
     inv_s2 = 1.0 / s2
     scale = -c0 / (s2 * s2)
-    ox, nox = stencil(ncx)
-    oy, noy = stencil(ncy)
     for i in nb.prange(x.size):
         xi = x[i]
         yi = y[i]
+        sx = 0.0
+        sy = 0.0
         ci = cell_of[i]
         cx = ci % ncx
         cy = ci // ncx
-        sx = 0.0
-        sy = 0.0
-        for a in range(noy):
-            row = ((cy + oy + a) % ncy) * ncx
-            for b in range(nox):
-                c = row + (cx + ox + b) % ncx
-                for k in range(cell_start[c], cell_start[c + 1]):
-                    dx = min_image(xi - xs[k], Lx, hx)
-                    dy = min_image(yi - ys[k], Ly, hy)
-                    r2 = dx * dx + dy * dy
-                    if r2 < s2:
-                        w = ms[k] * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
-                        sx += w * dx
-                        sy += w * dy
+        for a in range(2 * ry + 1):
+            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
+            row0 = jy * ncx
+            for p in range(row_pieces(cx, rx, ncx)):
+                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
+                for k in range(lo, hi):
+                    dx = (xi - xs[k]) + shx
+                    dy = (yi - ys[k]) + shy
+                    if rx == 0:
+                        dx = min_image(dx, Lx, hx)
+                    if ry == 0:
+                        dy = min_image(dy, Ly, hy)
+                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
+                    w = ms[k] * kernel_f(kind, q, kp)
+                    sx += w * dx
+                    sy += w * dy
         ax[i] = scale * sx
         ay[i] = scale * sy
 
 
 @nb.njit(cache=True, parallel=True)
-def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
-             support, kind, kp, c0, ax, ay):
+def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+               support, kind, kp, c0, ax, ay):
     """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay``."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
     inv_s2 = 1.0 / s2
     scale = -0.5 * c0 / (s2 * s2)
-    ox, nox = stencil(ncx)
-    oy, noy = stencil(ncy)
     for i in nb.prange(x.size):
         xi = x[i]
         yi = y[i]
         mi = mass[i]
+        sx = 0.0
+        sy = 0.0
         ci = cell_of[i]
         cx = ci % ncx
         cy = ci // ncx
-        sx = 0.0
-        sy = 0.0
-        for a in range(noy):
-            row = ((cy + oy + a) % ncy) * ncx
-            for b in range(nox):
-                c = row + (cx + ox + b) % ncx
-                for k in range(cell_start[c], cell_start[c + 1]):
-                    dx = min_image(xi - xs[k], Lx, hx)
-                    dy = min_image(yi - ys[k], Ly, hy)
-                    r2 = dx * dx + dy * dy
-                    if r2 < s2:
-                        w = (mi + ms[k]) * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
-                        sx += w * dx
-                        sy += w * dy
+        for a in range(2 * ry + 1):
+            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
+            row0 = jy * ncx
+            for p in range(row_pieces(cx, rx, ncx)):
+                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
+                for k in range(lo, hi):
+                    dx = (xi - xs[k]) + shx
+                    dy = (yi - ys[k]) + shy
+                    if rx == 0:
+                        dx = min_image(dx, Lx, hx)
+                    if ry == 0:
+                        dy = min_image(dy, Ly, hy)
+                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
+                    w = (mi + ms[k]) * kernel_f(kind, q, kp)
+                    sx += w * dx
+                    sy += w * dy
         ax[i] = scale * sx
         ay[i] = scale * sy
 
 
 @nb.njit(cache=True, parallel=True)
-def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
-                       support, kind, kp, out):
+def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+               support, kind, kp, out):
     """(3.2) depth ``h(X_k) = sum_j m_j W_kj`` into ``out``."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
@@ -105,22 +113,24 @@ def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, Lx, Ly,
     for i in nb.prange(x.size):
         xi = x[i]
         yi = y[i]
+        acc = 0.0
         ci = cell_of[i]
         cx = ci % ncx
         cy = ci // ncx
-        acc = 0.0
-        ox, nox = stencil(ncx)
-        oy, noy = stencil(ncy)
-        for a in range(noy):
-            row = ((cy + oy + a) % ncy) * ncx
-            for b in range(nox):
-                c = row + (cx + ox + b) % ncx
-                for k in range(cell_start[c], cell_start[c + 1]):
-                    dx = min_image(xi - xs[k], Lx, hx)
-                    dy = min_image(yi - ys[k], Ly, hy)
-                    r2 = dx * dx + dy * dy
-                    if r2 < s2:
-                        acc += ms[k] * kernel_w(kind, math.sqrt(r2 * inv_s2), kp)
+        for a in range(2 * ry + 1):
+            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
+            row0 = jy * ncx
+            for p in range(row_pieces(cx, rx, ncx)):
+                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
+                for k in range(lo, hi):
+                    dx = (xi - xs[k]) + shx
+                    dy = (yi - ys[k]) + shy
+                    if rx == 0:
+                        dx = min_image(dx, Lx, hx)
+                    if ry == 0:
+                        dy = min_image(dy, Ly, hy)
+                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
+                    acc += ms[k] * kernel_w(kind, q, kp)
         out[i] = acc * inv_s2
 
 

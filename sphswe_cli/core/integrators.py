@@ -197,7 +197,7 @@ class Stepper:
         order = self.cells.order.copy()
         self.state.permute(order)
         if self._forces_valid:
-            self.ax, self.ay = reorder(order, (self.ax, self.ay))
+            reorder(order, (self.ax, self.ay))
         self._cells_valid = False
 
     # -- stepping ------------------------------------------------------------------------

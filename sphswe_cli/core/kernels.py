@@ -8,6 +8,11 @@ Every kernel is written in the dimensionless radius ``q = r/s``, where ``s`` is 
 * ``kernel_f(kind, q, p)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so a
   gradient is ``grad W(x) = kernel_f(|x|/s) * x / s**4`` with no division by ``r``.
 
+Both take ``0 <= q <= 1`` and every formula vanishes *exactly* at ``q = 1``. The gather loops
+clamp ``q`` to 1 instead of testing ``r < s``: a far candidate then adds an exact zero, and
+the loop has no data-dependent branch (half the candidates of a cell block lie outside the
+support, so that branch would be mispredicted at random; dropping it saved 6%).
+
 ``kind`` is a small integer chosen once per run by the Python-level registry; the branch on it
 is loop-invariant and predicted. Numba cannot cache a function specialised on a dispatcher
 argument (it recompiles in every process), so first-class kernel functions would cost a full
@@ -35,9 +40,7 @@ _PI = math.pi
 
 @nb.njit(cache=True, inline="always")
 def kernel_w(kind, q, p):
-    """Dimensionless kernel value ``w(q)``; zero for ``q >= 1``. ``p`` holds constants."""
-    if q >= 1.0:
-        return 0.0
+    """Dimensionless kernel value ``w(q)`` for ``0 <= q <= 1`` (exactly 0 at 1)."""
     if kind == WENDLAND_C2:
         t = 1.0 - q
         t2 = t * t
@@ -63,9 +66,7 @@ def kernel_w(kind, q, p):
 
 @nb.njit(cache=True, inline="always")
 def kernel_f(kind, q, p):
-    """``w'(q) / q``, finite at the origin; zero for ``q >= 1``."""
-    if q >= 1.0:
-        return 0.0
+    """``w'(q) / q`` for ``0 <= q <= 1``, finite at the origin (exactly 0 at 1)."""
     if kind == WENDLAND_C2:
         t = 1.0 - q
         return -20.0 * p[0] * t * t * t
@@ -88,19 +89,19 @@ def kernel_f(kind, q, p):
 
 @nb.njit(cache=True)
 def kernel_w_array(kind, q, p):
-    """Vectorised :func:`kernel_w` over an array of ``q``."""
+    """Vectorised :func:`kernel_w` over an array of ``q >= 0`` (zero beyond the support)."""
     out = np.empty(q.size)
     for i in range(q.size):
-        out[i] = kernel_w(kind, q.flat[i], p)
+        out[i] = kernel_w(kind, min(q.flat[i], 1.0), p)
     return out.reshape(q.shape)
 
 
 @nb.njit(cache=True)
 def kernel_f_array(kind, q, p):
-    """Vectorised :func:`kernel_f` over an array of ``q``."""
+    """Vectorised :func:`kernel_f` over an array of ``q >= 0`` (zero beyond the support)."""
     out = np.empty(q.size)
     for i in range(q.size):
-        out[i] = kernel_f(kind, q.flat[i], p)
+        out[i] = kernel_f(kind, min(q.flat[i], 1.0), p)
     return out.reshape(q.shape)
 
 

@@ -130,5 +130,4 @@ class State:
 
     def permute(self, order):
         """Reorder storage in place so that new slot ``k`` holds old slot ``order[k]``."""
-        (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident) = reorder(
-            order, (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident))
+        reorder(order, (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident))

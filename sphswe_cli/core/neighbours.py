@@ -1,12 +1,17 @@
 """Cell-list neighbour search on the doubly periodic rectangle ``[0,Lx) x [0,Ly)``.
 
 Every force evaluation rebuilds the list by a stable counting sort of the particles into
-square-ish cells no smaller than the support ``s``, then copies positions and masses into
-cell order (``xs, ys, ms``), so that the gather loops of :mod:`.forces` read neighbours from
-contiguous memory. Pairs are found through the 3x3 block of cells around a particle's own
-cell; with fewer than three cells along a side the block is cut to the distinct cells, so no
-pair is visited twice. Distances use the minimum image, which is unique because the support
-is below half the shorter side (checked by :func:`check_support`).
+cells, then copies positions and masses into cell order (``xs, ys, ms``), so that the gather
+loops of :mod:`.forces` read neighbours from contiguous memory.
+
+Along each side the cells are at least ``s/reach`` wide and a particle's neighbours lie in the
+``2 reach + 1`` cells around its own: ``reach = 2``, cells of about ``s/2`` and a 5x5 block
+that covers 6.25 s^2 instead of the 9 s^2 of a 3x3 block of s-cells. In a row the block's
+cells are adjacent in memory, so a row is one contiguous range (two where it wraps round the
+box). A periodic image is then a fixed shift of the whole range, added once per range, not
+tested per pair. A side too short for
+five cells of width ``s/2`` gets a single cell and the minimum image per pair, which is unique
+because the support is below half the shorter side (checked by :func:`check_support`).
 
 The particle arrays themselves are permuted into cell order every few steps by
 :func:`reorder` (the caller keeps an identity array), which keeps the gathers cache-friendly
@@ -31,10 +36,21 @@ def check_support(support, Lx, Ly):
         )
 
 
+def axis_cells(support, L):
+    """``(cells, reach)`` along a side of length ``L``; ``reach = 0``: one cell, minimum image.
+
+    Since ``support < L/2`` there are always at least four half-support cells; five are needed
+    for the block of a particle to hold distinct cells.
+    """
+    n = int(math.floor(2.0 * L / support))
+    return (n, 2) if n >= 5 else (1, 0)
+
+
 def grid_shape(support, Lx, Ly):
-    """Number of cells along x and y: as many as fit with cell sides >= ``support``."""
+    """``(ncx, ncy, reach_x, reach_y)`` of the cell grid for this support and box."""
     check_support(support, Lx, Ly)
-    return max(1, int(math.floor(Lx / support))), max(1, int(math.floor(Ly / support)))
+    (ncx, rx), (ncy, ry) = axis_cells(support, Lx), axis_cells(support, Ly)
+    return ncx, ncy, rx, ry
 
 
 @nb.njit(cache=True, parallel=True)
@@ -94,7 +110,7 @@ class CellList:
         self.support = float(support)
         self.Lx = float(Lx)
         self.Ly = float(Ly)
-        self.ncx, self.ncy = grid_shape(support, Lx, Ly)
+        self.ncx, self.ncy, self.rx, self.ry = grid_shape(support, Lx, Ly)
         self.cell_of = np.empty(n, dtype=np.int64)
         self.order = np.empty(n, dtype=np.int64)
         self.cell_start = np.empty(self.ncx * self.ncy + 1, dtype=np.int64)
@@ -111,7 +127,7 @@ class CellList:
     def args(self):
         """The arrays and sizes the gather loops take, in their order."""
         return (self.xs, self.ys, self.ms, self.cell_of, self.cell_start,
-                self.ncx, self.ncy, self.Lx, self.Ly)
+                self.ncx, self.ncy, self.rx, self.ry, self.Lx, self.Ly)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -121,21 +137,53 @@ def _permute_into(order, src, dst):
 
 
 def reorder(order, arrays):
-    """Return copies of ``arrays`` permuted into cell order (``new[k] = old[order[k]]``)."""
-    out = []
+    """Permute each of ``arrays`` in place into cell order (``new[k] = old[order[k]]``).
+
+    One scratch buffer serves all arrays (8-byte items), so reordering costs 8 bytes per
+    particle of extra memory, not a copy of the whole state.
+    """
+    scratch = np.empty(order.size)
     for a in arrays:
-        b = np.empty_like(a)
-        _permute_into(order, a, b)
-        out.append(b)
-    return out
+        if a.dtype.itemsize != 8:
+            raise TypeError("reorder expects arrays of 8-byte items")
+        buf = scratch.view(a.dtype)
+        _permute_into(order, a, buf)
+        a[:] = buf
 
 
 @nb.njit(cache=True, inline="always")
-def stencil(nc):
-    """First offset and number of distinct neighbour cells along a side of ``nc`` cells."""
-    if nc >= 3:
-        return -1, 3
-    return 0, nc
+def stencil_row(cy, a, ry, ncy, Ly):
+    """Row ``a`` of the block around cell row ``cy``: its index and the y-shift of its image."""
+    jy = cy - ry + a
+    if jy < 0:
+        return jy + ncy, Ly
+    if jy >= ncy:
+        return jy - ncy, -Ly
+    return jy, 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def row_pieces(cx, rx, ncx):
+    """Number of contiguous pieces (1, or 2 where the block wraps) of a row of the block."""
+    if cx - rx < 0 or cx + rx >= ncx:
+        return 2
+    return 1
+
+
+@nb.njit(cache=True, inline="always")
+def row_piece(cell_start, row0, cx, rx, ncx, Lx, p):
+    """Piece ``p`` of the block's row starting at cell ``row0``: ``(lo, hi, x-shift)``."""
+    lo = cx - rx
+    hi = cx + rx
+    if lo < 0:
+        if p == 0:
+            return cell_start[row0 + lo + ncx], cell_start[row0 + ncx], Lx
+        return cell_start[row0], cell_start[row0 + hi + 1], 0.0
+    if hi >= ncx:
+        if p == 0:
+            return cell_start[row0 + lo], cell_start[row0 + ncx], 0.0
+        return cell_start[row0], cell_start[row0 + hi - ncx + 1], -Lx
+    return cell_start[row0 + lo], cell_start[row0 + hi + 1], 0.0
 
 
 @nb.njit(cache=True, inline="always")

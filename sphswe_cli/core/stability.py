@@ -308,4 +308,5 @@ def _mode_bound(f0_dt, shape, scheme, lo, hi, samples=800):
 def depth_for(kernel, a1, a2, mass):
     """Depth at a lattice site with equal masses ``mass``: ``m (W(0) + sum_r W(|r|))``."""
     r = lattice_points(a1, a2, kernel.support)
-    return mass * float(kernel.value(np.zeros(1))[0] + kernel.value(np.hypot(r[:, 0], r[:, 1])).sum())
+    w = kernel.value(np.concatenate([[0.0], np.hypot(r[:, 0], r[:, 1])]))
+    return mass * float(w.sum())

@@ -52,7 +52,7 @@ def rel_err(a, b):
 
 
 @pytest.mark.parametrize("kind", ["random", "lattice", "edges"])
-@pytest.mark.parametrize("support", [0.45, 1.3, 2.4, 3.4999])  # the last: just under LY/2
+@pytest.mark.parametrize("support", [0.45, 1.3, 2.4, 2.9, 3.4999])  # the last: just under LY/2
 @pytest.mark.parametrize("kernel_name", ["wendland_c2", "cubic_spline", "imq"])
 def test_cell_list_matches_all_pairs(kind, support, kernel_name):
     rng = np.random.default_rng(7)
@@ -68,8 +68,8 @@ def test_cell_list_matches_all_pairs(kind, support, kernel_name):
 
 
 def test_grid_uses_distinct_cells_when_few_fit():
-    assert grid_shape(3.4999, LX, LY) == (2, 2)
-    assert grid_shape(1.0, LX, LY) == (10, 7)
+    assert grid_shape(3.4999, LX, LY) == (5, 1, 2, 0)  # 7/3.4999 < 2.5: one row of cells
+    assert grid_shape(1.0, LX, LY) == (20, 14, 2, 2)
     with pytest.raises(ValueError, match="below half the shorter box side"):
         grid_shape(3.5, LX, LY)
 

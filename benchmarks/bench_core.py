@@ -1,0 +1,299 @@
+"""Benchmark of the numerical core (``make bench``).
+
+Measures, for the issue-2 configuration (Wendland C2, support 2.5 mean spacings, about 19
+neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal lattice):
+
+* particle-steps per second for N = 1e4, 1e5, 1e6 with 1 and 2 threads (median of blocks);
+* the same step written with NumPy and SciPy's cKDTree, the baseline the core must beat;
+* peak memory per particle: the resident-set high-water mark of 20 steps and a diagnostic
+  at N = 1e6, less the resident set before the scene was built, over N (the high-water mark
+  is reset after building, so the temporaries of the set-up do not count);
+* start-up: import, compile or load and first step of a small scene, with a cold and a warm
+  numba cache, each in a fresh process.
+
+Results go to ``benchmarks/results.json``; ``--readme`` rewrites the table between the
+``<!-- bench:begin -->`` and ``<!-- bench:end -->`` markers of the README.
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SUPPORT_SPACINGS = 2.5
+
+
+def scene(n_target, seed=0):
+    """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow."""
+    from sphswe_cli import core
+
+    nx = int(round(math.sqrt(n_target / (math.sqrt(3) / 2))))
+    nx += nx % 2
+    ny = int(round(n_target / nx))
+    ny += ny % 2
+    Lx, Ly = core.hex_box(nx, ny, 1.0)
+    pos = core.hex_lattice(nx, ny, Lx, Ly)
+    n = pos.shape[0]
+    rng = np.random.default_rng(seed)
+    pos = pos + 0.05 * rng.standard_normal(pos.shape)
+    vel = 0.05 * rng.standard_normal(pos.shape)
+    kernel = core.make_kernel("wendland_c2", SUPPORT_SPACINGS * core.mean_spacing(n, Lx, Ly))
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, f0=0.0, momentum="3.6")
+    state = core.State.from_arrays(pos, vel, np.full(n, Lx * Ly / n), box=(Lx, Ly))
+    return model, state
+
+
+def core_rate(n_target, threads, seconds=3.0):
+    """Median particle-steps per second of the numba core."""
+    import numba
+
+    from sphswe_cli import core
+
+    numba.set_num_threads(threads)
+    model, state = scene(n_target)
+    stepper = core.Stepper(model, state, dt=0.1)
+    stepper.step(2)
+    t0 = time.perf_counter()
+    stepper.step(2)
+    per_step = (time.perf_counter() - t0) / 2
+    block = max(1, int(0.3 / per_step))
+    rates = []
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end or len(rates) < 5:
+        t0 = time.perf_counter()
+        stepper.step(block)
+        rates.append(block * state.n / (time.perf_counter() - t0))
+    neighbours = neighbour_count(model, state)
+    return {"n": state.n, "threads": threads, "particle_steps_per_s": float(np.median(rates)),
+            "blocks": len(rates), "steps_per_block": block, "mean_neighbours": neighbours}
+
+
+def neighbour_count(model, state):
+    from scipy.spatial import cKDTree
+
+    pts = np.column_stack([state.x, state.y])[:20000]
+    tree = cKDTree(np.column_stack([state.x, state.y]), boxsize=[model.Lx, model.Ly])
+    counts = tree.query_ball_point(pts, model.kernel.support * (1 - 1e-12), return_length=True)
+    return float(np.mean(counts) - 1)
+
+
+def numpy_scipy_step(x, y, u, v, m, Lx, Ly, kernel, c0, dt, force):
+    """One kick-drift-kick step with cKDTree pairs and NumPy sums (the baseline)."""
+    from scipy.spatial import cKDTree
+
+    u += 0.5 * dt * force[0]
+    v += 0.5 * dt * force[1]
+    x[:] = np.mod(x + dt * u, Lx)
+    y[:] = np.mod(y + dt * v, Ly)
+    x[x >= Lx] = 0.0
+    y[y >= Ly] = 0.0
+    tree = cKDTree(np.column_stack([x, y]), boxsize=[Lx, Ly])
+    pairs = tree.query_pairs(kernel.support, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    dx = x[i] - x[j]
+    dy = y[i] - y[j]
+    dx -= Lx * np.round(dx / Lx)
+    dy -= Ly * np.round(dy / Ly)
+    g = kernel.grad_factor(np.hypot(dx, dy))
+    ax = -c0 * (np.bincount(i, m[j] * g * dx, x.size) - np.bincount(j, m[i] * g * dx, x.size))
+    ay = -c0 * (np.bincount(i, m[j] * g * dy, x.size) - np.bincount(j, m[i] * g * dy, x.size))
+    u += 0.5 * dt * ax
+    v += 0.5 * dt * ay
+    return ax, ay
+
+
+def baseline_rate(n_target, steps):
+    model, state = scene(n_target)
+    x, y, u, v, m = state.x.copy(), state.y.copy(), state.u.copy(), state.v.copy(), state.mass
+    force = (np.zeros(x.size), np.zeros(x.size))
+    force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1, force)
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1,
+                                 force)
+        times.append(time.perf_counter() - t0)
+    return {"n": x.size, "threads": 1, "particle_steps_per_s": float(x.size / np.median(times)),
+            "steps": steps}
+
+
+def check_baseline_agrees(n_target=4000):
+    """The baseline computes the same step as the core (so the comparison is fair)."""
+    from sphswe_cli import core
+
+    model, state = scene(n_target)
+    x, y, u, v, m = state.x.copy(), state.y.copy(), state.u.copy(), state.v.copy(), state.mass
+    stepper = core.Stepper(model, state, dt=0.1, reorder_every=0)
+    force = stepper.accelerations()
+    force = (force[0].copy(), force[1].copy())
+    for _ in range(5):
+        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1,
+                                 force)
+    stepper.step(5)
+    return float(max(np.abs(state.u - u).max(), np.abs(state.v - v).max()))
+
+
+_SUBPROCESS_MEMORY = textwrap.dedent("""
+    import gc, json, sys
+    sys.path.insert(0, {bench!r})
+    import bench_core
+    from sphswe_cli import core
+
+    def status(key):
+        for line in open("/proc/self/status"):
+            if line.startswith(key + ":"):
+                return int(line.split()[1])
+
+    model, state = bench_core.scene(2000)
+    core.diagnostics(core.Stepper(model, state, dt=0.1))
+    core.Stepper(model, state, dt=0.1).step(3)
+    del model, state
+    gc.collect()
+    base = status("VmRSS")
+    model, state = bench_core.scene({n})
+    stepper = core.Stepper(model, state, dt=0.1)
+    gc.collect()
+    # reset the high-water mark, so that the peak is that of the run, not of building the scene
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+    stepper.step(20)
+    core.diagnostics(stepper)
+    peak = status("VmHWM")
+    print(json.dumps({{"n": state.n, "baseline_kib": base, "peak_kib": peak}}))
+""")
+
+_SUBPROCESS_START = textwrap.dedent("""
+    import time
+    t0 = time.perf_counter()
+    import numpy as np
+    from sphswe_cli import core
+    t_import = time.perf_counter() - t0
+    Lx, Ly = core.hex_box(16, 16, 1.0)
+    pos = core.hex_lattice(16, 16, Lx, Ly)
+    kernel = core.make_kernel("wendland_c2", 2.5)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, f0={f0})
+    state = core.State.from_arrays(pos, 0 * pos, np.ones(len(pos)), box=(Lx, Ly))
+    stepper = core.Stepper(model, state, dt=0.1)
+    stepper.step(2)
+    core.diagnostics(stepper)
+    import json
+    print(json.dumps({{"import_s": t_import, "total_s": time.perf_counter() - t0}}))
+""")
+
+
+def memory_per_particle(n_target):
+    code = _SUBPROCESS_MEMORY.format(bench=str(Path(__file__).parent), n=n_target)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    r["bytes_per_particle"] = (r["peak_kib"] - r["baseline_kib"]) * 1024.0 / r["n"]
+    return r
+
+
+def start_times():
+    """Import + compile (or cache load) + first steps in fresh processes."""
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold", "warm"):
+            for f0, scene_name in ((0.0, "no_rotation"), (0.5, "rotation")):
+                code = _SUBPROCESS_START.format(f0=f0)
+                t0 = time.perf_counter()
+                res = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                     text=True, check=True, cwd=ROOT, env=env)
+                wall = time.perf_counter() - t0
+                r = json.loads(res.stdout.strip().splitlines()[-1])
+                r["process_wall_s"] = wall
+                out[f"{label}_{scene_name}"] = r
+    return out
+
+
+def readme_table(res):
+    rows = ["| N | threads | sphswe core (particle-steps/s) | NumPy/cKDTree baseline | speed-up |",
+            "|---|---|---|---|---|"]
+    base = {b["n"]: b["particle_steps_per_s"] for b in res["baseline"]}
+    for r in res["core"]:
+        b = base.get(r["n"])
+        rows.append(f"| {r['n']:,} | {r['threads']} | {r['particle_steps_per_s']:.3g} | "
+                    + (f"{b:.3g} | {r['particle_steps_per_s'] / b:.0f}x |" if b else "– | – |"))
+    mem = res["memory"]
+    st = res["start"]
+    rows += [
+        "",
+        f"Peak memory {mem['bytes_per_particle']:.0f} bytes per particle at N = {mem['n']:,}. "
+        f"Start-up (import, compile or load, two steps, one diagnostic) in a fresh process: "
+        f"cold cache {st['cold_no_rotation']['total_s']:.1f} s, "
+        f"warm cache {st['warm_no_rotation']['total_s']:.2f} s "
+        f"(with rotation: {st['cold_rotation']['total_s']:.1f} s / "
+        f"{st['warm_rotation']['total_s']:.2f} s; importing the core alone "
+        f"{st['warm_no_rotation']['import_s']:.2f} s).",
+        f"Mean neighbours {res['core'][0]['mean_neighbours']:.1f}; "
+        f"machine: {res['machine']['cpus']} CPUs, {res['machine']['processor']}; "
+        f"{res['date']}.",
+    ]
+    return "\n".join(rows)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--output", default=str(ROOT / "benchmarks" / "results.json"))
+    ap.add_argument("--readme", default=None, help="README to update between the markers")
+    ap.add_argument("--sizes", default="1e4,1e5,1e6")
+    ap.add_argument("--seconds", type=float, default=3.0, help="timing per configuration")
+    args = ap.parse_args(argv)
+    sizes = [int(float(s)) for s in args.sizes.split(",")]
+
+    import numba
+
+    res = {
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or
+                    platform.machine(), "python": platform.python_version(),
+                    "numpy": np.__version__, "numba": numba.__version__},
+        "config": {"kernel": "wendland_c2", "support_mean_spacings": SUPPORT_SPACINGS,
+                   "momentum": "3.6", "scheme": "verlet", "dtype": "float64",
+                   "lattice": "hex, jitter 0.05 spacing"},
+    }
+    print("start-up times (fresh processes) ...", file=sys.stderr)
+    res["start"] = start_times()
+    res["core"] = []
+    for n in sizes:
+        for threads in (1, 2):
+            r = core_rate(n, threads, args.seconds)
+            print(f"core N={r['n']} threads={threads}: {r['particle_steps_per_s']:.3g} "
+                  "particle-steps/s", file=sys.stderr)
+            res["core"].append(r)
+    res["baseline_max_velocity_difference"] = check_baseline_agrees()
+    res["baseline"] = []
+    for n in sizes:
+        r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
+        print(f"baseline N={r['n']}: {r['particle_steps_per_s']:.3g}", file=sys.stderr)
+        res["baseline"].append(r)
+    print("memory ...", file=sys.stderr)
+    res["memory"] = memory_per_particle(max(sizes))
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.output).write_text(json.dumps(res, indent=2) + "\n")
+    table = readme_table(res)
+    print(table)
+    if args.readme:
+        path = Path(args.readme)
+        text = path.read_text()
+        begin, end = "<!-- bench:begin -->", "<!-- bench:end -->"
+        if begin in text and end in text:
+            head, rest = text.split(begin, 1)
+            _, tail = rest.split(end, 1)
+            path.write_text(head + begin + "\n" + table + "\n" + end + tail)
+
+
+if __name__ == "__main__":
+    main()

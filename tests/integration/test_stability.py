@@ -1,0 +1,100 @@
+"""Acceptance 10 (issue 2): the stability estimate against observed blow-up, and the
+rotation's stability map computed from the step matrix (DESIGN.md §8)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sphswe_cli import core
+from sphswe_cli.core import stability
+
+from ..conftest import make_scene, periodic_diff
+
+NX = 24  # a multiple of 24: the box's modes contain the Brillouin-zone sample
+
+
+def growth(dt, f0, scheme="verlet", steps=1500, eps=1e-7):
+    """Amplification of a tiny random displacement of the lattice after ``steps``."""
+    model, state = make_scene(NX, NX, f0=f0)
+    x0 = state.positions()
+    rng = np.random.default_rng(5)
+    state.x += eps * rng.standard_normal(state.n)
+    state.y += eps * rng.standard_normal(state.n)
+    core.Stepper(model, state, dt=dt, scheme=scheme).step(steps)
+    a = np.abs(periodic_diff(state.positions(), x0, model.Lx, model.Ly)).max()
+    return a / eps if np.isfinite(a) else np.inf
+
+
+def observed_threshold(f0, lo, hi, scheme="verlet"):
+    assert growth(lo, f0, scheme) < 1e3 and growth(hi, f0, scheme) > 1e3
+    for _ in range(7):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if growth(mid, f0, scheme) > 1e3 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+@pytest.fixture(scope="module")
+def modes():
+    model, state = make_scene(NX, NX)
+    a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, NX, NX)
+    return stability.LatticeModes(model.kernel, a1, a2, model.c0,
+                                  state.mass.sum() / model.area)
+
+
+@pytest.mark.parametrize("f0", [0.0, 1.4])  # f0 dt* = 0 and about 1.7
+def test_estimate_matches_observed_blow_up_of_verlet(modes, f0):
+    predicted = modes.largest_stable_dt(f0)
+    if f0 == 0.0:
+        assert predicted == pytest.approx(2.0 / modes.omega_max, rel=1e-6)
+    else:
+        assert predicted < 0.95 * 2.0 / modes.omega_max  # rotation lowers the bound
+    observed = observed_threshold(f0, 0.6 * predicted, 1.4 * predicted)
+    assert observed == pytest.approx(predicted, rel=0.2)
+    assert modes.estimate(0.97 * predicted, f0).stable
+    assert not modes.estimate(1.05 * predicted, f0).stable
+
+
+def test_estimate_matches_observed_blow_up_of_an_order_four_scheme(modes):
+    predicted = modes.largest_stable_dt(0.0, scheme="yoshida4")
+    observed = observed_threshold(0.0, 0.6 * predicted, 1.4 * predicted, scheme="yoshida4",)
+    assert observed == pytest.approx(predicted, rel=0.2)
+
+
+@pytest.mark.parametrize("f0_dt,bound", [(0.0, 4.0), (1.0, 3.66), (2.0, 2.57), (3.0, 0.43),
+                                         (4.0, 4.0), (5.0, 4.0)])
+def test_longitudinal_map_of_the_design(f0_dt, bound):
+    got = stability.longitudinal_bound(f0_dt)
+    if f0_dt >= 4.0:
+        assert got > 4.0  # back above 4 between the bands
+    else:
+        assert got == pytest.approx(bound, abs=0.01)
+
+
+@pytest.mark.parametrize("f0_dt,bound", [(1.0, 3.92), (3.0, 3.22), (6.0, 0.43)])
+def test_isotropic_map_of_the_design(f0_dt, bound):
+    assert stability.isotropic_bound(f0_dt) == pytest.approx(bound, abs=0.01)
+
+
+@pytest.mark.parametrize("centre,shape", [(math.pi, "longitudinal"), (2 * math.pi, "isotropic")])
+def test_resonance_bands_are_narrow_and_deep(centre, shape):
+    bound = stability.longitudinal_bound if shape == "longitudinal" else stability.isotropic_bound
+    just_below = bound(centre - 0.002, hi=0.5)
+    assert just_below < 0.02  # "about 0.01 near pi" (DESIGN.md §8)
+    assert bound(centre - 0.3, hi=8.0) > 0.2
+
+
+def test_lattice_instability_is_not_blamed_on_the_step():
+    # the cubic spline with h = 1.5 spacings on a square lattice pairs (DESIGN.md §8)
+    model, _ = make_scene(NX, NX, lattice="square", kernel="cubic_spline", support=3.0)
+    a1, a2 = core.lattice_vectors("square", model.Lx, model.Ly, NX, NX)
+    modes = stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0)
+    est = modes.estimate(0.1, 0.0)
+    assert modes.min_stiffness < 0 and est.flow_growth > 1.01
+    assert est.growth > 1.01 and est.stable
+    # near h = 1.2 spacings it is stable, and Wendland C2 on the hexagonal lattice too
+    model, _ = make_scene(NX, NX, lattice="square", kernel="cubic_spline", support=2.4)
+    assert stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0).min_stiffness > 0
+    model, _ = make_scene(NX, NX)
+    a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, NX, NX)
+    assert stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0).min_stiffness > 0
