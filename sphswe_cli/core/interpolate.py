@@ -1,0 +1,97 @@
+"""SPH interpolation at arbitrary points (a regular grid, tracers): DESIGN.md §5.
+
+With ``W_j(x) = W(|x - X_j|)``:
+
+* depth (3.2)        ``h(x) = sum_j m_j W_j(x)``;
+* velocity (3.4)     ``u(x) = sum_j m_j U_j W_j(x) / h(x)``;
+* vorticity          ``curl u = (d_x(h v) - v d_x h - d_y(h u) + u d_y h) / h``, the exact
+  curl of the interpolant (3.4), from the analytic gradients of the sums;
+* ``hq(x) = sum_j q_j m_j W_j(x)``, which equals ``curl u + f0`` at t = 0 only.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .kernels import kernel_f, kernel_w
+from .neighbours import min_image, row_piece, row_pieces, stencil_row
+
+
+@nb.njit(cache=True, parallel=True)
+def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+                    support, kind, kp, out):
+    """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq) at point i."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    s2 = support * support
+    inv_s2 = 1.0 / s2
+    inv_s4 = inv_s2 * inv_s2
+    fx = ncx / Lx
+    fy = ncy / Ly
+    for i in nb.prange(px.size):
+        xi = px[i] - Lx * math.floor(px[i] / Lx)
+        yi = py[i] - Ly * math.floor(py[i] / Ly)
+        cx = min(int(xi * fx), ncx - 1)
+        cy = min(int(yi * fy), ncy - 1)
+        h = 0.0
+        hu = 0.0
+        hv = 0.0
+        gx = 0.0
+        gy = 0.0
+        huy = 0.0
+        hvx = 0.0
+        hq = 0.0
+        for a in range(2 * ry + 1):
+            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
+            row0 = jy * ncx
+            for p in range(row_pieces(cx, rx, ncx)):
+                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
+                for k in range(lo, hi):
+                    dx = (xi - xs[k]) + shx
+                    dy = (yi - ys[k]) + shy
+                    if rx == 0:
+                        dx = min_image(dx, Lx, hx)
+                    if ry == 0:
+                        dy = min_image(dy, Ly, hy)
+                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
+                    w = ms[k] * kernel_w(kind, q, kp) * inv_s2
+                    g = ms[k] * kernel_f(kind, q, kp) * inv_s4
+                    h += w
+                    hu += w * us[k]
+                    hv += w * vs[k]
+                    hq += w * qs[k]
+                    gx += g * dx
+                    gy += g * dy
+                    huy += g * dy * us[k]
+                    hvx += g * dx * vs[k]
+        out[0, i] = h
+        out[1, i] = hu
+        out[2, i] = hv
+        out[3, i] = gx
+        out[4, i] = gy
+        out[5, i] = huy
+        out[6, i] = hvx
+        out[7, i] = hq
+
+
+def fields_at_points(cells, state, px, py, kernel):
+    """Depth, u, v, relative vorticity and hq of the SPH interpolants at points.
+
+    ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``.
+    Returns a dict of arrays shaped like ``px``.
+    """
+    px = np.ascontiguousarray(px, dtype=np.float64).ravel()
+    py = np.ascontiguousarray(py, dtype=np.float64).ravel()
+    order = cells.order
+    us, vs, qs = state.u[order], state.v[order], state.pv[order]
+    out = np.empty((8, px.size))
+    _sums_at_points(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, cells.cell_start,
+                    cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
+                    kernel.support, kernel.kind, kernel.params, out)
+    h, hu, hv, hx, hy, huy, hvx, hq = out
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = hu / h
+        v = hv / h
+        zeta = ((hvx - v * hx) - (huy - u * hy)) / h
+    return {"depth": h, "u": u, "v": v, "vorticity": zeta, "hq": hq}

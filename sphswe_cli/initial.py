@@ -1,0 +1,202 @@
+"""Initial particle states: lattices, jitter, equal-mass placement, masses and PV labels.
+
+DESIGN.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`` as functions:
+
+* placement: a square or hexagonal lattice fitted to the box (optionally jittered with a
+  seed), or the lattice carried by a triangular (Knothe–Rosenblatt) transport map so that the
+  particle density follows ``h0`` (``equal_mass``);
+* masses: ``lattice`` (``m_k = h0(X_k) * area / N``), ``equal`` (``integral(h0) / N``), or
+  ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)`` by conjugate gradients (the
+  matrix is symmetric positive definite for these kernels; the matrix-vector product is the
+  core's depth sum); non-positive masses are refused;
+* PV labels ``q_k = (zeta0(X_k) + f0) / h(X_k)`` with ``h`` the SPH depth (3.2) and ``zeta0``
+  the curl of ``U0`` by central differences (relative error about 1e-10).
+"""
+
+import math
+
+import numpy as np
+
+from . import core
+from .core.forces import depth_at_particles
+from .core.neighbours import CellList
+
+# Points per side of the fine grid that integrates h0 (periodic trapezoid: spectral for
+# smooth fields) and builds the transport map.
+QUADRATURE_POINTS = 512
+
+
+class InitialStateError(ValueError):
+    """The initial state cannot be built; the message names the setting."""
+
+
+def lattice_shape(kind, Lx, Ly, count=None, spacing=None):
+    """``(nx, ny)`` of a lattice with about ``count`` points or mean spacing ``spacing``."""
+    n = count if count is not None else Lx * Ly / spacing**2
+    if kind == "hex":
+        dx = math.sqrt(Lx * Ly / (n * math.sqrt(3.0) / 2.0))
+        nx = max(2, int(round(Lx / dx)))
+        ny = max(2, 2 * int(round(Ly / (dx * math.sqrt(3.0) / 2.0) / 2.0)))
+    else:
+        d = math.sqrt(Lx * Ly / n)
+        nx, ny = max(2, int(round(Lx / d))), max(2, int(round(Ly / d)))
+    return nx, ny
+
+
+def lattice_points(kind, nx, ny, Lx, Ly):
+    return core.hex_lattice(nx, ny, Lx, Ly) if kind == "hex" else \
+        core.square_lattice(nx, ny, Lx, Ly)
+
+
+def box_integral(f, Lx, Ly, n=QUADRATURE_POINTS):
+    """``∫∫ f dx dy`` over the periodic box by the trapezoid rule on ``n x n`` points."""
+    x = (np.arange(n) + 0.5) * Lx / n
+    y = (np.arange(n) + 0.5) * Ly / n
+    X, Y = np.meshgrid(x, y)
+    return float(np.mean(f(X, Y))) * Lx * Ly
+
+
+def transport_map(uniform, depth, Lx, Ly, n=QUADRATURE_POINTS // 2, chunk=4096):
+    """Map points distributed uniformly to points distributed like ``depth``.
+
+    Triangular map: ``x = Fx^-1(xi)`` with ``Fx`` the cumulative of the y-integrated depth,
+    then ``y = F_{y|x}^-1(eta)`` with the conditional cumulative at that ``x``.
+    """
+    xi = np.mod(uniform[:, 0], Lx) / Lx
+    eta = np.mod(uniform[:, 1], Ly) / Ly
+    xg = (np.arange(n) + 0.5) * Lx / n
+    yg = (np.arange(n) + 0.5) * Ly / n
+    X, Y = np.meshgrid(xg, yg, indexing="ij")
+    marginal = depth(X, Y).mean(axis=1)
+    edges_x = np.linspace(0.0, Lx, n + 1)
+    cdf_x = np.concatenate([[0.0], np.cumsum(marginal)])
+    cdf_x /= cdf_x[-1]
+    x = np.interp(xi, cdf_x, edges_x)
+    y = np.empty_like(x)
+    edges_y = np.linspace(0.0, Ly, n + 1)
+    for s in range(0, x.size, chunk):
+        xs = x[s:s + chunk]
+        rows = depth(np.repeat(xs[:, None], n, axis=1), np.broadcast_to(yg, (xs.size, n)))
+        cdf = np.concatenate([np.zeros((xs.size, 1)), np.cumsum(rows, axis=1)], axis=1)
+        cdf /= cdf[:, -1:]
+        e = eta[s:s + chunk]
+        j = np.clip((cdf < e[:, None]).sum(axis=1) - 1, 0, n - 1)
+        c0, c1 = cdf[np.arange(xs.size), j], cdf[np.arange(xs.size), j + 1]
+        t = np.where(c1 > c0, (e - c0) / np.where(c1 > c0, c1 - c0, 1.0), 0.0)
+        y[s:s + chunk] = edges_y[j] + t * (edges_y[j + 1] - edges_y[j])
+    return np.column_stack([x, y])
+
+
+def vorticity(velocity, x, y, step):
+    """``dv/dx - du/dy`` of a velocity function by central differences."""
+    _, v_right = velocity(x + step, y)
+    _, v_left = velocity(x - step, y)
+    u_up, _ = velocity(x, y + step)
+    u_down, _ = velocity(x, y - step)
+    return (v_right - v_left - u_up + u_down) / (2.0 * step)
+
+
+def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
+    """Conjugate-gradient solve of ``A m = target`` with ``A_kj = W(|X_k - X_j|)``.
+
+    The product ``A m`` is the core's depth sum with ``m`` as weights; the particles do not
+    move, so the cell list is built once and only the weights are re-sorted.
+    """
+    x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
+    cells = CellList(x.size, model.kernel.support, model.Lx, model.Ly)
+    cells.build(x, y, np.ones(x.size))
+    k = model.kernel
+    out = np.empty(x.size)
+
+    def A(weights):
+        cells.ms[:] = weights[cells.order]
+        depth_at_particles(x, y, *cells.args(), k.support, k.kind, k.params, out)
+        return out.copy()
+
+    m = start.copy()
+    r = target - A(m)
+    p = r.copy()
+    rr = float(r @ r)
+    norm = float(np.linalg.norm(target))
+    for it in range(maxiter):
+        if math.sqrt(rr) <= tol * norm:
+            return m, it, math.sqrt(rr) / norm
+        Ap = A(p)
+        alpha = rr / float(p @ Ap)
+        m += alpha * p
+        r -= alpha * Ap
+        rr_new = float(r @ r)
+        p = r + (rr_new / rr) * p
+        rr = rr_new
+    raise InitialStateError(
+        f"particles.masses 'interpolate': conjugate gradients did not reach the relative "
+        f"residual {tol:g} in {maxiter} iterations (reached {math.sqrt(rr) / norm:.2e}); "
+        "use a smaller kernel.support or masses 'lattice'")
+
+
+class InitialState:
+    """Everything :func:`build` produced, for the run and for the tests."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, jitter=0.0,
+          placement="lattice", masses="lattice", kernel_name="wendland_c2", support=2.5,
+          kernel_params=None, c0=1.0, f0=0.0, momentum="3.6", seed=0, tol=1e-10):
+    """Build the model and the initial particle state.
+
+    ``support`` and lengths in ``kernel_params`` are in mean spacings. Returns an
+    :class:`InitialState` with ``model``, ``state``, ``spacing``, ``lattice_shape`` and the
+    diagnostics of the mass construction.
+    """
+    nx, ny = lattice_shape(lattice, Lx, Ly, count, spacing)
+    pos = lattice_points(lattice, nx, ny, Lx, Ly)
+    n = pos.shape[0]
+    mean_spacing = core.mean_spacing(n, Lx, Ly)
+    if jitter:
+        rng = np.random.default_rng(seed)
+        pos = pos + jitter * mean_spacing * rng.uniform(-1.0, 1.0, pos.shape)
+    if placement == "equal_mass":
+        pos = transport_map(pos, depth, Lx, Ly)
+    pos[:, 0] = np.mod(pos[:, 0], Lx)
+    pos[:, 1] = np.mod(pos[:, 1], Ly)
+
+    h0 = depth(pos[:, 0], pos[:, 1])
+    if not np.all(h0 > 0):
+        k = int(np.argmin(h0))
+        raise InitialStateError(f"initial depth must be positive; it is {h0[k]:.3g} at "
+                                f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})")
+    kp = {key: val * mean_spacing for key, val in (kernel_params or {}).items()
+          if key in ("width", "R") and val is not None}
+    if kernel_params and kernel_params.get("c") is not None and kernel_name == "imq":
+        kp["c"] = kernel_params["c"]
+    kernel = core.make_kernel(kernel_name, support * mean_spacing, **kp)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=c0, f0=f0, momentum=momentum)
+
+    total = box_integral(depth, Lx, Ly)
+    info = {"integral_h0": total, "cg_iterations": 0, "cg_residual": 0.0}
+    if masses == "lattice":
+        m = h0 * (Lx * Ly / n)
+    elif masses == "equal":
+        m = np.full(n, total / n)
+    else:
+        m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n), tol)
+        info.update(cg_iterations=it, cg_residual=res)
+        if not np.all(m > 0):
+            k = int(np.argmin(m))
+            raise InitialStateError(
+                f"particles.masses 'interpolate' gives a non-positive mass ({m[k]:.3g} at "
+                f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})): the depth varies too fast for "
+                "this kernel; use masses 'lattice' or a smoother initial depth")
+    u0, v0 = velocity(pos[:, 0], pos[:, 1])
+    vel = np.column_stack([u0, v0])
+    if not np.all(np.isfinite(vel)):
+        raise InitialStateError("initial velocity is not finite everywhere")
+    state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
+    stepper = core.Stepper(model, state, dt=1.0, reorder_every=0)
+    h_sph = stepper.depth()
+    zeta = vorticity(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
+    state.pv = (zeta + f0) / h_sph
+    return InitialState(model=model, state=state, spacing=mean_spacing, lattice_shape=(nx, ny),
+                        depth0=h0, sph_depth=h_sph, zeta0=zeta, **info)

@@ -1,0 +1,1 @@
+"""File output: CF netCDF writers."""

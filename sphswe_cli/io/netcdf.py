@@ -1,0 +1,188 @@
+"""CF-1.11 netCDF files of a run, written incrementally.
+
+Three files share a run directory:
+
+* ``trajectories.nc``: a CF discrete-sampling-geometry ``trajectory`` file in the orthogonal
+  multidimensional layout ``(time, trajectory)``, unlimited time: x, y, u, v, depth per
+  particle and frame; mass and pv per particle;
+* ``grid.nc``: SPH-interpolated depth, u, v, relative vorticity and hq on a regular grid;
+* ``diagnostics.nc``: the time series of energies, momenta, mass, ``omega_max*dt`` and the
+  depth range.
+
+The format is netCDF-3 (64-bit offset): a record is appended and the header's record count
+synced after every frame, so a crash or Ctrl-C leaves a valid file holding every frame
+written before it (HDF5-based netCDF-4 can be left unreadable by a kill).
+"""
+
+import numpy as np
+
+FORMAT = "NETCDF3_64BIT_OFFSET"
+
+
+class Series:
+    """A netCDF file with an unlimited ``time`` dimension, appended frame by frame."""
+
+    def __init__(self, path, *, attrs, time_units, dims=(), dtype="f4"):
+        import netCDF4
+
+        self.path = path
+        self.ds = netCDF4.Dataset(path, "w", format=FORMAT)
+        self.dtype = dtype
+        self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
+        self.ds.createDimension("time", None)
+        for name, size in dims:
+            self.ds.createDimension(name, size)
+        t = self.ds.createVariable("time", "f8", ("time",))
+        t.setncatts({"standard_name": "time", "long_name": "model time", "units": time_units,
+                     "calendar": "standard", "units_metadata": "leap_seconds: none",
+                     "axis": "T"})
+        self.n = 0
+
+    def variable(self, name, dims, attrs, dtype=None):
+        v = self.ds.createVariable(name, dtype or self.dtype, dims)
+        v.setncatts(attrs)
+        return v
+
+    def append(self, t, values):
+        """Write frame ``self.n``: ``values`` maps variable names to arrays; then sync."""
+        i = self.n
+        self.ds["time"][i] = t
+        for name, a in values.items():
+            self.ds[name][i] = a
+        self.n += 1
+        self.ds.sync()
+
+    def set_attrs(self, attrs):
+        self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
+        self.ds.sync()
+
+    def close(self):
+        if self.ds.isopen():
+            self.ds.close()
+
+
+def units(length, time):
+    """CF unit strings of the run's quantities."""
+    return {
+        "length": length,
+        "velocity": f"{length} {time}-1",
+        "area": f"{length}2",
+        "volume": f"{length}3",
+        "rate": f"{time}-1",
+        "pv": f"{length}-1 {time}-1",
+        "energy": f"{length}5 {time}-2",
+        "energy_H": f"{length}2 {time}-2",
+        "momentum": f"{length}4 {time}-1",
+        "momentum_plain": f"{length} {time}-1",
+        "time_since": f"{time} since 2000-01-01 00:00:00",
+    }
+
+
+def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
+    """Open ``trajectories.nc`` and write the per-particle constants."""
+    s = Series(path, attrs=dict(attrs, featureType="trajectory"), time_units=u["time_since"],
+               dims=[("trajectory", ids.size)], dtype=dtype)
+    tid = s.variable("trajectory", ("trajectory",), {
+        "cf_role": "trajectory_id", "long_name": "particle identity"}, dtype="i4")
+    tid[:] = ids
+    coords = "time x y"
+    spec = {
+        "x": {"standard_name": "projection_x_coordinate",
+              "long_name": "particle position along x (folded into the periodic box)",
+              "units": u["length"]},
+        "y": {"standard_name": "projection_y_coordinate",
+              "long_name": "particle position along y (folded into the periodic box)",
+              "units": u["length"]},
+        "u": {"standard_name": "sea_water_x_velocity", "long_name": "particle velocity U, x",
+              "units": u["velocity"], "coordinates": coords},
+        "v": {"standard_name": "sea_water_y_velocity", "long_name": "particle velocity U, y",
+              "units": u["velocity"], "coordinates": coords},
+        "depth": {"standard_name": "sea_floor_depth_below_sea_surface",
+                  "long_name": "SPH layer depth h(X_k), equation (3.2)",
+                  "units": u["length"], "coordinates": coords},
+    }
+    for name in ("x", "y"):  # positions always: they locate every other field
+        s.variable(name, ("time", "trajectory"), spec[name])
+    for name in fields:
+        if name not in ("x", "y"):
+            s.variable(name, ("time", "trajectory"), spec[name])
+    m = s.variable("mass", ("trajectory",), {
+        "long_name": "particle mass m_k (a fluid volume: depth times area)",
+        "units": u["volume"]}, dtype="f8")
+    m[:] = mass
+    q = s.variable("pv", ("trajectory",), {
+        "long_name": "potential vorticity label q_k = (zeta0 + f0) / h at t = 0",
+        "units": u["pv"]}, dtype="f8")
+    q[:] = pv
+    s.ds.sync()
+    return s
+
+
+def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
+    """Open ``grid.nc`` with its coordinates."""
+    s = Series(path, attrs=attrs, time_units=u["time_since"],
+               dims=[("y", yg.size), ("x", xg.size)], dtype=dtype)
+    x = s.variable("x", ("x",), {"standard_name": "projection_x_coordinate",
+                                 "long_name": "x coordinate of grid cell centres",
+                                 "units": u["length"], "axis": "X"}, dtype="f8")
+    x[:] = xg
+    y = s.variable("y", ("y",), {"standard_name": "projection_y_coordinate",
+                                 "long_name": "y coordinate of grid cell centres",
+                                 "units": u["length"], "axis": "Y"}, dtype="f8")
+    y[:] = yg
+    spec = {
+        "depth": {"standard_name": "sea_floor_depth_below_sea_surface",
+                  "long_name": "SPH depth h(x), equation (3.2)", "units": u["length"]},
+        "u": {"standard_name": "sea_water_x_velocity",
+              "long_name": "interpolated velocity u(x), equation (3.4), x",
+              "units": u["velocity"]},
+        "v": {"standard_name": "sea_water_y_velocity",
+              "long_name": "interpolated velocity u(x), equation (3.4), y",
+              "units": u["velocity"]},
+        "vorticity": {"standard_name": "ocean_relative_vorticity",
+                      "long_name": "relative vorticity of the interpolated velocity, curl u",
+                      "units": u["rate"]},
+        "hq": {"long_name": "SPH interpolated sum_k q_k m_k W (equals curl u + f0 at t = 0)",
+               "units": u["rate"]},
+    }
+    for name in fields:
+        s.variable(name, ("time", "y", "x"), spec[name])
+    s.ds.sync()
+    return s
+
+
+DIAGNOSTIC_VARIABLES = {
+    "step": ({"long_name": "time step number", "units": "1"}, "i4"),
+    "E": ({"long_name": "mass-weighted energy E = sum m|U|^2/2 + (c0/2) sum m h",
+           "units": "energy"}, "f8"),
+    "H": ({"long_name": "the paper's H = sum |U|^2/2 + (c0/2) sum h", "units": "energy_H"},
+          "f8"),
+    "E_rel_change": ({"long_name": "relative change of E since t = 0", "units": "1"}, "f8"),
+    "H_rel_change": ({"long_name": "relative change of H since t = 0", "units": "1"}, "f8"),
+    "momentum_mass_x": ({"long_name": "sum m U, x", "units": "momentum"}, "f8"),
+    "momentum_mass_y": ({"long_name": "sum m U, y", "units": "momentum"}, "f8"),
+    "momentum_x": ({"long_name": "sum U, x", "units": "momentum_plain"}, "f8"),
+    "momentum_y": ({"long_name": "sum U, y", "units": "momentum_plain"}, "f8"),
+    "mass": ({"long_name": "total mass sum m (the integral of the depth)",
+              "units": "volume"}, "f8"),
+    "depth_min": ({"long_name": "smallest SPH depth at the particles", "units": "length"},
+                  "f8"),
+    "depth_max": ({"long_name": "largest SPH depth at the particles", "units": "length"},
+                  "f8"),
+    "omega_max_dt": ({"long_name": "highest lattice frequency times dt (stable below about "
+                      "2 for Verlet without rotation)", "units": "1"}, "f8"),
+}
+
+
+def diagnostics_file(path, *, attrs, u):
+    s = Series(path, attrs=attrs, time_units=u["time_since"])
+    for name, (spec, dtype) in DIAGNOSTIC_VARIABLES.items():
+        spec = dict(spec)
+        spec["units"] = u.get(spec["units"], spec["units"])
+        s.variable(name, ("time",), spec, dtype=dtype)
+    s.ds.sync()
+    return s
+
+
+def as_dtype(a, dtype):
+    return np.asarray(a, dtype=np.float32 if dtype == "f4" else np.float64)

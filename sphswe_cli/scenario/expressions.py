@@ -1,0 +1,130 @@
+"""Safe expressions in x and y for initial fields, evaluated over numpy arrays.
+
+An expression is parsed with :mod:`ast` and walked node by node; nothing is passed to
+``eval``. Allowed: number literals, the names of :data:`NAMES` (plus the scene's constants),
+``+ - * / ** %``, unary minus, comparisons inside ``where``, and calls of the functions in
+:data:`FUNCTIONS`. Attribute access, subscripts, keywords, lambdas, strings and every other
+name are refused with a message that says which.
+"""
+
+import ast
+import math
+import operator
+
+import numpy as np
+
+FUNCTIONS = {
+    "sin": np.sin, "cos": np.cos, "tan": np.tan, "arcsin": np.arcsin, "arccos": np.arccos,
+    "arctan": np.arctan, "arctan2": np.arctan2, "sinh": np.sinh, "cosh": np.cosh,
+    "tanh": np.tanh, "exp": np.exp, "log": np.log, "log10": np.log10, "sqrt": np.sqrt,
+    "abs": np.abs, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum,
+    "where": np.where, "floor": np.floor, "sign": np.sign,
+}
+NAMES = {"pi": math.pi, "e": math.e}
+VARIABLES = ("x", "y")
+
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod}
+_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
+            ast.GtE: operator.ge}
+
+
+class ExpressionError(ValueError):
+    """A refused or malformed expression; the message says why."""
+
+
+class Expression:
+    """A parsed, checked expression; call it with arrays ``x, y``.
+
+    Parameters
+    ----------
+    text : str
+        The expression, e.g. ``"1 + 0.1*exp(-((x-Lx/2)**2 + (y-Ly/2)**2)/0.01)"``.
+    constants : dict
+        Extra names (``Lx``, ``Ly``, ``c0``, ``f0``, ...).
+    """
+
+    def __init__(self, text, constants=None):
+        if not isinstance(text, str):
+            text = repr(text)
+        self.text = text
+        self.constants = dict(NAMES, **(constants or {}))
+        try:
+            tree = ast.parse(text.strip(), mode="eval")
+        except SyntaxError as exc:
+            raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
+        self._check(tree.body)
+        self._tree = tree.body
+
+    def _check(self, node):
+        if isinstance(node, ast.Constant):
+            if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+                raise ExpressionError(f"only numbers are allowed as literals in {self.text!r}")
+        elif isinstance(node, ast.Name):
+            if node.id not in VARIABLES and node.id not in self.constants:
+                allowed = ", ".join(list(VARIABLES) + sorted(self.constants))
+                raise ExpressionError(f"unknown name {node.id!r} in {self.text!r}; "
+                                      f"allowed names: {allowed}")
+        elif isinstance(node, ast.BinOp):
+            if type(node.op) not in _BINOPS:
+                raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
+                                      f"{self.text!r}")
+            self._check(node.left)
+            self._check(node.right)
+        elif isinstance(node, ast.UnaryOp):
+            if type(node.op) not in _UNARY:
+                raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
+                                      f"{self.text!r}")
+            self._check(node.operand)
+        elif isinstance(node, ast.Compare):
+            if len(node.ops) != 1 or type(node.ops[0]) not in _COMPARE:
+                raise ExpressionError(f"only single <, <=, >, >= comparisons are allowed in "
+                                      f"{self.text!r}")
+            self._check(node.left)
+            self._check(node.comparators[0])
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name):
+                raise ExpressionError(f"attribute access and computed calls are not allowed "
+                                      f"in {self.text!r}")
+            if node.func.id not in FUNCTIONS:
+                raise ExpressionError(f"function {node.func.id!r} is not allowed in "
+                                      f"{self.text!r}; allowed: {', '.join(sorted(FUNCTIONS))}")
+            if node.keywords:
+                raise ExpressionError(f"keyword arguments are not allowed in {self.text!r}")
+            for a in node.args:
+                self._check(a)
+        elif isinstance(node, ast.Attribute):
+            raise ExpressionError(f"attribute access ('.{node.attr}') is not allowed in "
+                                  f"{self.text!r}")
+        else:
+            raise ExpressionError(f"{type(node).__name__} is not allowed in {self.text!r}")
+
+    def _eval(self, node, env):
+        if isinstance(node, ast.Constant):
+            return np.float64(node.value)  # numpy semantics: 1/0 is inf, caught below
+        if isinstance(node, ast.Name):
+            return env[node.id]
+        if isinstance(node, ast.BinOp):
+            return _BINOPS[type(node.op)](self._eval(node.left, env),
+                                          self._eval(node.right, env))
+        if isinstance(node, ast.UnaryOp):
+            return _UNARY[type(node.op)](self._eval(node.operand, env))
+        if isinstance(node, ast.Compare):
+            return _COMPARE[type(node.ops[0])](self._eval(node.left, env),
+                                               self._eval(node.comparators[0], env))
+        return FUNCTIONS[node.func.id](*[self._eval(a, env) for a in node.args])
+
+    def __call__(self, x, y):
+        env = {k: np.float64(v) for k, v in self.constants.items()}
+        env.update(x=np.asarray(x, float), y=np.asarray(y, float))
+        with np.errstate(all="ignore"):
+            try:
+                out = self._eval(self._tree, env)
+            except (TypeError, ValueError, ArithmeticError) as exc:
+                raise ExpressionError(f"cannot evaluate {self.text!r}: {exc}") from None
+        shape = np.broadcast(env["x"], env["y"]).shape
+        out = np.broadcast_to(np.asarray(out, dtype=float), shape)
+        if not np.all(np.isfinite(out)):
+            raise ExpressionError(f"{self.text!r} gives non-finite values in the domain")
+        return np.array(out)

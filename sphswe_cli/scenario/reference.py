@@ -1,0 +1,97 @@
+"""The scenario reference page and commented scenario files, generated from the schema."""
+
+import typing
+
+from pydantic import BaseModel
+
+from . import yaml12
+from .schema import Scenario
+
+
+def _type_name(tp):
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Literal:
+        return " | ".join(repr(a) for a in args)
+    if origin in (typing.Union, __import__("types").UnionType):
+        return " or ".join(_type_name(a) for a in args)
+    if origin is list:
+        return f"list of {_type_name(args[0])}" if args else "list"
+    if tp is type(None):
+        return "null"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _section(tp):
+    for t in (tp, *typing.get_args(tp)):
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            return t
+    return None
+
+
+def _rows(model, prefix=""):
+    for name, field in model.model_fields.items():
+        sub = _section(field.annotation)
+        if sub is not None:
+            yield from _rows(sub, f"{prefix}{name}.")
+            continue
+        default = field.get_default(call_default_factory=True)
+        yield (f"{prefix}{name}", _type_name(field.annotation),
+               yaml12.dump(default).strip().removesuffix("...").strip(),
+               field.description or "")
+
+
+def render():
+    """Markdown for ``docs/scenario.md``."""
+    from ..presets import PRESETS
+
+    out = ["# Scenario reference", "",
+           "Generated from the schema (`sphswe reference`); do not edit by hand.", "",
+           "A scenario is one YAML 1.2 file (`1e-3` is a float). Values are layered: built-in "
+           "defaults, then the preset's defaults, then the file, then `--set KEY=VALUE` "
+           "(dotted keys, typed by this schema). Unknown keys are errors.", ""]
+    out += ["| key | type | default | meaning |", "|---|---|---|---|"]
+    for key, tp, default, desc in _rows(Scenario):
+        out.append(f"| `{key}` | {tp} | `{default}` | {desc} |")
+    out += ["", "## Presets (`initial.preset`) and their `initial.params`", ""]
+    for pname, mod in PRESETS.items():
+        out += [f"### `{pname}`", "", (mod.__doc__ or "").strip(), ""]
+        if mod.DEFAULTS:
+            out += [f"Preset defaults: `{yaml12.dump(mod.DEFAULTS).strip()}`".replace("\n", "; "),
+                    ""]
+        out += ["| param | type | default | meaning |", "|---|---|---|---|"]
+        for key, tp, default, desc in _rows(mod.Params):
+            out.append(f"| `{key}` | {tp} | `{default}` | {desc} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def commented_yaml(scenario, header="", params_model=None):
+    """The scenario as YAML with each key's description as a comment above it; the preset's
+    parameters are commented from ``params_model``."""
+    data = scenario.model_dump(mode="python")
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+
+    def emit(model, values, indent):
+        pad = "  " * indent
+        for name, field in model.model_fields.items():
+            value = values[name]
+            desc = field.description or ""
+            sub = _section(field.annotation)
+            if desc:
+                lines.append(f"{pad}# {desc}")
+            if sub is None and name == "params" and params_model is not None and value:
+                sub = params_model
+            if sub is not None:
+                lines.append(f"{pad}{name}:")
+                emit(sub, value, indent + 1)
+            elif isinstance(value, dict) and value:
+                lines.append(f"{pad}{name}:")
+                for line in yaml12.dump(value).rstrip().splitlines():
+                    lines.append(f"{pad}  {line}")
+            else:
+                text = yaml12.dump({name: value}).rstrip()
+                for line in text.splitlines():
+                    lines.append(f"{pad}{line}")
+    emit(Scenario, data, 0)
+    return "\n".join(lines) + "\n"

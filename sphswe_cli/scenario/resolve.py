@@ -1,0 +1,245 @@
+"""From a YAML file (or a finished run) to a validated, fully resolved :class:`Scenario`.
+
+Layering, later wins: built-in defaults (the schema), the preset's ``DEFAULTS``, the file,
+then ``--set key=value`` overrides. An override's value is typed by the schema: a string
+field takes the text as it is, any other field parses it as YAML 1.2 (``1e-3`` is a float).
+Every error names the key; unknown keys come with a did-you-mean.
+"""
+
+import copy
+import difflib
+import types
+import typing
+from pathlib import Path
+
+from pydantic import BaseModel, ValidationError
+
+from ..errors import InputError
+from . import yaml12
+from .schema import Scenario
+
+RUN_FILES = ("diagnostics.nc", "trajectories.nc", "grid.nc")
+
+
+def _presets():
+    from ..presets import PRESETS
+
+    return PRESETS
+
+
+def read_source(source):
+    """The scenario text of a YAML file or of a run directory (its stored scenario)."""
+    path = Path(source)
+    if path.is_dir():
+        for name in RUN_FILES:
+            f = path / name
+            if f.exists():
+                import netCDF4
+
+                with netCDF4.Dataset(f) as ds:
+                    if "scenario" in ds.ncattrs():
+                        return ds.getncattr("scenario"), f"{path} (stored scenario)"
+        raise InputError(f"{source}: a directory, but not a sphswe run (no {RUN_FILES[0]} with "
+                         "a stored scenario)")
+    try:
+        return path.read_text(), str(path)
+    except FileNotFoundError:
+        raise InputError(f"scenario file {source} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read scenario file {source}: {exc}") from None
+
+
+def parse_yaml(text, where):
+    try:
+        data = yaml12.load(text)
+    except Exception as exc:  # yaml.YAMLError and its marks
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError(f"{where}: malformed YAML{at}: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: a scenario must be a mapping of sections (domain, "
+                         f"physics, ...), not a {type(data).__name__}")
+    return data
+
+
+def _strip_optional(tp):
+    args = typing.get_args(tp)
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        args = [a for a in args if a is not type(None)]
+        return args[0] if len(args) == 1 else tp
+    return tp
+
+
+def _is_text(tp):
+    tp = _strip_optional(tp)
+    if tp is str:
+        return True
+    if typing.get_origin(tp) is typing.Literal:
+        return all(isinstance(a, str) for a in typing.get_args(tp))
+    return False
+
+
+def _field_type(path, preset_params):
+    """The annotation of the field at a dotted path, or an InputError naming the bad part."""
+    model = Scenario
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        if model is dict:
+            return typing.Any
+        if part not in model.model_fields:
+            choices = list(model.model_fields)
+            close = difflib.get_close_matches(part, choices, n=1)
+            hint = f"; did you mean {'.'.join(parts[:i] + close)!r}?" if close else \
+                f"; valid keys here: {', '.join(choices)}"
+            raise InputError(f"--set {path}: unknown key {'.'.join(parts[:i + 1])!r}{hint}")
+        tp = _strip_optional(model.model_fields[part].annotation)
+        if path.startswith("initial.params.") and i == 1:
+            if preset_params is None:
+                raise InputError(f"--set {path}: initial.params needs a preset")
+            model = preset_params
+            continue
+        if i < len(parts) - 1:
+            if not (isinstance(tp, type) and issubclass(tp, BaseModel)):
+                raise InputError(f"--set {path}: {'.'.join(parts[:i + 1])!r} is a value, not "
+                                 "a section")
+            model = tp
+        else:
+            return tp
+    return model
+
+
+def apply_override(data, item, preset_params=None):
+    """Apply one ``key=value`` to the nested dict ``data`` (typed by the schema)."""
+    if "=" not in item:
+        raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. --set kernel.support=3")
+    key, text = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not p for p in key.split(".")):
+        raise InputError(f"--set {item!r}: empty key")
+    tp = _field_type(key, preset_params)
+    if _is_text(tp):
+        value = None if text.strip() in ("null", "~") else text
+    else:
+        try:
+            value = yaml12.load(text) if text.strip() else None
+        except Exception:
+            raise InputError(f"--set {key}: cannot parse the value {text!r}") from None
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        if node.get(part) is None:
+            node[part] = {}
+        if not isinstance(node[part], dict):
+            raise InputError(f"--set {key}: {part!r} is not a section in the scenario")
+        node = node[part]
+    node[parts[-1]] = value
+
+
+def deep_merge(base, over):
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _format_loc(loc):
+    return ".".join(str(p) for p in loc)
+
+
+def _model_at(loc, root):
+    model = root
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        f = model.model_fields.get(part)
+        if f is None:
+            return model
+        tp = _strip_optional(f.annotation)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            model = tp
+        else:
+            return model
+    return model
+
+
+def format_validation_error(exc, where, root=Scenario, prefix=()):
+    """One paragraph naming every offending key and value."""
+    msgs = []
+    for err in exc.errors():
+        loc = tuple(prefix) + tuple(err["loc"])
+        path = _format_loc(loc)
+        if err["type"] == "extra_forbidden":
+            parent = _model_at(err["loc"][:-1], root)
+            key = str(err["loc"][-1])
+            close = difflib.get_close_matches(key, list(parent.model_fields), n=1)
+            hint = f" (did you mean {_format_loc(loc[:-1] + (close[0],))!r}?)" if close else \
+                f" (valid keys: {', '.join(parent.model_fields)})"
+            msgs.append(f"unknown key {path!r}{hint}")
+        elif err["type"] in ("value_error", "assertion_error"):
+            msg = str(err["ctx"]["error"]) if "ctx" in err else err["msg"]
+            msgs.append(msg if not path else f"{path}: {msg}")
+        else:
+            got = err.get("input")
+            shown = f" (got {got!r})" if not isinstance(got, dict) else ""
+            msgs.append(f"{path or 'scenario'}: {err['msg'][0].lower() + err['msg'][1:]}{shown}")
+    return f"invalid scenario {where}: " + "; ".join(msgs)
+
+
+def resolve(data, overrides=(), where="scenario"):
+    """Validate ``data`` (a nested dict) with presets and overrides into a Scenario.
+
+    Returns ``(scenario, preset_params)``; ``preset_params`` is None for expressions.
+    """
+    presets = _presets()
+    data = copy.deepcopy(data)
+    # the preset named after the overrides decides which defaults and params apply
+    probe = copy.deepcopy(data)
+    for item in overrides:
+        if item.split("=", 1)[0].strip() in ("initial.preset",):
+            apply_override(probe, item)
+    init = probe.get("initial") if isinstance(probe.get("initial"), dict) else {}
+    uses_expressions = any(init.get(k) is not None for k in ("depth", "u", "v"))
+    name = init.get("preset", None if uses_expressions else "rest") if init else "rest"
+    module = None
+    if name is not None:
+        if not isinstance(name, str) or name not in presets:
+            close = difflib.get_close_matches(str(name), list(presets), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise InputError(f"{where}: unknown preset initial.preset={name!r}{hint} "
+                             f"(choose one of {', '.join(presets)}; see 'sphswe presets')")
+        module = presets[name]
+        data = deep_merge(module.DEFAULTS, data)
+    elif isinstance(data.get("initial"), dict) and "preset" not in data["initial"]:
+        data["initial"]["preset"] = None  # expressions given: no implicit 'rest' preset
+    for item in overrides:
+        apply_override(data, item, module.Params if module else None)
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, where)) from None
+    params = None
+    if module is not None:
+        try:
+            params = module.Params.model_validate(scenario.initial.params)
+        except ValidationError as exc:
+            raise InputError(format_validation_error(exc, where, module.Params,
+                                                     ("initial", "params"))) from None
+        scenario.initial.params = params.model_dump()
+    return scenario, params
+
+
+def load(source, overrides=()):
+    """Read, layer and validate: ``(scenario, preset_params, where)``."""
+    text, where = read_source(source)
+    return (*resolve(parse_yaml(text, where), overrides, where), where)
+
+
+def to_yaml(scenario):
+    """The fully resolved scenario as YAML text that reproduces it exactly."""
+    return yaml12.dump(scenario.model_dump(mode="python"))

@@ -1,0 +1,225 @@
+"""The scenario schema: every key a scenario file may hold, its type, default and meaning.
+
+The reference page ``docs/scenario.md`` is generated from these models
+(:mod:`.reference`); descriptions here are the documentation. Models forbid unknown keys and
+are strict about types (an integer is accepted where a float is expected, nothing else is
+converted), so a typo or a quoted number is an error, not a silent default.
+"""
+
+import math
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+KERNEL_TYPES = ("wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq")
+SCHEMES = ("verlet", "verlet_aba", "yoshida4", "blanes_moan4", "blanes_moan4_nystrom", "rk4")
+PARTICLE_FIELDS = ("x", "y", "u", "v", "depth")
+GRID_FIELDS = ("depth", "u", "v", "vorticity", "hq")
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, validate_default=True)
+
+
+def _finite(v, name):
+    if v is not None and not math.isfinite(v):
+        raise ValueError(f"{name} must be finite")
+    return v
+
+
+class Domain(Section):
+    """The doubly periodic rectangle ``[0, Lx) x [0, Ly)``."""
+
+    Lx: float = Field(1.0, gt=0, description="Side of the box along x (length unit).")
+    Ly: float = Field(1.0, gt=0, description="Side of the box along y (length unit).")
+    length_unit: str = Field("m", description="UDUNITS length unit written to the files.")
+    time_unit: str = Field("s", description="UDUNITS time unit written to the files.")
+
+    @field_validator("Lx", "Ly")
+    @classmethod
+    def _fin(cls, v, info):
+        return _finite(v, info.field_name)
+
+
+class Physics(Section):
+    """Constants of the rotating shallow water equations (DESIGN.md §1)."""
+
+    c0: float = Field(1.0, gt=0, description="Gravity-like constant: wave speed is "
+                      "sqrt(c0 H).")
+    f0: float = Field(0.0, description="Coriolis parameter; 0 means not rotating (no "
+                      "rotation code runs).")
+
+    @field_validator("c0", "f0")
+    @classmethod
+    def _fin(cls, v, info):
+        return _finite(v, info.field_name)
+
+
+class Particles(Section):
+    """Initial particle placement and masses (DESIGN.md §6)."""
+
+    lattice: Literal["hex", "square"] = Field(
+        "hex", description="Lattice the particles start on (hex avoids the square "
+        "lattice's shear instability).")
+    count: int | None = Field(4096, gt=3, description="Approximate number of particles "
+                              "(the lattice is fitted to the box); null if spacing is given.")
+    spacing: float | None = Field(None, gt=0, description="Mean spacing sqrt(area/N) instead "
+                                  "of a count; null if count is given.")
+    jitter: float = Field(0.0, ge=0, lt=0.5, description="Seeded random displacement of "
+                          "each particle, as a fraction of the mean spacing.")
+    placement: Literal["lattice", "equal_mass"] = Field(
+        "lattice", description="'lattice': uniform lattice; 'equal_mass': lattice mapped so "
+        "that the particle density follows the initial depth (transport map).")
+    masses: Literal["lattice", "equal", "interpolate"] = Field(
+        "lattice", description="'lattice': m = h0(X) times the area per particle; 'equal': "
+        "all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = "
+        "h0(X_k) by conjugate gradients.")
+    interpolate_tolerance: float = Field(1e-10, gt=0, lt=1, description="Relative "
+                                         "residual at which the 'interpolate' solve stops.")
+
+    @model_validator(mode="after")
+    def _count_or_spacing(self):
+        if (self.count is None) == (self.spacing is None):
+            raise ValueError("give exactly one of particles.count and particles.spacing "
+                             "(set the other to null)")
+        if self.placement == "equal_mass" and self.masses != "equal":
+            raise ValueError("particles.placement 'equal_mass' needs particles.masses "
+                             "'equal'")
+        return self
+
+
+class Kernel(Section):
+    """The smoothing kernel (DESIGN.md §2); lengths in mean particle spacings."""
+
+    type: Literal[KERNEL_TYPES] = Field("wendland_c2", description="Kernel: " +
+                                        ", ".join(KERNEL_TYPES) + ".")
+    support: float = Field(2.5, gt=0, description="Support (cut-off for gaussian and imq) "
+                           "in mean spacings; below half the shorter box side.")
+    width: float | None = Field(None, gt=0, description="gaussian only: width l of "
+                                "exp(-(r/l)^2) in mean spacings (default support/3).")
+    R: float | None = Field(None, gt=0, description="imq only: length R of "
+                            "((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).")
+    c: float = Field(1.0, gt=0, description="imq only: the dimensionless c.")
+    min_neighbours: float = Field(6.0, ge=0, description="Refuse a support that holds "
+                                  "fewer neighbours than this (pi support^2 - 1).")
+
+    @model_validator(mode="after")
+    def _params_match(self):
+        if self.width is not None and self.type != "gaussian":
+            raise ValueError("kernel.width applies to the gaussian kernel only")
+        if (self.R is not None) and self.type != "imq":
+            raise ValueError("kernel.R applies to the imq kernel only")
+        return self
+
+
+class Time(Section):
+    """Time stepping: a fixed step for the whole run (DESIGN.md §3)."""
+
+    scheme: Literal[SCHEMES] = Field("verlet", description="Composition: " +
+                                     ", ".join(SCHEMES) + ".")
+    dt: float | None = Field(None, gt=0, description="Time step; null to derive it from cfl.")
+    cfl: float | None = Field(0.25, gt=0, description="dt = cfl * support / (sqrt(c0 max h) "
+                              "+ max|U|) when dt is null.")
+    steps: int | None = Field(100, gt=0, description="Number of steps; null if t_end given.")
+    t_end: float | None = Field(None, gt=0, description="End time (steps = ceil(t_end/dt); "
+                                "the step is never shortened); null if steps given.")
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if self.dt is None and self.cfl is None:
+            raise ValueError("give time.dt or time.cfl")
+        if (self.steps is None) == (self.t_end is None):
+            raise ValueError("give exactly one of time.steps and time.t_end (set the other "
+                             "to null)")
+        return self
+
+
+class Output(Section):
+    """What the run writes, and how often (a whole number of steps)."""
+
+    trajectories: bool = Field(True, description="Write trajectories.nc (CF trajectory "
+                               "file of the particles).")
+    grid: bool = Field(True, description="Write grid.nc (SPH-interpolated fields on a "
+                       "regular grid).")
+    grid_size: list[int] | None = Field(None, description="[nx, ny] of the grid; default "
+                                        "about one point per particle.")
+    particle_fields: list[Literal[PARTICLE_FIELDS]] = Field(
+        list(PARTICLE_FIELDS), description="Per-particle fields in trajectories.nc: " +
+        ", ".join(PARTICLE_FIELDS) + " (mass and pv are always written).")
+    grid_fields: list[Literal[GRID_FIELDS]] = Field(
+        list(GRID_FIELDS), description="Fields in grid.nc: " + ", ".join(GRID_FIELDS) + ".")
+    every_steps: int | None = Field(50, gt=0, description="Output cadence in steps.")
+    every_time: float | None = Field(None, gt=0, description="Output cadence in model time; "
+                                     "must be a whole number of steps.")
+    dtype: Literal["float32", "float64"] = Field("float32", description="Storage precision "
+                                                 "of output fields.")
+
+    @model_validator(mode="after")
+    def _cadence(self):
+        if (self.every_steps is None) == (self.every_time is None):
+            raise ValueError("give exactly one of output.every_steps and output.every_time")
+        if self.grid_size is not None and (len(self.grid_size) != 2 or
+                                           min(self.grid_size) < 2):
+            raise ValueError("output.grid_size must be [nx, ny] with both at least 2")
+        return self
+
+
+class Diagnostics(Section):
+    """Conservation diagnostics, written to diagnostics.nc."""
+
+    every_steps: int = Field(10, gt=0, description="Diagnostic cadence in steps.")
+    energy_tolerance: float = Field(0.05, gt=0, description="Stop the run (exit 3) when the "
+                                    "relative change of the conserved energy (E for 3.6, H "
+                                    "for 3.7) exceeds this.")
+
+
+class Initial(Section):
+    """The initial state: a named preset with parameters, or expressions in x and y."""
+
+    preset: str | None = Field("rest", description="Named initial state (sphswe presets); "
+                               "null when depth/u/v expressions are given.")
+    params: dict = Field(default_factory=dict, description="Parameters of the preset (see "
+                         "the preset tables below).")
+    depth: str | float | None = Field(None, description="Expression for h0(x, y); names x, "
+                                      "y, Lx, Ly, c0, f0, pi, e and numpy functions.")
+    u: str | float | None = Field(None, description="Expression for the initial u(x, y).")
+    v: str | float | None = Field(None, description="Expression for the initial v(x, y).")
+
+    @model_validator(mode="after")
+    def _preset_or_expressions(self):
+        exprs = [self.depth, self.u, self.v]
+        if self.preset is not None and any(e is not None for e in exprs):
+            raise ValueError("initial: give a preset or depth/u/v expressions, not both "
+                             "(set initial.preset to null to use expressions)")
+        if self.preset is None and self.depth is None:
+            raise ValueError("initial: give a preset or at least a depth expression")
+        if self.preset is None and self.params:
+            raise ValueError("initial.params needs a preset")
+        return self
+
+
+class Scenario(Section):
+    """A complete run description."""
+
+    name: str = Field("", description="A title for the run (written to the files).")
+    domain: Domain = Field(default_factory=Domain, description="The periodic box.")
+    physics: Physics = Field(default_factory=Physics, description="Physical constants.")
+    particles: Particles = Field(default_factory=Particles, description="Particles.")
+    kernel: Kernel = Field(default_factory=Kernel, description="Smoothing kernel.")
+    momentum: Literal["3.6", "3.7"] = Field("3.6", description="Momentum equation of the "
+                                            "paper: '3.6' conserves E and Kelvin "
+                                            "circulation, '3.7' conserves H.")
+    initial: Initial = Field(default_factory=Initial, description="Initial state.")
+    time: Time = Field(default_factory=Time, description="Time stepping.")
+    output: Output = Field(default_factory=Output, description="Output files.")
+    diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Diagnostics.")
+    seed: int = Field(0, ge=0, description="Seed of every random choice (jitter, random "
+                      "presets, perturbations).")
+
+    @field_validator("momentum", mode="before")
+    @classmethod
+    def _momentum_as_text(cls, v):
+        # an unquoted 3.6 in YAML is a float; the paper's names are what is meant
+        if isinstance(v, float) and v in (3.6, 3.7):
+            return str(v)
+        return v
