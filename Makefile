@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow bench lint clean
+.PHONY: test test-fast slow bench lint docs demo clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,18 @@ slow: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
+
+# The main job on the default scenario: run it, then print where the output is.
+DEMO_SCENARIO ?= experiments/gaussian_bump.yaml
+DEMO_RUN ?= runs/demo
+demo: $(STAMP)
+	@mkdir -p $(dir $(DEMO_RUN))
+	$(VENV)/bin/sphswe run $(DEMO_SCENARIO) -o $(DEMO_RUN) --overwrite
+	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc)"
+
+# Regenerate the scenario reference page from the schema.
+docs: $(STAMP)
+	$(VENV)/bin/sphswe reference > docs/scenario.md
 
 lint: $(STAMP)
 	$(PY) -m ruff check sphswe_cli tests benchmarks experiments

@@ -9,7 +9,9 @@ neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal latti
   at N = 1e6, less the resident set before the scene was built, over N (the high-water mark
   is reset after building, so the temporaries of the set-up do not count);
 * start-up: import, compile or load and first step of a small scene, with a cold and a warm
-  numba cache, each in a fresh process.
+  numba cache, each in a fresh process;
+* the run overhead: a ``sphswe run`` of 1e5 particles and 100 steps at the default output and
+  diagnostic cadences, its wall time split into core, diagnostics, output and the rest.
 
 Results go to ``benchmarks/results.json``; ``--readme`` rewrites the table between the
 ``<!-- bench:begin -->`` and ``<!-- bench:end -->`` markers of the README.
@@ -218,6 +220,24 @@ def start_times():
     return out
 
 
+def run_overhead(n=100_000, steps=100, repeats=2):
+    """Wall-time breakdown of a default-cadence run (the last of ``repeats``, so warm)."""
+    from sphswe_cli import runner
+    from sphswe_cli.scenario.resolve import resolve
+
+    sc, params = resolve({"initial": {"preset": "gaussian_bump"},
+                          "particles": {"count": n}, "time": {"steps": steps}})
+    for _ in range(repeats):
+        prep = runner.prepare(sc, params)
+        with tempfile.TemporaryDirectory() as d:
+            res = runner.execute(prep, Path(d) / "RUN")
+    b = dict(res.breakdown)
+    b.update(n=prep.state.n, steps=steps, output_every=prep.out_every,
+             diagnostics_every=prep.diag_every, grid=list(prep.grid_shape),
+             outside_core_fraction=1.0 - b["core_s"] / b["total_s"])
+    return b
+
+
 def readme_table(res):
     rows = ["| N | threads | sphswe core (particle-steps/s) | NumPy/cKDTree baseline | speed-up |",
             "|---|---|---|---|---|"]
@@ -237,6 +257,13 @@ def readme_table(res):
         f"(with rotation: {st['cold_rotation']['total_s']:.1f} s / "
         f"{st['warm_rotation']['total_s']:.2f} s; importing the core alone "
         f"{st['warm_no_rotation']['import_s']:.2f} s).",
+        f"A `sphswe run` of {res['run']['n']:,} particles and {res['run']['steps']} steps at "
+        f"the default cadences (output every {res['run']['output_every']} steps, "
+        f"diagnostics every {res['run']['diagnostics_every']}): "
+        f"{res['run']['total_s']:.2f} s, of which "
+        f"{100 * res['run']['outside_core_fraction']:.1f}% outside the core (diagnostics "
+        f"{res['run']['diagnostics_s']:.3f} s, output {res['run']['output_s']:.3f} s, other "
+        f"{res['run']['other_s']:.3f} s).",
         f"Mean neighbours {res['core'][0]['mean_neighbours']:.1f}; "
         f"machine: {res['machine']['cpus']} CPUs, {res['machine']['processor']}; "
         f"{res['date']}.",
@@ -279,6 +306,8 @@ def main(argv=None):
         r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
         print(f"baseline N={r['n']}: {r['particle_steps_per_s']:.3g}", file=sys.stderr)
         res["baseline"].append(r)
+    print("run overhead ...", file=sys.stderr)
+    res["run"] = run_overhead()
     print("memory ...", file=sys.stderr)
     res["memory"] = memory_per_particle(max(sizes))
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)

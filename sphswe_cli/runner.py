@@ -129,9 +129,13 @@ def prepare(scenario, params):
     if not est.stable:
         limit = modes.largest_stable_dt(sc.physics.f0, sc.time.scheme,
                                         dt_max=max(dt, 4.0 / modes.omega_max))
-        where = (f" (f0*dt = {est.f0_dt:.4g}: inside a rotation resonance band near "
-                 f"{round(est.f0_dt / math.pi):d} pi)"
-                 if sc.physics.f0 and est.omega_max_dt < 2.0 else "")
+        where = ""
+        if sc.physics.f0 and est.omega_max_dt < 2.0:
+            n_pi = round(est.f0_dt / math.pi)
+            where = (f" (f0*dt = {est.f0_dt:.4g}: inside the rotation resonance band just "
+                     f"below f0*dt = {n_pi}*pi)" if n_pi >= 1 and
+                     abs(est.f0_dt - n_pi * math.pi) < 0.5 else
+                     f" (f0*dt = {est.f0_dt:.4g}: rotation lowers the stable range there)")
         raise InputError(
             f"time step dt={dt:.6g} is unstable for scheme {sc.time.scheme!r}: omega_max*dt "
             f"= {est.omega_max_dt:.4g}, growth {est.growth:.6g} per step{where}; the largest "
@@ -140,8 +144,10 @@ def prepare(scenario, params):
     if sc.output.grid_size is not None:
         gnx, gny = sc.output.grid_size
     else:
-        gnx = max(2, int(round(math.sqrt(state.n * sc.domain.Lx / sc.domain.Ly))))
-        gny = max(2, int(round(state.n / gnx)))
+        # one point per two particles: the grid spacing is 1.4 mean spacings, finer than the
+        # kernel (2.5 spacings by default), which is all the SPH fields resolve
+        gnx = max(2, int(round(math.sqrt(0.5 * state.n * sc.domain.Lx / sc.domain.Ly))))
+        gny = max(2, int(round(0.5 * state.n / gnx)))
     return Prepared(scenario=sc, params=params, initial=ini, model=model, state=state, dt=dt,
                     steps=steps, out_every=out_every, diag_every=sc.diagnostics.every_steps,
                     modes=modes, estimate=est, depth_ref=depth_max, grid_shape=(gnx, gny))
@@ -328,12 +334,13 @@ class Run:
             k = self.steps_done
             nxt = min(prep.steps, (k // prep.diag_every + 1) * prep.diag_every,
                       (k // prep.out_every + 1) * prep.out_every)
-            t0 = time.perf_counter()
-            self.stepper.step(nxt - k)
-            self.timers.core += time.perf_counter() - t0
-            self.steps_done = nxt
             is_diag = nxt % prep.diag_every == 0 or nxt == prep.steps
             is_out = nxt % prep.out_every == 0 or nxt == prep.steps
+            t0 = time.perf_counter()
+            self.stepper.step(nxt - k, depth_at_end=is_diag or
+                              (is_out and self._needs_depth_for_frame()))
+            self.timers.core += time.perf_counter() - t0
+            self.steps_done = nxt
             depth = None
             if is_diag or (is_out and self._needs_depth_for_frame()):
                 t0 = time.perf_counter()

@@ -29,8 +29,9 @@ from .neighbours import min_image, row_piece, row_pieces, stencil_row
 
 @nb.njit(cache=True, parallel=True)
 def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay):
-    """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay``."""
+               support, kind, kp, c0, ax, ay, depth=None):
+    """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay`` (and the depth (3.2) into
+    ``depth`` if given, for the price of one more kernel value per pair)."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -41,6 +42,7 @@ def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
         yi = y[i]
         sx = 0.0
         sy = 0.0
+        acc = 0.0
         ci = cell_of[i]
         cx = ci % ncx
         cy = ci // ncx
@@ -60,14 +62,19 @@ def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
                     w = ms[k] * kernel_f(kind, q, kp)
                     sx += w * dx
                     sy += w * dy
+                    if depth is not None:
+                        acc += ms[k] * kernel_w(kind, q, kp)
         ax[i] = scale * sx
         ay[i] = scale * sy
+        if depth is not None:
+            depth[i] = acc * inv_s2
 
 
 @nb.njit(cache=True, parallel=True)
 def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay):
-    """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay``."""
+               support, kind, kp, c0, ax, ay, depth=None):
+    """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay`` (and
+    the depth into ``depth`` if given)."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -79,6 +86,7 @@ def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, 
         mi = mass[i]
         sx = 0.0
         sy = 0.0
+        acc = 0.0
         ci = cell_of[i]
         cx = ci % ncx
         cy = ci // ncx
@@ -98,8 +106,12 @@ def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, 
                     w = (mi + ms[k]) * kernel_f(kind, q, kp)
                     sx += w * dx
                     sy += w * dy
+                    if depth is not None:
+                        acc += ms[k] * kernel_w(kind, q, kp)
         ax[i] = scale * sx
         ay[i] = scale * sy
+        if depth is not None:
+            depth[i] = acc * inv_s2
 
 
 @nb.njit(cache=True, parallel=True)

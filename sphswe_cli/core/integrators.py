@@ -136,6 +136,8 @@ class Stepper:
         self.ay = np.zeros(n)
         self._cells_valid = False
         self._forces_valid = False
+        self._depth = None  # depth at the current positions, when a force call left one
+        self._want_depth = False
         self.force_evaluations = 0
         self._accel = accel_36 if model.momentum == "3.6" else accel_37
         if self.scheme.splitting:
@@ -157,26 +159,35 @@ class Stepper:
         k = self.model.kernel
         return k.support, k.kind, k.params
 
-    def accelerations(self, out=None):
-        """Force of the momentum form at the current positions, in storage order."""
+    def accelerations(self, out=None, depth=None):
+        """Force of the momentum form at the current positions, in storage order; with
+        ``depth`` (an array) the depth (3.2) is computed in the same pass."""
         self._ensure_cells()
         s = self.state
         ax, ay = (self.ax, self.ay) if out is None else out
         if self.model.momentum == "3.6":
-            accel_36(s.x, s.y, *self.cells.args(), *self._kernel_args(), self.model.c0, ax, ay)
+            accel_36(s.x, s.y, *self.cells.args(), *self._kernel_args(), self.model.c0, ax, ay,
+                     depth)
         else:
             accel_37(s.x, s.y, s.mass, *self.cells.args(), *self._kernel_args(),
-                     self.model.c0, ax, ay)
+                     self.model.c0, ax, ay, depth)
         self.force_evaluations += 1
         return ax, ay
 
     def _forces(self):
         if not self._forces_valid:
-            self.accelerations()
+            if self._want_depth:
+                self._depth = np.empty(self.state.n)
+                self.accelerations(depth=self._depth)
+            else:
+                self.accelerations()
             self._forces_valid = True
 
     def depth(self):
-        """SPH depth (3.2) at the particles, in storage order (computed on demand)."""
+        """SPH depth (3.2) at the particles, in storage order (computed on demand, or taken
+        from the last force evaluation when :meth:`step` was asked for it)."""
+        if self._depth is not None:
+            return self._depth.copy()
         self._ensure_cells()
         s = self.state
         out = np.empty(s.n)
@@ -191,6 +202,7 @@ class Stepper:
             drift(s.x, s.y, s.u, s.v, t, m.Lx, m.Ly)
         self._cells_valid = False
         self._forces_valid = False
+        self._depth = None
 
     def _reorder(self):
         self._ensure_cells()
@@ -199,21 +211,31 @@ class Stepper:
         if self._forces_valid:
             reorder(order, (self.ax, self.ay))
         self._cells_valid = False
+        self._depth = None
 
     # -- stepping ------------------------------------------------------------------------
 
-    def step(self, n=1):
-        """Advance ``n`` steps of length ``dt``."""
+    def step(self, n=1, depth_at_end=False):
+        """Advance ``n`` steps of length ``dt``.
+
+        ``depth_at_end``: the caller will want :meth:`depth` after the last step; a scheme
+        that ends with a kick then computes it with that kick's force, almost for free.
+        The trajectory is the same either way.
+        """
         s = self.state
-        for _ in range(int(n)):
+        n = int(n)
+        last_stage = len(self._stages) - 1 if self.scheme.splitting else -1
+        for i in range(n):
             if self.reorder_every and s.nstep % self.reorder_every == 0:
                 self._reorder()
             if self.scheme.splitting:
-                for flow, t, rot in self._stages:
+                for j, (flow, t, rot) in enumerate(self._stages):
                     if flow == "A":
                         self._drift(t, rot)
                     else:
+                        self._want_depth = depth_at_end and i == n - 1 and j == last_stage
                         self._forces()
+                        self._want_depth = False
                         kick(s.u, s.v, self.ax, self.ay, t)
             else:
                 self._step_rk4()
@@ -225,6 +247,7 @@ class Stepper:
         s, m = self.state, self.model
         s.x, s.y = wrap_array(x, m.Lx), wrap_array(y, m.Ly)
         self._cells_valid = False
+        self._depth = None
         ax, ay = self.accelerations(out=(np.empty(s.n), np.empty(s.n)))
         if m.rotating:
             ax = ax + m.f0 * v
@@ -248,3 +271,4 @@ class Stepper:
         s.u, s.v = new[2], new[3]
         self._cells_valid = False
         self._forces_valid = False
+        self._depth = None

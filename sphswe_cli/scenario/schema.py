@@ -142,7 +142,7 @@ class Output(Section):
     grid: bool = Field(True, description="Write grid.nc (SPH-interpolated fields on a "
                        "regular grid).")
     grid_size: list[int] | None = Field(None, description="[nx, ny] of the grid; default "
-                                        "about one point per particle.")
+                                        "about one point per two particles.")
     particle_fields: list[Literal[PARTICLE_FIELDS]] = Field(
         list(PARTICLE_FIELDS), description="Per-particle fields in trajectories.nc: " +
         ", ".join(PARTICLE_FIELDS) + " (mass and pv are always written).")

@@ -1,0 +1,120 @@
+# sphswe scenario: preset inertia_gravity_wave — linear inertia-gravity wave travelling along (mode_x, mode_y), with polarisation
+# Run it with: sphswe run <this file> -o RUN
+# A title for the run (written to the files).
+name: ''
+# The periodic box.
+domain:
+  # Side of the box along x (length unit).
+  Lx: 1.0
+  # Side of the box along y (length unit).
+  Ly: 1.0
+  # UDUNITS length unit written to the files.
+  length_unit: m
+  # UDUNITS time unit written to the files.
+  time_unit: s
+# Physical constants.
+physics:
+  # Gravity-like constant: wave speed is sqrt(c0 H).
+  c0: 1.0
+  # Coriolis parameter; 0 means not rotating (no rotation code runs).
+  f0: 1.0
+# Particles.
+particles:
+  # Lattice the particles start on (hex avoids the square lattice's shear instability).
+  lattice: hex
+  # Approximate number of particles (the lattice is fitted to the box); null if spacing is given.
+  count: 4096
+  # Mean spacing sqrt(area/N) instead of a count; null if count is given.
+  spacing: null
+  # Seeded random displacement of each particle, as a fraction of the mean spacing.
+  jitter: 0.0
+  # 'lattice': uniform lattice; 'equal_mass': lattice mapped so that the particle density follows the initial depth (transport map).
+  placement: lattice
+  # 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients.
+  masses: lattice
+  # Relative residual at which the 'interpolate' solve stops.
+  interpolate_tolerance: 1.0e-10
+# Smoothing kernel.
+kernel:
+  # Kernel: wendland_c2, wendland_c4, cubic_spline, gaussian, imq.
+  type: wendland_c2
+  # Support (cut-off for gaussian and imq) in mean spacings; below half the shorter box side.
+  support: 2.5
+  # gaussian only: width l of exp(-(r/l)^2) in mean spacings (default support/3).
+  width: null
+  # imq only: length R of ((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).
+  R: null
+  # imq only: the dimensionless c.
+  c: 1.0
+  # Refuse a support that holds fewer neighbours than this (pi support^2 - 1).
+  min_neighbours: 6.0
+# Momentum equation of the paper: '3.6' conserves E and Kelvin circulation, '3.7' conserves H.
+momentum: '3.6'
+# Initial state.
+initial:
+  # Named initial state (sphswe presets); null when depth/u/v expressions are given.
+  preset: inertia_gravity_wave
+  # Parameters of the preset (see the preset tables below).
+  params:
+    # Rest depth.
+    H: 1.0
+    # Depth amplitude A (small: linear).
+    amplitude: 0.01
+    # Wave number along x, in periods per Lx.
+    mode_x: 1
+    # Wave number along y, in periods per Ly.
+    mode_y: 0
+  # Expression for h0(x, y); names x, y, Lx, Ly, c0, f0, pi, e and numpy functions.
+  depth: null
+  # Expression for the initial u(x, y).
+  u: null
+  # Expression for the initial v(x, y).
+  v: null
+# Time stepping.
+time:
+  # Composition: verlet, verlet_aba, yoshida4, blanes_moan4, blanes_moan4_nystrom, rk4.
+  scheme: verlet
+  # Time step; null to derive it from cfl.
+  dt: null
+  # dt = cfl * support / (sqrt(c0 max h) + max|U|) when dt is null.
+  cfl: 0.25
+  # Number of steps; null if t_end given.
+  steps: 400
+  # End time (steps = ceil(t_end/dt); the step is never shortened); null if steps given.
+  t_end: null
+# Output files.
+output:
+  # Write trajectories.nc (CF trajectory file of the particles).
+  trajectories: true
+  # Write grid.nc (SPH-interpolated fields on a regular grid).
+  grid: true
+  # [nx, ny] of the grid; default about one point per two particles.
+  grid_size: null
+  # Per-particle fields in trajectories.nc: x, y, u, v, depth (mass and pv are always written).
+  particle_fields:
+  - x
+  - y
+  - u
+  - v
+  - depth
+  # Fields in grid.nc: depth, u, v, vorticity, hq.
+  grid_fields:
+  - depth
+  - u
+  - v
+  - vorticity
+  - hq
+  # Output cadence in steps.
+  every_steps: 50
+  # Output cadence in model time; must be a whole number of steps.
+  every_time: null
+  # Storage precision of output fields.
+  dtype: float32
+# Diagnostics.
+diagnostics:
+  # Diagnostic cadence in steps.
+  every_steps: 10
+  # Stop the run (exit 3) when the relative change of the conserved energy (E for 3.6, H for 3.7) exceeds this.
+  energy_tolerance: 0.05
+# Seed of every random choice (jitter, random presets, perturbations).
+seed: 0

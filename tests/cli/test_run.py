@@ -1,0 +1,175 @@
+"""`sphswe run` end to end: files, CF compliance, xarray, progress, exit codes 3 and 130."""
+
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+from .conftest import cli, cli_subprocess
+
+FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc")
+
+
+def test_run_writes_three_cf_files_that_open_in_xarray(tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    res = cli("run", small_yaml, "-o", run, "--quiet")
+    assert res.exit_code == 0, res.output
+    assert res.stdout.strip() == str(run)  # results on stdout, nothing else
+    assert not (tmp_path / "RUN.partial").exists()
+    for name in FILES:
+        with xr.open_dataset(run / name) as ds:
+            assert ds.attrs["Conventions"] == "CF-1.11"
+            assert ds.attrs["run_status"] == "complete"
+            assert ds.sizes["time"] == (5 if name == "diagnostics.nc" else 3)
+    with xr.open_dataset(run / "trajectories.nc") as ds:
+        assert ds.attrs["featureType"] == "trajectory"
+        assert ds["x"].dims == ("time", "trajectory")
+        assert ds["trajectory"].attrs["cf_role"] == "trajectory_id"
+        assert ds["mass"].dims == ("trajectory",) and ds["pv"].dims == ("trajectory",)
+        for key in ("sphswe_version", "command_line", "library_versions", "scenario",
+                    "wall_time_s", "steps", "particle_steps_per_second"):
+            assert key in ds.attrs
+    with xr.open_dataset(run / "diagnostics.nc") as ds:
+        for v in ("E", "H", "momentum_mass_x", "momentum_x", "mass", "omega_max_dt",
+                  "depth_min", "depth_max"):
+            assert v in ds
+        assert np.all(ds["mass"].values == ds["mass"].values[0])
+
+
+@pytest.mark.parametrize("extra", [[], ["--set", "output.dtype=float64", "--set",
+                                        "physics.f0=1.0", "--set",
+                                        "initial.preset=balanced_vortex"]])
+def test_every_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
+    from compliance_checker.runner import CheckSuite, ComplianceChecker
+
+    CheckSuite.load_all_available_checkers()
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q", *extra).exit_code == 0
+    for name in FILES:
+        report = tmp_path / f"{name}.txt"
+        passed, errors = ComplianceChecker.run_checker(
+            str(run / name), ["cf:1.11"], verbose=0, criteria="strict",
+            output_filename=str(report), output_format="text")
+        text = report.read_text()
+        assert passed and not errors, text
+        assert "potential issues" not in text, text  # not even a warning
+
+
+def test_progress_goes_to_stderr_as_log_lines_when_not_a_terminal(tmp_path, small_yaml):
+    res = cli("run", small_yaml, "-o", tmp_path / "RUN")
+    assert res.exit_code == 0
+    assert res.stdout.strip() == str(tmp_path / "RUN")
+    assert "sphswe: 4" in res.stderr and "step 20/20" in res.stderr
+    quiet = cli("run", small_yaml, "-o", tmp_path / "RUN2", "--quiet")
+    assert quiet.stderr == ""
+
+
+def test_energy_error_past_threshold_stops_with_exit_3_and_valid_files(tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    res = cli("run", small_yaml, "-o", run, "-q", "--set", "initial.preset=gaussian_bump",
+              "--set", "diagnostics.energy_tolerance=1e-12", "--set", "time.steps=200")
+    assert res.exit_code == 3
+    assert "numerically unstable" in res.stderr and "energy_tolerance" in res.stderr
+    assert "Traceback" not in res.output
+    with xr.open_dataset(run / "diagnostics.nc") as ds:
+        assert ds.attrs["run_status"] == "unstable"
+        assert ds.sizes["time"] >= 1 and np.all(np.isfinite(ds["E"].values))
+    with xr.open_dataset(run / "trajectories.nc") as ds:
+        assert np.all(np.isfinite(ds["x"].values))
+
+
+def test_ctrl_c_keeps_every_frame_and_exits_130(tmp_path):
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text("particles:\n  count: 20000\ntime:\n  steps: 100000\noutput:\n"
+                        "  every_steps: 5\n  grid: false\ninitial:\n  preset: gaussian_bump\n")
+    run = tmp_path / "RUN"
+    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario),
+                             "-o", str(run)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    partial = tmp_path / "RUN.partial" / "trajectories.nc"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if partial.exists():
+            try:
+                with netCDF4.Dataset(partial) as ds:
+                    if ds.dimensions["time"].size >= 3:
+                        break
+            except OSError:
+                pass
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    with xr.open_dataset(run / "trajectories.nc") as ds:
+        assert ds.attrs["run_status"] == "interrupted"
+        assert ds.sizes["time"] >= 3
+        assert np.all(np.isfinite(ds["x"].values))
+
+
+def test_a_killed_run_leaves_readable_partial_files(tmp_path):
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text("particles:\n  count: 20000\ntime:\n  steps: 100000\noutput:\n"
+                        "  every_steps: 5\n  grid: false\n")
+    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario),
+                             "-o", str(tmp_path / "RUN"), "-q"])
+    partial = tmp_path / "RUN.partial" / "trajectories.nc"
+    deadline = time.time() + 120
+    frames = 0
+    while time.time() < deadline and frames < 3:
+        time.sleep(0.2)
+        if partial.exists():
+            try:
+                with netCDF4.Dataset(partial) as ds:
+                    frames = ds.dimensions["time"].size
+            except OSError:
+                pass
+    proc.kill()
+    proc.wait()
+    copy = tmp_path / "copy.nc"
+    shutil.copy(partial, copy)
+    with xr.open_dataset(copy) as ds:
+        assert ds.sizes["time"] >= 3
+        assert np.all(np.isfinite(ds["x"].values[:3]))
+
+
+def test_help_is_fast_and_does_not_import_numba():
+    code = ("import sys, time; t = time.perf_counter(); from sphswe_cli.cli import main; "
+            "import click.testing as ct; r = ct.CliRunner().invoke(main, ['--help']); "
+            "assert r.exit_code == 0; r = ct.CliRunner().invoke(main, ['run', '--help']); "
+            "assert r.exit_code == 0; "
+            "print('numba' in sys.modules, 'netCDF4' in sys.modules, time.perf_counter() - t)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out[0] == "False" and out[1] == "False"
+    assert float(out[2]) < 1.0
+
+
+def test_presets_and_init_round_trip(tmp_path):
+    res = cli("presets")
+    assert res.exit_code == 0
+    names = [line.split()[0] for line in res.stdout.splitlines()]
+    assert set(names) >= {"rest", "gaussian_bump", "inertia_gravity_wave", "balanced_vortex",
+                          "shear_layer", "random_balanced"}
+    for name in names:
+        path = tmp_path / f"{name}.yaml"
+        res = cli("init", name, "-o", path)
+        assert res.exit_code == 0, res.output
+        text = path.read_text()
+        assert text.startswith("# sphswe scenario") and "# Rest depth" in text or "#" in text
+        v = cli("validate", path)
+        assert v.exit_code == 0, v.output
+
+
+def test_subprocess_exit_codes_and_no_traceback(tmp_path, small_yaml):
+    ok = cli_subprocess("validate", small_yaml)
+    assert ok.returncode == 0 and "particles:" in ok.stdout
+    bad = cli_subprocess("run", tmp_path / "missing.yaml", "-o", tmp_path / "RUN")
+    assert bad.returncode == 2 and "does not exist" in bad.stderr
+    assert "Traceback" not in bad.stderr

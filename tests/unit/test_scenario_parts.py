@@ -1,0 +1,67 @@
+"""YAML 1.2 reading, the safe expression evaluator and the generated reference page."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from sphswe_cli.scenario import yaml12
+from sphswe_cli.scenario.expressions import Expression, ExpressionError
+from sphswe_cli.scenario.reference import render
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_yaml_1_2_core_schema():
+    d = yaml12.load("a: 1e-3\nb: yes\nc: 3\nd: true\ne: ~\nf: 0x10\ng: .inf\nh: '3.6'\n")
+    assert d == {"a": 0.001, "b": "yes", "c": 3, "d": True, "e": None, "f": 16,
+                 "g": float("inf"), "h": "3.6"}
+
+
+def test_yaml_dump_round_trips_floats_exactly():
+    rng = np.random.default_rng(0)
+    data = {"v": [float(x) for x in rng.standard_normal(50) * 10.0 ** rng.integers(-300, 300,
+                                                                                     50)]}
+    data["w"] = [1e22, 1e-5, 0.1, 3.0, -0.0]
+    assert yaml12.load(yaml12.dump(data)) == data
+
+
+def test_expression_evaluates_numpy_math():
+    e = Expression("1 + 0.1*exp(-((x-Lx/2)**2 + (y-Ly/2)**2)/0.01) + where(x < 0.5, 1, 0)",
+                   {"Lx": 1.0, "Ly": 1.0})
+    out = e(np.array([0.5, 0.0]), np.array([0.5, 0.0]))
+    assert out == pytest.approx([1.1, 2.0 + 0.1 * np.exp(-50)])
+
+
+@pytest.mark.parametrize("text,words", [
+    ("__import__('os').system('true')", "not allowed"),
+    ("x.__class__", "attribute access"),
+    ("(lambda: 1)()", "not allowed"),
+    ("x[0]", "Subscript"),
+    ("open('f')", "'open' is not allowed"),
+    ("sin(x, out=x)", "keyword"),
+    ("'a' + 'b'", "only numbers"),
+    ("np.sin(x)", "attribute access"),
+    ("[x for x in y]", "ListComp"),
+    ("x if y else 0", "IfExp"),
+    ("x & y", "BitAnd"),
+    ("1 < x < 2", "single"),
+    ("True + x", "only numbers"),
+])
+def test_expression_refuses_everything_else(text, words):
+    with pytest.raises(ExpressionError, match=None) as err:
+        Expression(text)(np.zeros(2), np.zeros(2))
+    assert words in str(err.value)
+
+
+def test_expression_non_finite_values_are_refused():
+    with pytest.raises(ExpressionError, match="non-finite"):
+        Expression("1/x")(np.array([0.0]), np.array([0.0]))
+
+
+def test_reference_page_is_generated_from_the_schema():
+    page = (ROOT / "docs" / "scenario.md").read_text()
+    assert page == render() + "\n", "docs/scenario.md is stale: run 'make docs'"
+    for key in ("`physics.c0`", "`time.dt`", "`output.every_time`", "`kernel.support`",
+                "### `balanced_vortex`"):
+        assert key in page
