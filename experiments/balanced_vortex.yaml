@@ -118,7 +118,14 @@ output:
 diagnostics:
   # Diagnostic cadence in steps.
   every_steps: 10
+  # Generalised enstrophies Q_f = sum m f(q) for f(q) = q and q^2 (exactly conserved; a check).
+  enstrophy: true
+  # The paper's quality measures: rms of U_k - u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid relative to rms hq (each costs an SPH sum per diagnostic).
+  quality: false
   # Stop the run (exit 3) when the relative change of the conserved energy (E for 3.6, H for 3.7) exceeds this.
   energy_tolerance: 0.05
+# Circulation loops (a scene without loops pays nothing for them).
+# e.g. loops: [{kind: particles, shape: circle, radius: 0.2}]
+loops: []
 # Seed of every random choice (jitter, random presets, perturbations).
 seed: 0

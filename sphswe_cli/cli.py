@@ -171,6 +171,38 @@ def init(preset, path, overwrite):
 
 
 @main.command()
+@click.argument("runs", nargs=-1, required=True, type=click.Path())
+@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table",
+              show_default=True, help="Output format (json keys: see the README).")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
+              help="Write PNG figures of each run into this directory.")
+def analyze(runs, fmt, plot_dir):
+    """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
+    quality and cost; one row per run, with the scenario values that differ as columns.
+
+    Reads only the files of the runs (finished, stopped or still RUN.partial/).
+    """
+    try:
+        from sphswe_cli import analyze as an
+
+        reports = [an.summarize(r) for r in runs]
+        written = []
+        if plot_dir is not None:
+            for r in runs:
+                written += an.plot(r, plot_dir)
+    except Exception as exc:
+        from sphswe_cli.errors import SphsweError
+
+        if not isinstance(exc, SphsweError):
+            raise
+        _fail(exc)
+    text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv}[fmt](reports)
+    click.echo(text, nl=False)
+    for w in written:
+        click.echo(f"sphswe: wrote {w}", err=True)
+
+
+@main.command()
 def reference():
     """Print the scenario reference (Markdown) generated from the schema."""
     from sphswe_cli.scenario.reference import render

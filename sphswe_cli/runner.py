@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, core, initial
+from . import __version__, core, initial, loopbuild
 from .core.interpolate import fields_at_points
 from .core.stability import LatticeModes
 from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
@@ -148,7 +148,12 @@ def prepare(scenario, params):
         # kernel (2.5 spacings by default), which is all the SPH fields resolve
         gnx = max(2, int(round(math.sqrt(0.5 * state.n * sc.domain.Lx / sc.domain.Ly))))
         gny = max(2, int(round(0.5 * state.n / gnx)))
+    if sc.loops and sc.time.scheme == "rk4":
+        raise InputError("loops: circulation loops move under the split flows, so they need a "
+                         "splitting scheme; time.scheme 'rk4' has none")
+    tracers, chains, loop_specs = loopbuild.build(sc, state, ini.spacing, velocity)
     return Prepared(scenario=sc, params=params, initial=ini, model=model, state=state, dt=dt,
+                    tracers=tracers, chains=chains, loop_specs=loop_specs,
                     steps=steps, out_every=out_every, diag_every=sc.diagnostics.every_steps,
                     modes=modes, estimate=est, depth_ref=depth_max, grid_shape=(gnx, gny))
 
@@ -205,7 +210,8 @@ class Run:
         self.partial = partial
         self.progress = progress
         sc = prep.scenario
-        self.stepper = core.Stepper(prep.model, prep.state, dt=prep.dt, scheme=sc.time.scheme)
+        self.stepper = core.Stepper(prep.model, prep.state, dt=prep.dt, scheme=sc.time.scheme,
+                                    tracers=prep.tracers, chains=prep.chains)
         self.timers = Timers()
         u = netcdf.units(sc.domain.length_unit, sc.domain.time_unit)
         self.units = u
@@ -242,10 +248,25 @@ class Run:
     def open_files(self):
         prep, sc, st = self.prep, self.prep.scenario, self.prep.state
         self.partial.mkdir(parents=True)
+        optional = [g for g in ("enstrophy", "quality") if getattr(sc.diagnostics, g)]
+        loops = [(kind, lp.name) for (kind, _), lp in zip(prep.loop_specs, sc.loops)]
         self.diag = netcdf.diagnostics_file(self.partial / "diagnostics.nc", attrs=self.attrs,
-                                            u=self.units)
+                                            u=self.units, optional=optional, loops=loops)
         self.files.append(self.diag)
-        self.traj = self.grid = None
+        self.traj = self.grid = self.loops = None
+        if loops:
+            cap = max(lp.max_points if kind == "tracer" else
+                      prep.chains.chains[j].size
+                      for (kind, j), lp in zip(prep.loop_specs, sc.loops))
+            self.loop_capacity = cap
+            self.loops = netcdf.loops_file(self.partial / "loops.nc", loops=loops, capacity=cap,
+                                           attrs=self.attrs, u=self.units, dtype=self.dtype)
+            self.files.append(self.loops)
+        if sc.diagnostics.quality:
+            gnx, gny = prep.grid_shape
+            qx = (np.arange(gnx) + 0.5) * sc.domain.Lx / gnx
+            qy = (np.arange(gny) + 0.5) * sc.domain.Ly / gny
+            self.qx, self.qy = (a.ravel() for a in np.meshgrid(qx, qy))
         if sc.output.trajectories:
             self.traj = netcdf.trajectory_file(
                 self.partial / "trajectories.nc", ids=np.arange(st.n), mass=st.masses(),
@@ -276,11 +297,51 @@ class Run:
             "depth_min": d["depth_min"], "depth_max": d["depth_max"],
             "omega_max_dt": self.prep.estimate.omega_max_dt * scale,
         }
-        finite = all(math.isfinite(v) for v in row.values())
+        row.update(self.optional_diagnostics())
+        finite = all(np.all(np.isfinite(v)) for v in row.values())
         if finite:
             self.diag.append(d["t"], row)
         self.timers.diagnostics += time.perf_counter() - t0
         return row, finite
+
+    def loop_points(self):
+        """Per loop in scenario order: (x, y, u, v) on unwrapped coordinates."""
+        prep = self.prep
+        out = []
+        for kind, j in prep.loop_specs:
+            if kind == "tracer":
+                lp = prep.tracers.loops[j]
+                out.append((lp.x, lp.y, lp.u, lp.v))
+            else:
+                out.append(prep.chains.chain(j, prep.state))
+        return out
+
+    def optional_diagnostics(self):
+        prep, sc, st = self.prep, self.prep.scenario, self.prep.state
+        row = {}
+        if sc.diagnostics.enstrophy:
+            row["enstrophy_q"] = float(np.sum(st.mass * st.pv))
+            row["enstrophy_q2"] = float(np.sum(st.mass * st.pv**2))
+        if sc.diagnostics.quality:
+            self.stepper._ensure_cells()
+            kernel = prep.model.kernel
+            at = fields_at_points(self.stepper.cells, st, st.x, st.y, kernel)
+            mismatch = np.sqrt(np.mean((st.u - at["u"]) ** 2 + (st.v - at["v"]) ** 2))
+            scale = np.sqrt(np.mean(st.u**2 + st.v**2))
+            row["u_U_rms_rel"] = float(mismatch / scale) if scale > 0 else float(mismatch)
+            g = fields_at_points(self.stepper.cells, st, self.qx, self.qy, kernel)
+            diff = np.sqrt(np.mean((g["hq"] - (g["vorticity"] + prep.model.f0)) ** 2))
+            hq = np.sqrt(np.mean(g["hq"] ** 2))
+            row["hq_rms_rel"] = float(diff / hq) if hq > 0 else float(diff)
+        if prep.loop_specs:
+            circ = [core.loops.circulation(x, y, u, v, prep.model.f0)
+                    for x, y, u, v in self.loop_points()]
+            row["circulation_left"] = np.array([c[0] for c in circ])
+            row["circulation_trapezoid"] = np.array([c[1] for c in circ])
+            row["relative_circulation"] = np.array([c[2] for c in circ])
+            row["loop_area"] = np.array([c[3] for c in circ])
+            row["loop_npoints"] = np.array([p[0].size for p in self.loop_points()], dtype="i4")
+        return row
 
     def write_frame(self, depth):
         t0 = time.perf_counter()
@@ -298,6 +359,16 @@ class Run:
             shape = self.gx.shape
             self.grid.append(st.t, {k: netcdf.as_dtype(f[k].reshape(shape), self.dtype)
                                     for k in sc.output.grid_fields})
+        if self.loops is not None:
+            pts = self.loop_points()
+            xs = np.full((len(pts), self.loop_capacity), np.nan)
+            ys = np.full((len(pts), self.loop_capacity), np.nan)
+            for i, (x, y, _, _) in enumerate(pts):
+                xs[i, :x.size] = x
+                ys[i, :y.size] = y
+            self.loops.append(st.t, {"loop_x": netcdf.as_dtype(xs, self.dtype),
+                                     "loop_y": netcdf.as_dtype(ys, self.dtype),
+                                     "loop_npoints": np.array([p[0].size for p in pts])})
         self.timers.output += time.perf_counter() - t0
 
     def finish(self, status, extra=None):

@@ -13,9 +13,11 @@ The library API in brief::
 Modules: :mod:`.kernels` (W), :mod:`.neighbours` (cell lists), :mod:`.forces` ((3.2),
 (3.6), (3.7)), :mod:`.flows` (exact sub-flows A and B), :mod:`.integrators`
 (compositions), :mod:`.diagnostics` (energies, momenta), :mod:`.stability` (dispersion,
-step stability), :mod:`.lattice` (initial lattices).
+step stability), :mod:`.lattice` (initial lattices), :mod:`.interpolate` (SPH fields at
+points), :mod:`.loops` (circulation loops: tracers and particle chains).
 """
 
+from . import loops
 from .diagnostics import energy_E, energy_H, momentum_mass, momentum_plain, summary
 from .integrators import SCHEMES, Stepper, get_scheme
 from .kernels import KERNELS, Kernel, make_kernel
@@ -30,7 +32,7 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "KERNELS", "MOMENTUM_FORMS", "SCHEMES", "Kernel", "LatticeModes", "Model",
+    "KERNELS", "MOMENTUM_FORMS", "SCHEMES", "loops", "Kernel", "LatticeModes", "Model",
     "StabilityEstimate", "State", "Stepper", "diagnostics", "energy_E", "energy_H",
     "get_scheme", "hex_box", "hex_lattice", "lattice_vectors", "make_kernel", "mean_spacing",
     "momentum_mass", "momentum_plain", "square_lattice", "summary",

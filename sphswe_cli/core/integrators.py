@@ -121,7 +121,8 @@ class Stepper:
         Permute the particle storage into cell order every this many steps (0: never).
     """
 
-    def __init__(self, model, state, dt, scheme="verlet", reorder_every=16):
+    def __init__(self, model, state, dt, scheme="verlet", reorder_every=16, tracers=None,
+                 chains=None):
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"time step dt must be positive and finite, got {dt!r}")
         self.model = model
@@ -129,6 +130,11 @@ class Stepper:
         self.dt = float(dt)
         self.scheme = get_scheme(scheme)
         self.reorder_every = int(reorder_every)
+        # loops (:mod:`.loops`), advanced with the particles; None when the scene has none
+        self.tracers = tracers
+        self.chains = chains
+        if (tracers is not None or chains is not None) and not self.scheme.splitting:
+            raise ValueError(f"loops need a splitting scheme, not {scheme!r}")
         n = state.n
         k = model.kernel
         self.cells = CellList(n, k.support, model.Lx, model.Ly)
@@ -212,6 +218,8 @@ class Stepper:
             reorder(order, (self.ax, self.ay))
         self._cells_valid = False
         self._depth = None
+        if self.chains is not None:
+            self.chains.reindex(self.state)
 
     # -- stepping ------------------------------------------------------------------------
 
@@ -232,15 +240,26 @@ class Stepper:
                 for j, (flow, t, rot) in enumerate(self._stages):
                     if flow == "A":
                         self._drift(t, rot)
+                        if self.tracers is not None:
+                            self.tracers.drift(t)
                     else:
                         self._want_depth = depth_at_end and i == n - 1 and j == last_stage
                         self._forces()
                         self._want_depth = False
                         kick(s.u, s.v, self.ax, self.ay, t)
+                        if self.tracers is not None:
+                            if not self.tracers.forces_valid:
+                                self._ensure_cells()
+                                self.tracers.forces(self.cells, self.model.kernel)
+                            self.tracers.kick(t)
             else:
                 self._step_rk4()
             s.nstep += 1
             s.t = s.nstep * self.dt
+            if self.chains is not None:
+                self.chains.track(s)
+            if self.tracers is not None:
+                self.tracers.refine()
 
     def _rhs(self, x, y, u, v):
         """Time derivative of the full system at (x, y, u, v): wraps a copy of x, y."""

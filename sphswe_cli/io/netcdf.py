@@ -7,7 +7,9 @@ Three files share a run directory:
   particle and frame; mass and pv per particle;
 * ``grid.nc``: SPH-interpolated depth, u, v, relative vorticity and hq on a regular grid;
 * ``diagnostics.nc``: the time series of energies, momenta, mass, ``omega_max*dt`` and the
-  depth range.
+  depth range; enstrophies and the quality measures when asked for; each loop's circulation
+  (both forms), relative circulation, enclosed area and point count;
+* ``loops.nc`` (scenes with loops): loop point positions per output frame.
 
 The format is netCDF-3 (64-bit offset): a record is appended and the header's record count
 synced after every frame, so a crash or Ctrl-C leaves a valid file holding every frame
@@ -75,6 +77,9 @@ def units(length, time):
         "momentum": f"{length}4 {time}-1",
         "momentum_plain": f"{length} {time}-1",
         "time_since": f"{time} since 2000-01-01 00:00:00",
+        "circulation": f"{length}2 {time}-1",
+        "volume_pv": f"{length}2 {time}-1",
+        "volume_pv2": f"{length} {time}-2",
     }
 
 
@@ -174,12 +179,78 @@ DIAGNOSTIC_VARIABLES = {
 }
 
 
-def diagnostics_file(path, *, attrs, u):
-    s = Series(path, attrs=attrs, time_units=u["time_since"])
-    for name, (spec, dtype) in DIAGNOSTIC_VARIABLES.items():
+OPTIONAL_DIAGNOSTICS = {
+    "enstrophy": {
+        "enstrophy_q": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q",
+                         "units": "volume_pv"}, "f8"),
+        "enstrophy_q2": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q^2",
+                          "units": "volume_pv2"}, "f8"),
+    },
+    "quality": {
+        "u_U_rms_rel": ({"long_name": "rms of U_k - u(X_k) relative to rms U (the quality of "
+                         "the SPH simulation, paper section 4)", "units": "1"}, "f8"),
+        "hq_rms_rel": ({"long_name": "rms over the grid of hq - (curl u + f0) relative to rms "
+                        "hq", "units": "1"}, "f8"),
+    },
+}
+
+LOOP_DIAGNOSTICS = {
+    "circulation_left": {"long_name": "circulation, the paper's left sum: sum (U_l + f0/2 "
+                         "X_l,perp) . (X_l+1 - X_l)", "units": "circulation"},
+    "circulation_trapezoid": {"long_name": "circulation, trapezoidal: sum (Ubar + f0/2 "
+                              "Xbar_perp) . dX", "units": "circulation"},
+    "relative_circulation": {"long_name": "relative circulation, trapezoidal sum Ubar . dX "
+                             "(no rotation term)", "units": "circulation"},
+    "loop_area": {"long_name": "signed area enclosed by the loop", "units": "area"},
+}
+
+
+def diagnostics_file(path, *, attrs, u, optional=(), loops=()):
+    """``loops``: a (kind, name) per loop; adds the ``loop`` dimension and its series."""
+    dims = [("loop", len(loops))] if loops else []
+    s = Series(path, attrs=attrs, time_units=u["time_since"], dims=dims)
+    table = dict(DIAGNOSTIC_VARIABLES)
+    for group in optional:
+        table.update(OPTIONAL_DIAGNOSTICS[group])
+    for name, (spec, dtype) in table.items():
         spec = dict(spec)
         spec["units"] = u.get(spec["units"], spec["units"])
         s.variable(name, ("time",), spec, dtype=dtype)
+    if loops:
+        _loop_coordinate(s, loops)
+        for name, spec in LOOP_DIAGNOSTICS.items():
+            spec = dict(spec, units=u[spec["units"]])
+            s.variable(name, ("time", "loop"), spec, dtype="f8")
+        s.variable("loop_npoints", ("time", "loop"), {"long_name": "points on the loop",
+                                                      "units": "1"}, dtype="i4")
+    s.ds.sync()
+    return s
+
+
+def _loop_coordinate(s, loops):
+    lp = s.variable("loop", ("loop",), {"long_name": "loop index (scenario order)",
+                                        "units": "1"}, dtype="i4")
+    lp[:] = np.arange(len(loops))
+    kind = s.variable("loop_kind", ("loop",), {
+        "long_name": "kind of loop", "flag_values": np.array([0, 1], dtype="i4"),
+        "flag_meanings": "tracer particles"}, dtype="i4")
+    kind[:] = [0 if k == "tracer" else 1 for k, _ in loops]
+    s.set_attrs({"loop_names": "; ".join(n or f"loop{i}" for i, (_, n) in enumerate(loops))})
+
+
+def loops_file(path, *, loops, capacity, attrs, u, dtype):
+    """Open ``loops.nc``: loop point positions per output frame, padded to ``capacity``."""
+    s = Series(path, attrs=attrs, time_units=u["time_since"],
+               dims=[("loop", len(loops)), ("loop_point", capacity)], dtype=dtype)
+    _loop_coordinate(s, loops)
+    fill = np.float32(np.nan) if dtype == "f4" else np.float64(np.nan)
+    for name, axis in (("loop_x", "x"), ("loop_y", "y")):
+        v = s.ds.createVariable(name, dtype, ("time", "loop", "loop_point"), fill_value=fill)
+        v.setncatts({"standard_name": f"projection_{axis}_coordinate",
+                     "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
+                     "units": u["length"]})
+    s.variable("loop_npoints", ("time", "loop"), {"long_name": "points on the loop",
+                                                  "units": "1"}, dtype="i4")
     s.ds.sync()
     return s
 

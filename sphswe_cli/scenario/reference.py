@@ -22,10 +22,20 @@ def _type_name(tp):
     return getattr(tp, "__name__", str(tp))
 
 
+def _strip(tp):
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    if typing.get_origin(tp) in (typing.Union, __import__("types").UnionType) and len(args) == 1:
+        return args[0]
+    return tp
+
+
 def _section(tp):
     for t in (tp, *typing.get_args(tp)):
         if isinstance(t, type) and issubclass(t, BaseModel):
             return t
+        for a in typing.get_args(t):
+            if isinstance(a, type) and issubclass(a, BaseModel):
+                return a
     return None
 
 
@@ -33,7 +43,8 @@ def _rows(model, prefix=""):
     for name, field in model.model_fields.items():
         sub = _section(field.annotation)
         if sub is not None:
-            yield from _rows(sub, f"{prefix}{name}.")
+            is_list = typing.get_origin(_strip(field.annotation)) is list
+            yield from _rows(sub, f"{prefix}{name}{'[]' if is_list else ''}.")
             continue
         default = field.get_default(call_default_factory=True)
         yield (f"{prefix}{name}", _type_name(field.annotation),
@@ -82,6 +93,13 @@ def commented_yaml(scenario, header="", params_model=None):
                 lines.append(f"{pad}# {desc}")
             if sub is None and name == "params" and params_model is not None and value:
                 sub = params_model
+            if isinstance(value, list) and sub is not None:
+                text = yaml12.dump({name: value}).rstrip()
+                lines.append(f"{pad}# e.g. {name}: [{{kind: particles, shape: circle, "
+                             "radius: 0.2}]" if not value else f"{pad}{text}")
+                if not value:
+                    lines.append(f"{pad}{text}")
+                continue
             if sub is not None:
                 lines.append(f"{pad}{name}:")
                 emit(sub, value, indent + 1)

@@ -168,9 +168,62 @@ class Diagnostics(Section):
     """Conservation diagnostics, written to diagnostics.nc."""
 
     every_steps: int = Field(10, gt=0, description="Diagnostic cadence in steps.")
+    enstrophy: bool = Field(True, description="Generalised enstrophies Q_f = sum m f(q) for "
+                            "f(q) = q and q^2 (exactly conserved; a check).")
+    quality: bool = Field(False, description="The paper's quality measures: rms of U_k - "
+                          "u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid "
+                          "relative to rms hq (each costs an SPH sum per diagnostic).")
     energy_tolerance: float = Field(0.05, gt=0, description="Stop the run (exit 3) when the "
                                     "relative change of the conserved energy (E for 3.6, H "
                                     "for 3.7) exceeds this.")
+
+
+class Loop(Section):
+    """A closed loop whose circulation is followed (DESIGN.md §4). Lengths in box units."""
+
+    name: str = Field("", description="A label for the loop.")
+    kind: Literal["tracer", "particles"] = Field(
+        "tracer", description="'tracer': massless points moving in the field U of (3.6) "
+        "(needs momentum '3.6'); 'particles': the SPH particles nearest the curve at t = 0.")
+    shape: Literal["circle", "ellipse", "rectangle", "points"] = Field(
+        "circle", description="Curve at t = 0.")
+    center: list[float] | None = Field(None, description="[x, y] of the centre (default: "
+                                       "the box centre).")
+    radius: float | None = Field(None, gt=0, description="circle: radius (default a quarter "
+                                 "of the shorter box side).")
+    semi_axes: list[float] | None = Field(None, description="ellipse: [a, b].")
+    size: list[float] | None = Field(None, description="rectangle: [width, height].")
+    angle: float = Field(0.0, description="ellipse, rectangle: rotation in radians.")
+    points: list[list[float]] | None = Field(None, description="points: the vertices "
+                                             "[[x, y], ...] of a closed polygon.")
+    n_points: int = Field(256, ge=8, description="tracer: points on the curve at t = 0 "
+                          "(equal arc length).")
+    refine: bool = Field(True, description="tracer: split segments that grow past "
+                         "refine_length.")
+    refine_length: float = Field(0.5, gt=0, description="tracer: longest segment, in mean "
+                                 "particle spacings.")
+    max_points: int = Field(4096, ge=8, description="tracer: most points refinement may "
+                            "reach (also the size of the loop dimension in loops.nc).")
+
+    @model_validator(mode="after")
+    def _shape_fields(self):
+        need = {"ellipse": "semi_axes", "rectangle": "size", "points": "points"}.get(self.shape)
+        if need and getattr(self, need) is None:
+            raise ValueError(f"a loop of shape '{self.shape}' needs '{need}'")
+        for key, n in (("center", 2), ("semi_axes", 2), ("size", 2)):
+            val = getattr(self, key)
+            if val is not None and (len(val) != n or not all(math.isfinite(v) for v in val)):
+                raise ValueError(f"loop {key} must be a list of {n} finite numbers")
+        if self.semi_axes is not None and min(self.semi_axes) <= 0:
+            raise ValueError("loop semi_axes must be positive")
+        if self.size is not None and min(self.size) <= 0:
+            raise ValueError("loop size must be positive")
+        if self.points is not None and (len(self.points) < 3 or
+                                        any(len(p) != 2 for p in self.points)):
+            raise ValueError("loop points must be at least three [x, y] pairs")
+        if self.n_points > self.max_points:
+            raise ValueError("loop n_points cannot exceed max_points")
+        return self
 
 
 class Initial(Section):
@@ -213,6 +266,8 @@ class Scenario(Section):
     time: Time = Field(default_factory=Time, description="Time stepping.")
     output: Output = Field(default_factory=Output, description="Output files.")
     diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Diagnostics.")
+    loops: list[Loop] = Field(default_factory=list, description="Circulation loops (a scene "
+                              "without loops pays nothing for them).")
     seed: int = Field(0, ge=0, description="Seed of every random choice (jitter, random "
                       "presets, perturbations).")
 

@@ -1,0 +1,354 @@
+"""`sphswe analyze`: what a run conserved, read from its files alone (xarray, lazily).
+
+Never imports the numerical core or the simulation: a run directory (finished, stopped or
+still ``RUN.partial/``) is all it needs. Datasets open with dask chunks, so only the reduced
+series and the last frame are ever loaded.
+
+JSON layout (``--format json``), stable:
+
+    {"runs": [{
+        "path", "status", "scenario" (the resolved scenario, a mapping),
+        "energy": {"E": S, "H": S},            S = {"initial", "max_rel_change",
+                                                     "final_rel_change", "drift_rate"}
+        "momentum": {"mass_weighted": M, "plain": M},  M = {"initial": [x, y],
+                                                            "max_abs_change"}
+        "mass": {"initial", "max_rel_change"},
+        "enstrophy": {"q": S, "q2": S} or null,
+        "circulation": [{"index", "name", "kind", "initial", "max_rel_change",
+                         "final_rel_change", "trapezoid": {...}, "left": {...},
+                         "final_points"}],
+        "quality": {"u_U_rms_rel", "hq_rms_rel", "u_U_rms_rel_initial",
+                    "hq_rms_rel_initial"} or null,
+        "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"}
+     }],
+     "varied": ["physics.f0", ...]}
+
+``circulation[j].max_rel_change`` and friends are those of the trapezoidal form; the left
+sum's are under ``left``. A relative change is ``(x - x0) / |x0|`` (or the absolute change
+when ``x0 = 0``); the drift rate is the slope of a least-squares line through the relative
+change against time.
+"""
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .scenario import yaml12
+
+FILES = ("diagnostics.nc", "trajectories.nc", "grid.nc", "loops.nc")
+
+
+def _open(path):
+    import xarray as xr
+
+    try:
+        return xr.open_dataset(path, chunks={}, decode_times=False)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from None
+
+
+def find_run(path):
+    """The directory holding a run's files: RUN/, or RUN.partial/ if only that exists."""
+    p = Path(path)
+    if (p / "diagnostics.nc").exists():
+        return p
+    partial = p.with_name(p.name + ".partial")
+    if (partial / "diagnostics.nc").exists():
+        return partial
+    raise InputError(f"{path} is not a sphswe run (no diagnostics.nc in it"
+                     f"{' or in ' + str(partial) if not p.name.endswith('.partial') else ''})")
+
+
+def _series(values, t):
+    v = np.asarray(values, float)
+    ok = np.isfinite(v)
+    v, tt = v[ok], np.asarray(t, float)[ok]
+    if v.size == 0:
+        return {"initial": None, "max_rel_change": None, "final_rel_change": None,
+                "drift_rate": None}
+    v0 = v[0]
+    scale = abs(v0) if v0 != 0 else 1.0
+    rel = (v - v0) / scale
+    drift = float(np.polyfit(tt, rel, 1)[0]) if v.size >= 3 and np.ptp(tt) > 0 else 0.0
+    return {"initial": float(v0), "max_rel_change": float(np.max(np.abs(rel))),
+            "final_rel_change": float(rel[-1]), "drift_rate": drift}
+
+
+def _momentum(ds, prefix):
+    xs = np.asarray(ds[f"{prefix}_x"].values, float)
+    ys = np.asarray(ds[f"{prefix}_y"].values, float)
+    change = np.hypot(xs - xs[0], ys - ys[0])
+    return {"initial": [float(xs[0]), float(ys[0])], "max_abs_change": float(change.max())}
+
+
+def summarize(path):
+    """The report of one run as a dict (the JSON layout of the module docstring)."""
+    run = find_run(path)
+    ds = _open(run / "diagnostics.nc")
+    try:
+        attrs = dict(ds.attrs)
+        t = np.asarray(ds["time"].values, float)
+        out = {"path": str(path), "files": str(run),
+               "status": attrs.get("run_status", "unknown")}
+        if run.name.endswith(".partial") and out["status"] == "running":
+            out["status"] = "partial"
+        try:
+            out["scenario"] = yaml12.load(attrs.get("scenario", "")) or {}
+        except Exception:
+            out["scenario"] = {}
+        out["energy"] = {k: _series(ds[k].values, t) for k in ("E", "H")}
+        out["momentum"] = {"mass_weighted": _momentum(ds, "momentum_mass"),
+                           "plain": _momentum(ds, "momentum")}
+        m = _series(ds["mass"].values, t)
+        out["mass"] = {"initial": m["initial"], "max_rel_change": m["max_rel_change"]}
+        out["enstrophy"] = ({"q": _series(ds["enstrophy_q"].values, t),
+                             "q2": _series(ds["enstrophy_q2"].values, t)}
+                            if "enstrophy_q" in ds else None)
+        out["quality"] = None
+        if "u_U_rms_rel" in ds:
+            uU = np.asarray(ds["u_U_rms_rel"].values, float)
+            hq = np.asarray(ds["hq_rms_rel"].values, float)
+            out["quality"] = {"u_U_rms_rel": float(uU[-1]), "hq_rms_rel": float(hq[-1]),
+                              "u_U_rms_rel_initial": float(uU[0]),
+                              "hq_rms_rel_initial": float(hq[0])}
+        out["circulation"] = []
+        if "circulation_trapezoid" in ds:
+            names = attrs.get("loop_names", "").split("; ")
+            kinds = np.asarray(ds["loop_kind"].values)
+            trap = np.asarray(ds["circulation_trapezoid"].values, float)
+            left = np.asarray(ds["circulation_left"].values, float)
+            npts = np.asarray(ds["loop_npoints"].values)
+            for j in range(trap.shape[1]):
+                s = _series(trap[:, j], t)
+                entry = {"index": j, "name": names[j] if j < len(names) else f"loop{j}",
+                         "kind": "tracer" if kinds[j] == 0 else "particles",
+                         "initial": s["initial"], "max_rel_change": s["max_rel_change"],
+                         "final_rel_change": s["final_rel_change"], "trapezoid": s,
+                         "left": _series(left[:, j], t),
+                         "final_points": int(npts[-1, j])}
+                out["circulation"].append(entry)
+        steps = attrs.get("steps")
+        if steps is None and "step" in ds:
+            steps = int(np.asarray(ds["step"].values)[-1])
+        out["cost"] = {"wall_seconds": _num(attrs.get("wall_time_s")),
+                       "steps": int(steps) if steps is not None else None,
+                       "particle_steps_per_second": _num(attrs.get(
+                           "particle_steps_per_second")),
+                       "particles": _num(attrs.get("particles"))}
+        out["time"] = {"final": float(t[-1]) if t.size else None, "records": int(t.size)}
+    finally:
+        ds.close()
+    return out
+
+
+def _num(v):
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in (d or {}).items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.update(_flatten(v, key + "."))
+        elif isinstance(v, list) and v and all(isinstance(i, dict) for i in v):
+            for i, item in enumerate(v):
+                out.update(_flatten(item, f"{key}[{i}]."))
+        else:
+            out[key] = json.dumps(v) if isinstance(v, (list, dict)) else v
+    return out
+
+
+def varied_keys(reports):
+    """Scenario keys whose values differ between the runs."""
+    flats = [_flatten(r["scenario"]) for r in reports]
+    keys = sorted(set().union(*flats)) if flats else []
+    return [k for k in keys if len({repr(f.get(k)) for f in flats}) > 1]
+
+
+def rows(reports):
+    """One flat row per run: the varied scenario values, then the measured figures."""
+    varied = varied_keys(reports)
+    nloops = max((len(r["circulation"]) for r in reports), default=0)
+    out = []
+    for r in reports:
+        flat = _flatten(r["scenario"])
+        row = {"run": r["path"], "status": r["status"]}
+        for k in varied:
+            row[k] = flat.get(k)
+        for e in ("E", "H"):
+            row[f"{e}_max_rel_change"] = r["energy"][e]["max_rel_change"]
+            row[f"{e}_drift_rate"] = r["energy"][e]["drift_rate"]
+        row["momentum_mass_max_change"] = r["momentum"]["mass_weighted"]["max_abs_change"]
+        row["momentum_max_change"] = r["momentum"]["plain"]["max_abs_change"]
+        row["mass_max_rel_change"] = r["mass"]["max_rel_change"]
+        if r["enstrophy"]:
+            row["Q2_max_rel_change"] = r["enstrophy"]["q2"]["max_rel_change"]
+        for j in range(nloops):
+            c = r["circulation"][j] if j < len(r["circulation"]) else None
+            row[f"loop{j}_circulation"] = c["initial"] if c else None
+            row[f"loop{j}_max_rel_change"] = c["max_rel_change"] if c else None
+            row[f"loop{j}_left_max_rel_change"] = c["left"]["max_rel_change"] if c else None
+            row[f"loop{j}_points"] = c["final_points"] if c else None
+        if r["quality"]:
+            row["u_U_rms_rel"] = r["quality"]["u_U_rms_rel"]
+            row["hq_rms_rel"] = r["quality"]["hq_rms_rel"]
+        row["wall_s"] = r["cost"]["wall_seconds"]
+        row["steps"] = r["cost"]["steps"]
+        row["particle_steps_per_s"] = r["cost"]["particle_steps_per_second"]
+        out.append(row)
+    return out, varied
+
+
+def _fmt(v):
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def as_table(reports):
+    table, _ = rows(reports)
+    cols = list(dict.fromkeys(k for r in table for k in r))
+    cells = [[_fmt(r.get(c)) for c in cols] for r in table]
+    widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(cols)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(cols, widths))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells]
+    return "\n".join(lines) + "\n"
+
+
+def as_csv(reports):
+    table, _ = rows(reports)
+    cols = list(dict.fromkeys(k for r in table for k in r))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    for r in table:
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    return buf.getvalue()
+
+
+def as_json(reports):
+    return json.dumps({"runs": reports, "varied": varied_keys(reports)}, indent=2) + "\n"
+
+
+def plot(path, outdir):
+    """PNG figures of one run into ``outdir``; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run = find_run(path)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    stem = Path(path).name.removesuffix(".partial") or "run"
+    written = []
+    ds = _open(run / "diagnostics.nc")
+    try:
+        t = np.asarray(ds["time"].values, float)
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for key in ("E_rel_change", "H_rel_change"):
+            v = np.abs(np.asarray(ds[key].values, float))
+            ax.semilogy(t[1:], np.maximum(v[1:], 1e-17), label=key.split("_")[0])
+        ax.set_xlabel("time")
+        ax.set_ylabel("|relative energy change|")
+        ax.set_title(f"{stem}: energy errors (momentum {_momentum_form(ds)})")
+        ax.legend()
+        written.append(_save(fig, outdir / f"{stem}_energy.png"))
+        if "circulation_trapezoid" in ds:
+            trap = np.asarray(ds["circulation_trapezoid"].values, float)
+            left = np.asarray(ds["circulation_left"].values, float)
+            fig, ax = plt.subplots(figsize=(7, 4))
+            for j in range(trap.shape[1]):
+                for series, style, label in ((trap, "-", "trapezoid"), (left, ":", "left")):
+                    g = series[:, j]
+                    scale = abs(g[0]) if g[0] != 0 else 1.0
+                    ax.plot(t, (g - g[0]) / scale, style, label=f"loop {j} {label}")
+            ax.set_xlabel("time")
+            ax.set_ylabel("relative circulation change")
+            ax.set_title(f"{stem}: Kelvin circulation")
+            ax.legend(fontsize="small")
+            written.append(_save(fig, outdir / f"{stem}_circulation.png"))
+    finally:
+        ds.close()
+    traj = run / "trajectories.nc"
+    grid = run / "grid.nc"
+    loops = run / "loops.nc"
+    lp = _open(loops) if loops.exists() else None
+    try:
+        if grid.exists():
+            g = _open(grid)
+            try:
+                last = g.isel(time=-1)
+                for field, cmap, name in (("depth", "viridis", "depth"),
+                                          ("hq", "RdBu_r", "pv")):
+                    if field not in g:
+                        continue
+                    fig, ax = plt.subplots(figsize=(6, 5))
+                    im = ax.pcolormesh(g["x"].values, g["y"].values,
+                                       np.asarray(last[field].values), cmap=cmap,
+                                       shading="auto")
+                    fig.colorbar(im, ax=ax, label=g[field].attrs.get("long_name", field))
+                    if field == "depth" and traj.exists():
+                        tr = _open(traj)
+                        try:
+                            tl = tr.isel(time=-1)
+                            ax.plot(np.asarray(tl["x"].values), np.asarray(tl["y"].values),
+                                    ",", color="k", alpha=0.5)
+                        finally:
+                            tr.close()
+                    if lp is not None:
+                        _draw_loops(ax, lp, g)
+                    ax.set_aspect("equal")
+                    ax.set_title(f"{stem}: {name} at t = {float(last['time']):.4g}")
+                    written.append(_save(fig, outdir / f"{stem}_{name}.png"))
+            finally:
+                g.close()
+    finally:
+        if lp is not None:
+            lp.close()
+    return written
+
+
+def _draw_loops(ax, lp, grid):
+    Lx = float(grid["x"].values[-1] + grid["x"].values[0])
+    Ly = float(grid["y"].values[-1] + grid["y"].values[0])
+    last = lp.isel(time=-1)
+    n = np.asarray(last["loop_npoints"].values)
+    xs = np.asarray(last["loop_x"].values)
+    ys = np.asarray(last["loop_y"].values)
+    for j in range(n.size):
+        x = np.mod(np.append(xs[j, :n[j]], xs[j, 0]), Lx)
+        y = np.mod(np.append(ys[j, :n[j]], ys[j, 0]), Ly)
+        # break the line where it wraps round the box
+        jump = (np.abs(np.diff(x)) > Lx / 2) | (np.abs(np.diff(y)) > Ly / 2)
+        x = np.insert(x.astype(float), np.flatnonzero(jump) + 1, np.nan)
+        y = np.insert(y.astype(float), np.flatnonzero(jump) + 1, np.nan)
+        ax.plot(x, y, "-", color="w", lw=1.2)
+
+
+def _momentum_form(ds):
+    try:
+        return yaml12.load(ds.attrs.get("scenario", "")).get("momentum", "?")
+    except Exception:
+        return "?"
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path

@@ -1,0 +1,232 @@
+"""Kelvin circulation loops (the paper's §4; DESIGN.md §4).
+
+Two kinds of closed chain, both on unwrapped (never folded) coordinates:
+
+* tracer loops: massless points ``Xbar_l`` with velocities ``Ubar_l = u0(Xbar_l)`` that move
+  under the same split flows as the particles: the exact rotating drift A, and the kick B
+  ``dUbar/dt = -c0 grad h(Xbar)`` with the SPH depth (3.2) of the particles at that stage.
+  This is the paper's field ``U(x, t)`` and it needs (3.6), whose particle acceleration is the
+  same field. Segments that grow past a threshold are split, the new point placed by the cubic
+  through the four neighbouring points (position and velocity);
+* particle chains: the SPH particles nearest a curve at t = 0, in order along it.
+
+Circulation, with ``Xperp = (-y, x)``:
+
+* left sum (the paper's):   ``sum_l (U_l + f0/2 X_l,perp) . (X_l+1 - X_l)``;
+* trapezoidal:              ``sum_l ((U_l + U_l+1)/2 + f0/2 ((X_l + X_l+1)/2)_perp) . dX_l``.
+
+The trapezoidal form is conserved exactly by the drift A (with or without rotation) and,
+under a kick, up to the trapezoidal error of ``oint grad h . dX``, second order in the point
+spacing. ``f0/2 oint Xperp . dX = f0 * area``: the relative circulation ``sum Ubar . dXbar``
+changes by ``-f0`` times the change of the enclosed area.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .flows import rotation_coefficients
+from .kernels import kernel_f
+from .neighbours import min_image, row_piece, row_pieces, stencil_row
+
+
+@nb.njit(cache=True, parallel=True)
+def grad_depth_at_points(px, py, xs, ys, ms, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+                         support, kind, kp, gx, gy):
+    """``grad h`` of the SPH depth (3.2) at arbitrary (unfolded) points."""
+    hx = 0.5 * Lx
+    hy = 0.5 * Ly
+    inv_s2 = 1.0 / (support * support)
+    inv_s4 = inv_s2 * inv_s2
+    fx = ncx / Lx
+    fy = ncy / Ly
+    for i in nb.prange(px.size):
+        xi = px[i] - Lx * math.floor(px[i] / Lx)
+        yi = py[i] - Ly * math.floor(py[i] / Ly)
+        cx = min(int(xi * fx), ncx - 1)
+        cy = min(int(yi * fy), ncy - 1)
+        sx = 0.0
+        sy = 0.0
+        for a in range(2 * ry + 1):
+            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
+            row0 = jy * ncx
+            for p in range(row_pieces(cx, rx, ncx)):
+                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
+                for k in range(lo, hi):
+                    dx = (xi - xs[k]) + shx
+                    dy = (yi - ys[k]) + shy
+                    if rx == 0:
+                        dx = min_image(dx, Lx, hx)
+                    if ry == 0:
+                        dy = min_image(dy, Ly, hy)
+                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
+                    w = ms[k] * kernel_f(kind, q, kp)
+                    sx += w * dx
+                    sy += w * dy
+        gx[i] = sx * inv_s4
+        gy[i] = sy * inv_s4
+
+
+def circulation(x, y, u, v, f0):
+    """``(left, trapezoid, relative, area)`` of the closed chain of points ``x, y, u, v``.
+
+    ``relative`` is the trapezoidal ``sum Ubar . dXbar`` without the rotation term and
+    ``area`` the signed enclosed area (positive counter-clockwise).
+    """
+    dx = np.roll(x, -1) - x
+    dy = np.roll(y, -1) - y
+    um = 0.5 * (u + np.roll(u, -1))
+    vm = 0.5 * (v + np.roll(v, -1))
+    xm = 0.5 * (x + np.roll(x, -1))
+    ym = 0.5 * (y + np.roll(y, -1))
+    area = 0.5 * float(np.sum(xm * dy - ym * dx))
+    relative = float(np.sum(um * dx + vm * dy))
+    left = float(np.sum((u - 0.5 * f0 * y) * dx + (v + 0.5 * f0 * x) * dy))
+    trapezoid = relative + f0 * area
+    return left, trapezoid, relative, area
+
+
+class TracerLoop:
+    """One closed loop of massless tracers (unwrapped coordinates)."""
+
+    def __init__(self, x, y, u, v, *, refine_length=None, max_points=100_000):
+        self.x, self.y = np.array(x, float), np.array(y, float)
+        self.u, self.v = np.array(u, float), np.array(v, float)
+        self.refine_length = refine_length
+        self.max_points = int(max_points)
+        self.ax = np.zeros(self.x.size)
+        self.ay = np.zeros(self.x.size)
+        self.capped = False
+
+    @property
+    def n(self):
+        return self.x.size
+
+    def refine(self):
+        """Split every segment longer than ``refine_length``; returns the points added."""
+        if self.refine_length is None:
+            return 0
+        added = 0
+        while True:
+            seg = np.hypot(np.roll(self.x, -1) - self.x, np.roll(self.y, -1) - self.y)
+            long = np.flatnonzero(seg > self.refine_length)
+            if long.size == 0:
+                return added
+            room = self.max_points - self.n
+            if room <= 0:
+                self.capped = True
+                return added
+            long = long[:room]
+            new = []
+            for a in (self.x, self.y, self.u, self.v):
+                # the cubic through l-1, l, l+1, l+2 at the middle of l, l+1
+                new.append((-np.roll(a, 1)[long] + 9 * a[long] + 9 * np.roll(a, -1)[long]
+                            - np.roll(a, -2)[long]) / 16.0)
+            at = long + 1
+            self.x = np.insert(self.x, at, new[0])
+            self.y = np.insert(self.y, at, new[1])
+            self.u = np.insert(self.u, at, new[2])
+            self.v = np.insert(self.v, at, new[3])
+            self.ax = np.zeros(self.n)
+            self.ay = np.zeros(self.n)
+            added += long.size
+
+    def circulation(self, f0):
+        return circulation(self.x, self.y, self.u, self.v, f0)
+
+
+class Tracers:
+    """The tracer loops of a run, advanced by the :class:`~.integrators.Stepper`."""
+
+    def __init__(self, loops, c0, f0):
+        self.loops = list(loops)
+        self.c0 = float(c0)
+        self.f0 = float(f0)
+        self.forces_valid = False
+
+    def drift(self, t):
+        for lp in self.loops:
+            if self.f0 != 0.0:
+                c, s, a, b = rotation_coefficients(self.f0, t)
+                u, v = lp.u.copy(), lp.v.copy()
+                lp.x += a * u + b * v
+                lp.y += a * v - b * u
+                lp.u = c * u + s * v
+                lp.v = c * v - s * u
+            else:
+                lp.x += t * lp.u
+                lp.y += t * lp.v
+        self.forces_valid = False
+
+    def forces(self, cells, kernel):
+        if self.forces_valid:
+            return
+        for lp in self.loops:
+            grad_depth_at_points(lp.x, lp.y, cells.xs, cells.ys, cells.ms, cells.cell_start,
+                                 cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
+                                 kernel.support, kernel.kind, kernel.params, lp.ax, lp.ay)
+            lp.ax *= -self.c0
+            lp.ay *= -self.c0
+        self.forces_valid = True
+
+    def kick(self, t):
+        for lp in self.loops:
+            lp.u += t * lp.ax
+            lp.v += t * lp.ay
+
+    def refine(self):
+        added = sum(lp.refine() for lp in self.loops)
+        if added:
+            self.forces_valid = False
+        return added
+
+
+class ParticleChains:
+    """Closed chains of SPH particles (by identity), followed on unwrapped coordinates.
+
+    The stepper calls :meth:`track` after every step (a particle moves far less than half a
+    box side in one step, so the minimum image of its displacement is the displacement) and
+    :meth:`reindex` after it permutes the particle storage.
+    """
+
+    def __init__(self, chains, state, Lx, Ly, near=None):
+        """``near``: per chain, (x, y) arrays of points near its members (the curve the chain
+        was picked from), used to choose each member's starting periodic image."""
+        self.chains = [np.asarray(c, dtype=np.int64) for c in chains]
+        self.Lx, self.Ly = float(Lx), float(Ly)
+        self.members = np.unique(np.concatenate(self.chains)) if self.chains else \
+            np.zeros(0, np.int64)
+        self._index = [np.searchsorted(self.members, c) for c in self.chains]
+        self.reindex(state)
+        self.last_x, self.last_y = state.x[self.slots].copy(), state.y[self.slots].copy()
+        self.ux, self.uy = self.last_x.copy(), self.last_y.copy()
+        for j, (rx, ry) in enumerate(near or []):
+            idx = self._index[j]
+            self.ux[idx] += self.Lx * np.round((rx - self.ux[idx]) / self.Lx)
+            self.uy[idx] += self.Ly * np.round((ry - self.uy[idx]) / self.Ly)
+
+    def reindex(self, state):
+        """Storage slots of the members (after a permutation of the storage)."""
+        slot = np.empty(state.n, dtype=np.int64)
+        slot[state.ident] = np.arange(state.n)
+        self.slots = slot[self.members]
+
+    def track(self, state):
+        x, y = state.x[self.slots], state.y[self.slots]
+        dx = x - self.last_x
+        dy = y - self.last_y
+        dx -= self.Lx * np.round(dx / self.Lx)
+        dy -= self.Ly * np.round(dy / self.Ly)
+        self.ux += dx
+        self.uy += dy
+        self.last_x, self.last_y = x, y
+
+    def chain(self, j, state):
+        """``(x, y, u, v)`` of chain ``j``: unwrapped positions, current velocities."""
+        idx = self._index[j]
+        s = self.slots[idx]
+        return self.ux[idx], self.uy[idx], state.u[s], state.v[s]
+
+    def circulation(self, j, state, f0):
+        return circulation(*self.chain(j, state), f0)
