@@ -161,6 +161,8 @@ def _model_at(loc, root):
         if f is None:
             return model
         tp = _strip_optional(f.annotation)
+        if typing.get_origin(tp) is list and typing.get_args(tp):
+            tp = typing.get_args(tp)[0]  # list of sections: the index is skipped above
         if isinstance(tp, type) and issubclass(tp, BaseModel):
             model = tp
         else:

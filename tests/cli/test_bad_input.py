@@ -68,6 +68,14 @@ CASES = [
                                "initial.params.amplitude=5"], ["gradient-wind"]),
     ("bad-threads", None, ["--threads", "0"], ["--threads 0"]),
     ("missing-file", "MISSING", [], ["does not exist"]),
+    ("tracer-loop-with-3.7", SMALL + "momentum: '3.7'\nloops:\n  - kind: tracer\n", [],
+     ["loops[0]", "tracer loop needs momentum '3.6'", "(3.7)"]),
+    ("loops-with-rk4", SMALL + "loops:\n  - kind: particles\n", ["--set", "time.scheme=rk4"],
+     ["loops", "splitting scheme", "rk4"]),
+    ("loop-shape-without-size", SMALL + "loops:\n  - shape: rectangle\n", [],
+     ["loops.0", "rectangle", "size"]),
+    ("unknown-loop-key", SMALL + "loops:\n  - radus: 0.1\n", [],
+     ["loops.0.radus", "did you mean 'loops.0.radius'"]),
 ]
 
 

@@ -1,0 +1,147 @@
+"""Acceptance 1 and 5 (issue 4): the conflict experiment and `sphswe analyze` on sweeps,
+JSON, plots and partial runs."""
+
+import csv
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from .conftest import SMALL, cli
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    base = tmp_path_factory.mktemp("sweep")
+    scen = base / "s.yaml"
+    scen.write_text(SMALL + "initial:\n  preset: random_balanced\ndiagnostics:\n"
+                    "  every_steps: 5\n  quality: true\nloops:\n  - kind: tracer\n"
+                    "    radius: 0.2\n  - kind: particles\n    radius: 0.2\n")
+    runs = []
+    for support in (2.5, 3.0):
+        for f0 in (1.0, 2.0):
+            run = base / f"run_s{support}_f{f0}"
+            res = cli("run", scen, "-o", run, "-q", "--set", f"kernel.support={support}",
+                      "--set", f"physics.f0={f0}")
+            assert res.exit_code == 0, res.output
+            runs.append(run)
+    return runs
+
+
+def test_csv_has_one_row_per_run_with_the_varied_keys(sweep):
+    res = cli("analyze", *sweep, "--format", "csv")
+    assert res.exit_code == 0, res.output
+    table = list(csv.DictReader(io.StringIO(res.stdout)))
+    assert len(table) == 4
+    assert {"kernel.support", "physics.f0"} <= set(table[0])
+    assert "particles.count" not in table[0]  # not varied
+    got = {(float(r["kernel.support"]), float(r["physics.f0"])) for r in table}
+    assert got == {(2.5, 1.0), (2.5, 2.0), (3.0, 1.0), (3.0, 2.0)}
+    for r in table:
+        assert float(r["E_max_rel_change"]) < 1e-3
+        assert r["loop0_max_rel_change"] and r["loop1_max_rel_change"]
+
+
+def test_json_has_the_documented_keys(sweep):
+    res = cli("analyze", *sweep, "--format", "json")
+    data = json.loads(res.stdout)
+    assert set(data["varied"]) == {"kernel.support", "physics.f0"}
+    for run in data["runs"]:
+        assert run["energy"]["E"]["max_rel_change"] is not None
+        assert run["energy"]["H"]["max_rel_change"] is not None
+        assert run["circulation"][0]["max_rel_change"] is not None
+        assert run["circulation"][1]["kind"] == "particles"
+        assert run["quality"]["u_U_rms_rel"] >= 0
+        assert run["cost"]["particle_steps_per_second"] > 0
+        assert run["scenario"]["physics"]["f0"] in (1.0, 2.0)
+        assert run["enstrophy"]["q2"]["max_rel_change"] < 1e-12
+
+
+def test_table_and_plots(sweep, tmp_path):
+    res = cli("analyze", *sweep[:2], "--plot", tmp_path / "plots")
+    assert res.exit_code == 0, res.output
+    assert "E_max_rel_change" in res.stdout.splitlines()[0]
+    pngs = sorted((tmp_path / "plots").glob("*.png"))
+    names = {p.name.split("_", 3)[-1] for p in pngs}
+    assert {"energy.png", "circulation.png", "depth.png", "pv.png"} <= names
+    assert all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def test_partial_run_is_analysed(tmp_path):
+    scen = tmp_path / "long.yaml"
+    scen.write_text("particles:\n  count: 20000\ntime:\n  steps: 100000\noutput:\n"
+                    "  every_steps: 5\ndiagnostics:\n  every_steps: 5\nloops:\n"
+                    "  - kind: particles\n    radius: 0.2\n")
+    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o",
+                             str(tmp_path / "RUN"), "-q"])
+    diag = tmp_path / "RUN.partial" / "diagnostics.nc"
+    import time
+
+    import netCDF4
+
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        time.sleep(0.3)
+        try:
+            with netCDF4.Dataset(diag) as ds:
+                if ds.dimensions["time"].size >= 4:
+                    break
+        except OSError:
+            pass
+    proc.kill()
+    proc.wait()
+    copy = tmp_path / "COPY.partial"
+    shutil.copytree(tmp_path / "RUN.partial", copy)
+    res = cli("analyze", tmp_path / "COPY", "--format", "json", "--plot", tmp_path / "p")
+    assert res.exit_code == 0, res.output
+    run = json.loads(res.stdout)["runs"][0]
+    assert run["status"] == "partial" and run["time"]["records"] >= 4
+    assert run["energy"]["E"]["max_rel_change"] < 1e-3
+
+
+def test_analyze_refuses_what_is_not_a_run(tmp_path):
+    res = cli("analyze", tmp_path)
+    assert res.exit_code == 2 and "not a sphswe run" in res.stderr
+
+
+def test_the_conflict_experiment(tmp_path):
+    """The paper's conflict, on experiments/conflict (1024 particles, 400 steps here).
+
+    Holds: equal masses make (3.6) and (3.7) give the same circulation to 1e-12; E is bounded
+    under (3.6) and H under (3.7), the other energy is not conserved with unequal masses.
+    Does not hold (measured, see the README): that the (3.6) particle-loop circulation changes
+    100 times less than the (3.7) one with unequal masses.
+    """
+    env = dict(os.environ, SPHSWE=str(Path(sys.executable).parent / "sphswe"))
+    script = ROOT / "experiments" / "conflict" / "run.sh"
+    out = tmp_path / "conflict"
+    res = subprocess.run(["bash", str(script), str(out), "--set", "particles.count=1024",
+                          "--set", "time.steps=400"], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "loop0_max_rel_change" in res.stdout  # the one table
+    circ = {}
+    for name in ("m3.6_unequal", "m3.7_unequal", "m3.6_equal", "m3.7_equal"):
+        with xr.open_dataset(out / name / "diagnostics.nc") as ds, \
+                xr.open_dataset(out / name / "trajectories.nc") as tr:
+            circ[name] = ds["circulation_trapezoid"].values[:, 0]
+            if name.endswith("unequal"):
+                assert float(tr["mass"].max() / tr["mass"].min()) >= 3.9
+            kept = "E_rel_change" if name.startswith("m3.6") else "H_rel_change"
+            lost = "H_rel_change" if name.startswith("m3.6") else "E_rel_change"
+            err = np.abs(ds[kept].values)
+            assert err.max() < 1e-4
+            q = len(err) // 4
+            assert err[-q:].max() <= 2 * err[:q].max() + 1e-12  # bounded, no trend
+            if name.endswith("unequal"):
+                assert np.abs(ds[lost].values).max() > 100 * err.max()
+    assert np.max(np.abs(circ["m3.6_equal"] - circ["m3.7_equal"])) < 1e-12

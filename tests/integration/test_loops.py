@@ -1,0 +1,166 @@
+"""Acceptance 2-4 (issue 4): Kelvin circulation of tracer loops, the rotation term, the
+enstrophies and the quality measures."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sphswe_cli import core
+from sphswe_cli.core.loops import TracerLoop, Tracers, circulation
+
+from ..cli.conftest import cli
+from ..conftest import make_scene, swirl
+
+
+def tracer_run(npts, f0, steps=20):
+    vel = swirl(0.2)
+    model, state = make_scene(32, 32, f0=f0, vel=vel, kernel="wendland_c4", support=3.0)
+    th = 2 * math.pi * np.arange(npts) / npts
+    x = model.Lx / 2 + 6 * np.cos(th)
+    y = model.Ly / 2 + 6 * np.sin(th)
+    u, v = vel(x, y, model.Lx, model.Ly)
+    loop = TracerLoop(x, y, u, v)  # no refinement: the point count is the resolution
+    stepper = core.Stepper(model, state, dt=0.1, tracers=Tracers([loop], model.c0, f0))
+    g0 = loop.circulation(f0)
+    stepper.step(steps)
+    g1 = loop.circulation(f0)
+    return (g1[1] - g0[1]) / abs(g0[1]), (g1[0] - g0[0]) / abs(g0[0])
+
+
+@pytest.mark.parametrize("f0", [0.0, 0.5])
+def test_tracer_loop_circulation_converges_at_least_second_order(f0):
+    counts = np.array([32, 64, 128])
+    trap, left = zip(*(tracer_run(n, f0) for n in counts))
+    trap = np.abs(trap)
+    order = -np.polyfit(np.log(counts), np.log(trap), 1)[0]  # error ~ spacing^order
+    assert order >= 2.0, (trap, order)
+    assert trap[-1] < 1e-3
+    # the paper's left sum converges, but only at first order
+    left_order = -np.polyfit(np.log(counts), np.log(np.abs(left)), 1)[0]
+    assert 0.5 < left_order < 2.0
+
+
+def test_tracers_on_particles_follow_them_exactly():
+    model, state = make_scene(16, 16, f0=0.7, vel=swirl(0.2), jitter=0.1)
+    pos, vel = state.positions(), state.velocities()
+    ids = np.arange(0, state.n, 17)
+    loop = TracerLoop(pos[ids, 0], pos[ids, 1], vel[ids, 0], vel[ids, 1])
+    core.Stepper(model, state, dt=0.1, tracers=Tracers([loop], model.c0, model.f0)).step(50)
+    dx = loop.x - state.positions()[ids, 0]
+    dx -= model.Lx * np.round(dx / model.Lx)
+    assert np.max(np.abs(dx)) < 1e-12
+    assert np.max(np.abs(loop.u - state.velocities()[ids, 0])) < 1e-12
+
+
+def test_refinement_inserts_points_on_the_cubic_through_neighbours():
+    th = 2 * math.pi * np.arange(16) / 16
+    loop = TracerLoop(np.cos(th), np.sin(th), -np.sin(th), np.cos(th), refine_length=0.2)
+    added = loop.refine()
+    assert added == 16 and loop.n == 32
+    r = np.hypot(loop.x, loop.y)
+    assert np.max(np.abs(r - 1)) < 2e-3  # the cubic keeps new points near the circle
+    g = circulation(loop.x, loop.y, loop.u, loop.v, 0.0)
+    assert g[1] == pytest.approx(2 * math.pi, rel=1e-2)
+
+
+ADJUSTMENT = """\
+physics:
+  f0: 3.0
+particles:
+  count: 10000
+kernel:
+  type: gaussian
+  support: 4.0
+initial:
+  preset: gaussian_bump
+  params: {amplitude: 0.1, width: 0.1}
+time:
+  steps: 300
+output:
+  every_steps: 100
+loops:
+  - kind: tracer
+    name: ring
+    radius: 0.1
+    refine_length: 0.25
+"""
+
+
+def test_rotating_kelvin_gamma_conserved_and_relative_circulation_follows_area(tmp_path):
+    path = tmp_path / "adjust.yaml"
+    path.write_text(ADJUSTMENT)
+    assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
+    with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
+        gamma = ds["circulation_trapezoid"].values[:, 0]
+        rel = ds["relative_circulation"].values[:, 0]
+        area = ds["loop_area"].values[:, 0]
+        npts = ds["loop_npoints"].values[:, 0]
+    f0 = 3.0
+    d_area = area - area[0]
+    d_rel = rel - rel[0]
+    assert np.max(np.abs(d_area)) / area[0] > 0.05  # the enclosed area really changes (9.5%)
+    # Gamma, rotation term included, is conserved up to the loop's resolution: its change
+    # (1.1e-4) is 1.2% of the relative circulation's (8.9e-3); 0.3% with refine_length 0.12
+    assert np.max(np.abs(gamma - gamma[0])) < 0.02 * np.max(np.abs(d_rel))
+    assert np.max(np.abs(gamma - gamma[0])) / abs(gamma[0]) < 2e-3
+    # Kelvin: the relative circulation changes by -f0 times the change of area
+    assert np.max(np.abs(d_rel + f0 * d_area)) < 0.05 * np.max(np.abs(d_rel))
+    assert npts[-1] > npts[0]  # refinement kept the stretched loop resolved
+
+
+def test_enstrophies_constant_and_quality_vanishes_for_uniform_flow(tmp_path):
+    path = tmp_path / "uniform.yaml"
+    path.write_text("particles:\n  count: 900\ninitial:\n  preset: null\n  depth: '1'\n"
+                    "  u: '0.3'\n  v: '-0.1'\ntime:\n  steps: 40\ndiagnostics:\n"
+                    "  quality: true\n  every_steps: 10\n")
+    assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
+    with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
+        assert np.max(np.abs(ds["u_U_rms_rel"].values)) < 1e-13
+        assert np.max(np.abs(ds["hq_rms_rel"].values)) < 1e-12  # hq = 0, curl u round-off
+
+
+def test_enstrophies_are_constant_to_round_off(tmp_path):
+    path = tmp_path / "e.yaml"
+    path.write_text("particles:\n  count: 900\n  jitter: 0.2\ninitial:\n  preset: "
+                    "random_balanced\ntime:\n  steps: 200\n")
+    assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
+    with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
+        for key in ("enstrophy_q", "enstrophy_q2"):
+            q = ds[key].values
+            assert np.max(np.abs(q / q[0] - 1)) < 1e-13
+
+
+# the figures at t = 0 for the smooth presets (default scenario files: 4096 particles,
+# Wendland C2 with support 2.5 mean spacings), measured when written; bounds a little above
+T0_FIGURES = {
+    "inertia_gravity_wave": (0.0021, 0.012),
+    "balanced_vortex": (0.017, 0.022),
+    "shear_layer": (0.0074, 0.026),
+    "random_balanced": (0.011, 0.017),
+}
+
+
+@pytest.mark.parametrize("preset", sorted(T0_FIGURES))
+def test_quality_is_small_at_t0_for_the_smooth_presets(tmp_path, preset):
+    from pathlib import Path
+
+    scen = Path(__file__).resolve().parents[2] / "experiments" / f"{preset}.yaml"
+    assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
+               "--set", "time.steps=1").exit_code == 0
+    with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
+        uU, hq = float(ds["u_U_rms_rel"].values[0]), float(ds["hq_rms_rel"].values[0])
+    bound_uU, bound_hq = T0_FIGURES[preset]
+    assert uU < 1.2 * bound_uU and hq < 1.2 * bound_hq, (uU, hq)
+
+
+def test_quality_measures_grow_in_a_shear_flow(tmp_path):
+    from pathlib import Path
+
+    scen = Path(__file__).resolve().parents[2] / "experiments" / "shear_layer.yaml"
+    assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
+               "--set", "time.steps=600", "--set", "initial.params.U=0.3").exit_code == 0
+    with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
+        uU, hq = ds["u_U_rms_rel"].values, ds["hq_rms_rel"].values
+    assert uU[-1] > 5 * uU[0] and hq[-1] > 5 * hq[0]
