@@ -74,6 +74,9 @@ def run(scenario, run_dir, overrides, overwrite, quiet, threads):
         runner.check_destination(run_dir, overwrite)
         _set_threads(threads)
         prep = runner.prepare(sc, params)
+        if not quiet:
+            for w in prep.warnings:
+                click.echo(f"sphswe: warning: {w}", err=True)
         progress = runner.NullProgress() if quiet else runner.Progress()
         result = runner.execute(prep, run_dir, overwrite=overwrite, progress=progress,
                                 command_line=" ".join(shlex.quote(a) for a in sys.argv))
@@ -116,6 +119,8 @@ def validate(scenario, overrides):
             raise
         _fail(exc)
     click.echo(to_yaml(sc), nl=False)
+    for w in prep.warnings:
+        click.echo(f"sphswe: warning: {w}", err=True)
     e = prep.estimate
     click.echo(f"# valid: {prep.state.n} particles, dt={prep.dt:.6g}, {prep.steps} steps, "
                f"omega_max*dt={e.omega_max_dt:.4g}, f0*dt={e.f0_dt:.4g}, growth per step "

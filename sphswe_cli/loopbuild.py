@@ -109,3 +109,37 @@ def build(scenario, state, spacing, velocity):
 def _perimeter(lp, Lx, Ly):
     x, y = curve(lp, Lx, Ly, 1024)
     return float(np.sum(np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)))
+
+
+RIPPLE_WARNING = 1e-2
+
+
+def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
+    """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
+    gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
+
+    ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
+    ``spacing``.
+    """
+    from . import core
+    from .core.loops import grad_depth_at_points
+    from .core.neighbours import CellList
+    from .initial import lattice_points, lattice_shape
+
+    side = max(n * spacing, 2.5 * kernel.support)
+    nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
+    Lx, Ly = side, side
+    if lattice == "hex":
+        Lx, Ly = core.hex_box(nx, ny, side / nx)
+    pos = lattice_points(lattice, nx, ny, Lx, Ly)
+    area = Lx * Ly / pos.shape[0]
+    x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
+    cells = CellList(x.size, kernel.support, Lx, Ly)
+    cells.build(x, y, np.full(x.size, area))
+    rng = np.random.default_rng(seed)
+    px, py = rng.uniform(0, Lx, samples), rng.uniform(0, Ly, samples)
+    gx, gy = np.empty(samples), np.empty(samples)
+    grad_depth_at_points(px, py, cells.xs, cells.ys, cells.ms, cells.cell_start, cells.ncx,
+                         cells.ncy, cells.rx, cells.ry, Lx, Ly, kernel.support, kernel.kind,
+                         kernel.params, gx, gy)
+    return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(x.size, Lx, Ly))

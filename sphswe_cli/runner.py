@@ -152,8 +152,17 @@ def prepare(scenario, params):
         raise InputError("loops: circulation loops move under the split flows, so they need a "
                          "splitting scheme; time.scheme 'rk4' has none")
     tracers, chains, loop_specs = loopbuild.build(sc, state, ini.spacing, velocity)
+    warnings = []
+    if tracers is not None:
+        ripple = loopbuild.lattice_ripple(model.kernel, p.lattice, ini.spacing)
+        if ripple > loopbuild.RIPPLE_WARNING:
+            warnings.append(
+                f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
+                f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
+                f"{sc.kernel.type} at {sc.kernel.support:g} spacings; the tracers will be "
+                "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
     return Prepared(scenario=sc, params=params, initial=ini, model=model, state=state, dt=dt,
-                    tracers=tracers, chains=chains, loop_specs=loop_specs,
+                    tracers=tracers, chains=chains, loop_specs=loop_specs, warnings=warnings,
                     steps=steps, out_every=out_every, diag_every=sc.diagnostics.every_steps,
                     modes=modes, estimate=est, depth_ref=depth_max, grid_shape=(gnx, gny))
 

@@ -44,14 +44,19 @@ def test_run_writes_three_cf_files_that_open_in_xarray(tmp_path, small_yaml):
 
 @pytest.mark.parametrize("extra", [[], ["--set", "output.dtype=float64", "--set",
                                         "physics.f0=1.0", "--set",
-                                        "initial.preset=balanced_vortex"]])
+                                        "initial.preset=balanced_vortex", "--set",
+                                        "diagnostics.quality=true", "--set",
+                                        "loops=[{kind: tracer}, {kind: particles, "
+                                        "shape: ellipse, semi_axes: [0.2, 0.1]}]"]])
 def test_every_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
     from compliance_checker.runner import CheckSuite, ComplianceChecker
 
     CheckSuite.load_all_available_checkers()
     run = tmp_path / "RUN"
     assert cli("run", small_yaml, "-o", run, "-q", *extra).exit_code == 0
-    for name in FILES:
+    files = FILES + (("loops.nc",) if extra else ())
+    assert all((run / f).exists() for f in files)
+    for name in files:
         report = tmp_path / f"{name}.txt"
         passed, errors = ComplianceChecker.run_checker(
             str(run / name), ["cf:1.11"], verbose=0, criteria="strict",

@@ -164,3 +164,18 @@ def test_quality_measures_grow_in_a_shear_flow(tmp_path):
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         uU, hq = ds["u_U_rms_rel"].values, ds["hq_rms_rel"].values
     assert uU[-1] > 5 * uU[0] and hq[-1] > 5 * hq[0]
+
+
+def test_lattice_ripple_figures_and_the_warning(tmp_path):
+    from sphswe_cli.loopbuild import lattice_ripple
+
+    c2 = lattice_ripple(core.make_kernel("wendland_c2", 2.5), "hex", 1.0)
+    g4 = lattice_ripple(core.make_kernel("gaussian", 4.0), "hex", 1.0)
+    assert 0.03 < c2 < 0.06 and g4 < 3e-4  # the README's figures (4.5e-2, 1.2e-4)
+    path = tmp_path / "t.yaml"
+    path.write_text("particles:\n  count: 400\nloops:\n  - kind: tracer\n")
+    res = cli("validate", path)
+    assert res.exit_code == 0 and "warning: tracer loops feel the kernel's lattice ripple" \
+        in res.stderr
+    quiet = cli("validate", path, "--set", "kernel.type=gaussian", "--set", "kernel.support=4")
+    assert "warning" not in quiet.stderr
