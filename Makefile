@@ -27,13 +27,14 @@ slow: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
 
-# The main job on the default scenario: run it, then print where the output is.
+# The main job on the default scenario: run it, analyse it, print where the output is.
 DEMO_SCENARIO ?= experiments/gaussian_bump.yaml
 DEMO_RUN ?= runs/demo
 demo: $(STAMP)
 	@mkdir -p $(dir $(DEMO_RUN))
 	$(VENV)/bin/sphswe run $(DEMO_SCENARIO) -o $(DEMO_RUN) --overwrite
-	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc)"
+	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --plot $(DEMO_RUN)-plots
+	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc), figures in $(DEMO_RUN)-plots/"
 
 # Regenerate the scenario reference page from the schema.
 docs: $(STAMP)

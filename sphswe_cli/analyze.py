@@ -93,6 +93,8 @@ def summarize(path):
     try:
         attrs = dict(ds.attrs)
         t = np.asarray(ds["time"].values, float)
+        if t.size == 0:
+            raise InputError(f"{path}: the run has written no diagnostics yet")
         out = {"path": str(path), "files": str(run),
                "status": attrs.get("run_status", "unknown")}
         if run.name.endswith(".partial") and out["status"] == "running":

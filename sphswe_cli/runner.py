@@ -10,6 +10,7 @@ their ``run_status`` attribute).
 """
 
 import math
+import os
 import platform
 import shutil
 import sys
@@ -181,8 +182,6 @@ def check_destination(run_dir, overwrite):
     parent = run_dir.resolve().parent
     if not parent.is_dir():
         raise InputError(f"cannot write {run_dir}: the directory {parent} does not exist")
-    import os
-
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"cannot write {run_dir}: the directory {parent} is not writable")
     return run_dir, partial
