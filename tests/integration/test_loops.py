@@ -179,3 +179,33 @@ def test_lattice_ripple_figures_and_the_warning(tmp_path):
         in res.stderr
     quiet = cli("validate", path, "--set", "kernel.type=gaussian", "--set", "kernel.support=4")
     assert "warning" not in quiet.stderr
+
+
+@pytest.mark.parametrize("kernel,support", [("gaussian", 4.0), ("wendland_c4", 5.0),
+                                            ("wendland_c2", 2.5)])
+def test_particle_chain_circulation_follows_the_lattice_shear_branch(kernel, support):
+    """Why a particle chain is not a Kelvin loop: under (3.6), on an unperturbed lattice and
+    a near-linear flow, its circulation decays as ``cos(omega_T t)``, with ``omega_T`` the
+    transverse (shear) branch of the lattice's dynamical matrix: a spurious shear elasticity
+    of the particle arrangement, zero in the continuum. (Measured/predicted drop over t = 40:
+    3.1%/2.5%, 0.65%/0.52%, 58%/46% for the three kernels.)"""
+    from sphswe_cli.core import stability
+    from sphswe_cli.core.loops import ParticleChains
+    from sphswe_cli.loopbuild import curve, nearest_chain
+    from sphswe_cli.scenario.schema import Loop
+
+    model, state = make_scene(48, 48, vel=swirl(0.01), kernel=kernel, support=support)
+    x, y = curve(Loop(radius=12.0, center=[model.Lx / 2, model.Ly / 2]), model.Lx,
+                 model.Ly, 400)
+    pos = state.positions()
+    ids, nx, ny = nearest_chain(x, y, pos[:, 0], pos[:, 1], model.Lx, model.Ly)
+    chains = ParticleChains([ids], state, model.Lx, model.Ly, [(nx, ny)])
+    g0 = chains.circulation(0, state, 0.0)[1]
+    core.Stepper(model, state, dt=0.2, chains=chains).step(200)
+    drop = 1.0 - chains.circulation(0, state, 0.0)[1] / g0
+    a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, 48, 48)
+    k = 2 * math.pi / model.Lx
+    _, slow = stability.omega_lattice(model.kernel, a1, a2, [[k, 0.0]],
+                                      model.area / state.n, 0.0)
+    predicted = 1.0 - math.cos(slow[0] * 40.0)
+    assert drop == pytest.approx(predicted, rel=0.35), (drop, predicted)
