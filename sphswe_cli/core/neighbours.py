@@ -81,12 +81,16 @@ def _counting_sort(cell_of, cell_start, order):
         cell_start[cell_of[i] + 1] += 1
     for c in range(ncell):
         cell_start[c + 1] += cell_start[c]
-    # stable fill: within a cell, particles keep their storage order (deterministic sums)
-    fill = cell_start[:-1].copy()
+    # stable fill: within a cell, particles keep their storage order (deterministic sums).
+    # Filling advances cell_start[c] to the start of cell c+1; shifting back restores it
+    # without a scratch copy.
     for i in range(cell_of.size):
         c = cell_of[i]
-        order[fill[c]] = i
-        fill[c] += 1
+        order[cell_start[c]] = i
+        cell_start[c] += 1
+    for c in range(ncell, 0, -1):
+        cell_start[c] = cell_start[c - 1]
+    cell_start[0] = 0
 
 
 @nb.njit(cache=True, parallel=True)

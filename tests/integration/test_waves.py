@@ -2,9 +2,11 @@
 
 Resolution: hexagonal lattice of 48 x 56 particles, wavelength 24 nearest spacings
 (mode 2 along x), kernel support 5 mean spacings for the continuum relation
-``omega^2 = f0^2 + c0 H k^2 What(k)`` (1%), and the benchmark's 2.5 spacings for the lattice
-relation (with its aliasing, 1e-3). At 2.5 spacings the aliasing alone moves the frequency
-by 2-5%, which is why the continuum check needs the wider support.
+``omega^2 = f0^2 + c0 H k^2 What(k)`` (1%; 9 spacings for the truncated IMQ, whose W'' jumps
+at the cut-off so that its lattice sums converge slowly: 6% off at 5 spacings, 1.4% at 7,
+0.4% at 9), and the benchmark's 2.5 spacings for the lattice relation (with its aliasing,
+1e-3). At 2.5 spacings the aliasing alone moves the frequency by 2-5%, which is why the
+continuum check needs the wider support.
 """
 
 import math
@@ -49,9 +51,11 @@ def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6):
 
 
 @pytest.mark.parametrize("f0", [0.0, 0.1])
-@pytest.mark.parametrize("kernel", ["wendland_c2", "wendland_c4", "cubic_spline", "gaussian"])
-def test_frequency_matches_the_continuum_relation_of_the_kernel(kernel, f0):
-    measured, omega, _ = measured_frequency(kernel, 5.0, f0)
+@pytest.mark.parametrize("kernel,support", [("wendland_c2", 5.0), ("wendland_c4", 5.0),
+                                            ("cubic_spline", 5.0), ("gaussian", 5.0),
+                                            ("imq", 9.0)])
+def test_frequency_matches_the_continuum_relation_of_the_kernel(kernel, support, f0):
+    measured, omega, _ = measured_frequency(kernel, support, f0)
     assert measured == pytest.approx(omega, rel=0.01)
 
 
