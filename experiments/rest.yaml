@@ -30,8 +30,10 @@ particles:
   jitter: 0.0
   # 'lattice': uniform lattice; 'equal_mass': lattice mapped so that the particle density follows the initial depth (transport map).
   placement: lattice
-  # 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients.
+  # 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that alternates from row to row, in the ratio mass_ratio (the kernel averages it out: the depth stays h0, the masses are unequal).
   masses: lattice
+  # 'alternating' only: ratio of the masses of odd and even lattice rows.
+  mass_ratio: 4.0
   # Relative residual at which the 'interpolate' solve stops.
   interpolate_tolerance: 1.0e-10
 # Smoothing kernel.

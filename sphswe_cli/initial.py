@@ -5,7 +5,10 @@ DESIGN.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`` as
 * placement: a square or hexagonal lattice fitted to the box (optionally jittered with a
   seed), or the lattice carried by a triangular (Knothe–Rosenblatt) transport map so that the
   particle density follows ``h0`` (``equal_mass``);
-* masses: ``lattice`` (``m_k = h0(X_k) * area / N``), ``equal`` (``integral(h0) / N``), or
+* masses: ``lattice`` (``m_k = h0(X_k) * area / N``), ``equal`` (``integral(h0) / N``),
+  ``alternating`` (the lattice masses times ``2/(1+r)`` on even rows and ``2r/(1+r)`` on odd
+  rows: masses in the ratio ``r`` whose pattern the kernel averages out, so the depth stays
+  ``h0``; the paper's conflict needs unequal masses on an undisturbed flow), or
   ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)`` by conjugate gradients (the
   matrix is symmetric positive definite for these kernels; the matrix-vector product is the
   core's depth sum); non-positive masses are refused;
@@ -143,7 +146,8 @@ class InitialState:
 
 def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, jitter=0.0,
           placement="lattice", masses="lattice", kernel_name="wendland_c2", support=2.5,
-          kernel_params=None, c0=1.0, f0=0.0, momentum="3.6", seed=0, tol=1e-10):
+          kernel_params=None, c0=1.0, f0=0.0, momentum="3.6", seed=0, tol=1e-10,
+          mass_ratio=4.0):
     """Build the model and the initial particle state.
 
     ``support`` and lengths in ``kernel_params`` are in mean spacings. Returns an
@@ -153,6 +157,11 @@ def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, j
     nx, ny = lattice_shape(lattice, Lx, Ly, count, spacing)
     pos = lattice_points(lattice, nx, ny, Lx, Ly)
     n = pos.shape[0]
+    row = np.arange(n) // nx  # both lattices are built row by row
+    if masses == "alternating" and ny % 2:
+        raise InitialStateError(f"particles.masses 'alternating' needs an even number of "
+                                f"lattice rows, and this {lattice} lattice has {ny}; change "
+                                "particles.count or particles.spacing")
     mean_spacing = core.mean_spacing(n, Lx, Ly)
     if jitter:
         rng = np.random.default_rng(seed)
@@ -178,6 +187,9 @@ def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, j
     info = {"integral_h0": total, "cg_iterations": 0, "cg_residual": 0.0}
     if masses == "lattice":
         m = h0 * (Lx * Ly / n)
+    elif masses == "alternating":
+        r = float(mass_ratio)
+        m = h0 * (Lx * Ly / n) * np.where(row % 2 == 0, 2.0 / (1.0 + r), 2.0 * r / (1.0 + r))
     elif masses == "equal":
         m = np.full(n, total / n)
     else:

@@ -105,7 +105,7 @@ def prepare(scenario, params):
             support=sc.kernel.support,
             kernel_params={"width": sc.kernel.width, "R": sc.kernel.R, "c": sc.kernel.c},
             c0=sc.physics.c0, f0=sc.physics.f0, momentum=sc.momentum, seed=sc.seed,
-            tol=p.interpolate_tolerance)
+            tol=p.interpolate_tolerance, mass_ratio=p.mass_ratio)
     except initial.InitialStateError as exc:
         raise InputError(str(exc)) from None
     except ValueError as exc:

@@ -1,33 +1,38 @@
 # The paper's conflict (Frank & Reich 2001, section 4): (3.6) keeps Kelvin's circulation,
 # (3.7) keeps the symplectic form; with equal masses they coincide. run.sh runs this flow with
-# momentum 3.6 and 3.7, with unequal masses (lattice placement, masses = h0 * area: ratio 4)
-# and with equal masses (particles placed by a transport map so that their density follows
-# h0), then analyses the four runs into one table.
+# momentum 3.6 and 3.7, with unequal masses (lattice rows alternate between masses in the
+# ratio 4, a pattern the kernel averages out, so the depth and the flow are the same) and with
+# equal masses, then analyses the four runs into one table.
+#
+# The kernel is wide (Wendland C4, support 7 spacings) because a particle loop is only as fine
+# as the particles: the lattice's spurious shear elasticity makes a chain's circulation
+# oscillate at the lattice's transverse frequency, which narrow kernels make large.
 name: circulation conflict
 physics:
   c0: 1.0
   f0: 0.0
 particles:
-  count: 4096
+  count: 2304
   placement: lattice
-  masses: lattice
+  masses: alternating
+  mass_ratio: 4.0
 kernel:
-  type: gaussian
-  support: 4.0
+  type: wendland_c4
+  support: 7.0
 momentum: '3.6'
 initial:
   preset: null
-  depth: 2.5 + 1.5*sin(2*pi*x/Lx)*cos(2*pi*y/Ly)
+  depth: '2.5'
   u: 0.05*(sin(2*pi*y/Ly) + 0.5*cos(2*pi*x/Lx))
   v: 0.05*(cos(2*pi*x/Lx) + 0.3*sin(4*pi*y/Ly))
 time:
-  dt: 0.001
+  dt: 0.004
   cfl: null
-  steps: 1000
+  steps: 100
 output:
-  every_steps: 100
+  every_steps: 20
 diagnostics:
-  every_steps: 10
+  every_steps: 5
 loops:
   - kind: particles
     name: ring

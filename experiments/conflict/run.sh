@@ -11,7 +11,6 @@ for momentum in 3.6 3.7; do
   "$sphswe" run "$here/conflict.yaml" -o "$out/m${momentum}_unequal" --overwrite -q \
     --set momentum="$momentum" "$@"
   "$sphswe" run "$here/conflict.yaml" -o "$out/m${momentum}_equal" --overwrite -q \
-    --set momentum="$momentum" --set particles.placement=equal_mass \
-    --set particles.masses=equal "$@"
+    --set momentum="$momentum" --set particles.masses=lattice "$@"
 done
 "$sphswe" analyze "$out"/m3.6_unequal "$out"/m3.7_unequal "$out"/m3.6_equal "$out"/m3.7_equal

@@ -70,10 +70,14 @@ class Particles(Section):
     placement: Literal["lattice", "equal_mass"] = Field(
         "lattice", description="'lattice': uniform lattice; 'equal_mass': lattice mapped so "
         "that the particle density follows the initial depth (transport map).")
-    masses: Literal["lattice", "equal", "interpolate"] = Field(
+    masses: Literal["lattice", "equal", "interpolate", "alternating"] = Field(
         "lattice", description="'lattice': m = h0(X) times the area per particle; 'equal': "
         "all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = "
-        "h0(X_k) by conjugate gradients.")
+        "h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that "
+        "alternates from row to row, in the ratio mass_ratio (the kernel averages it out: "
+        "the depth stays h0, the masses are unequal).")
+    mass_ratio: float = Field(4.0, ge=1, description="'alternating' only: ratio of the "
+                              "masses of odd and even lattice rows.")
     interpolate_tolerance: float = Field(1e-10, gt=0, lt=1, description="Relative "
                                          "residual at which the 'interpolate' solve stops.")
 
@@ -82,6 +86,8 @@ class Particles(Section):
         if (self.count is None) == (self.spacing is None):
             raise ValueError("give exactly one of particles.count and particles.spacing "
                              "(set the other to null)")
+        if self.masses != "alternating" and self.mass_ratio != 4.0:
+            raise ValueError("particles.mass_ratio applies to masses 'alternating' only")
         if self.placement == "equal_mass" and self.masses != "equal":
             raise ValueError("particles.placement 'equal_mass' needs particles.masses "
                              "'equal'")

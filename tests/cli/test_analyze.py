@@ -114,34 +114,34 @@ def test_analyze_refuses_what_is_not_a_run(tmp_path):
 
 
 def test_the_conflict_experiment(tmp_path):
-    """The paper's conflict, on experiments/conflict (1024 particles, 400 steps here).
-
-    Holds: equal masses make (3.6) and (3.7) give the same circulation to 1e-12; E is bounded
-    under (3.6) and H under (3.7), the other energy is not conserved with unequal masses.
-    Does not hold (measured, see the README): that the (3.6) particle-loop circulation changes
-    100 times less than the (3.7) one with unequal masses.
-    """
+    """The paper's conflict, reproduced by experiments/conflict/run.sh as it is: with unequal
+    masses (ratio 4) the (3.6) particle-loop circulation changes at least 100 times less than
+    the (3.7) one; with equal masses the two schemes give the same circulation to 1e-12; E is
+    bounded under (3.6), H under (3.7)."""
     env = dict(os.environ, SPHSWE=str(Path(sys.executable).parent / "sphswe"))
     script = ROOT / "experiments" / "conflict" / "run.sh"
     out = tmp_path / "conflict"
-    res = subprocess.run(["bash", str(script), str(out), "--set", "particles.count=1024",
-                          "--set", "time.steps=400"], capture_output=True, text=True,
+    res = subprocess.run(["bash", str(script), str(out)], capture_output=True, text=True,
                          env=env, timeout=600)
     assert res.returncode == 0, res.stderr
     assert "loop0_max_rel_change" in res.stdout  # the one table
-    circ = {}
+    circ, change = {}, {}
     for name in ("m3.6_unequal", "m3.7_unequal", "m3.6_equal", "m3.7_equal"):
         with xr.open_dataset(out / name / "diagnostics.nc") as ds, \
                 xr.open_dataset(out / name / "trajectories.nc") as tr:
-            circ[name] = ds["circulation_trapezoid"].values[:, 0]
-            if name.endswith("unequal"):
-                assert float(tr["mass"].max() / tr["mass"].min()) >= 3.9
+            g = ds["circulation_trapezoid"].values[:, 0]
+            circ[name] = g
+            change[name] = np.max(np.abs(g - g[0])) / abs(g[0])
+            ratio = float(tr["mass"].max() / tr["mass"].min())
+            assert ratio >= 4.0 - 1e-9 if name.endswith("unequal") else ratio < 1 + 1e-12
             kept = "E_rel_change" if name.startswith("m3.6") else "H_rel_change"
-            lost = "H_rel_change" if name.startswith("m3.6") else "E_rel_change"
             err = np.abs(ds[kept].values)
-            assert err.max() < 1e-4
+            assert err.max() < 1e-6
             q = len(err) // 4
             assert err[-q:].max() <= 2 * err[:q].max() + 1e-12  # bounded, no trend
-            if name.endswith("unequal"):
-                assert np.abs(ds[lost].values).max() > 100 * err.max()
+    assert change["m3.6_unequal"] * 100 <= change["m3.7_unequal"], change
     assert np.max(np.abs(circ["m3.6_equal"] - circ["m3.7_equal"])) < 1e-12
+    # with unequal masses (3.7) loses E, the energy it does not conserve
+    with xr.open_dataset(out / "m3.7_unequal" / "diagnostics.nc") as ds:
+        assert np.abs(ds["E_rel_change"].values).max() > 100 * np.abs(
+            ds["H_rel_change"].values).max()

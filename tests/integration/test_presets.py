@@ -116,3 +116,26 @@ def test_gradient_wind_vortex_is_a_steady_state_of_the_continuum():
     e = 1e-6
     hr = (depth(x + e, y) - depth(x - e, y)) / (2 * e)
     assert np.allclose(v**2 / r + sc.physics.f0 * v, sc.physics.c0 * hr, atol=1e-9)
+
+
+def test_alternating_masses_keep_the_depth_and_the_total():
+    sc, params = resolve({"initial": {"preset": "rest", "params": {"H": 2.5}},
+                          "particles": {"count": 2304, "masses": "alternating",
+                                        "mass_ratio": 4.0}, "kernel": {"type": "wendland_c4",
+                                                                       "support": 7.0}})
+    prep = runner.prepare(sc, params)
+    st, ini = prep.state, prep.initial
+    assert st.mass.max() / st.mass.min() == pytest.approx(4.0, rel=1e-12)
+    assert st.mass.sum() == pytest.approx(2.5 * sc.domain.Lx * sc.domain.Ly, rel=1e-12)
+    # the kernel averages the row pattern out: the depth is uniform to 2e-4
+    assert np.max(np.abs(ini.sph_depth / 2.5 - 1)) < 2e-4
+
+
+def test_alternating_masses_need_an_even_number_of_rows():
+    from sphswe_cli.errors import InputError
+
+    sc, params = resolve({"particles": {"count": 30, "lattice": "square",
+                                        "masses": "alternating"},
+                          "kernel": {"support": 1.5, "min_neighbours": 0}})
+    with pytest.raises(InputError, match="even number of lattice rows"):
+        runner.prepare(sc, params)
