@@ -77,7 +77,9 @@ def run(scenario, run_dir, overrides, overwrite, quiet, threads):
         if not quiet:
             for w in prep.warnings:
                 click.echo(f"sphswe: warning: {w}", err=True)
-        progress = runner.NullProgress() if quiet else runner.Progress()
+        from sphswe_cli.progress import NullProgress, Progress
+
+        progress = NullProgress() if quiet else Progress()
         result = runner.execute(prep, run_dir, overwrite=overwrite, progress=progress,
                                 command_line=" ".join(shlex.quote(a) for a in sys.argv))
     except KeyboardInterrupt:

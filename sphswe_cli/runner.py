@@ -13,7 +13,6 @@ import math
 import os
 import platform
 import shutil
-import sys
 import time
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from .core.interpolate import fields_at_points
 from .core.stability import LatticeModes
 from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
 from .io import netcdf
+from .progress import NullProgress
 from .scenario import expressions
 from .scenario.resolve import to_yaml
 
@@ -196,6 +196,13 @@ def _library_versions():
             f"netcdf-c {netCDF4.__netcdf4libversion__}")
 
 
+def grid_centres(scenario, shape):
+    """Cell-centre coordinates ``(x, y)`` of the output grid (also the quality grid)."""
+    gnx, gny = shape
+    return ((np.arange(gnx) + 0.5) * scenario.domain.Lx / gnx,
+            (np.arange(gny) + 0.5) * scenario.domain.Ly / gny)
+
+
 class Timers:
     def __init__(self):
         self.core = 0.0
@@ -270,11 +277,8 @@ class Run:
             self.loops = netcdf.loops_file(self.partial / "loops.nc", loops=loops, capacity=cap,
                                            attrs=self.attrs, u=self.units, dtype=self.dtype)
             self.files.append(self.loops)
-        if sc.diagnostics.quality:
-            gnx, gny = prep.grid_shape
-            qx = (np.arange(gnx) + 0.5) * sc.domain.Lx / gnx
-            qy = (np.arange(gny) + 0.5) * sc.domain.Ly / gny
-            self.qx, self.qy = (a.ravel() for a in np.meshgrid(qx, qy))
+        self.xg, self.yg = grid_centres(sc, prep.grid_shape)
+        self.gx, self.gy = np.meshgrid(self.xg, self.yg)
         if sc.output.trajectories:
             self.traj = netcdf.trajectory_file(
                 self.partial / "trajectories.nc", ids=np.arange(st.n), mass=st.masses(),
@@ -282,10 +286,6 @@ class Run:
                 u=self.units, dtype=self.dtype)
             self.files.append(self.traj)
         if sc.output.grid:
-            gnx, gny = prep.grid_shape
-            self.xg = (np.arange(gnx) + 0.5) * sc.domain.Lx / gnx
-            self.yg = (np.arange(gny) + 0.5) * sc.domain.Ly / gny
-            self.gx, self.gy = np.meshgrid(self.xg, self.yg)
             self.grid = netcdf.grid_file(self.partial / "grid.nc", xg=self.xg, yg=self.yg,
                                          fields=sc.output.grid_fields, attrs=self.attrs,
                                          u=self.units, dtype=self.dtype)
@@ -337,7 +337,7 @@ class Run:
             mismatch = np.sqrt(np.mean((st.u - at["u"]) ** 2 + (st.v - at["v"]) ** 2))
             scale = np.sqrt(np.mean(st.u**2 + st.v**2))
             row["u_U_rms_rel"] = float(mismatch / scale) if scale > 0 else float(mismatch)
-            g = fields_at_points(self.stepper.cells, st, self.qx, self.qy, kernel)
+            g = fields_at_points(self.stepper.cells, st, self.gx, self.gy, kernel)
             diff = np.sqrt(np.mean((g["hq"] - (g["vorticity"] + prep.model.f0)) ** 2))
             hq = np.sqrt(np.mean(g["hq"] ** 2))
             row["hq_rms_rel"] = float(diff / hq) if hq > 0 else float(diff)
@@ -490,54 +490,3 @@ def execute(prep, run_dir, *, overwrite=False, command_line="", progress=None):
         raise InterruptedRun(f"run {error}; the files in {run_dir} hold every frame written "
                              "before it", run_dir=run_dir)
     return result
-
-
-class NullProgress:
-    def start(self, total, dt, n):
-        pass
-
-    def update(self, step, t, core_seconds):
-        pass
-
-    def close(self):
-        pass
-
-
-class Progress:
-    """Progress on stderr: a bar on a terminal, plain log lines otherwise."""
-
-    def __init__(self, stream=None, interval=10.0):
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.interval = interval
-        self.bar = None
-
-    def start(self, total, dt, n):
-        self.total, self.n, self.t0 = total, n, time.perf_counter()
-        self.last = self.t0
-        if self.tty:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, file=self.stream, unit="step", dynamic_ncols=True)
-        else:
-            print(f"sphswe: {n} particles, {total} steps of dt={dt:.6g}", file=self.stream,
-                  flush=True)
-
-    def update(self, step, t, core_seconds):
-        rate = self.n * step / core_seconds if core_seconds > 0 else 0.0
-        if self.bar is not None:
-            self.bar.n = step
-            self.bar.set_postfix_str(f"t={t:.4g} {rate:.3g} particle-steps/s", refresh=True)
-            return
-        now = time.perf_counter()
-        if now - self.last >= self.interval or step == self.total:
-            self.last = now
-            elapsed = now - self.t0
-            eta = elapsed / step * (self.total - step) if step else float("nan")
-            print(f"sphswe: step {step}/{self.total} t={t:.6g} {rate:.3g} particle-steps/s "
-                  f"ETA {eta:.0f} s", file=self.stream, flush=True)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None

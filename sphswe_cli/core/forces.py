@@ -9,7 +9,10 @@ With ``W_kj = W(|X_k - X_j|)`` and ``grad_k W_kj = f(q) (X_k - X_j) / s**4``
 
 The neighbour loop is the same in each: the rows of a particle's block of cells, each
 row one or two contiguous ranges of the cell-ordered copies with a fixed periodic shift
-(:mod:`.neighbours`); the minimum image only where a side holds a single cell.
+(:mod:`.neighbours`); the minimum image only where a side holds a single cell. It is written
+out in every gather here and in :mod:`.interpolate` and :mod:`.loops` rather than shared: a
+numba function that takes the pair's body as a function argument is recompiled in every
+process (no cache, see :mod:`.kernels`), and a shared generator costs speed in this loop.
 
 Each loop is parallel over the particles ``k`` and each thread writes only its own
 particle's entry, so there are no races and the result does not depend on the number of
