@@ -41,6 +41,27 @@ def cli_subprocess(*args, cwd=None, timeout=300):
                           capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env)
 
 
+def wait_for_records(path, n, timeout=120.0):
+    """Wait until the netCDF file ``path`` (being written by another process) holds ``n``
+    records; returns how many it holds."""
+    import time
+
+    import netCDF4
+
+    deadline = time.time() + timeout
+    size = 0
+    while time.time() < deadline:
+        try:
+            with netCDF4.Dataset(path) as ds:
+                size = ds.dimensions["time"].size
+        except (OSError, FileNotFoundError):
+            size = 0
+        if size >= n:
+            break
+        time.sleep(0.2)
+    return size
+
+
 def tree(path):
     """A snapshot of a directory tree (names, sizes and mtimes) to show nothing changed."""
     path = Path(path)

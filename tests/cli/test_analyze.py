@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from .conftest import SMALL, cli
+from .conftest import SMALL, cli, wait_for_records
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -83,20 +83,7 @@ def test_partial_run_is_analysed(tmp_path):
                     "  - kind: particles\n    radius: 0.2\n")
     proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o",
                              str(tmp_path / "RUN"), "-q"])
-    diag = tmp_path / "RUN.partial" / "diagnostics.nc"
-    import time
-
-    import netCDF4
-
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        time.sleep(0.3)
-        try:
-            with netCDF4.Dataset(diag) as ds:
-                if ds.dimensions["time"].size >= 4:
-                    break
-        except OSError:
-            pass
+    wait_for_records(tmp_path / "RUN.partial" / "diagnostics.nc", 4)
     proc.kill()
     proc.wait()
     copy = tmp_path / "COPY.partial"

@@ -4,14 +4,12 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
-import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
 
-from .conftest import cli, cli_subprocess
+from .conftest import cli, cli_subprocess, wait_for_records
 
 FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc")
 
@@ -97,17 +95,7 @@ def test_ctrl_c_keeps_every_frame_and_exits_130(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario),
                              "-o", str(run)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    partial = tmp_path / "RUN.partial" / "trajectories.nc"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if partial.exists():
-            try:
-                with netCDF4.Dataset(partial) as ds:
-                    if ds.dimensions["time"].size >= 3:
-                        break
-            except OSError:
-                pass
-        time.sleep(0.2)
+    wait_for_records(tmp_path / "RUN.partial" / "trajectories.nc", 3)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
@@ -125,16 +113,7 @@ def test_a_killed_run_leaves_readable_partial_files(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario),
                              "-o", str(tmp_path / "RUN"), "-q"])
     partial = tmp_path / "RUN.partial" / "trajectories.nc"
-    deadline = time.time() + 120
-    frames = 0
-    while time.time() < deadline and frames < 3:
-        time.sleep(0.2)
-        if partial.exists():
-            try:
-                with netCDF4.Dataset(partial) as ds:
-                    frames = ds.dimensions["time"].size
-            except OSError:
-                pass
+    wait_for_records(partial, 3)
     proc.kill()
     proc.wait()
     copy = tmp_path / "copy.nc"
