@@ -31,7 +31,7 @@ from .neighbours import min_image, row_piece, row_pieces, stencil_row
 
 
 @nb.njit(cache=True, parallel=True)
-def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+def accel_36(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
                support, kind, kp, c0, ax, ay, depth=None):
     """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay`` (and the depth (3.2) into
     ``depth`` if given, for the price of one more kernel value per pair)."""
@@ -46,9 +46,8 @@ def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
         sx = 0.0
         sy = 0.0
         acc = 0.0
-        ci = cell_of[i]
-        cx = ci % ncx
-        cy = ci // ncx
+        cx = cell_x[i]
+        cy = cell_y[i]
         for a in range(2 * ry + 1):
             jy, shy = stencil_row(cy, a, ry, ncy, Ly)
             row0 = jy * ncx
@@ -74,7 +73,7 @@ def accel_36(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
 
 
 @nb.njit(cache=True, parallel=True)
-def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+def accel_37(x, y, mass, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
                support, kind, kp, c0, ax, ay, depth=None):
     """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay`` (and
     the depth into ``depth`` if given)."""
@@ -90,9 +89,8 @@ def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, 
         sx = 0.0
         sy = 0.0
         acc = 0.0
-        ci = cell_of[i]
-        cx = ci % ncx
-        cy = ci // ncx
+        cx = cell_x[i]
+        cy = cell_y[i]
         for a in range(2 * ry + 1):
             jy, shy = stencil_row(cy, a, ry, ncy, Ly)
             row0 = jy * ncx
@@ -118,7 +116,7 @@ def accel_37(x, y, mass, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, 
 
 
 @nb.njit(cache=True, parallel=True)
-def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, Lx, Ly,
+def depth_at_particles(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
                support, kind, kp, out):
     """(3.2) depth ``h(X_k) = sum_j m_j W_kj`` into ``out``."""
     hx = 0.5 * Lx
@@ -129,9 +127,8 @@ def depth_at_particles(x, y, xs, ys, ms, cell_of, cell_start, ncx, ncy, rx, ry, 
         xi = x[i]
         yi = y[i]
         acc = 0.0
-        ci = cell_of[i]
-        cx = ci % ncx
-        cy = ci // ncx
+        cx = cell_x[i]
+        cy = cell_y[i]
         for a in range(2 * ry + 1):
             jy, shy = stencil_row(cy, a, ry, ncy, Ly)
             row0 = jy * ncx
