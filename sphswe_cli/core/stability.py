@@ -303,10 +303,3 @@ def _mode_bound(f0_dt, shape, scheme, lo, hi, samples=800):
         mid = 0.5 * (a + b)
         a, b = (mid, b) if stable(mid) else (a, mid)
     return a
-
-
-def depth_for(kernel, a1, a2, mass):
-    """Depth at a lattice site with equal masses ``mass``: ``m (W(0) + sum_r W(|r|))``."""
-    r = lattice_points(a1, a2, kernel.support)
-    w = kernel.value(np.concatenate([[0.0], np.hypot(r[:, 0], r[:, 1])]))
-    return mass * float(w.sum())
