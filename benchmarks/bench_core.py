@@ -223,17 +223,18 @@ def start_times():
 def run_overhead(n=100_000, steps=100, repeats=2):
     """Wall-time breakdown of a default-cadence run (the last of ``repeats``, so warm)."""
     from sphswe_cli import runner
+    from sphswe_cli.plan import make_plan
     from sphswe_cli.scenario.resolve import resolve
 
     sc, params = resolve({"initial": {"preset": "gaussian_bump"},
                           "particles": {"count": n}, "time": {"steps": steps}})
     for _ in range(repeats):
-        prep = runner.prepare(sc, params)
+        plan = make_plan(sc, params)
         with tempfile.TemporaryDirectory() as d:
-            res = runner.execute(prep, Path(d) / "RUN")
+            res = runner.start(sc, params, Path(d) / "RUN", plan=plan)
     b = dict(res.breakdown)
-    b.update(n=prep.state.n, steps=steps, output_every=prep.out_every,
-             diagnostics_every=prep.diag_every, grid=list(prep.grid_shape),
+    b.update(n=plan.particles, steps=steps, output_every=plan.output_every,
+             diagnostics_every=plan.diagnostics_every, grid=list(plan.grid_shape),
              outside_core_fraction=1.0 - b["core_s"] / b["total_s"])
     return b
 

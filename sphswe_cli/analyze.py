@@ -8,6 +8,7 @@ JSON layout (``--format json``), stable:
 
     {"runs": [{
         "path", "status", "scenario" (the resolved scenario, a mapping),
+        "plan" (the run plan: every derived number, see sphswe validate),
         "energy": {"E": S, "H": S},            S = {"initial", "max_rel_change",
                                                      "final_rel_change", "drift_rate"}
         "momentum": {"mass_weighted": M, "plain": M},  M = {"initial": [x, y],
@@ -37,10 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
+from . import layout
 from .errors import InputError
 from .scenario import yaml12
-
-FILES = ("diagnostics.nc", "trajectories.nc", "grid.nc", "loops.nc")
 
 
 def _open(path):
@@ -55,13 +55,13 @@ def _open(path):
 def find_run(path):
     """The directory holding a run's files: RUN/, or RUN.partial/ if only that exists."""
     p = Path(path)
-    if (p / "diagnostics.nc").exists():
+    if (p / layout.DIAGNOSTICS).exists():
         return p
-    partial = p.with_name(p.name + ".partial")
-    if (partial / "diagnostics.nc").exists():
+    partial = p.with_name(p.name + layout.PARTIAL_SUFFIX)
+    if (partial / layout.DIAGNOSTICS).exists():
         return partial
-    raise InputError(f"{path} is not a sphswe run (no diagnostics.nc in it"
-                     f"{' or in ' + str(partial) if not p.name.endswith('.partial') else ''})")
+    suffix = "" if p.name.endswith(layout.PARTIAL_SUFFIX) else f" or in {partial}"
+    raise InputError(f"{path} is not a sphswe run (no {layout.DIAGNOSTICS} in it{suffix})")
 
 
 def _series(values, t):
@@ -89,20 +89,24 @@ def _momentum(ds, prefix):
 def summarize(path):
     """The report of one run as a dict (the JSON layout of the module docstring)."""
     run = find_run(path)
-    ds = _open(run / "diagnostics.nc")
+    ds = _open(run / layout.DIAGNOSTICS)
     try:
         attrs = dict(ds.attrs)
         t = np.asarray(ds["time"].values, float)
         if t.size == 0:
             raise InputError(f"{path}: the run has written no diagnostics yet")
         out = {"path": str(path), "files": str(run),
-               "status": attrs.get("run_status", "unknown")}
-        if run.name.endswith(".partial") and out["status"] == "running":
+               "status": attrs.get(layout.STATUS_ATTR, "unknown")}
+        if run.name.endswith(layout.PARTIAL_SUFFIX) and out["status"] == "running":
             out["status"] = "partial"
         try:
-            out["scenario"] = yaml12.load(attrs.get("scenario", "")) or {}
+            out["scenario"] = yaml12.load(attrs.get(layout.SCENARIO_ATTR, "")) or {}
         except Exception:
             out["scenario"] = {}
+        try:
+            out["plan"] = json.loads(attrs.get(layout.PLAN_ATTR, "null"))
+        except ValueError:
+            out["plan"] = None
         out["energy"] = {k: _series(ds[k].values, t) for k in ("E", "H")}
         out["momentum"] = {"mass_weighted": _momentum(ds, "momentum_mass"),
                            "plain": _momentum(ds, "momentum")}
@@ -120,15 +124,15 @@ def summarize(path):
                               "hq_rms_rel_initial": float(hq[0])}
         out["circulation"] = []
         if "circulation_trapezoid" in ds:
-            names = attrs.get("loop_names", "").split("; ")
-            kinds = np.asarray(ds["loop_kind"].values)
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
             left = np.asarray(ds["circulation_left"].values, float)
-            npts = np.asarray(ds["loop_npoints"].values)
+            npts = np.asarray(ds[layout.LOOP_NPOINTS].values)
+            names = layout.decode_loop_names(attrs.get(layout.LOOP_NAMES_ATTR), trap.shape[1])
+            meaning = layout.decode_flags(ds[layout.LOOP_KIND])
+            kinds = [meaning.get(int(k), "unknown") for k in ds[layout.LOOP_KIND].values]
             for j in range(trap.shape[1]):
                 s = _series(trap[:, j], t)
-                entry = {"index": j, "name": names[j] if j < len(names) else f"loop{j}",
-                         "kind": "tracer" if kinds[j] == 0 else "particles",
+                entry = {"index": j, "name": names[j], "kind": kinds[j],
                          "initial": s["initial"], "max_rel_change": s["max_rel_change"],
                          "final_rel_change": s["final_rel_change"], "trapezoid": s,
                          "left": _series(left[:, j], t),
@@ -254,9 +258,9 @@ def plot(path, outdir):
     run = find_run(path)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    stem = Path(path).name.removesuffix(".partial") or "run"
+    stem = Path(path).name.removesuffix(layout.PARTIAL_SUFFIX) or "run"
     written = []
-    ds = _open(run / "diagnostics.nc")
+    ds = _open(run / layout.DIAGNOSTICS)
     try:
         t = np.asarray(ds["time"].values, float)
         fig, ax = plt.subplots(figsize=(7, 4))
@@ -284,9 +288,9 @@ def plot(path, outdir):
             written.append(_save(fig, outdir / f"{stem}_circulation.png"))
     finally:
         ds.close()
-    traj = run / "trajectories.nc"
-    grid = run / "grid.nc"
-    loops = run / "loops.nc"
+    traj = run / layout.TRAJECTORIES
+    grid = run / layout.GRID
+    loops = run / layout.LOOPS
     lp = _open(loops) if loops.exists() else None
     try:
         if grid.exists():
@@ -327,7 +331,7 @@ def _draw_loops(ax, lp, grid):
     Lx = float(grid["x"].values[-1] + grid["x"].values[0])
     Ly = float(grid["y"].values[-1] + grid["y"].values[0])
     last = lp.isel(time=-1)
-    n = np.asarray(last["loop_npoints"].values)
+    n = np.asarray(last[layout.LOOP_NPOINTS].values)
     xs = np.asarray(last["loop_x"].values)
     ys = np.asarray(last["loop_y"].values)
     for j in range(n.size):
@@ -342,7 +346,7 @@ def _draw_loops(ax, lp, grid):
 
 def _momentum_form(ds):
     try:
-        return yaml12.load(ds.attrs.get("scenario", "")).get("momentum", "?")
+        return yaml12.load(ds.attrs.get(layout.SCENARIO_ATTR, "")).get("momentum", "?")
     except Exception:
         return "?"
 

@@ -6,6 +6,7 @@ that ``sphswe --help`` stays instant. Library exceptions map to exit codes here 
 1 anything else.
 """
 
+import functools
 import shlex
 import sys
 
@@ -13,15 +14,33 @@ import click
 
 from sphswe_cli import __version__
 
-EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_ERROR, EXIT_INTERRUPTED = 1, 130
 
 
-def _fail(exc):
-    from sphswe_cli.errors import SphsweError
+def _command(f):
+    """The one place where library exceptions become exit codes and one-paragraph messages
+    (no traceback): :class:`~sphswe_cli.errors.SphsweError` carries its exit code; a Ctrl-C
+    outside a run's own handling exits 130 having written nothing."""
 
-    code = exc.exit_code if isinstance(exc, SphsweError) else EXIT_ERROR
-    click.echo(f"sphswe: error: {exc}", err=True)
-    sys.exit(code)
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        from sphswe_cli.errors import RunStopped, SphsweError
+
+        try:
+            return f(*args, **kwargs)
+        except RunStopped as exc:
+            click.echo(f"sphswe: error: {exc}", err=True)
+            if exc.hint:
+                click.echo(f"sphswe: {exc.hint}", err=True)
+            sys.exit(exc.exit_code)
+        except SphsweError as exc:
+            click.echo(f"sphswe: error: {exc}", err=True)
+            sys.exit(exc.exit_code)
+        except KeyboardInterrupt:
+            click.echo("sphswe: interrupted before the run started; nothing written", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+
+    return wrapper
 
 
 def _load(source, overrides):
@@ -44,6 +63,10 @@ def _set_threads(threads):
     numba.set_num_threads(threads)
 
 
+def _command_line():
+    return " ".join(shlex.quote(a) for a in sys.argv)
+
+
 SET_HELP = "Override a scenario value, e.g. --set kernel.support=3 (repeatable)."
 
 
@@ -52,47 +75,62 @@ SET_HELP = "Override a scenario value, e.g. --set kernel.support=3 (repeatable).
 def main() -> None:
     """SPH for the rotating shallow water equations, with its conservation laws measured.
 
-    Exit codes: 0 success, 2 invalid input or usage, 3 run stopped as numerically
-    unstable, 130 interrupted, 1 anything else.
+    Exit codes: 0 success (or paused by --max-wall), 2 invalid input or usage, 3 run
+    stopped as numerically unstable, 130 interrupted (SIGINT), 143 terminated (SIGTERM),
+    1 anything else.
     """
 
 
 @main.command()
-@click.argument("scenario", type=click.Path(dir_okay=True))
-@click.option("-o", "--output", "run_dir", required=True, type=click.Path(),
+@click.argument("scenario", required=False, type=click.Path(dir_okay=True))
+@click.option("-o", "--output", "run_dir", type=click.Path(),
               help="Run directory to create (RUN/; written as RUN.partial/ until the end).")
+@click.option("--resume", "resume_dir", type=click.Path(), default=None,
+              help="Continue RUN (or RUN.partial) from its last checkpoint; with --set "
+              "time.t_end=... extend a finished run.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=SET_HELP)
 @click.option("--overwrite", is_flag=True, help="Replace an existing run directory.")
+@click.option("--max-wall", "max_wall", type=click.FloatRange(min=0, min_open=True),
+              default=None, metavar="MINUTES",
+              help="Pause (checkpoint, exit 0, run_status paused) after this much wall time.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress output.")
 @click.option("--threads", type=int, default=None, help="Numba threads (default: all).")
-def run(scenario, run_dir, overrides, overwrite, quiet, threads):
-    """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN."""
-    try:
-        from sphswe_cli import runner
+@_command
+def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, threads):
+    """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
+    run with --resume RUN."""
+    from sphswe_cli import runner
+    from sphswe_cli.errors import InputError
+    from sphswe_cli.progress import NullProgress, Progress
 
+    progress = NullProgress() if quiet else Progress()
+    if resume_dir is not None:
+        if scenario is not None or run_dir is not None or overwrite:
+            raise InputError("--resume RUN continues RUN in place: give no SCENARIO, -o or "
+                             "--overwrite with it")
+        _set_threads(threads)
+        result = runner.resume(resume_dir, overrides, command_line=_command_line(),
+                               progress=progress, max_wall=max_wall)
+    else:
+        if scenario is None or run_dir is None:
+            raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run "
+                             "--help")
         sc, params, _ = _load(scenario, overrides)
         runner.check_destination(run_dir, overwrite)
         _set_threads(threads)
-        prep = runner.prepare(sc, params)
+        from sphswe_cli.plan import make_plan
+
+        plan = make_plan(sc, params)
         if not quiet:
-            for w in prep.warnings:
+            for w in plan.warnings:
                 click.echo(f"sphswe: warning: {w}", err=True)
-        from sphswe_cli.progress import NullProgress, Progress
-
-        progress = NullProgress() if quiet else Progress()
-        result = runner.execute(prep, run_dir, overwrite=overwrite, progress=progress,
-                                command_line=" ".join(shlex.quote(a) for a in sys.argv))
-    except KeyboardInterrupt:
-        click.echo("sphswe: interrupted before the run started; nothing written", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    except Exception as exc:  # mapped to exit codes; tracebacks are for bugs only
-        from sphswe_cli.errors import SphsweError
-
-        if not isinstance(exc, SphsweError):
-            raise
-        _fail(exc)
+        result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
+                              command_line=_command_line(), max_wall=max_wall, plan=plan)
     b = result.breakdown
-    if not quiet:
+    if result.status == "paused":
+        click.echo(f"sphswe: {result.message}; resume with: sphswe run --resume "
+                   f"{result.run_dir}", err=True)
+    elif not quiet and b["core_s"] > 0:
         click.echo(f"sphswe: {result.steps} steps of {result.particles} particles in "
                    f"{b['total_s']:.2f} s ({result.particles * result.steps / b['core_s']:.3g} "
                    f"particle-steps/s in the core)", err=True)
@@ -102,31 +140,39 @@ def run(scenario, run_dir, overrides, overwrite, quiet, threads):
 @main.command()
 @click.argument("scenario", type=click.Path(dir_okay=True))
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=SET_HELP)
-def validate(scenario, overrides):
-    """Check SCENARIO (a file or a run directory) and print it fully resolved.
+@click.option("--build", "build_state", is_flag=True,
+              help="Also build the initial state (the interpolate-mass solve, positive "
+              "masses, loops) to check it.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print {\"scenario\": ..., \"plan\": ...} as JSON instead.")
+@_command
+def validate(scenario, overrides, build_state, as_json):
+    """Check SCENARIO (a file or a run directory); print it fully resolved, and its plan.
 
-    The resolved YAML goes to stdout; a summary of the derived run (particles, dt, steps,
-    stability) to stderr.
+    The resolved YAML goes to stdout; the run plan (every derived number: particles,
+    kernel, dt, steps, cadences, grid, stability and accuracy estimates, warnings) to
+    stderr. With --json both go to stdout as one JSON document.
     """
-    try:
-        from sphswe_cli import runner
-        from sphswe_cli.scenario.resolve import to_yaml
+    from sphswe_cli.plan import make_plan
+    from sphswe_cli.scenario.resolve import to_yaml
 
-        sc, params, _ = _load(scenario, overrides)
-        prep = runner.prepare(sc, params)
-    except Exception as exc:
-        from sphswe_cli.errors import SphsweError
+    sc, params, _ = _load(scenario, overrides)
+    plan = make_plan(sc, params)
+    if build_state:
+        from sphswe_cli.build import build
 
-        if not isinstance(exc, SphsweError):
-            raise
-        _fail(exc)
+        build(plan, sc, params)
+    if as_json:
+        import json
+
+        click.echo(json.dumps({"scenario": sc.model_dump(mode="json"),
+                               "plan": plan.to_dict()}, indent=2))
+        return
     click.echo(to_yaml(sc), nl=False)
-    for w in prep.warnings:
-        click.echo(f"sphswe: warning: {w}", err=True)
-    e = prep.estimate
-    click.echo(f"# valid: {prep.state.n} particles, dt={prep.dt:.6g}, {prep.steps} steps, "
-               f"omega_max*dt={e.omega_max_dt:.4g}, f0*dt={e.f0_dt:.4g}, growth per step "
-               f"{e.growth:.6g}", err=True)
+    click.echo("# plan" + (" (initial state built and checked)" if build_state else ""),
+               err=True)
+    for line in plan.lines():
+        click.echo(f"#   {line}", err=True)
 
 
 @main.command()
@@ -144,36 +190,30 @@ def presets():
 @click.option("-o", "--output", "path", type=click.Path(), default=None,
               help="File to write (default: stdout).")
 @click.option("--overwrite", is_flag=True, help="Replace an existing file.")
+@_command
 def init(preset, path, overwrite):
     """Write a complete, commented scenario for PRESET."""
+    from pathlib import Path
+
+    from sphswe_cli.errors import InputError
+    from sphswe_cli.presets import PRESETS
+    from sphswe_cli.scenario.reference import commented_yaml
+    from sphswe_cli.scenario.resolve import resolve
+
+    sc, params = resolve({"initial": {"preset": preset}}, where="preset")
+    text = commented_yaml(
+        sc, header=f"sphswe scenario: preset {preset} — {PRESETS[preset].SUMMARY}\n"
+        f"Run it with: sphswe run <this file> -o RUN", params_model=PRESETS[preset].Params)
+    if path is None:
+        click.echo(text, nl=False)
+        return
+    p = Path(path)
+    if p.exists() and not overwrite:
+        raise InputError(f"{path} exists; pass --overwrite to replace it")
     try:
-        from pathlib import Path
-
-        from sphswe_cli.errors import InputError
-        from sphswe_cli.presets import PRESETS
-        from sphswe_cli.scenario.reference import commented_yaml
-        from sphswe_cli.scenario.resolve import resolve
-
-        sc, params = resolve({"initial": {"preset": preset}}, where="preset")
-        text = commented_yaml(
-            sc, header=f"sphswe scenario: preset {preset} — {PRESETS[preset].SUMMARY}\n"
-            f"Run it with: sphswe run <this file> -o RUN", params_model=PRESETS[preset].Params)
-        if path is None:
-            click.echo(text, nl=False)
-            return
-        p = Path(path)
-        if p.exists() and not overwrite:
-            raise InputError(f"{path} exists; pass --overwrite to replace it")
-        try:
-            p.write_text(text)
-        except OSError as exc:
-            raise InputError(f"cannot write {path}: {exc.strerror}") from None
-    except Exception as exc:
-        from sphswe_cli.errors import SphsweError
-
-        if not isinstance(exc, SphsweError):
-            raise
-        _fail(exc)
+        p.write_text(text)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}") from None
     click.echo(path, err=True)
 
 
@@ -183,26 +223,20 @@ def init(preset, path, overwrite):
               show_default=True, help="Output format (json keys: see the README).")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="Write PNG figures of each run into this directory.")
+@_command
 def analyze(runs, fmt, plot_dir):
     """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
     quality and cost; one row per run, with the scenario values that differ as columns.
 
     Reads only the files of the runs (finished, stopped or still RUN.partial/).
     """
-    try:
-        from sphswe_cli import analyze as an
+    from sphswe_cli import analyze as an
 
-        reports = [an.summarize(r) for r in runs]
-        written = []
-        if plot_dir is not None:
-            for r in runs:
-                written += an.plot(r, plot_dir)
-    except Exception as exc:
-        from sphswe_cli.errors import SphsweError
-
-        if not isinstance(exc, SphsweError):
-            raise
-        _fail(exc)
+    reports = [an.summarize(r) for r in runs]
+    written = []
+    if plot_dir is not None:
+        for r in runs:
+            written += an.plot(r, plot_dir)
     text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv}[fmt](reports)
     click.echo(text, nl=False)
     for w in written:

@@ -1,7 +1,19 @@
-"""The library's exceptions; the CLI alone maps them to exit codes.
+"""The library's exceptions, one hierarchy; the CLI alone maps them to exit codes.
 
-Library code raises, it never prints or exits.
+Library code raises, it never prints or exits. Every exception carries its exit code:
+
+=========================  ====  =============================================
+:class:`SphsweError`          1  anything else that stops sphswe
+:class:`InputError`           2  invalid scenario, option or path (nothing written)
+:class:`UnstableRunError`     3  the run became numerically unstable (files kept)
+:class:`InterruptedRun`     130  stopped by SIGINT (Ctrl-C); checkpointed, resumable
+                            143  stopped by SIGTERM; checkpointed, resumable
+=========================  ====  =============================================
 """
+
+import signal
+
+EXIT_OK = 0
 
 
 class SphsweError(Exception):
@@ -16,21 +28,28 @@ class InputError(SphsweError):
     exit_code = 2
 
 
-class UnstableRunError(SphsweError):
+class RunStopped(SphsweError):
+    """A run that ended before its last step; its files (in ``run_dir``) stay valid."""
+
+    def __init__(self, message, run_dir=None, hint=None):
+        super().__init__(message)
+        self.run_dir = run_dir
+        self.hint = hint
+
+
+class UnstableRunError(RunStopped):
     """The run became numerically unstable and was stopped; exit code 3."""
 
     exit_code = 3
 
-    def __init__(self, message, run_dir=None):
-        super().__init__(message)
-        self.run_dir = run_dir
 
+class InterruptedRun(RunStopped):
+    """The run was stopped by a signal: exit 130 for SIGINT, 143 (128 + 15) for SIGTERM."""
 
-class InterruptedRun(SphsweError):
-    """The run was interrupted (Ctrl-C); exit code 130."""
+    def __init__(self, message, run_dir=None, hint=None, signum=signal.SIGINT):
+        super().__init__(message, run_dir, hint)
+        self.signum = int(signum)
 
-    exit_code = 130
-
-    def __init__(self, message, run_dir=None):
-        super().__init__(message)
-        self.run_dir = run_dir
+    @property
+    def exit_code(self):
+        return 128 + self.signum

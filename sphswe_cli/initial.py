@@ -1,6 +1,6 @@
 """Initial particle states: lattices, jitter, equal-mass placement, masses and PV labels.
 
-DESIGN.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`` as functions:
+docs/model.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`` as functions:
 
 * placement: a square or hexagonal lattice fitted to the box (optionally jittered with a
   seed), or the lattice carried by a triangular (Knothe–Rosenblatt) transport map so that the
@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from . import core
-from .core.forces import depth_at_particles
-from .core.neighbours import CellList
+from .errors import InputError
+from .scenario import expressions
 
 # Points per side of the fine grid that integrates h0 (periodic trapezoid: spectral for
 # smooth fields) and builds the transport map.
@@ -103,18 +103,15 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
     """Conjugate-gradient solve of ``A m = target`` with ``A_kj = W(|X_k - X_j|)``.
 
     The product ``A m`` is the core's depth sum with ``m`` as weights; the particles do not
-    move, so the cell list is built once and only the weights are re-sorted.
+    move, so the cell list is built once and only the weights change.
     """
-    x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
-    cells = CellList(x.size, model.kernel.support, model.Lx, model.Ly)
-    cells.build(x, y, np.ones(x.size))
-    k = model.kernel
-    out = np.empty(x.size)
+    state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(pos.shape[0]),
+                                   box=(model.Lx, model.Ly))
+    sums = core.Sums(model=model, state=state)
+    out = np.empty(state.n)
 
     def A(weights):
-        cells.ms[:] = weights[cells.order]
-        depth_at_particles(x, y, *cells.args(), k.support, k.kind, k.params, out)
-        return out.copy()
+        return sums.depth_at_particles(out=out, weights=weights).copy()
 
     m = start.copy()
     r = target - A(m)
@@ -138,35 +135,30 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
 
 
 class InitialState:
-    """Everything :func:`build` produced, for the run and for the tests."""
+    """What :func:`build_particles` produced: the model, the state and how it was made."""
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
 
 
-def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, jitter=0.0,
-          placement="lattice", masses="lattice", kernel_name="wendland_c2", support=2.5,
-          kernel_params=None, c0=1.0, f0=0.0, momentum="3.6", seed=0, tol=1e-10,
-          mass_ratio=4.0):
-    """Build the model and the initial particle state.
+def build_particles(plan, scenario, depth, velocity):
+    """The model and the initial particle state of a :class:`~.plan.RunPlan`.
 
-    ``support`` and lengths in ``kernel_params`` are in mean spacings. Returns an
-    :class:`InitialState` with ``model``, ``state``, ``spacing``, ``lattice_shape`` and the
-    diagnostics of the mass construction.
+    Returns an :class:`InitialState` with ``model``, ``state``, ``spacing``, the initial
+    depth at the particles ``depth0``, their SPH depth ``sph_depth``, the vorticity ``zeta0``
+    and the diagnostics of the mass construction.
     """
-    nx, ny = lattice_shape(lattice, Lx, Ly, count, spacing)
-    pos = lattice_points(lattice, nx, ny, Lx, Ly)
+    sc = scenario
+    p = sc.particles
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    nx, ny = plan.lattice_shape
+    pos = lattice_points(plan.lattice, nx, ny, Lx, Ly)
     n = pos.shape[0]
     row = np.arange(n) // nx  # both lattices are built row by row
-    if masses == "alternating" and ny % 2:
-        raise InitialStateError(f"particles.masses 'alternating' needs an even number of "
-                                f"lattice rows, and this {lattice} lattice has {ny}; change "
-                                "particles.count or particles.spacing")
-    mean_spacing = core.mean_spacing(n, Lx, Ly)
-    if jitter:
-        rng = np.random.default_rng(seed)
-        pos = pos + jitter * mean_spacing * rng.uniform(-1.0, 1.0, pos.shape)
-    if placement == "equal_mass":
+    if p.jitter:
+        rng = np.random.default_rng(sc.seed)
+        pos = pos + p.jitter * plan.spacing * rng.uniform(-1.0, 1.0, pos.shape)
+    if p.placement == "equal_mass":
         pos = transport_map(pos, depth, Lx, Ly)
     pos[:, 0] = np.mod(pos[:, 0], Lx)
     pos[:, 1] = np.mod(pos[:, 1], Ly)
@@ -176,24 +168,19 @@ def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, j
         k = int(np.argmin(h0))
         raise InitialStateError(f"initial depth must be positive; it is {h0[k]:.3g} at "
                                 f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})")
-    kp = {key: val * mean_spacing for key, val in (kernel_params or {}).items()
-          if key in ("width", "R") and val is not None}
-    if kernel_params and kernel_params.get("c") is not None and kernel_name == "imq":
-        kp["c"] = kernel_params["c"]
-    kernel = core.make_kernel(kernel_name, support * mean_spacing, **kp)
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=c0, f0=f0, momentum=momentum)
-
+    model = plan.model(sc)
     total = box_integral(depth, Lx, Ly)
     info = {"integral_h0": total, "cg_iterations": 0, "cg_residual": 0.0}
-    if masses == "lattice":
+    if p.masses == "lattice":
         m = h0 * (Lx * Ly / n)
-    elif masses == "alternating":
-        r = float(mass_ratio)
+    elif p.masses == "alternating":
+        r = float(p.mass_ratio)
         m = h0 * (Lx * Ly / n) * np.where(row % 2 == 0, 2.0 / (1.0 + r), 2.0 * r / (1.0 + r))
-    elif masses == "equal":
+    elif p.masses == "equal":
         m = np.full(n, total / n)
     else:
-        m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n), tol)
+        m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n),
+                                         p.interpolate_tolerance)
         info.update(cg_iterations=it, cg_residual=res)
         if not np.all(m > 0):
             k = int(np.argmin(m))
@@ -202,13 +189,69 @@ def build(*, Lx, Ly, depth, velocity, lattice="hex", count=None, spacing=None, j
                 f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})): the depth varies too fast for "
                 "this kernel; use masses 'lattice' or a smoother initial depth")
     u0, v0 = velocity(pos[:, 0], pos[:, 1])
-    vel = np.column_stack([u0, v0])
+    vel = np.column_stack([u0 * np.ones(n), v0 * np.ones(n)])
     if not np.all(np.isfinite(vel)):
         raise InitialStateError("initial velocity is not finite everywhere")
     state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
-    stepper = core.Stepper(model, state, dt=1.0, reorder_every=0)
-    h_sph = stepper.depth()
+    h_sph = core.Sums(model=model, state=state).depth_at_particles()
     zeta = vorticity(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
-    state.pv = (zeta + f0) / h_sph
-    return InitialState(model=model, state=state, spacing=mean_spacing, lattice_shape=(nx, ny),
-                        depth0=h0, sph_depth=h_sph, zeta0=zeta, **info)
+    state.pv = (zeta + sc.physics.f0) / h_sph
+    return InitialState(model=model, state=state, spacing=plan.spacing,
+                        lattice_shape=plan.lattice_shape, depth0=h0, sph_depth=h_sph,
+                        zeta0=zeta, **info)
+
+
+def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
+    """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
+    gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
+
+    ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
+    ``spacing``.
+    """
+    side = max(n * spacing, 2.5 * kernel.support)
+    nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
+    Lx, Ly = side, side
+    if lattice == "hex":
+        Lx, Ly = core.hex_box(nx, ny, side / nx)
+    pos = lattice_points(lattice, nx, ny, Lx, Ly)
+    area = Lx * Ly / pos.shape[0]
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0)
+    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], area),
+                                   box=(Lx, Ly))
+    rng = np.random.default_rng(seed)
+    px, py = rng.uniform(0, Lx, samples), rng.uniform(0, Ly, samples)
+    gx, gy = core.grad_depth_at(px, py, model=model, state=state)
+    return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(pos.shape[0], Lx, Ly))
+
+
+def initial_fields(scenario, params):
+    """``(depth, velocity)`` functions of the scene's initial state (a preset's, or the
+    scenario's expressions); an :class:`~.errors.InputError` names a bad parameter."""
+    from .presets import PRESETS
+
+    init = scenario.initial
+    if init.preset is not None:
+        try:
+            return PRESETS[init.preset].fields(params, scenario)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    consts = {"Lx": scenario.domain.Lx, "Ly": scenario.domain.Ly,
+              "c0": scenario.physics.c0, "f0": scenario.physics.f0}
+    exprs = {}
+    for key in ("depth", "u", "v"):
+        text = getattr(init, key)
+        if text is None:
+            text = "0"
+        try:
+            exprs[key] = expressions.Expression(str(text), consts)
+        except expressions.ExpressionError as exc:
+            raise InputError(f"initial.{key}: {exc}") from None
+
+    def checked(key, x, y):
+        try:
+            return exprs[key](x, y)
+        except expressions.ExpressionError as exc:
+            raise InputError(f"initial.{key}: {exc}") from None
+
+    return (lambda x, y: checked("depth", x, y),
+            lambda x, y: (checked("u", x, y), checked("v", x, y)))

@@ -1,10 +1,10 @@
-"""Loops of a scene at t = 0: curves, tracer points and particle chains (DESIGN.md §4)."""
+"""Loops of a scene at t = 0: curves, tracer points and particle chains (docs/model.md §4)."""
 
 import math
 
 import numpy as np
 
-from .core.loops import ParticleChains, TracerLoop, Tracers
+from . import core
 from .errors import InputError
 
 
@@ -62,33 +62,28 @@ def nearest_chain(x, y, px, py, Lx, Ly, chunk=256):
 
 
 def build(scenario, state, spacing, velocity):
-    """``(tracers, chains, specs)`` for the scene's loops (``None`` where there are none).
+    """The scene's loops as a :class:`core.LoopSet` (``None`` when it has none).
 
-    ``specs`` lists, per loop in scenario order, ``(kind, index within its kind)``.
+    The rules that tie loops to the rest of the scenario (a splitting scheme; tracers only
+    under (3.6)) are the plan's; here a curve can still prove too small for its particles.
     """
     sc = scenario
     if not sc.loops:
-        return None, None, []
+        return None
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     tracer_loops, chains, near, specs = [], [], [], []
     pos = state.positions()
     for i, lp in enumerate(sc.loops):
         where = f"loops[{i}]" + (f" ({lp.name})" if lp.name else "")
-        if lp.kind == "tracer":
-            if sc.momentum != "3.6":
-                raise InputError(
-                    f"{where}: a tracer loop needs momentum '3.6', not '{sc.momentum}': tracers "
-                    "move in the field U whose acceleration is -c0 grad h, which is the "
-                    "particles' acceleration only under (3.6); under (3.7) the loop would not "
-                    "follow the fluid. Use kind 'particles' to see (3.7)'s circulation")
+        if lp.kind == core.LOOP_KINDS[0]:
             x, y = curve(lp, Lx, Ly, lp.n_points)
             if _signed_area(x, y) < 0:
                 x, y = x[::-1].copy(), y[::-1].copy()
             u, v = velocity(np.mod(x, Lx), np.mod(y, Ly))
             refine = lp.refine_length * spacing if lp.refine else None
-            tracer_loops.append(TracerLoop(x, y, u, v, refine_length=refine,
-                                           max_points=lp.max_points))
-            specs.append(("tracer", len(tracer_loops) - 1))
+            tracer_loops.append(core.TracerLoop(x, y, u, v, refine_length=refine,
+                                                max_points=lp.max_points))
+            specs.append((lp.kind, len(tracer_loops) - 1))
         else:
             perimeter_points = max(64, int(8 * _perimeter(lp, Lx, Ly) / spacing))
             x, y = curve(lp, Lx, Ly, perimeter_points)
@@ -100,46 +95,13 @@ def build(scenario, state, spacing, velocity):
                                  "lie along it")
             chains.append(ids)
             near.append((nx, ny))
-            specs.append(("particles", len(chains) - 1))
-    tracers = Tracers(tracer_loops, sc.physics.c0, sc.physics.f0) if tracer_loops else None
-    chain_set = ParticleChains(chains, state, Lx, Ly, near) if chains else None
-    return tracers, chain_set, specs
+            specs.append((lp.kind, len(chains) - 1))
+    tracers = core.Tracers(tracer_loops, sc.physics.c0, sc.physics.f0) if tracer_loops \
+        else None
+    chain_set = core.ParticleChains(chains, state, Lx, Ly, near) if chains else None
+    return core.LoopSet(tracers, chain_set, specs)
 
 
 def _perimeter(lp, Lx, Ly):
     x, y = curve(lp, Lx, Ly, 1024)
     return float(np.sum(np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)))
-
-
-RIPPLE_WARNING = 1e-2
-
-
-def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
-    """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
-    gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
-
-    ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
-    ``spacing``.
-    """
-    from . import core
-    from .core.loops import grad_depth_at_points
-    from .core.neighbours import CellList
-    from .initial import lattice_points, lattice_shape
-
-    side = max(n * spacing, 2.5 * kernel.support)
-    nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
-    Lx, Ly = side, side
-    if lattice == "hex":
-        Lx, Ly = core.hex_box(nx, ny, side / nx)
-    pos = lattice_points(lattice, nx, ny, Lx, Ly)
-    area = Lx * Ly / pos.shape[0]
-    x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
-    cells = CellList(x.size, kernel.support, Lx, Ly)
-    cells.build(x, y, np.full(x.size, area))
-    rng = np.random.default_rng(seed)
-    px, py = rng.uniform(0, Lx, samples), rng.uniform(0, Ly, samples)
-    gx, gy = np.empty(samples), np.empty(samples)
-    grad_depth_at_points(px, py, cells.xs, cells.ys, cells.ms, cells.cell_start, cells.ncx,
-                         cells.ncy, cells.rx, cells.ry, Lx, Ly, kernel.support, kernel.kind,
-                         kernel.params, gx, gy)
-    return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(x.size, Lx, Ly))

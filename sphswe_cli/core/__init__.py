@@ -9,20 +9,37 @@ The library API in brief::
     stepper = core.Stepper(model, state, dt=1e-3, scheme="verlet")
     stepper.step(100)
     core.diagnostics(stepper)          # E, H, momenta, mass, depth range
+    core.fields_at(x, y, model=model, state=state)   # SPH fields at points (keyword-only)
+
+Everything a caller outside the core needs is in ``__all__``; the numba gathers and the
+cell list behind them are private.
 
 Modules: :mod:`.kernels` (W), :mod:`.neighbours` (cell lists), :mod:`.forces` ((3.2),
 (3.6), (3.7)), :mod:`.flows` (exact sub-flows A and B), :mod:`.integrators`
 (compositions), :mod:`.diagnostics` (energies, momenta), :mod:`.stability` (dispersion,
 step stability), :mod:`.lattice` (initial lattices), :mod:`.interpolate` (SPH fields at
-points), :mod:`.loops` (circulation loops: tracers and particle chains).
+points), :mod:`.loops` (circulation loops: tracers and particle chains), :mod:`.evaluate` (the
+public keyword-only API over the gathers).
 """
 
 from . import loops
-from .diagnostics import energy_E, energy_H, momentum_mass, momentum_plain, summary
+from .diagnostics import (
+    all_finite,
+    energy_E,
+    energy_H,
+    enstrophy,
+    momentum_mass,
+    momentum_plain,
+    quality,
+    summary,
+)
+from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at
 from .integrators import SCHEMES, Stepper, get_scheme
 from .kernels import KERNELS, Kernel, make_kernel
 from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square_lattice
+from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
 from .model import MOMENTUM_FORMS, Model, State
+from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
@@ -32,8 +49,10 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "KERNELS", "MOMENTUM_FORMS", "SCHEMES", "loops", "Kernel", "LatticeModes", "Model",
-    "StabilityEstimate", "State", "Stepper", "diagnostics", "energy_E", "energy_H",
-    "get_scheme", "hex_box", "hex_lattice", "lattice_vectors", "make_kernel", "mean_spacing",
-    "momentum_mass", "momentum_plain", "square_lattice", "summary",
+    "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel", "LatticeModes", "LoopSet",
+    "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
+    "Tracers", "acceleration", "all_finite", "check_support", "circulation", "depth_at", "diagnostics",
+    "energy_E", "energy_H", "enstrophy", "fields_at", "get_scheme", "grad_depth_at", "hex_box",
+    "hex_lattice", "lattice_vectors", "loops", "make_kernel", "mean_spacing", "momentum_mass",
+    "momentum_plain", "quality", "square_lattice", "summary",
 ]

@@ -1,4 +1,4 @@
-"""Energies, momenta and mass as functions of the state (DESIGN.md §2 table).
+"""Diagnostics as functions of the state (``docs/model.md``, sections 2 and 5).
 
 * ``E = sum_k m_k |U_k|^2 / 2 + (c0/2) sum_k m_k h(X_k)``: conserved by (3.6), the
   Hamiltonian of the canonical pair ``(X_k, P_k = m_k U_k)``;
@@ -7,8 +7,16 @@
 * momentum ``sum m_k U_k`` (conserved by (3.6) when ``f0 = 0``) and ``sum U_k`` ((3.7));
 * total mass ``sum m_k``, exactly the integral of the depth (3.2).
 
-Coriolis does no work, so both energies keep their status on the f-plane.
+* generalised enstrophies ``Q_f = sum_k m_k f(q_k)`` for ``f(q) = q, q^2`` (exact: labels are
+  constant);
+* the paper's quality measures: the rms of ``U_k - u(X_k)`` relative to rms U, and the rms
+  over a grid of ``hq - (curl u + f0)`` relative to rms hq.
+
+Coriolis does no work, so both energies keep their status on the f-plane. Circulation of
+loops is in :mod:`.loops`.
 """
+
+import math
 
 import numba as nb
 import numpy as np
@@ -32,6 +40,20 @@ def _sums(mass, u, v, depth):
         out[7] += v[i]
         out[8] += m
     return out
+
+
+@nb.njit(cache=True)
+def _all_finite(a):
+    for i in range(a.size):
+        if not math.isfinite(a[i]):
+            return False
+    return True
+
+
+def all_finite(*arrays):
+    """Whether every value of every (1-D float) array is finite; compiled without fastmath,
+    so a NaN is always seen, and without temporaries."""
+    return all(_all_finite(np.ascontiguousarray(a).ravel()) for a in arrays)
 
 
 def energy_E(model, state, depth):
@@ -70,3 +92,24 @@ def summary(model, state, depth):
         "depth_min": float(np.min(depth)),
         "depth_max": float(np.max(depth)),
     }
+
+
+def enstrophy(state):
+    """``(Q_q, Q_q2)``: ``sum m q`` and ``sum m q^2``."""
+    return float(np.sum(state.mass * state.pv)), float(np.sum(state.mass * state.pv**2))
+
+
+def quality(*, sums, grid_x, grid_y, f0):
+    """``(u_U_rms_rel, hq_rms_rel)`` of the state behind ``sums`` (an
+    :class:`~.evaluate.Sums`): the particle-velocity mismatch ``U_k - u(X_k)`` relative to
+    rms U, and ``hq - (curl u + f0)`` at the grid points relative to rms hq (each relative
+    figure falls back to the absolute one when its scale is 0)."""
+    st = sums.state
+    at = sums.fields_at(st.x, st.y)
+    mismatch = np.sqrt(np.mean((st.u - at["u"]) ** 2 + (st.v - at["v"]) ** 2))
+    scale = np.sqrt(np.mean(st.u**2 + st.v**2))
+    u_u = float(mismatch / scale) if scale > 0 else float(mismatch)
+    g = sums.fields_at(grid_x, grid_y)
+    diff = np.sqrt(np.mean((g["hq"] - (g["vorticity"] + f0)) ** 2))
+    hq = np.sqrt(np.mean(g["hq"] ** 2))
+    return u_u, float(diff / hq) if hq > 0 else float(diff)

@@ -1,4 +1,4 @@
-"""The two exactly solvable sub-flows of the splitting (DESIGN.md §3).
+"""The two exactly solvable sub-flows of the splitting (docs/model.md §3).
 
 * A, drift with rotation: ``dX/dt = U, dU/dt = -f0 U_perp`` with ``U_perp = (-v, u)``.
   In complex form ``w = u + i v``, ``z = x + i y``:

@@ -6,7 +6,7 @@ coefficients of its alternating stages, so ``("B", (1/2, 1, 1/2))`` is
 cached force (first-same-as-last), so Störmer–Verlet costs one force evaluation per step.
 Classical RK4 on the full system is there as the non-structure-preserving reference.
 
-Coefficients (DESIGN.md §8): Yoshida's triple jump ``w1 = 1/(2 - 2^(1/3))``,
+Coefficients (docs/model.md §8): Yoshida's triple jump ``w1 = 1/(2 - 2^(1/3))``,
 ``w0 = 1 - 2 w1``; Blanes & Moan (2002) order 4: the six-stage general scheme S6 (A first)
 and the six-stage Nyström scheme SRKN6b (B first). Every order is checked by a
 convergence test (tests/integration/test_convergence.py).
@@ -16,9 +16,9 @@ The time step is fixed for a run (adaptive steps destroy the long-time propertie
 
 import numpy as np
 
+from .evaluate import Sums
 from .flows import drift, drift_rotating, kick, rotation_coefficients, wrap_array
-from .forces import accel_36, accel_37, depth_at_particles
-from .neighbours import CellList, reorder
+from .neighbours import reorder
 
 
 class Scheme:
@@ -136,16 +136,14 @@ class Stepper:
         if (tracers is not None or chains is not None) and not self.scheme.splitting:
             raise ValueError(f"loops need a splitting scheme, not {scheme!r}")
         n = state.n
-        k = model.kernel
-        self.cells = CellList(n, k.support, model.Lx, model.Ly)
+        #: SPH sums over the current particles (cell list rebuilt after every drift)
+        self.sums = Sums(model=model, state=state)
         self.ax = np.zeros(n)
         self.ay = np.zeros(n)
-        self._cells_valid = False
         self._forces_valid = False
         self._depth = None  # depth at the current positions, when a force call left one
         self._want_depth = False
         self.force_evaluations = 0
-        self._accel = accel_36 if model.momentum == "3.6" else accel_37
         if self.scheme.splitting:
             self._stages = [
                 (flow, c * self.dt,
@@ -155,28 +153,14 @@ class Stepper:
 
     # -- building blocks -----------------------------------------------------------------
 
-    def _ensure_cells(self):
-        if not self._cells_valid:
-            s = self.state
-            self.cells.build(s.x, s.y, s.mass)
-            self._cells_valid = True
-
-    def _kernel_args(self):
-        k = self.model.kernel
-        return k.support, k.kind, k.params
+    def _invalidate_cells(self):
+        self.sums.invalidate()
 
     def accelerations(self, out=None, depth=None):
         """Force of the momentum form at the current positions, in storage order; with
         ``depth`` (an array) the depth (3.2) is computed in the same pass."""
-        self._ensure_cells()
-        s = self.state
-        ax, ay = (self.ax, self.ay) if out is None else out
-        if self.model.momentum == "3.6":
-            accel_36(s.x, s.y, *self.cells.args(), *self._kernel_args(), self.model.c0, ax, ay,
-                     depth)
-        else:
-            accel_37(s.x, s.y, s.mass, *self.cells.args(), *self._kernel_args(),
-                     self.model.c0, ax, ay, depth)
+        ax, ay = self.sums.acceleration(out=(self.ax, self.ay) if out is None else out,
+                                        depth=depth)
         self.force_evaluations += 1
         return ax, ay
 
@@ -194,11 +178,25 @@ class Stepper:
         from the last force evaluation when :meth:`step` was asked for it)."""
         if self._depth is not None:
             return self._depth.copy()
-        self._ensure_cells()
-        s = self.state
-        out = np.empty(s.n)
-        depth_at_particles(s.x, s.y, *self.cells.args(), *self._kernel_args(), out)
-        return out
+        return self.sums.depth_at_particles()
+
+    def prime(self):
+        """Compute the force the first kick of the next step will use, with the depth in the
+        same pass, so that a diagnostic before stepping gets the depth for free. Does
+        nothing for schemes that start with a drift. The trajectory is the same either way:
+        the force is the one the kick would compute."""
+        if self.scheme.first == "B" and not self._forces_valid:
+            self._depth = np.empty(self.state.n)
+            self.accelerations(depth=self._depth)
+            self._forces_valid = True
+
+    def fields_at(self, x, y):
+        """Depth, u, v, vorticity and hq of the current state at points (flat arrays)."""
+        return self.sums.fields_at(x, y)
+
+    def grad_depth_at(self, x, y):
+        """``grad h`` of the current state at points."""
+        return self.sums.grad_depth_at(x, y)
 
     def _drift(self, t, rot):
         s, m = self.state, self.model
@@ -206,20 +204,51 @@ class Stepper:
             drift_rotating(s.x, s.y, s.u, s.v, *rot, m.Lx, m.Ly)
         else:
             drift(s.x, s.y, s.u, s.v, t, m.Lx, m.Ly)
-        self._cells_valid = False
+        self._invalidate_cells()
         self._forces_valid = False
         self._depth = None
 
     def _reorder(self):
-        self._ensure_cells()
-        order = self.cells.order.copy()
+        order = self.sums.cell_order.copy()
         self.state.permute(order)
         if self._forces_valid:
             reorder(order, (self.ax, self.ay))
-        self._cells_valid = False
+        self._invalidate_cells()
         self._depth = None
         if self.chains is not None:
             self.chains.reindex(self.state)
+
+    # -- checkpoints ---------------------------------------------------------------------
+
+    def checkpoint(self):
+        """Everything the next step depends on, as a flat dict of arrays: the state in
+        storage order and the loops. A stepper rebuilt by :meth:`restore` continues bit for
+        bit as this one would: the force cached for the next kick is not saved but
+        recomputed, and it comes out identical because the cell list is a stable sort of
+        the storage order and every particle's sum runs in that order. The arrays are the
+        stepper's own, not copies: save them before the next step."""
+        out = self.state.checkpoint()
+        out.update({"stepper_force_evaluations": np.int64(self.force_evaluations),
+                    "stepper_dt": np.float64(self.dt)})
+        if self.tracers is not None:
+            out.update(self.tracers.checkpoint())
+        if self.chains is not None:
+            out.update(self.chains.checkpoint())
+        return out
+
+    @classmethod
+    def restore(cls, model, data, *, scheme, reorder_every=16):
+        """The stepper saved by :meth:`checkpoint`, under ``model`` (which is not saved)."""
+        from .loops import ParticleChains, Tracers
+        from .model import State
+
+        state = State.restore(data)
+        tracers = Tracers.restore(data) if "tracers_count" in data else None
+        chains = ParticleChains.restore(data, state) if "chains_count" in data else None
+        out = cls(model, state, float(data["stepper_dt"]), scheme=scheme,
+                  reorder_every=reorder_every, tracers=tracers, chains=chains)
+        out.force_evaluations = int(data["stepper_force_evaluations"])
+        return out
 
     # -- stepping ------------------------------------------------------------------------
 
@@ -249,8 +278,7 @@ class Stepper:
                         kick(s.u, s.v, self.ax, self.ay, t)
                         if self.tracers is not None:
                             if not self.tracers.forces_valid:
-                                self._ensure_cells()
-                                self.tracers.forces(self.cells, self.model.kernel)
+                                self.tracers.forces(self.sums)
                             self.tracers.kick(t)
             else:
                 self._step_rk4()
@@ -265,7 +293,7 @@ class Stepper:
         """Time derivative of the full system at (x, y, u, v): wraps a copy of x, y."""
         s, m = self.state, self.model
         s.x, s.y = wrap_array(x, m.Lx), wrap_array(y, m.Ly)
-        self._cells_valid = False
+        self._invalidate_cells()
         self._depth = None
         ax, ay = self.accelerations(out=(np.empty(s.n), np.empty(s.n)))
         if m.rotating:
@@ -288,6 +316,6 @@ class Stepper:
         m = self.model
         s.x, s.y = wrap_array(new[0], m.Lx), wrap_array(new[1], m.Ly)
         s.u, s.v = new[2], new[3]
-        self._cells_valid = False
+        self._invalidate_cells()
         self._forces_valid = False
         self._depth = None

@@ -1,4 +1,4 @@
-"""SPH interpolation at arbitrary points (a regular grid, tracers): DESIGN.md §5.
+"""SPH interpolation at arbitrary points (a regular grid, tracers): docs/model.md §5.
 
 With ``W_j(x) = W(|x - X_j|)``:
 

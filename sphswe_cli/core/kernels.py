@@ -1,4 +1,4 @@
-"""Smoothing kernels ``W(r) = w(r/s) / s**2`` in the plane (DESIGN.md §2).
+"""Smoothing kernels ``W(r) = w(r/s) / s**2`` in the plane (``docs/model.md``, section 2).
 
 Every kernel is written in the dimensionless radius ``q = r/s``, where ``s`` is the support
 (compact kernels) or cut-off radius (truncated global kernels), and normalised so that
@@ -141,6 +141,17 @@ class Kernel:
         s = self.support
         return kernel_f_array(self.kind, r / s, self.params) / s**4
 
+    @property
+    def truncation(self):
+        """The untruncated kernel's value at the cut-off relative to its peak: 0 for the
+        compact kernels, ``exp(-(s/l)^2)`` for the Gaussian, ``c / sqrt((s/R)^2 + c^2)``
+        for the inverse multiquadric. What the shifted-force cut-off removes."""
+        if self.kind == GAUSSIAN:
+            return self.params[2]
+        if self.kind == IMQ:
+            return self.params[3] * math.sqrt(self.params[2])
+        return 0.0
+
     def __repr__(self):
         return f"Kernel({self.name!r}, support={self.support:g})"
 
@@ -187,7 +198,7 @@ def _imq(support, R=None, c=1.0):
     in the plane it cannot be normalised and on a periodic box its image sum diverges. Here it
     is cut off at ``support`` with a shifted-force correction (W and W' continuous) and the
     truncated kernel normalised to 1. The faithful periodic IMQ is its Fourier series
-    (DESIGN.md §8); that form is future work.
+    (``docs/model.md``, section 8); that form is future work.
     """
     if R is None:
         R = support / 2.5

@@ -1,4 +1,4 @@
-"""Kelvin circulation loops (the paper's §4; DESIGN.md §4).
+"""Kelvin circulation loops (the paper's §4; docs/model.md §4).
 
 Two kinds of closed chain, both on unwrapped (never folded) coordinates:
 
@@ -135,6 +135,26 @@ class TracerLoop:
     def circulation(self, f0):
         return circulation(self.x, self.y, self.u, self.v, f0)
 
+    _ARRAYS = ("x", "y", "u", "v", "ax", "ay")
+
+    def checkpoint(self, prefix):
+        out = {prefix + a: getattr(self, a).copy() for a in self._ARRAYS}
+        out[prefix + "capped"] = np.bool_(self.capped)
+        out[prefix + "refine_length"] = np.float64(
+            np.nan if self.refine_length is None else self.refine_length)
+        out[prefix + "max_points"] = np.int64(self.max_points)
+        return out
+
+    @classmethod
+    def restore(cls, data, prefix):
+        rl = float(data[prefix + "refine_length"])
+        lp = cls(data[prefix + "x"], data[prefix + "y"], data[prefix + "u"], data[prefix + "v"],
+                 refine_length=None if np.isnan(rl) else rl,
+                 max_points=int(data[prefix + "max_points"]))
+        lp.ax, lp.ay = np.array(data[prefix + "ax"]), np.array(data[prefix + "ay"])
+        lp.capped = bool(data[prefix + "capped"])
+        return lp
+
 
 class Tracers:
     """The tracer loops of a run, advanced by the :class:`~.integrators.Stepper`."""
@@ -159,13 +179,12 @@ class Tracers:
                 lp.y += t * lp.v
         self.forces_valid = False
 
-    def forces(self, cells, kernel):
+    def forces(self, sums):
+        """Tracer accelerations ``-c0 grad h(Xbar)`` from the particles' :class:`Sums`."""
         if self.forces_valid:
             return
         for lp in self.loops:
-            grad_depth_at_points(lp.x, lp.y, cells.xs, cells.ys, cells.ms, cells.cell_start,
-                                 cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
-                                 kernel.support, kernel.kind, kernel.params, lp.ax, lp.ay)
+            sums.grad_depth_at(lp.x, lp.y, out=(lp.ax, lp.ay))
             lp.ax *= -self.c0
             lp.ay *= -self.c0
         self.forces_valid = True
@@ -180,6 +199,24 @@ class Tracers:
         if added:
             self.forces_valid = False
         return added
+
+    def checkpoint(self, prefix="tracers_"):
+        """Every loop's points, velocities and cached forces, for :meth:`restore`."""
+        out = {prefix + "count": np.int64(len(self.loops)),
+               prefix + "c0_f0": np.array([self.c0, self.f0]),
+               prefix + "forces_valid": np.bool_(self.forces_valid)}
+        for j, lp in enumerate(self.loops):
+            out.update(lp.checkpoint(f"{prefix}{j}_"))
+        return out
+
+    @classmethod
+    def restore(cls, data, prefix="tracers_"):
+        c0, f0 = data[prefix + "c0_f0"]
+        loops = [TracerLoop.restore(data, f"{prefix}{j}_")
+                 for j in range(int(data[prefix + "count"]))]
+        out = cls(loops, float(c0), float(f0))
+        out.forces_valid = bool(data[prefix + "forces_valid"])
+        return out
 
 
 class ParticleChains:
@@ -206,6 +243,30 @@ class ParticleChains:
             self.ux[idx] += self.Lx * np.round((rx - self.ux[idx]) / self.Lx)
             self.uy[idx] += self.Ly * np.round((ry - self.uy[idx]) / self.Ly)
 
+    def checkpoint(self, prefix="chains_"):
+        """Members by identity and their unwrapped positions, for :meth:`restore`."""
+        out = {prefix + "count": np.int64(len(self.chains)),
+               prefix + "box": np.array([self.Lx, self.Ly])}
+        for j, c in enumerate(self.chains):
+            out[f"{prefix}{j}_ids"] = c.copy()
+        for name in ("last_x", "last_y", "ux", "uy"):
+            out[prefix + name] = getattr(self, name).copy()
+        return out
+
+    @classmethod
+    def restore(cls, data, state, prefix="chains_"):
+        """The chains saved by :meth:`checkpoint`, on the restored ``state``."""
+        out = cls.__new__(cls)
+        out.chains = [np.array(data[f"{prefix}{j}_ids"])
+                      for j in range(int(data[prefix + "count"]))]
+        out.Lx, out.Ly = (float(v) for v in data[prefix + "box"])
+        out.members = np.unique(np.concatenate(out.chains))
+        out._index = [np.searchsorted(out.members, c) for c in out.chains]
+        out.reindex(state)
+        for name in ("last_x", "last_y", "ux", "uy"):
+            setattr(out, name, np.array(data[prefix + name]))
+        return out
+
     def reindex(self, state):
         """Storage slots of the members (after a permutation of the storage)."""
         slot = np.empty(state.n, dtype=np.int64)
@@ -230,3 +291,49 @@ class ParticleChains:
 
     def circulation(self, j, state, f0):
         return circulation(*self.chain(j, state), f0)
+
+
+#: the kinds of loop, in the order of their flag values in the files
+LOOP_KINDS = ("tracer", "particles")
+
+
+class LoopSet:
+    """The loops of a run in scenario order: each a tracer loop or a particle chain.
+
+    ``specs`` lists per loop ``(kind, index within its kind)``, kind one of
+    :data:`LOOP_KINDS`.
+    """
+
+    def __init__(self, tracers, chains, specs):
+        self.tracers = tracers
+        self.chains = chains
+        self.specs = [(str(k), int(j)) for k, j in specs]
+
+    def __len__(self):
+        return len(self.specs)
+
+    def points(self, state):
+        """Per loop ``(x, y, u, v)`` on unwrapped coordinates."""
+        out = []
+        for kind, j in self.specs:
+            if kind == LOOP_KINDS[0]:
+                lp = self.tracers.loops[j]
+                out.append((lp.x, lp.y, lp.u, lp.v))
+            else:
+                out.append(self.chains.chain(j, state))
+        return out
+
+    def capacity(self):
+        """The most points any loop can hold (tracers: their limit; chains: their size)."""
+        return max(self.tracers.loops[j].max_points if kind == LOOP_KINDS[0] else
+                   self.chains.chains[j].size for kind, j in self.specs)
+
+    def circulations(self, state, f0):
+        """Per-loop arrays: both circulation forms, relative circulation, area, points."""
+        pts = self.points(state)
+        circ = [circulation(x, y, u, v, f0) for x, y, u, v in pts]
+        return {"circulation_left": np.array([c[0] for c in circ]),
+                "circulation_trapezoid": np.array([c[1] for c in circ]),
+                "relative_circulation": np.array([c[2] for c in circ]),
+                "loop_area": np.array([c[3] for c in circ]),
+                "loop_npoints": np.array([p[0].size for p in pts], dtype="i4")}

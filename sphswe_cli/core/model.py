@@ -128,6 +128,24 @@ class State:
         return State(self.x.copy(), self.y.copy(), self.u.copy(), self.v.copy(),
                      self.mass.copy(), self.pv.copy(), self.ident.copy(), self.t, self.nstep)
 
+    #: the arrays of a checkpoint, in storage order
+    ARRAYS = ("x", "y", "u", "v", "mass", "pv", "ident")
+
+    def checkpoint(self, prefix="state_"):
+        """The full float64 state as a flat dict of arrays (storage order, with identities),
+        from which :meth:`restore` rebuilds it bit for bit. The arrays are the state's own
+        (no copies): write them out before the state moves on."""
+        out = {prefix + name: getattr(self, name) for name in self.ARRAYS}
+        out[prefix + "t"] = np.float64(self.t)
+        out[prefix + "nstep"] = np.int64(self.nstep)
+        return out
+
+    @classmethod
+    def restore(cls, data, prefix="state_"):
+        """The state saved by :meth:`checkpoint`."""
+        arrays = [np.array(data[prefix + name]) for name in cls.ARRAYS]
+        return cls(*arrays, t=float(data[prefix + "t"]), nstep=int(data[prefix + "nstep"]))
+
     def permute(self, order):
         """Reorder storage in place so that new slot ``k`` holds old slot ``order[k]``."""
         reorder(order, (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident))

@@ -8,7 +8,7 @@ Linearise the particle dynamics about a lattice ``X0`` at rest with equal masses
 
 summed over the lattice vectors ``r`` within the support. In the continuum limit
 ``D -> c0 H k k^T What(k)``, so the gravity branch is ``omega^2 = f0^2 + c0 H k^2 What(k)``
-with one factor of the kernel's transform (DESIGN.md §8), and the lattice adds its aliasing.
+with one factor of the kernel's transform (docs/model.md §8), and the lattice adds its aliasing.
 
 A composition of exact flows maps ``(xi, xi')`` linearly over one step; its 4x4 *step matrix*
 ``G(k)`` is built from the same coefficient table the integrator uses, so the estimate is
@@ -280,7 +280,7 @@ class LatticeModes:
 
 def longitudinal_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):
     """Largest stable ``lambda dt^2`` for one longitudinal mode (``D = diag(lambda, 0)``) at
-    a given ``f0 dt``: the map DESIGN.md §8 quotes (4.0 at 0, 3.66 at 1, ...)."""
+    a given ``f0 dt``: the map docs/model.md §8 quotes (4.0 at 0, 3.66 at 1, ...)."""
     return _mode_bound(f0_dt, np.diag([1.0, 0.0]), scheme, lo, hi)
 
 

@@ -16,13 +16,20 @@ synced after every frame, so a crash or Ctrl-C leaves a valid file holding every
 written before it (HDF5-based netCDF-4 can be left unreadable by a kill).
 """
 
+import os
+
 import numpy as np
+
+from .. import layout
 
 FORMAT = "NETCDF3_64BIT_OFFSET"
 
 
 class Series:
-    """A netCDF file with an unlimited ``time`` dimension, appended frame by frame."""
+    """A netCDF file with an unlimited ``time`` dimension, appended frame by frame.
+
+    :meth:`reopen` continues an existing file (after :func:`truncate_records`).
+    """
 
     def __init__(self, path, *, attrs, time_units, dims=(), dtype="f4"):
         import netCDF4
@@ -40,6 +47,18 @@ class Series:
                      "axis": "T"})
         self.n = 0
 
+    @classmethod
+    def reopen(cls, path):
+        """An existing file opened to append after its last record."""
+        import netCDF4
+
+        self = cls.__new__(cls)
+        self.path = path
+        self.ds = netCDF4.Dataset(path, "a")
+        self.dtype = None
+        self.n = len(self.ds.dimensions["time"])
+        return self
+
     def variable(self, name, dims, attrs, dtype=None):
         v = self.ds.createVariable(name, dtype or self.dtype, dims)
         v.setncatts(attrs)
@@ -54,9 +73,10 @@ class Series:
         self.n += 1
         self.ds.sync()
 
-    def set_attrs(self, attrs):
+    def set_attrs(self, attrs, sync=True):
         self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
-        self.ds.sync()
+        if sync:
+            self.ds.sync()
 
     def close(self):
         if self.ds.isopen():
@@ -156,104 +176,87 @@ def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
     return s
 
 
-DIAGNOSTIC_VARIABLES = {
-    "step": ({"long_name": "time step number", "units": "1"}, "i4"),
-    "E": ({"long_name": "mass-weighted energy E = sum m|U|^2/2 + (c0/2) sum m h",
-           "units": "energy"}, "f8"),
-    "H": ({"long_name": "the paper's H = sum |U|^2/2 + (c0/2) sum h", "units": "energy_H"},
-          "f8"),
-    "E_rel_change": ({"long_name": "relative change of E since t = 0", "units": "1"}, "f8"),
-    "H_rel_change": ({"long_name": "relative change of H since t = 0", "units": "1"}, "f8"),
-    "momentum_mass_x": ({"long_name": "sum m U, x", "units": "momentum"}, "f8"),
-    "momentum_mass_y": ({"long_name": "sum m U, y", "units": "momentum"}, "f8"),
-    "momentum_x": ({"long_name": "sum U, x", "units": "momentum_plain"}, "f8"),
-    "momentum_y": ({"long_name": "sum U, y", "units": "momentum_plain"}, "f8"),
-    "mass": ({"long_name": "total mass sum m (the integral of the depth)",
-              "units": "volume"}, "f8"),
-    "depth_min": ({"long_name": "smallest SPH depth at the particles", "units": "length"},
-                  "f8"),
-    "depth_max": ({"long_name": "largest SPH depth at the particles", "units": "length"},
-                  "f8"),
-    "omega_max_dt": ({"long_name": "highest lattice frequency times dt (stable below about "
-                      "2 for Verlet without rotation)", "units": "1"}, "f8"),
-}
-
-
-OPTIONAL_DIAGNOSTICS = {
-    "enstrophy": {
-        "enstrophy_q": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q",
-                         "units": "volume_pv"}, "f8"),
-        "enstrophy_q2": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q^2",
-                          "units": "volume_pv2"}, "f8"),
-    },
-    "quality": {
-        "u_U_rms_rel": ({"long_name": "rms of U_k - u(X_k) relative to rms U (the quality of "
-                         "the SPH simulation, paper section 4)", "units": "1"}, "f8"),
-        "hq_rms_rel": ({"long_name": "rms over the grid of hq - (curl u + f0) relative to rms "
-                        "hq", "units": "1"}, "f8"),
-    },
-}
-
-LOOP_DIAGNOSTICS = {
-    "circulation_left": {"long_name": "circulation, the paper's left sum: sum (U_l + f0/2 "
-                         "X_l,perp) . (X_l+1 - X_l)", "units": "circulation"},
-    "circulation_trapezoid": {"long_name": "circulation, trapezoidal: sum (Ubar + f0/2 "
-                              "Xbar_perp) . dX", "units": "circulation"},
-    "relative_circulation": {"long_name": "relative circulation, trapezoidal sum Ubar . dX "
-                             "(no rotation term)", "units": "circulation"},
-    "loop_area": {"long_name": "signed area enclosed by the loop", "units": "area"},
-}
-
-
-def diagnostics_file(path, *, attrs, u, optional=(), loops=()):
+def diagnostics_file(path, *, attrs, u, optional=(), loops=(), kinds=()):
     """``loops``: a (kind, name) per loop; adds the ``loop`` dimension and its series."""
     dims = [("loop", len(loops))] if loops else []
     s = Series(path, attrs=attrs, time_units=u["time_since"], dims=dims)
-    table = dict(DIAGNOSTIC_VARIABLES)
+    table = dict(layout.DIAGNOSTIC_VARIABLES)
     for group in optional:
-        table.update(OPTIONAL_DIAGNOSTICS[group])
+        table.update(layout.OPTIONAL_DIAGNOSTICS[group])
     for name, (spec, dtype) in table.items():
         spec = dict(spec)
         spec["units"] = u.get(spec["units"], spec["units"])
         s.variable(name, ("time",), spec, dtype=dtype)
     if loops:
-        _loop_coordinate(s, loops)
-        for name, spec in LOOP_DIAGNOSTICS.items():
+        _loop_coordinate(s, loops, kinds)
+        for name, spec in layout.LOOP_DIAGNOSTICS.items():
             spec = dict(spec, units=u[spec["units"]])
             s.variable(name, ("time", "loop"), spec, dtype="f8")
-        s.variable("loop_npoints", ("time", "loop"), {"long_name": "points on the loop",
-                                                      "units": "1"}, dtype="i4")
+        s.variable(layout.LOOP_NPOINTS, ("time", "loop"), {"long_name": "points on the loop",
+                                                           "units": "1"}, dtype="i4")
     s.ds.sync()
     return s
 
 
-def _loop_coordinate(s, loops):
+def _loop_coordinate(s, loops, kinds):
+    """``loops``: (kind, name) per loop; ``kinds``: every kind, in flag-value order."""
     lp = s.variable("loop", ("loop",), {"long_name": "loop index (scenario order)",
                                         "units": "1"}, dtype="i4")
     lp[:] = np.arange(len(loops))
-    kind = s.variable("loop_kind", ("loop",), {
-        "long_name": "kind of loop", "flag_values": np.array([0, 1], dtype="i4"),
-        "flag_meanings": "tracer particles"}, dtype="i4")
-    kind[:] = [0 if k == "tracer" else 1 for k, _ in loops]
-    s.set_attrs({"loop_names": "; ".join(n or f"loop{i}" for i, (_, n) in enumerate(loops))})
+    kind = s.variable(layout.LOOP_KIND, ("loop",), {
+        "long_name": "kind of loop", "flag_values": np.arange(len(kinds), dtype="i4"),
+        "flag_meanings": " ".join(kinds)}, dtype="i4")
+    kind[:] = [kinds.index(k) for k, _ in loops]
+    s.set_attrs({layout.LOOP_NAMES_ATTR: layout.encode_loop_names([n for _, n in loops])})
 
 
-def loops_file(path, *, loops, capacity, attrs, u, dtype):
+def loops_file(path, *, loops, kinds, capacity, attrs, u, dtype):
     """Open ``loops.nc``: loop point positions per output frame, padded to ``capacity``."""
     s = Series(path, attrs=attrs, time_units=u["time_since"],
                dims=[("loop", len(loops)), ("loop_point", capacity)], dtype=dtype)
-    _loop_coordinate(s, loops)
+    _loop_coordinate(s, loops, kinds)
     fill = np.float32(np.nan) if dtype == "f4" else np.float64(np.nan)
     for name, axis in (("loop_x", "x"), ("loop_y", "y")):
         v = s.ds.createVariable(name, dtype, ("time", "loop", "loop_point"), fill_value=fill)
         v.setncatts({"standard_name": f"projection_{axis}_coordinate",
                      "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
                      "units": u["length"]})
-    s.variable("loop_npoints", ("time", "loop"), {"long_name": "points on the loop",
-                                                  "units": "1"}, dtype="i4")
+    s.variable(layout.LOOP_NPOINTS, ("time", "loop"), {"long_name": "points on the loop",
+                                                       "units": "1"}, dtype="i4")
     s.ds.sync()
     return s
 
 
 def as_dtype(a, dtype):
     return np.asarray(a, dtype=np.float32 if dtype == "f4" else np.float64)
+
+
+def truncate_records(path, n):
+    """Keep the first ``n`` records of a file (what a checkpoint saw), dropping any written
+    after it: the file is copied, up to record ``n``, into a temporary file that replaces
+    it (netCDF-3 cannot shrink a record dimension in place)."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as src:
+        if len(src.dimensions["time"]) == n:
+            return
+        if len(src.dimensions["time"]) < n:
+            raise ValueError(f"{path} holds {len(src.dimensions['time'])} records, fewer "
+                             f"than the {n} its checkpoint saw")
+        tmp = f"{path}.truncating"
+        with netCDF4.Dataset(tmp, "w", format=src.data_model) as dst:
+            dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
+            for name, dim in src.dimensions.items():
+                dst.createDimension(name, None if dim.isunlimited() else len(dim))
+            for name, var in src.variables.items():
+                var.set_auto_maskandscale(False)
+                attrs = {k: var.getncattr(k) for k in var.ncattrs()}
+                fill = attrs.pop("_FillValue", None)
+                out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill)
+                out.set_auto_maskandscale(False)
+                out.setncatts(attrs)
+                if var.dimensions[:1] != ("time",):
+                    out[:] = var[:]
+                elif n > 0:
+                    out[:n] = var[:n]
+        os.replace(tmp, path)

@@ -1,7 +1,7 @@
 """A balanced Gaussian vortex: geostrophic, or in exact gradient-wind balance.
 
 ``h = H + A exp(-r^2/R^2)``. Geostrophic: ``f0 v = c0 dh/dr``. Gradient wind:
-``v^2/r + f0 v = c0 dh/dr``, a steady state of the continuous equations (DESIGN.md §6),
+``v^2/r + f0 v = c0 dh/dr``, a steady state of the continuous equations (docs/model.md §6),
 solved on its regular branch ``v/r = (-f0 + sign(f0) sqrt(f0^2 + 4 c0 h_r / r)) / 2``
 (cyclostrophic ``v/r = sqrt(c0 h_r / r)`` when ``f0 = 0``, which needs a low, ``A < 0``).
 """

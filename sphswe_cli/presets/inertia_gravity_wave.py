@@ -3,7 +3,7 @@
 ``h = H + A cos(k.x)``, ``u_par = (omega A / (H |k|)) cos(k.x)``,
 ``u_perp = (f0 A / (H |k|)) sin(k.x)`` (along and across ``k``), with the continuum
 frequency ``omega^2 = f0^2 + c0 H |k|^2``: a wave travelling along ``k``. (The SPH frequency
-carries the kernel's transform, DESIGN.md §8; the mismatch is what a run measures.)
+carries the kernel's transform, docs/model.md §8; the mismatch is what a run measures.)
 """
 
 import math

@@ -14,11 +14,10 @@ from pathlib import Path
 
 from pydantic import BaseModel, ValidationError
 
+from .. import layout
 from ..errors import InputError
 from . import yaml12
 from .schema import Scenario
-
-RUN_FILES = ("diagnostics.nc", "trajectories.nc", "grid.nc")
 
 
 def _presets():
@@ -31,16 +30,16 @@ def read_source(source):
     """The scenario text of a YAML file or of a run directory (its stored scenario)."""
     path = Path(source)
     if path.is_dir():
-        for name in RUN_FILES:
+        for name in layout.RUN_FILES:
             f = path / name
             if f.exists():
                 import netCDF4
 
                 with netCDF4.Dataset(f) as ds:
-                    if "scenario" in ds.ncattrs():
-                        return ds.getncattr("scenario"), f"{path} (stored scenario)"
-        raise InputError(f"{source}: a directory, but not a sphswe run (no {RUN_FILES[0]} with "
-                         "a stored scenario)")
+                    if layout.SCENARIO_ATTR in ds.ncattrs():
+                        return ds.getncattr(layout.SCENARIO_ATTR), f"{path} (stored scenario)"
+        raise InputError(f"{source}: a directory, but not a sphswe run (no "
+                         f"{layout.RUN_FILES[0]} with a stored scenario)")
     try:
         return path.read_text(), str(path)
     except FileNotFoundError:

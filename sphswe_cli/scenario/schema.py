@@ -11,10 +11,14 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-KERNEL_TYPES = ("wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq")
-SCHEMES = ("verlet", "verlet_aba", "yoshida4", "blanes_moan4", "blanes_moan4_nystrom", "rk4")
-PARTICLE_FIELDS = ("x", "y", "u", "v", "depth")
-GRID_FIELDS = ("depth", "u", "v", "vorticity", "hq")
+from ..core import KERNELS as _KERNEL_REGISTRY
+from ..core import MOMENTUM_FORMS
+from ..core import SCHEMES as _SCHEME_REGISTRY
+from ..layout import GRID_FIELDS, PARTICLE_FIELDS
+
+# the choices are the core's registries (the first entry of each is the default)
+KERNEL_TYPES = tuple(_KERNEL_REGISTRY)
+SCHEMES = tuple(_SCHEME_REGISTRY)
 
 
 class Section(BaseModel):
@@ -42,7 +46,7 @@ class Domain(Section):
 
 
 class Physics(Section):
-    """Constants of the rotating shallow water equations (DESIGN.md §1)."""
+    """Constants of the rotating shallow water equations (docs/model.md §1)."""
 
     c0: float = Field(1.0, gt=0, description="Gravity-like constant: wave speed is "
                       "sqrt(c0 H).")
@@ -56,7 +60,7 @@ class Physics(Section):
 
 
 class Particles(Section):
-    """Initial particle placement and masses (DESIGN.md §6)."""
+    """Initial particle placement and masses (docs/model.md §6)."""
 
     lattice: Literal["hex", "square"] = Field(
         "hex", description="Lattice the particles start on (hex avoids the square "
@@ -95,9 +99,9 @@ class Particles(Section):
 
 
 class Kernel(Section):
-    """The smoothing kernel (DESIGN.md §2); lengths in mean particle spacings."""
+    """The smoothing kernel (docs/model.md §2); lengths in mean particle spacings."""
 
-    type: Literal[KERNEL_TYPES] = Field("wendland_c2", description="Kernel: " +
+    type: Literal[KERNEL_TYPES] = Field(KERNEL_TYPES[0], description="Kernel: " +
                                         ", ".join(KERNEL_TYPES) + ".")
     support: float = Field(2.5, gt=0, description="Support (cut-off for gaussian and imq) "
                            "in mean spacings; below half the shorter box side.")
@@ -119,9 +123,9 @@ class Kernel(Section):
 
 
 class Time(Section):
-    """Time stepping: a fixed step for the whole run (DESIGN.md §3)."""
+    """Time stepping: a fixed step for the whole run (docs/model.md §3)."""
 
-    scheme: Literal[SCHEMES] = Field("verlet", description="Composition: " +
+    scheme: Literal[SCHEMES] = Field(SCHEMES[0], description="Composition: " +
                                      ", ".join(SCHEMES) + ".")
     dt: float | None = Field(None, gt=0, description="Time step; null to derive it from cfl.")
     cfl: float | None = Field(0.25, gt=0, description="dt = cfl * support / (sqrt(c0 max h) "
@@ -184,8 +188,24 @@ class Diagnostics(Section):
                                     "for 3.7) exceeds this.")
 
 
+class Checkpoint(Section):
+    """Checkpoints of the full state, from which ``sphswe run --resume`` continues exactly."""
+
+    every_steps: int | None = Field(None, gt=0, description="Checkpoint cadence in steps "
+                                    "(null: by wall-clock time only).")
+    every_minutes: float | None = Field(30.0, gt=0, description="Checkpoint cadence in "
+                                        "wall-clock minutes (null: by steps only). A run "
+                                        "also checkpoints when it ends or is stopped.")
+    keep: int = Field(2, ge=1, description="How many of the latest checkpoints to keep.")
+
+    @field_validator("every_minutes")
+    @classmethod
+    def _fin(cls, v, info):
+        return _finite(v, info.field_name)
+
+
 class Loop(Section):
-    """A closed loop whose circulation is followed (DESIGN.md §4). Lengths in box units."""
+    """A closed loop whose circulation is followed (docs/model.md §4). Lengths in box units."""
 
     name: str = Field("", description="A label for the loop.")
     kind: Literal["tracer", "particles"] = Field(
@@ -265,13 +285,15 @@ class Scenario(Section):
     physics: Physics = Field(default_factory=Physics, description="Physical constants.")
     particles: Particles = Field(default_factory=Particles, description="Particles.")
     kernel: Kernel = Field(default_factory=Kernel, description="Smoothing kernel.")
-    momentum: Literal["3.6", "3.7"] = Field("3.6", description="Momentum equation of the "
-                                            "paper: '3.6' conserves E and Kelvin "
-                                            "circulation, '3.7' conserves H.")
+    momentum: Literal[MOMENTUM_FORMS] = Field(
+        MOMENTUM_FORMS[0], description="Momentum equation of the paper: '3.6' conserves E and "
+        "Kelvin circulation, '3.7' conserves H.")
     initial: Initial = Field(default_factory=Initial, description="Initial state.")
     time: Time = Field(default_factory=Time, description="Time stepping.")
     output: Output = Field(default_factory=Output, description="Output files.")
     diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Diagnostics.")
+    checkpoint: Checkpoint = Field(default_factory=Checkpoint, description="Checkpoints "
+                                   "for resuming a run.")
     loops: list[Loop] = Field(default_factory=list, description="Circulation loops (a scene "
                               "without loops pays nothing for them).")
     seed: int = Field(0, ge=0, description="Seed of every random choice (jitter, random "
@@ -281,6 +303,6 @@ class Scenario(Section):
     @classmethod
     def _momentum_as_text(cls, v):
         # an unquoted 3.6 in YAML is a float; the paper's names are what is meant
-        if isinstance(v, float) and v in (3.6, 3.7):
+        if isinstance(v, float) and str(v) in MOMENTUM_FORMS:
             return str(v)
         return v

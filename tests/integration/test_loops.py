@@ -167,7 +167,7 @@ def test_quality_measures_grow_in_a_shear_flow(tmp_path):
 
 
 def test_lattice_ripple_figures_and_the_warning(tmp_path):
-    from sphswe_cli.loopbuild import lattice_ripple
+    from sphswe_cli.initial import lattice_ripple
 
     c2 = lattice_ripple(core.make_kernel("wendland_c2", 2.5), "hex", 1.0)
     g4 = lattice_ripple(core.make_kernel("gaussian", 4.0), "hex", 1.0)

@@ -15,8 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from sphswe_cli import runner
+from sphswe_cli.build import build
 from sphswe_cli.initial import box_integral
+from sphswe_cli.plan import make_plan
 from sphswe_cli.presets import PRESETS
 from sphswe_cli.presets._common import offset
 from sphswe_cli.scenario.resolve import resolve
@@ -62,7 +63,7 @@ def test_preset_masses_and_pv(name, masses):
             "particles": {"count": 2500, "masses": masses,
                           "placement": "equal_mass" if masses == "equal" else "lattice"}}
     sc, params = resolve(data)
-    prep = runner.prepare(sc, params)
+    prep = build(make_plan(sc, params), sc, params)
     ini, st = prep.initial, prep.state
     depth, velocity = PRESETS[name].fields(params, sc)
     total = box_integral(depth, sc.domain.Lx, sc.domain.Ly, n=1024)
@@ -123,7 +124,7 @@ def test_alternating_masses_keep_the_depth_and_the_total():
                           "particles": {"count": 2304, "masses": "alternating",
                                         "mass_ratio": 4.0}, "kernel": {"type": "wendland_c4",
                                                                        "support": 7.0}})
-    prep = runner.prepare(sc, params)
+    prep = build(make_plan(sc, params), sc, params)
     st, ini = prep.state, prep.initial
     assert st.mass.max() / st.mass.min() == pytest.approx(4.0, rel=1e-12)
     assert st.mass.sum() == pytest.approx(2.5 * sc.domain.Lx * sc.domain.Ly, rel=1e-12)
@@ -138,4 +139,4 @@ def test_alternating_masses_need_an_even_number_of_rows():
                                         "masses": "alternating"},
                           "kernel": {"support": 1.5, "min_neighbours": 0}})
     with pytest.raises(InputError, match="even number of lattice rows"):
-        runner.prepare(sc, params)
+        make_plan(sc, params)

@@ -1,5 +1,5 @@
 """Acceptance 10 (issue 2): the stability estimate against observed blow-up, and the
-rotation's stability map computed from the step matrix (DESIGN.md §8)."""
+rotation's stability map computed from the step matrix (docs/model.md §8)."""
 
 import math
 
@@ -80,12 +80,12 @@ def test_isotropic_map_of_the_design(f0_dt, bound):
 def test_resonance_bands_are_narrow_and_deep(centre, shape):
     bound = stability.longitudinal_bound if shape == "longitudinal" else stability.isotropic_bound
     just_below = bound(centre - 0.002, hi=0.5)
-    assert just_below < 0.02  # "about 0.01 near pi" (DESIGN.md §8)
+    assert just_below < 0.02  # "about 0.01 near pi" (docs/model.md §8)
     assert bound(centre - 0.3, hi=8.0) > 0.2
 
 
 def test_lattice_instability_is_not_blamed_on_the_step():
-    # the cubic spline with h = 1.5 spacings on a square lattice pairs (DESIGN.md §8)
+    # the cubic spline with h = 1.5 spacings on a square lattice pairs (docs/model.md §8)
     model, _ = make_scene(NX, NX, lattice="square", kernel="cubic_spline", support=3.0)
     a1, a2 = core.lattice_vectors("square", model.Lx, model.Ly, NX, NX)
     modes = stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0)

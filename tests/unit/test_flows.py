@@ -1,4 +1,4 @@
-"""The exact sub-flows against their closed forms (DESIGN.md §3)."""
+"""The exact sub-flows against their closed forms (docs/model.md §3)."""
 
 import numpy as np
 import pytest

@@ -1,0 +1,139 @@
+"""SPH sums at points: the core's public, keyword-only API over the numba gathers.
+
+The gathers of :mod:`.forces`, :mod:`.interpolate` and :mod:`.loops` take a dozen
+positional arrays of a cell list; nothing outside the core calls them. Callers use either
+
+* a :class:`Sums` over one particle state (the cell list built once, reused by every call
+  until :meth:`Sums.invalidate`), which the :class:`~.integrators.Stepper` keeps for its
+  state, or
+* the one-off functions :func:`depth_at`, :func:`grad_depth_at`, :func:`fields_at` and
+  :func:`acceleration`, which build a cell list for a single call.
+
+The sums (``docs/model.md``, section 2):
+
+* depth (3.2)     ``h(x) = sum_j m_j W(|x - X_j|)``;
+* gradient        ``grad h(x)``, the field the tracers of a loop are kicked by;
+* fields          depth, the interpolated velocity (3.4) ``u(x) = sum_j m_j U_j W_j / h``,
+  its exact curl and ``hq(x) = sum_j q_j m_j W_j``;
+* acceleration    (3.6) ``-c0 grad h(X_k)`` or (3.7) ``-(c0/2) sum_j (m_k+m_j) grad_k W_kj``.
+"""
+
+import numpy as np
+
+from .forces import accel_36, accel_37, depth_at_particles
+from .interpolate import fields_at_points
+from .loops import grad_depth_at_points
+from .neighbours import CellList
+
+
+def _points(x, y):
+    x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    if x.shape != y.shape:
+        raise ValueError(f"x and y must have the same size, got {x.size} and {y.size}")
+    return x, y
+
+
+class Sums:
+    """SPH sums of one particle state.
+
+    Parameters
+    ----------
+    model : Model
+        Box, kernel, ``c0`` and momentum form.
+    state : State
+        The particles; read at every rebuild of the cell list, never modified.
+    """
+
+    def __init__(self, *, model, state):
+        self.model = model
+        self.state = state
+        self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly)
+        self._valid = False
+
+    def invalidate(self):
+        """The particles moved (or were permuted): rebuild the cell list before the next sum."""
+        self._valid = False
+
+    @property
+    def cells(self):
+        if not self._valid:
+            s = self.state
+            self._cells.build(s.x, s.y, s.mass)
+            self._valid = True
+        return self._cells
+
+    @property
+    def cell_order(self):
+        """``order[k]``: the storage slot of the ``k``-th particle in cell order."""
+        return self.cells.order
+
+    def _kernel(self):
+        k = self.model.kernel
+        return k.support, k.kind, k.params
+
+    def depth_at_particles(self, *, out=None, weights=None):
+        """Depth (3.2) at the particles, storage order. ``weights`` replaces the masses in
+        the sum (the particles stay where they are): the matrix-vector product
+        ``sum_j w_j W(X_k - X_j)`` of the interpolate-mass solve."""
+        cells = self.cells
+        s = self.state
+        out = np.empty(s.n) if out is None else out
+        if weights is not None:
+            cells.ms[:] = np.asarray(weights, dtype=np.float64)[cells.order]
+        try:
+            depth_at_particles(s.x, s.y, *cells.args(), *self._kernel(), out)
+        finally:
+            if weights is not None:
+                cells.ms[:] = s.mass[cells.order]
+        return out
+
+    def acceleration(self, *, out=None, depth=None):
+        """Acceleration of the model's momentum form at the particles (storage order), into
+        ``out = (ax, ay)`` if given; with ``depth`` (an array) also the depth, same pass."""
+        cells = self.cells
+        s, m = self.state, self.model
+        ax, ay = (np.empty(s.n), np.empty(s.n)) if out is None else out
+        if m.momentum == "3.6":
+            accel_36(s.x, s.y, *cells.args(), *self._kernel(), m.c0, ax, ay, depth)
+        else:
+            accel_37(s.x, s.y, s.mass, *cells.args(), *self._kernel(), m.c0, ax, ay, depth)
+        return ax, ay
+
+    def grad_depth_at(self, x, y, *, out=None):
+        """``grad h`` at points ``(x, y)`` (not necessarily folded into the box)."""
+        x, y = _points(x, y)
+        gx, gy = (np.empty(x.size), np.empty(x.size)) if out is None else out
+        c = self.cells
+        grad_depth_at_points(x, y, c.xs, c.ys, c.ms, c.cell_start, c.ncx, c.ncy, c.rx, c.ry,
+                             c.Lx, c.Ly, *self._kernel(), gx, gy)
+        return gx, gy
+
+    def depth_at(self, x, y):
+        """Depth (3.2) at points ``(x, y)``."""
+        return self.fields_at(x, y)["depth"]
+
+    def fields_at(self, x, y):
+        """Depth, u, v, relative vorticity and hq at points: a dict of flat arrays."""
+        x, y = _points(x, y)
+        return fields_at_points(self.cells, self.state, x, y, self.model.kernel)
+
+
+def depth_at(x, y, *, model, state):
+    """Depth (3.2) of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
+    return Sums(model=model, state=state).depth_at(x, y)
+
+
+def grad_depth_at(x, y, *, model, state):
+    """``grad h`` of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
+    return Sums(model=model, state=state).grad_depth_at(x, y)
+
+
+def fields_at(x, y, *, model, state):
+    """Depth, u, v, vorticity and hq of ``state`` at points (one-off; see :class:`Sums`)."""
+    return Sums(model=model, state=state).fields_at(x, y)
+
+
+def acceleration(*, model, state):
+    """The momentum form's acceleration of ``state`` (one-off; see :class:`Sums`)."""
+    return Sums(model=model, state=state).acceleration()

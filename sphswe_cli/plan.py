@@ -1,0 +1,297 @@
+"""Scenario -> a frozen :class:`RunPlan`: every derived number, every cross-field rule.
+
+The plan is made before anything large is built: the lattice's shape and particle count,
+the kernel in box units, the time step (given, or from the CFL rule on the initial fields),
+the steps and every cadence in whole steps, the output grid, the stability of the step
+(the lattice's modes under the scheme's own step matrix) and the accuracy estimates (the
+kernel's lattice ripple and truncation level). Rules that tie sections of a scenario
+together are checked here and nowhere else; rules inside one section are the schema's.
+Every failure is an :class:`~.errors.InputError` that names the key.
+
+The plan is stored in every file of a run (attribute ``plan``, JSON) and in every
+checkpoint; ``sphswe validate`` prints it and ``sphswe analyze`` reads it back.
+"""
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import core, initial
+from .errors import InputError
+
+WHOLE_STEP_TOL = 1e-9
+#: the fine grid on which the plan samples the initial fields (max depth, max speed, sign)
+FIELD_SAMPLES = 256
+#: tracer loops are warned about above this lattice ripple (max |grad h| spacing / H)
+RIPPLE_WARNING = 1e-2
+
+
+@dataclass(frozen=True)
+class Stability:
+    """The step's linear stability on the initial lattice (:class:`core.LatticeModes`)."""
+
+    omega_max: float
+    omega_max_dt: float
+    f0_dt: float
+    growth_per_step: float
+    stable: bool
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Accuracy estimates known before the run.
+
+    ``lattice_ripple``: ``max |grad h| * spacing / H`` between the sites of the perfect
+    lattice at rest, the depth gradient a tracer feels where the fluid is uniform (0 for an
+    ideal kernel). ``truncation``: the untruncated kernel's value at the cut-off relative to
+    its peak (0 for compact kernels).
+    """
+
+    lattice_ripple: float
+    truncation: float
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """Everything a run derives from its scenario. Lengths in box units unless named
+    ``*_spacings``; times in the scenario's time unit."""
+
+    lattice: str
+    lattice_shape: tuple
+    particles: int
+    spacing: float
+    kernel: str
+    support_spacings: float
+    support: float
+    kernel_params: dict
+    neighbours: float
+    dt: float
+    dt_from: str
+    steps: int
+    t_end: float
+    output_every: int
+    diagnostics_every: int
+    checkpoint_every_steps: int | None
+    checkpoint_every_minutes: float | None
+    checkpoint_keep: int
+    grid_shape: tuple
+    depth_min0: float
+    depth_max0: float
+    speed_max0: float
+    stability: Stability
+    accuracy: Accuracy
+    loops: tuple
+    warnings: tuple
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+    def to_json(self):
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, d):
+        d = dict(d)
+        d["stability"] = Stability(**d["stability"])
+        d["accuracy"] = Accuracy(**d["accuracy"])
+        for key in ("lattice_shape", "grid_shape", "warnings"):
+            d[key] = tuple(d[key])
+        d["loops"] = tuple(tuple(lp) for lp in d["loops"])
+        return cls(**d)
+
+    @classmethod
+    def from_json(cls, text):
+        return cls.from_dict(json.loads(text))
+
+    def with_steps(self, steps):
+        """The same plan run for another number of steps (extending a run)."""
+        return dataclasses.replace(self, steps=int(steps), t_end=int(steps) * self.dt)
+
+    def model(self, scenario):
+        """The :class:`core.Model` the plan's scenario asks for."""
+        kernel = core.make_kernel(self.kernel, self.support, **self.kernel_params)
+        return core.Model(Lx=scenario.domain.Lx, Ly=scenario.domain.Ly, kernel=kernel,
+                          c0=scenario.physics.c0, f0=scenario.physics.f0,
+                          momentum=scenario.momentum)
+
+    def lines(self):
+        """The plan as ``key: value`` lines, for people."""
+        out = []
+        for key, value in self.to_dict().items():
+            if isinstance(value, dict) and key != "kernel_params":
+                out += [f"{key}.{k}: {_show(v)}" for k, v in value.items()]
+            elif key == "warnings":
+                out += [f"warning: {w}" for w in value]
+            else:
+                out.append(f"{key}: {_show(value)}")
+        return out
+
+
+def _show(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_show(x) for x in v) + "]"
+    return str(v)
+
+
+def whole_steps(value, dt, key):
+    """``value / dt`` as a whole number of steps, or an InputError naming ``key``."""
+    n = value / dt
+    if not math.isfinite(n):
+        raise InputError(f"{key}={value!r} is not a finite number of steps of dt={dt!r}")
+    k = int(round(n))
+    if k < 1 or abs(n - k) > WHOLE_STEP_TOL * max(1.0, n):
+        raise InputError(f"{key}={value!r} is not a whole number of steps of dt={dt!r} "
+                         f"({n:.6g} steps); the step is never shortened to land on it")
+    return k
+
+
+def _kernel(sc, spacing):
+    k = sc.kernel
+    params = {}
+    if k.width is not None:
+        params["width"] = k.width * spacing
+    if k.R is not None:
+        params["R"] = k.R * spacing
+    if k.type == "imq":
+        params["c"] = k.c
+    try:
+        return core.make_kernel(k.type, k.support * spacing, **params), params
+    except ValueError as exc:
+        raise InputError(f"kernel: {exc}") from None
+
+
+def _sample_fields(sc, params):
+    depth, velocity = initial.initial_fields(sc, params)
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    n = FIELD_SAMPLES
+    X, Y = np.meshgrid((np.arange(n) + 0.5) * Lx / n, (np.arange(n) + 0.5) * Ly / n)
+    with np.errstate(all="ignore"):
+        h = np.asarray(depth(X, Y), dtype=float) * np.ones_like(X)
+        u, v = velocity(X, Y)
+        speed = np.hypot(u * np.ones_like(X), v * np.ones_like(X))
+    if not np.all(np.isfinite(h)):
+        raise InputError("initial depth is not finite everywhere in the box")
+    if not np.all(np.isfinite(speed)):
+        raise InputError("initial velocity is not finite everywhere in the box")
+    if not np.min(h) > 0:
+        k = np.unravel_index(int(np.argmin(h)), h.shape)
+        raise InputError(f"initial depth must be positive; it is {h[k]:.3g} at (x, y) = "
+                         f"({X[k]:.4g}, {Y[k]:.4g})")
+    return float(np.min(h)), float(np.max(h)), float(np.max(speed))
+
+
+def _instability_message(sc, dt, est, modes):
+    limit = modes.largest_stable_dt(sc.physics.f0, sc.time.scheme,
+                                    dt_max=max(dt, 4.0 / modes.omega_max))
+    where = ""
+    if sc.physics.f0 and est.omega_max_dt < 2.0:
+        n_pi = round(est.f0_dt / math.pi)
+        where = (f" (f0*dt = {est.f0_dt:.4g}: inside the rotation resonance band just "
+                 f"below f0*dt = {n_pi}*pi)" if n_pi >= 1 and
+                 abs(est.f0_dt - n_pi * math.pi) < 0.5 else
+                 f" (f0*dt = {est.f0_dt:.4g}: rotation lowers the stable range there)")
+    return (f"time step dt={dt:.6g} is unstable for scheme {sc.time.scheme!r}: omega_max*dt "
+            f"= {est.omega_max_dt:.4g}, growth {est.growth:.6g} per step{where}; the largest "
+            f"stable dt for this scene is {limit:.6g}"
+            + (" (set time.dt or lower time.cfl)" if sc.time.dt is None else ""))
+
+
+def _loops(sc):
+    specs = []
+    if sc.loops and not core.get_scheme(sc.time.scheme).splitting:
+        raise InputError(f"loops: circulation loops move under the split flows, so they need a "
+                         f"splitting scheme; time.scheme {sc.time.scheme!r} has none")
+    for i, lp in enumerate(sc.loops):
+        where = f"loops[{i}]" + (f" ({lp.name})" if lp.name else "")
+        if lp.kind == core.LOOP_KINDS[0] and sc.momentum != core.MOMENTUM_FORMS[0]:
+            raise InputError(
+                f"{where}: a tracer loop needs momentum '3.6', not '{sc.momentum}': tracers "
+                "move in the field U whose acceleration is -c0 grad h, which is the "
+                "particles' acceleration only under (3.6); under (3.7) the loop would not "
+                "follow the fluid. Use kind 'particles' to see (3.7)'s circulation")
+        specs.append((lp.kind, lp.name))
+    return tuple(specs)
+
+
+def make_plan(scenario, params):
+    """The :class:`RunPlan` of a validated scenario; raises :class:`InputError`."""
+    sc = scenario
+    p = sc.particles
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
+    n = nx * ny
+    spacing = core.mean_spacing(n, Lx, Ly)
+    support = sc.kernel.support * spacing
+    if not support < 0.5 * min(Lx, Ly):
+        raise InputError(f"kernel.support={sc.kernel.support:g} mean spacings is "
+                         f"{support:.4g} long, not below half the shorter box side "
+                         f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles")
+    neighbours = math.pi * sc.kernel.support**2 - 1.0
+    if neighbours < sc.kernel.min_neighbours:
+        raise InputError(f"kernel.support={sc.kernel.support:g} mean spacings holds about "
+                         f"{neighbours:.1f} neighbours, fewer than kernel.min_neighbours="
+                         f"{sc.kernel.min_neighbours:g}; the SPH sums would be meaningless")
+    if p.masses == "alternating" and ny % 2:
+        raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
+                         f"rows, and this {p.lattice} lattice has {ny}; change "
+                         "particles.count or particles.spacing")
+    kernel, kernel_params = _kernel(sc, spacing)
+    depth_min, depth_max, speed = _sample_fields(sc, params)
+    loops = _loops(sc)
+
+    if sc.time.dt is not None:
+        dt, dt_from = float(sc.time.dt), "time.dt"
+    else:
+        dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
+        dt_from = "time.cfl"
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"time step dt={dt!r} is not a positive finite number")
+    if sc.time.steps is not None:
+        steps = sc.time.steps
+    else:
+        steps = int(math.ceil(sc.time.t_end / dt - WHOLE_STEP_TOL))
+    out_every = sc.output.every_steps if sc.output.every_steps is not None else \
+        whole_steps(sc.output.every_time, dt, "output.every_time")
+
+    a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
+    modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
+    est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
+    if not est.stable:
+        raise InputError(_instability_message(sc, dt, est, modes))
+
+    if sc.output.grid_size is not None:
+        gnx, gny = sc.output.grid_size
+    else:
+        # one point per two particles: the grid spacing is 1.4 mean spacings, finer than the
+        # kernel (2.5 spacings by default), which is all the SPH fields resolve
+        gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
+        gny = max(2, int(round(0.5 * n / gnx)))
+
+    ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
+    warnings = []
+    if any(kind == core.LOOP_KINDS[0] for kind, _ in loops) and ripple > RIPPLE_WARNING:
+        warnings.append(
+            f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
+            f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
+            f"{sc.kernel.type} at {sc.kernel.support:g} spacings; the tracers will be "
+            "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
+    ck = sc.checkpoint
+    return RunPlan(
+        lattice=p.lattice, lattice_shape=(nx, ny), particles=n, spacing=spacing,
+        kernel=sc.kernel.type, support_spacings=sc.kernel.support, support=support,
+        kernel_params=kernel_params, neighbours=neighbours, dt=dt, dt_from=dt_from,
+        steps=int(steps), t_end=int(steps) * dt, output_every=int(out_every),
+        diagnostics_every=sc.diagnostics.every_steps,
+        checkpoint_every_steps=ck.every_steps, checkpoint_every_minutes=ck.every_minutes,
+        checkpoint_keep=ck.keep, grid_shape=(int(gnx), int(gny)), depth_min0=depth_min,
+        depth_max0=depth_max, speed_max0=speed,
+        stability=Stability(omega_max=float(modes.omega_max),
+                            omega_max_dt=float(est.omega_max_dt), f0_dt=float(est.f0_dt),
+                            growth_per_step=float(est.growth), stable=bool(est.stable)),
+        accuracy=Accuracy(lattice_ripple=ripple, truncation=float(kernel.truncation)),
+        loops=loops, warnings=tuple(warnings))

@@ -1,0 +1,298 @@
+"""The run loop: schedules, frames, diagnostics and callbacks.
+
+In the spirit of Oceananigans' ``Simulation``: the loop knows nothing of files. It steps the
+:class:`core.Stepper` in blocks up to the next step at which a writer, a callback or the
+checkpointer is due (never past a stop step), asking the stepper to fuse the depth into the
+last kick of a block when a record will need it. After each block it builds a
+:class:`Frame` (the state at that step, with the depth, the diagnostic record and the grid
+fields computed on first use and shared by everyone who asks), runs the non-finite check,
+the due writers, the due callbacks and the checkpointer, then looks at the stop requests
+(a signal, a wall-clock limit).
+
+Schedules are whole numbers of steps (the plan resolves model-time intervals to steps);
+the stop step is always due, so every writer records the last state. A block is also kept
+short enough (about :data:`BLOCK_SECONDS` of stepping) that a stop request is answered
+promptly; block boundaries do not change the trajectory.
+"""
+
+import math
+import signal
+import time
+from functools import cached_property
+
+import numpy as np
+
+from . import core
+
+BLOCK_SECONDS = 2.0
+
+
+class Every:
+    """Due every ``steps`` steps (and at the stop step)."""
+
+    def __init__(self, steps):
+        if int(steps) < 1:
+            raise ValueError(f"a schedule needs at least one step, got {steps!r}")
+        self.steps = int(steps)
+
+    def due(self, step, stop):
+        return step % self.steps == 0 or step == stop
+
+    def next_after(self, step, stop):
+        return min(stop, (step // self.steps + 1) * self.steps)
+
+
+class Grid:
+    """Cell centres of the regular output grid (also the quality measures' grid)."""
+
+    def __init__(self, Lx, Ly, shape):
+        gnx, gny = shape
+        self.x = (np.arange(gnx) + 0.5) * Lx / gnx
+        self.y = (np.arange(gny) + 0.5) * Ly / gny
+        self.X, self.Y = np.meshgrid(self.x, self.y)
+        self.shape = self.X.shape
+
+
+class Stop(Exception):
+    """Ends :meth:`Simulation.run` with a ``status`` and a message."""
+
+    def __init__(self, status, message):
+        super().__init__(message)
+        self.status = status
+
+
+class Diagnostics:
+    """The diagnostic record of a state (``layout.DIAGNOSTIC_VARIABLES`` and the optional
+    groups), from the core's diagnostic functions. Keeps the reference energies ``E0, H0``
+    of the first record for the relative changes (saved in checkpoints)."""
+
+    def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops):
+        self.model = model
+        self.depth_ref = float(depth_ref)
+        self.omega_max_dt = float(omega_max_dt)
+        self.enstrophy = bool(enstrophy)
+        self.quality = bool(quality)
+        self.grid = grid
+        self.loops = loops
+        self.E0 = self.H0 = None
+
+    @property
+    def optional(self):
+        return tuple(g for g, on in (("enstrophy", self.enstrophy), ("quality", self.quality))
+                     if on)
+
+    def row(self, stepper, depth):
+        st = stepper.state
+        d = core.summary(self.model, st, depth)
+        if self.E0 is None:
+            self.E0, self.H0 = d["E"], d["H"]
+        scale = math.sqrt(d["depth_max"] / self.depth_ref) if d["depth_max"] > 0 else 1.0
+        row = {
+            "step": d["step"], "E": d["E"], "H": d["H"],
+            "E_rel_change": d["E"] / self.E0 - 1.0, "H_rel_change": d["H"] / self.H0 - 1.0,
+            "momentum_mass_x": d["momentum_mass"][0], "momentum_mass_y": d["momentum_mass"][1],
+            "momentum_x": d["momentum"][0], "momentum_y": d["momentum"][1], "mass": d["mass"],
+            "depth_min": d["depth_min"], "depth_max": d["depth_max"],
+            "omega_max_dt": self.omega_max_dt * scale,
+        }
+        if self.enstrophy:
+            row["enstrophy_q"], row["enstrophy_q2"] = core.enstrophy(st)
+        if self.quality:
+            row["u_U_rms_rel"], row["hq_rms_rel"] = core.quality(
+                sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0)
+        if self.loops is not None:
+            row.update(self.loops.circulations(st, self.model.f0))
+        return row
+
+    def checkpoint(self):
+        return {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
+
+    def restore(self, data):
+        self.E0, self.H0 = (float(v) for v in data["diagnostics_E0_H0"])
+
+
+class Frame:
+    """The state at one step, with what writers and callbacks ask of it computed once."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.stepper = sim.stepper
+        self.state = sim.stepper.state
+        self.step = self.state.nstep
+        self.diagnostics_s = 0.0  # time spent on the depth and the diagnostic record
+
+    def _timed(self, t0):
+        spent = time.perf_counter() - t0
+        self.diagnostics_s += spent
+        self.sim.timers["diagnostics_s"] += spent
+
+    @cached_property
+    def depth(self):
+        t0 = time.perf_counter()
+        d = self.stepper.depth()
+        self._timed(t0)
+        return d
+
+    @cached_property
+    def diagnostics(self):
+        depth = self.depth
+        t0 = time.perf_counter()
+        row = self.sim.diagnostics.row(self.stepper, depth)
+        self._timed(t0)
+        if not all(np.all(np.isfinite(v)) for v in row.values()):
+            raise Stop("unstable", f"non-finite diagnostics at step {self.step} "
+                                   f"(t = {self.state.t:.6g})")
+        return row
+
+    @cached_property
+    def grid_fields(self):
+        g = self.sim.diagnostics.grid
+        return self.stepper.fields_at(g.X, g.Y)
+
+
+# -- callbacks ------------------------------------------------------------------------------
+
+class EnergyCheck:
+    """Stops the run (``unstable``) when the conserved energy's relative change passes
+    ``tolerance`` (E under (3.6), H under (3.7)); due with the diagnostics."""
+
+    def __init__(self, schedule, key, tolerance):
+        self.schedule, self.key, self.tolerance = schedule, key, float(tolerance)
+
+    def __call__(self, sim, frame):
+        err = abs(frame.diagnostics[f"{self.key}_rel_change"])
+        if err > self.tolerance:
+            raise Stop("unstable", f"the relative change of {self.key} reached {err:.3g} at "
+                                   f"step {frame.step} (t = {frame.state.t:.6g}), past "
+                                   f"diagnostics.energy_tolerance={self.tolerance:g}")
+
+
+class WallClockLimit:
+    """Pauses the run (status ``paused``) once it has run ``seconds`` of wall-clock time."""
+
+    schedule = None  # every block
+
+    def __init__(self, seconds):
+        self.seconds = float(seconds)
+        self.start = time.monotonic()
+
+    def __call__(self, sim, frame):
+        elapsed = time.monotonic() - self.start
+        if elapsed >= self.seconds:
+            raise Stop("paused", f"paused at step {frame.step} after the wall-clock limit of "
+                                 f"{self.seconds / 60:g} minutes")
+
+
+class ProgressReport:
+    """Feeds a progress display (:mod:`.progress`) after every block."""
+
+    schedule = None
+
+    def __init__(self, progress):
+        self.progress = progress
+
+    def __call__(self, sim, frame):
+        self.progress.update(frame.step, frame.state.t, sim.timers["core_s"])
+
+
+# -- the loop -------------------------------------------------------------------------------
+
+class Simulation:
+    """Runs a stepper to ``stop_step`` with writers, callbacks and a checkpointer.
+
+    ``writers`` are asked in order (the diagnostics writer first), then ``callbacks``
+    (each with a ``schedule``, or ``None`` for every block). Set :attr:`stop_signal` (from a
+    signal handler) to end the run, as ``interrupted``, after the current block.
+    """
+
+    def __init__(self, stepper, *, stop_step, diagnostics, writers=(), callbacks=(),
+                 checkpointer=None, block_seconds=BLOCK_SECONDS):
+        self.stepper = stepper
+        self.stop_step = int(stop_step)
+        self.diagnostics = diagnostics
+        self.writers = list(writers)
+        self.callbacks = list(callbacks)
+        self.checkpointer = checkpointer
+        self.block_seconds = float(block_seconds)
+        self.stop_signal = None
+        self.timers = {"core_s": 0.0, "diagnostics_s": 0.0}
+        self._max_block = 1
+
+    @property
+    def step(self):
+        return self.stepper.state.nstep
+
+    def _schedules(self):
+        yield from (w.schedule for w in self.writers)
+        yield from (c.schedule for c in self.callbacks if c.schedule is not None)
+
+    def _next_stop(self, k):
+        nxt = min((s.next_after(k, self.stop_step) for s in self._schedules()),
+                  default=self.stop_step)
+        if self.checkpointer is not None:
+            nxt = min(nxt, self.checkpointer.next_after(k))
+        return min(nxt, self.stop_step, k + self._max_block)
+
+    def _check_finite(self, frame):
+        st = self.stepper.state
+        if not core.all_finite(st.x, st.y, st.u, st.v):
+            raise Stop("unstable", f"non-finite values at step {frame.step} "
+                                   f"(t = {st.t:.6g})")
+
+    def prime(self):
+        """Before the first record: the first kick's force and the depth in one pass
+        (counted as core time; the step would compute that force anyway)."""
+        t0 = time.perf_counter()
+        self.stepper.prime()
+        self.timers["core_s"] += time.perf_counter() - t0
+
+    def record(self, only_writers=False):
+        """Run the due writers (and, unless ``only_writers``, callbacks and the
+        checkpointer) at the current step."""
+        frame = Frame(self)
+        k, stop = frame.step, self.stop_step
+        self._check_finite(frame)
+        for w in self.writers:
+            if w.schedule.due(k, stop):
+                w.write(frame)
+        if only_writers:
+            return
+        for c in self.callbacks:
+            if c.schedule is None or c.schedule.due(k, stop):
+                c(self, frame)
+        if self.checkpointer is not None and self.checkpointer.due(k):
+            self.checkpointer.save(self)
+        if self.stop_signal is not None:
+            name = signal.Signals(self.stop_signal).name
+            raise Stop("interrupted", f"interrupted at step {k} by {name}")
+
+    def run(self):
+        """Step to the stop step; returns ``(status, message)`` with status ``complete``,
+        ``unstable``, ``interrupted`` or ``paused``."""
+        try:
+            while self.step < self.stop_step:
+                k = self.step
+                nxt = self._next_stop(k)
+                depth = any(w.needs_depth and w.schedule.due(nxt, self.stop_step)
+                            for w in self.writers)
+                t0 = time.perf_counter()
+                self.stepper.step(nxt - k, depth_at_end=depth)
+                spent = time.perf_counter() - t0
+                self.timers["core_s"] += spent
+                per_step = spent / (nxt - k)
+                self._max_block = max(1, int(self.block_seconds / per_step)) if per_step > 0 \
+                    else 1 << 30
+                self.record()
+        except Stop as stop:
+            return stop.status, str(stop)
+        return "complete", None
+
+    def checkpoint(self):
+        """The simulation's part of a checkpoint: stepper, reference energies, records."""
+        data = self.stepper.checkpoint()
+        data.update(self.diagnostics.checkpoint())
+        for w in self.writers:
+            data[f"records_{w.filename}"] = np.int64(w.records)
+        for key, v in self.timers.items():
+            data[f"timers_{key}"] = np.float64(v)
+        return data
