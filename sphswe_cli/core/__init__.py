@@ -51,7 +51,8 @@ def diagnostics(stepper):
 __all__ = [
     "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel", "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
-    "Tracers", "acceleration", "all_finite", "check_support", "circulation", "depth_at", "diagnostics",
+    "Tracers", "acceleration", "all_finite", "check_support", "circulation", "depth_at",
+    "diagnostics",
     "energy_E", "energy_H", "enstrophy", "fields_at", "get_scheme", "grad_depth_at", "hex_box",
     "hex_lattice", "lattice_vectors", "loops", "make_kernel", "mean_spacing", "momentum_mass",
     "momentum_plain", "quality", "square_lattice", "summary",
