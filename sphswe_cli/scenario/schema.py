@@ -12,6 +12,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..core import KERNELS as _KERNEL_REGISTRY
+from ..core import LOOP_KINDS
 from ..core import MOMENTUM_FORMS
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
@@ -208,8 +209,8 @@ class Loop(Section):
     """A closed loop whose circulation is followed (docs/model.md §4). Lengths in box units."""
 
     name: str = Field("", description="A label for the loop.")
-    kind: Literal["tracer", "particles"] = Field(
-        "tracer", description="'tracer': massless points moving in the field U of (3.6) "
+    kind: Literal[LOOP_KINDS] = Field(
+        LOOP_KINDS[0], description="'tracer': massless points moving in the field U of (3.6) "
         "(needs momentum '3.6'); 'particles': the SPH particles nearest the curve at t = 0.")
     shape: Literal["circle", "ellipse", "rectangle", "points"] = Field(
         "circle", description="Curve at t = 0.")
