@@ -14,7 +14,7 @@ import click
 
 from sphswe_cli import __version__
 
-EXIT_ERROR, EXIT_INTERRUPTED = 1, 130
+EXIT_INTERRUPTED = 130
 
 
 def _command(f):

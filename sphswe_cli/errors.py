@@ -13,8 +13,6 @@ Library code raises, it never prints or exits. Every exception carries its exit 
 
 import signal
 
-EXIT_OK = 0
-
 
 class SphsweError(Exception):
     """Anything that stops sphswe; exit code 1."""

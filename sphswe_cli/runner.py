@@ -185,11 +185,15 @@ def start(scenario, params, run_dir, *, overwrite=False, command_line="", progre
         for w in sim.writers:
             w.create(partial, sim.attrs, sim.units, sim.out_dtype)
         sim.prime()
-        sim.record()  # step 0
     except OSError as exc:
         _close(sim, "failed", {"error": str(exc)})
         raise SphsweError(f"writing {partial} failed: {exc}") from None
-    return _drive(sim, partial, run_dir, progress, previous_wall=0.0, started=started)
+    except KeyboardInterrupt:  # before the first record: nothing to keep
+        _close(sim, None)
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return _drive(sim, partial, run_dir, progress, previous_wall=0.0, started=started,
+                  record_first=True)
 
 
 def _find_resumable(path):
@@ -329,7 +333,7 @@ def _close(sim, status, extra=None):
             w.close()
 
 
-def _drive(sim, partial, run_dir, progress, previous_wall, started):
+def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first=False):
     """Run ``sim``, checkpoint and close its files however it ends, rename the directory.
 
     ``started``: when this session of the run began (files opened, first records written);
@@ -344,7 +348,7 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started):
         with _stop_on_signals(sim):
             consistent = True
             try:
-                status, message = sim.run()
+                status, message = sim.run(record_first=record_first)
             except KeyboardInterrupt:
                 # a second signal, or Ctrl-C without a handler: the state may be between
                 # two stages of a step, so the last checkpoint stands

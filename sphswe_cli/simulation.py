@@ -266,10 +266,13 @@ class Simulation:
             name = signal.Signals(self.stop_signal).name
             raise Stop("interrupted", f"interrupted at step {k} by {name}")
 
-    def run(self):
+    def run(self, record_first=False):
         """Step to the stop step; returns ``(status, message)`` with status ``complete``,
-        ``unstable``, ``interrupted`` or ``paused``."""
+        ``unstable``, ``interrupted`` or ``paused``. ``record_first``: run the writers and
+        callbacks at the current step first (a fresh run's step 0)."""
         try:
+            if record_first:
+                self.record()
             while self.step < self.stop_step:
                 k = self.step
                 nxt = self._next_stop(k)

@@ -12,8 +12,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..core import KERNELS as _KERNEL_REGISTRY
-from ..core import LOOP_KINDS
-from ..core import MOMENTUM_FORMS
+from ..core import LOOP_KINDS, MOMENTUM_FORMS
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
 
