@@ -9,7 +9,7 @@ solved on its regular branch ``v/r = (-f0 + sign(f0) sqrt(f0^2 + 4 c0 h_r / r)) 
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 from ._common import offset
 
 NAME = "balanced_vortex"

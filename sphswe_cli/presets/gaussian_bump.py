@@ -4,7 +4,7 @@
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 from ._common import offset
 
 NAME = "gaussian_bump"

@@ -11,7 +11,7 @@ import math
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 
 NAME = "inertia_gravity_wave"
 SUMMARY = "linear inertia-gravity wave travelling along (mode_x, mode_y), with polarisation"

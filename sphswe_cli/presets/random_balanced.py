@@ -10,7 +10,7 @@ import math
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 
 NAME = "random_balanced"
 SUMMARY = "random smooth balanced flow (seeded Fourier modes)"

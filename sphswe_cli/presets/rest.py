@@ -3,7 +3,7 @@
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 
 NAME = "rest"
 SUMMARY = "uniform depth H, no flow"

@@ -11,7 +11,7 @@ import math
 import numpy as np
 from pydantic import Field
 
-from ..scenario.schema import Section
+from ..section import Section
 
 NAME = "shear_layer"
 SUMMARY = "double shear layer / jet, geostrophically balanced, seeded perturbation"

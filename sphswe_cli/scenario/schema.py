@@ -9,20 +9,17 @@ converted), so a typo or a quoted number is an error, not a silent default.
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ..core import KERNELS as _KERNEL_REGISTRY
 from ..core import LOOP_KINDS, MOMENTUM_FORMS
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
+from ..section import Section
 
 # the choices are the core's registries (the first entry of each is the default)
 KERNEL_TYPES = tuple(_KERNEL_REGISTRY)
 SCHEMES = tuple(_SCHEME_REGISTRY)
-
-
-class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, validate_default=True)
 
 
 def _finite(v, name):

@@ -113,3 +113,12 @@ def test_the_schema_offers_the_registries():
     out = schema.Output.model_fields
     assert out["particle_fields"].default == list(layout.PARTICLE_FIELDS)
     assert out["grid_fields"].default == list(layout.GRID_FIELDS)
+
+
+def test_presets_do_not_import_the_scenario_package():
+    # the scenario layer reads the presets; the presets need only the Section base
+    for path in (PACKAGE / "presets").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                assert not (node.module or "").startswith("scenario"), path.name
+                assert "scenario" not in {a.name for a in node.names}, path.name
