@@ -20,7 +20,14 @@ JSON layout (``--format json``), stable:
                          "final_points"}],
         "quality": {"u_U_rms_rel", "hq_rms_rel", "u_U_rms_rel_initial",
                     "hq_rms_rel_initial"} or null,
-        "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"}
+        "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"},
+        "error": null, or with --reference REF (sphswe_cli/reference.py):
+            {"reference", "times": [t, ...],
+             "depth" | "velocity" | "vorticity": {"rel_l2", "max", "scale",
+                                                   "rel_l2_series", "max_series"},
+             "persistence": {"depth" | "velocity" | "vorticity": {"rel_l2", "max",
+                                                                   "rel_l2_series"}}}
+            (values at the last common time; the series at every common time)
      }],
      "varied": ["physics.f0", ...]}
 
@@ -86,8 +93,10 @@ def _momentum(ds, prefix):
     return {"initial": [float(xs[0]), float(ys[0])], "max_abs_change": float(change.max())}
 
 
-def summarize(path):
-    """The report of one run as a dict (the JSON layout of the module docstring)."""
+def summarize(path, reference=None):
+    """The report of one run as a dict (the JSON layout of the module docstring); with
+    ``reference`` (a run, a gridded netCDF file or ``"analytic"``) also its solution
+    errors (:mod:`.reference`)."""
     run = find_run(path)
     ds = _open(run / layout.DIAGNOSTICS)
     try:
@@ -149,6 +158,11 @@ def summarize(path):
         out["time"] = {"final": float(t[-1]) if t.size else None, "records": int(t.size)}
     finally:
         ds.close()
+    out["error"] = None
+    if reference is not None:
+        from .reference import run_errors
+
+        out["error"] = run_errors(run, out["scenario"], reference)
     return out
 
 
@@ -207,6 +221,11 @@ def rows(reports):
         if r["quality"]:
             row["u_U_rms_rel"] = r["quality"]["u_U_rms_rel"]
             row["hq_rms_rel"] = r["quality"]["hq_rms_rel"]
+        if r.get("error"):
+            for f in ("depth", "velocity", "vorticity"):
+                row[f"{f}_err"] = r["error"][f]["rel_l2"]
+                row[f"{f}_err_persistence"] = r["error"]["persistence"][f]["rel_l2"]
+            row["depth_err_max"] = r["error"]["depth"]["max"]
         row["wall_s"] = r["cost"]["wall_seconds"]
         row["steps"] = r["cost"]["steps"]
         row["particle_steps_per_s"] = r["cost"]["particle_steps_per_second"]

@@ -223,8 +223,11 @@ def init(preset, path, overwrite):
               show_default=True, help="Output format (json keys: see the README).")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="Write PNG figures of each run into this directory.")
+@click.option("--reference", "reference", default=None, metavar="REF",
+              help="Report solution errors against REF: another run, a netCDF file with "
+              "depth (u, v) on a periodic grid and a time axis, or 'analytic'.")
 @_command
-def analyze(runs, fmt, plot_dir):
+def analyze(runs, fmt, plot_dir, reference):
     """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
     quality and cost; one row per run, with the scenario values that differ as columns.
 
@@ -232,7 +235,7 @@ def analyze(runs, fmt, plot_dir):
     """
     from sphswe_cli import analyze as an
 
-    reports = [an.summarize(r) for r in runs]
+    reports = [an.summarize(r, reference=reference) for r in runs]
     written = []
     if plot_dir is not None:
         for r in runs:

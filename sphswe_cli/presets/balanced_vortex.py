@@ -62,3 +62,12 @@ def fields(p, sc):
         return -omega * dy, omega * dx
 
     return depth, velocity
+
+
+def solution(p, sc):
+    """The exact solution at time ``t`` of the gradient-wind vortex: the initial state (a
+    steady state of the continuous equations). The geostrophic vortex has none."""
+    if p.balance != "gradient_wind":
+        raise ValueError("the geostrophic vortex is not a steady state (it adjusts); only "
+                         "initial.params.balance 'gradient_wind' has an exact solution")
+    return lambda t: fields(p, sc)

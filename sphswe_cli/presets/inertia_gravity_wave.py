@@ -46,3 +46,21 @@ def fields(p, sc):
         return along * ex - across * ey, along * ey + across * ex
 
     return depth, velocity
+
+
+def solution(p, sc):
+    """The linear solution at time ``t``: the initial wave with phase ``k.x - omega t``
+    (exact in the small-amplitude limit of the continuous equations)."""
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    kx, ky = 2 * math.pi * p.mode_x / Lx, 2 * math.pi * p.mode_y / Ly
+    omega = math.sqrt(sc.physics.f0**2 + sc.physics.c0 * p.H * (kx * kx + ky * ky))
+    depth0, velocity0 = fields(p, sc)
+
+    def at(t):
+        # the wave travels along k: shift the initial fields by omega t / |k| along it
+        k2 = kx * kx + ky * ky
+        sx, sy = omega * t * kx / k2, omega * t * ky / k2
+        return (lambda x, y: depth0(x - sx, y - sy),
+                lambda x, y: velocity0(x - sx, y - sy))
+
+    return at

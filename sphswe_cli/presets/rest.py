@@ -22,3 +22,8 @@ def fields(p, sc):
         return np.zeros(np.shape(x)), np.zeros(np.shape(x))
 
     return depth, velocity
+
+
+def solution(p, sc):
+    """The exact solution at time ``t``: the rest state itself."""
+    return lambda t: fields(p, sc)

@@ -1,0 +1,176 @@
+"""Solution errors against references: another run, a gridded file, the exact solution."""
+
+import json
+import math
+
+import netCDF4
+import numpy as np
+import pytest
+
+from sphswe_cli.reference import fourier_interpolate, spectral_curl
+from tests.cli.conftest import cli
+
+WAVE = """\
+particles:
+  count: 1024
+initial:
+  preset: inertia_gravity_wave
+  params:
+    amplitude: 0.001
+kernel:
+  type: gaussian
+  support: 4
+time:
+  dt: 0.002
+  steps: 200
+output:
+  every_steps: 50
+"""
+
+
+def band_limited(Lx, Ly, nmax=(5, 4), seed=0):
+    rng = np.random.default_rng(seed)
+    terms = [(a, b, rng.normal(), rng.uniform(0, 2 * math.pi))
+             for a in range(-nmax[0], nmax[0] + 1) for b in range(-nmax[1], nmax[1] + 1)]
+
+    def f(X, Y):
+        return sum(c * np.cos(2 * math.pi * (a * X / Lx + b * Y / Ly) + ph)
+                   for a, b, c, ph in terms)
+    return f
+
+
+def test_fourier_interpolation_is_exact_for_band_limited_fields():
+    Lx, Ly, nx, ny = 2.0, 1.5, 12, 10  # modes below the Nyquist frequency of both sides
+    f = band_limited(Lx, Ly)
+    dx, dy = Lx / nx, Ly / ny
+    x, y = 0.1 + dx * np.arange(nx), -0.3 + dy * np.arange(ny)
+    X, Y = np.meshgrid(x, y)
+    xt = np.random.default_rng(1).uniform(-4, 4, 11)
+    yt = np.random.default_rng(2).uniform(-4, 4, 9)
+    exact = f(*np.meshgrid(xt, yt))
+    got = fourier_interpolate(f(X, Y), x[0], dx, y[0], dy, xt, yt)
+    assert np.max(np.abs(got - exact)) < 1e-12 * np.max(np.abs(exact))
+
+
+def test_spectral_curl_of_a_band_limited_field():
+    L, n = 1.0, 16
+    x = (np.arange(n) + 0.5) / n
+    X, Y = np.meshgrid(x, x)
+    k = 2 * math.pi
+    u, v = np.sin(k * Y) * np.cos(2 * k * X), np.cos(3 * k * X)
+    curl = -3 * k * np.sin(3 * k * X) - k * np.cos(k * Y) * np.cos(2 * k * X)
+    assert np.allclose(spectral_curl(u, v, L / n, L / n), curl, atol=1e-11)
+
+
+@pytest.fixture(scope="module")
+def wave_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("wave")
+    (d / "wave.yaml").write_text(WAVE)
+    assert cli("run", d / "wave.yaml", "-o", d / "RUN", "-q").exit_code == 0
+    return d
+
+
+def report(*args):
+    res = cli("analyze", *args, "--format", "json")
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)["runs"][0]
+
+
+def test_a_run_against_itself_is_exact(wave_run):
+    e = report(wave_run / "RUN", "--reference", wave_run / "RUN")["error"]
+    for f in ("depth", "velocity", "vorticity"):
+        assert e[f]["rel_l2"] == 0.0 and e[f]["max"] == 0.0
+    assert len(e["times"]) == 5 and e["persistence"]["depth"]["rel_l2"] > 0.5
+
+
+def test_the_analytic_wave_and_a_gridded_file_of_it_agree(wave_run, tmp_path):
+    from sphswe_cli.presets import PRESETS
+    from sphswe_cli.reference import _namespace, analytic_fields
+    from sphswe_cli.scenario import yaml12
+
+    with netCDF4.Dataset(wave_run / "RUN" / "grid.nc") as ds:
+        scenario = yaml12.load(ds.getncattr("scenario"))
+        times = ds["time"][:].data
+    mod = PRESETS["inertia_gravity_wave"]
+    sol = mod.solution(mod.Params.model_validate(scenario["initial"]["params"]),
+                       _namespace(scenario))
+    # a coarse node-based grid holds the mode-1 wave exactly
+    n = 8
+    x = np.arange(n) / n
+    path = tmp_path / "ref.nc"
+    with netCDF4.Dataset(path, "w") as ds:
+        ds.createDimension("time", None)
+        ds.createDimension("y", n)
+        ds.createDimension("x", n)
+        for name, dims in (("time", ("time",)), ("x", ("x",)), ("y", ("y",))):
+            ds.createVariable(name, "f8", dims)
+        ds["x"][:], ds["y"][:], ds["time"][:] = x, x, times
+        for name in ("depth", "u", "v"):
+            ds.createVariable(name, "f8", ("time", "y", "x"))
+        for i, t in enumerate(times):
+            f = analytic_fields(sol, t, x, x, (1.0, 1.0))
+            for name in ("depth", "u", "v"):
+                ds[name][i] = f[name]
+    a = report(wave_run / "RUN", "--reference", "analytic")["error"]
+    g = report(wave_run / "RUN", "--reference", path)["error"]
+    for f in ("depth", "velocity"):
+        assert g[f]["rel_l2"] == pytest.approx(a[f]["rel_l2"], rel=1e-6)
+    assert g["vorticity"]["rel_l2"] == pytest.approx(a["vorticity"]["rel_l2"], rel=1e-4)
+    assert a["depth"]["rel_l2"] < a["persistence"]["depth"]["rel_l2"]
+
+
+def test_the_analytic_solutions_match_their_formulas():
+    from sphswe_cli.presets import PRESETS
+    from sphswe_cli.scenario.resolve import resolve
+
+    # the linear wave solves the linearised equations: h_t + H div u = 0,
+    # u_t - f0 v + c0 h_x = 0, v_t + f0 u + c0 h_y = 0 (central differences)
+    sc, p = resolve({"initial": {"preset": "inertia_gravity_wave",
+                                 "params": {"mode_x": 2, "mode_y": 1}},
+                     "physics": {"f0": 1.5, "c0": 2.0}})
+    sol = PRESETS["inertia_gravity_wave"].solution(p, sc)
+    X, Y = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 1, 5))
+    t, e = 0.37, 1e-5
+    (h0, U0), (h1, U1) = sol(t - e), sol(t + e)
+    h, U = sol(t)
+    ht = (h1(X, Y) - h0(X, Y)) / (2 * e)
+    ut = [(a - b) / (2 * e) for a, b in zip(U1(X, Y), U0(X, Y))]
+    hx = (h(X + e, Y) - h(X - e, Y)) / (2 * e)
+    hy = (h(X, Y + e) - h(X, Y - e)) / (2 * e)
+    div = ((U(X + e, Y)[0] - U(X - e, Y)[0]) + (U(X, Y + e)[1] - U(X, Y - e)[1])) / (2 * e)
+    u, v = U(X, Y)
+    assert np.allclose(ht + p.H * div, 0, atol=1e-7)
+    assert np.allclose(ut[0] - 1.5 * v + 2.0 * hx, 0, atol=1e-7)
+    assert np.allclose(ut[1] + 1.5 * u + 2.0 * hy, 0, atol=1e-7)
+    # the gradient-wind vortex and the rest state are steady
+    for name in ("balanced_vortex", "rest"):
+        sc, p = resolve({"initial": {"preset": name}})
+        d0, v0 = PRESETS[name].fields(p, sc)
+        d1, v1 = PRESETS[name].solution(p, sc)(5.0)
+        assert np.array_equal(d1(X, Y), d0(X, Y))
+        assert np.array_equal(v1(X, Y)[0], v0(X, Y)[0])
+
+
+def test_mismatches_are_refused(wave_run, tmp_path):
+    other = tmp_path / "wide.yaml"
+    other.write_text(WAVE + "domain:\n  Lx: 2.0\n")
+    assert cli("run", other, "-o", tmp_path / "WIDE", "-q").exit_code == 0
+    res = cli("analyze", wave_run / "RUN", "--reference", tmp_path / "WIDE")
+    assert res.exit_code == 2 and "periodic box" in res.stderr
+    shifted = tmp_path / "shift.yaml"
+    shifted.write_text(WAVE.replace("steps: 200", "steps: 150"))  # ends before the run
+    assert cli("run", shifted, "-o", tmp_path / "SHIFT", "-q").exit_code == 0
+    res = cli("analyze", wave_run / "RUN", "--reference", tmp_path / "SHIFT")
+    assert res.exit_code == 2 and "no record at the run's last time" in res.stderr
+    bump = tmp_path / "bump.yaml"
+    bump.write_text("particles:\n  count: 400\ninitial:\n  preset: gaussian_bump\n"
+                    "time:\n  steps: 5\n")
+    assert cli("run", bump, "-o", tmp_path / "BUMP", "-q").exit_code == 0
+    res = cli("analyze", tmp_path / "BUMP", "--reference", "analytic")
+    assert res.exit_code == 2 and "no exact solution" in res.stderr
+    empty = tmp_path / "empty.nc"
+    with netCDF4.Dataset(empty, "w") as ds:
+        ds.createDimension("x", 4)
+    res = cli("analyze", wave_run / "RUN", "--reference", empty)
+    assert res.exit_code == 2 and "no variable" in res.stderr
+    assert "Traceback" not in res.output
