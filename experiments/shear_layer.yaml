@@ -30,8 +30,8 @@ particles:
   jitter: 0.0
   # 'lattice': uniform lattice; 'equal_mass': lattice mapped so that the particle density follows the initial depth (transport map).
   placement: lattice
-  # 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that alternates from row to row, in the ratio mass_ratio (the kernel averages it out: the depth stays h0, the masses are unequal).
-  masses: lattice
+  # 'auto': 'interpolate' on an unjittered lattice (the accurate choice, measured), 'lattice' on a jittered one, 'equal' with placement 'equal_mass'; 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that alternates from row to row, in the ratio mass_ratio (the kernel averages it out: the depth stays h0, the masses are unequal).
+  masses: auto
   # 'alternating' only: ratio of the masses of odd and even lattice rows.
   mass_ratio: 4.0
   # Relative residual at which the 'interpolate' solve stops.
@@ -39,10 +39,10 @@ particles:
 # Smoothing kernel.
 kernel:
   # Kernel: wendland_c2, wendland_c4, cubic_spline, gaussian, imq.
-  type: wendland_c2
-  # Support (cut-off for gaussian and imq) in mean spacings; below half the shorter box side.
-  support: 2.5
-  # gaussian only: width l of exp(-(r/l)^2) in mean spacings (default support/3).
+  type: gaussian
+  # Support (cut-off for gaussian and imq) in mean spacings; below half the shorter box side. Default per kernel: wendland_c2 2.5, wendland_c4 5, cubic_spline 2.4, gaussian 6, imq 2.5.
+  support: null
+  # gaussian only: width l of exp(-(r/l)^2) in mean spacings (default support/4, a cut at four widths).
   width: null
   # imq only: length R of ((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).
   R: null
@@ -101,9 +101,10 @@ output:
   - u
   - v
   - depth
-  # Fields in grid.nc: depth, u, v, vorticity, hq.
+  # Fields in grid.nc: depth, depth_sph, u, v, vorticity, hq.
   grid_fields:
   - depth
+  - depth_sph
   - u
   - v
   - vorticity
@@ -124,6 +125,14 @@ diagnostics:
   quality: false
   # Stop the run (exit 3) when the relative change of the conserved energy (E for 3.6, H for 3.7) exceeds this.
   energy_tolerance: 0.05
+# Checkpoints for resuming a run.
+checkpoint:
+  # Checkpoint cadence in steps (null: by wall-clock time only).
+  every_steps: null
+  # Checkpoint cadence in wall-clock minutes (null: by steps only). A run also checkpoints when it ends or is stopped.
+  every_minutes: 30.0
+  # How many of the latest checkpoints to keep.
+  keep: 2
 # Circulation loops (a scene without loops pays nothing for them).
 # e.g. loops: [{kind: particles, shape: circle, radius: 0.2}]
 loops: []

@@ -23,11 +23,11 @@ JSON layout (``--format json``), stable:
         "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"},
         "error": null, or with --reference REF (sphswe_cli/reference.py):
             {"reference", "times": [t, ...],
-             "depth" | "velocity" | "vorticity": {"rel_l2", "max", "scale",
-                                                   "rel_l2_series", "max_series"},
-             "persistence": {"depth" | "velocity" | "vorticity": {"rel_l2", "max",
-                                                                   "rel_l2_series"}}}
-            (values at the last common time; the series at every common time)
+             "depth" | "velocity" | "vorticity" | "grid_depth":
+                 {"rel_l2", "max", "scale", "where", "rel_l2_series", "max_series"},
+             "persistence": {same keys: {"rel_l2", "max", "rel_l2_series"}}}
+            (values at the last common time, series at every common time; depth and
+            velocity at the particles, vorticity and grid_depth on the grid; "where" says)
      }],
      "varied": ["physics.f0", ...]}
 
@@ -222,10 +222,11 @@ def rows(reports):
             row["u_U_rms_rel"] = r["quality"]["u_U_rms_rel"]
             row["hq_rms_rel"] = r["quality"]["hq_rms_rel"]
         if r.get("error"):
-            for f in ("depth", "velocity", "vorticity"):
-                row[f"{f}_err"] = r["error"][f]["rel_l2"]
-                row[f"{f}_err_persistence"] = r["error"]["persistence"][f]["rel_l2"]
-            row["depth_err_max"] = r["error"]["depth"]["max"]
+            e = r["error"]
+            for f in ("depth", "velocity", "vorticity", "grid_depth"):
+                row[f"{f}_err"] = e[f]["rel_l2"] if e[f] else None
+                row[f"{f}_err_persistence"] = e["persistence"][f]["rel_l2"] if e[f] else None
+            row["depth_err_max"] = e["depth"]["max"]
         row["wall_s"] = r["cost"]["wall_seconds"]
         row["steps"] = r["cost"]["steps"]
         row["particle_steps_per_s"] = r["cost"]["particle_steps_per_second"]

@@ -171,12 +171,12 @@ def build_particles(plan, scenario, depth, velocity):
     model = plan.model(sc)
     total = box_integral(depth, Lx, Ly)
     info = {"integral_h0": total, "cg_iterations": 0, "cg_residual": 0.0}
-    if p.masses == "lattice":
+    if plan.masses == "lattice":
         m = h0 * (Lx * Ly / n)
-    elif p.masses == "alternating":
+    elif plan.masses == "alternating":
         r = float(p.mass_ratio)
         m = h0 * (Lx * Ly / n) * np.where(row % 2 == 0, 2.0 / (1.0 + r), 2.0 * r / (1.0 + r))
-    elif p.masses == "equal":
+    elif plan.masses == "equal":
         m = np.full(n, total / n)
     else:
         m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n),

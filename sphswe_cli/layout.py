@@ -27,8 +27,9 @@ PARTIAL_SUFFIX = ".partial"
 
 #: per-particle fields of the trajectories file (positions are always written)
 PARTICLE_FIELDS = ("x", "y", "u", "v", "depth")
-#: fields of the grid file
-GRID_FIELDS = ("depth", "u", "v", "vorticity", "hq")
+#: fields of the grid file: ``depth`` is Shepard-normalised (shows the flow, not the lattice),
+#: ``depth_sph`` the model's own SPH depth (3.2)
+GRID_FIELDS = ("depth", "depth_sph", "u", "v", "vorticity", "hq")
 
 #: run_status attribute values
 STATUS = ("running", "complete", "unstable", "interrupted", "paused", "failed")

@@ -60,6 +60,7 @@ class RunPlan:
     ``*_spacings``; times in the scenario's time unit."""
 
     lattice: str
+    masses: str
     lattice_shape: tuple
     particles: int
     spacing: float
@@ -150,7 +151,7 @@ def whole_steps(value, dt, key):
     return k
 
 
-def _kernel(sc, spacing):
+def _kernel(sc, spacing, support):
     k = sc.kernel
     params = {}
     if k.width is not None:
@@ -160,7 +161,7 @@ def _kernel(sc, spacing):
     if k.type == "imq":
         params["c"] = k.c
     try:
-        return core.make_kernel(k.type, k.support * spacing, **params), params
+        return core.make_kernel(k.type, support, **params), params
     except ValueError as exc:
         raise InputError(f"kernel: {exc}") from None
 
@@ -226,21 +227,27 @@ def make_plan(scenario, params):
     nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
     n = nx * ny
     spacing = core.mean_spacing(n, Lx, Ly)
-    support = sc.kernel.support * spacing
+    support_spacings = sc.kernel.support if sc.kernel.support is not None else \
+        core.DEFAULT_SUPPORT[sc.kernel.type]
+    support = support_spacings * spacing
     if not support < 0.5 * min(Lx, Ly):
-        raise InputError(f"kernel.support={sc.kernel.support:g} mean spacings is "
+        raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
                          f"{support:.4g} long, not below half the shorter box side "
                          f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles")
-    neighbours = math.pi * sc.kernel.support**2 - 1.0
+    neighbours = math.pi * support_spacings**2 - 1.0
     if neighbours < sc.kernel.min_neighbours:
-        raise InputError(f"kernel.support={sc.kernel.support:g} mean spacings holds about "
+        raise InputError(f"kernel.support={support_spacings:g} mean spacings holds about "
                          f"{neighbours:.1f} neighbours, fewer than kernel.min_neighbours="
                          f"{sc.kernel.min_neighbours:g}; the SPH sums would be meaningless")
-    if p.masses == "alternating" and ny % 2:
+    masses = p.masses
+    if masses == "auto":
+        masses = "equal" if p.placement == "equal_mass" else \
+            "lattice" if p.jitter else "interpolate"
+    if masses == "alternating" and ny % 2:
         raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
                          f"rows, and this {p.lattice} lattice has {ny}; change "
                          "particles.count or particles.spacing")
-    kernel, kernel_params = _kernel(sc, spacing)
+    kernel, kernel_params = _kernel(sc, spacing, support)
     depth_min, depth_max, speed = _sample_fields(sc, params)
     loops = _loops(sc)
 
@@ -278,12 +285,12 @@ def make_plan(scenario, params):
         warnings.append(
             f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
-            f"{sc.kernel.type} at {sc.kernel.support:g} spacings; the tracers will be "
+            f"{sc.kernel.type} at {support_spacings:g} spacings; the tracers will be "
             "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
     ck = sc.checkpoint
     return RunPlan(
-        lattice=p.lattice, lattice_shape=(nx, ny), particles=n, spacing=spacing,
-        kernel=sc.kernel.type, support_spacings=sc.kernel.support, support=support,
+        lattice=p.lattice, masses=masses, lattice_shape=(nx, ny), particles=n, spacing=spacing,
+        kernel=sc.kernel.type, support_spacings=support_spacings, support=support,
         kernel_params=kernel_params, neighbours=neighbours, dt=dt, dt_from=dt_from,
         steps=int(steps), t_end=int(steps) * dt, output_every=int(out_every),
         diagnostics_every=sc.diagnostics.every_steps,

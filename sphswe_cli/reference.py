@@ -13,14 +13,18 @@ depth, velocity, vorticity) with a reference at every time both have, where REF 
 A gridded reference is evaluated at the run's grid points by its Fourier series (exact for
 band-limited fields); a missing vorticity is its spectral curl. Errors, per time:
 
-* depth: the anomaly (mean removed) of run and reference, ``rel_l2 = ||e|| / ||a_ref||``
-  and ``max = max|e| / max|a_ref|``; when the reference has no anomaly (rest) both are
-  relative to the mean depth instead (``scale: "mean depth"``);
-* velocity: the vector difference, relative to the reference's rms speed and top speed
-  (absolute when the reference is at rest); vorticity likewise.
+* depth, at the particles: the SPH depth (3.2) of each particle against the reference at its
+  position, anomalies (mean removed), ``rel_l2 = ||e|| / ||a_ref||`` and
+  ``max = max|e| / max|a_ref|``; relative to the mean depth where the reference has no
+  anomaly (rest; ``scale: "mean depth"``);
+* velocity, at the particles: ``U_k`` against the reference velocity, relative to its rms
+  and top speed (absolute when the reference is at rest);
+* vorticity, and the gridded (Shepard-normalised) depth ``grid_depth``, on the output grid;
+* against another run, everything on the grids (the two runs share no particles).
 
-Beside each the *persistence* error: the run's first record against the reference at the
-same time, the error of "nothing happened". Reads files only; never imports the core.
+Beside each the *persistence* error: the reference's own initial state against the reference
+at the same time and points, the error of a run in which nothing happened. Reads files only;
+never imports the core.
 """
 
 import math
@@ -197,97 +201,191 @@ def _norms(diff, ref):
     return e_rms, e_max, rms, top
 
 
-def field_errors(run, ref):
-    """Errors of the fields ``run`` against ``ref`` (dicts of grid arrays)."""
-    out = {}
-    a = run["depth"] - np.mean(run["depth"])
-    b = ref["depth"] - np.mean(ref["depth"])
+def depth_error(run, ref):
+    """Relative L2 and max error of the depth anomaly (mean removed); relative to the mean
+    depth where the reference has no anomaly."""
+    a = run - np.mean(run)
+    b = ref - np.mean(ref)
     e_rms, e_max, rms, top = _norms(a - b, b)
-    mean = float(np.mean(ref["depth"]))
+    mean = float(np.mean(ref))
     if rms > 1e-12 * abs(mean):
-        out["depth"] = {"rel_l2": e_rms / rms, "max": e_max / top, "scale": "anomaly"}
-    else:
-        out["depth"] = {"rel_l2": e_rms / abs(mean), "max": e_max / abs(mean),
-                        "scale": "mean depth"}
-    speed = np.hypot(ref["u"], ref["v"])
-    diff = np.hypot(run["u"] - ref["u"], run["v"] - ref["v"])
-    e_rms, e_max, rms, top = _norms(diff, speed)
-    out["velocity"] = ({"rel_l2": e_rms / rms, "max": e_max / top, "scale": "reference"}
-                       if rms > 0 else {"rel_l2": e_rms, "max": e_max, "scale": "absolute"})
-    e_rms, e_max, rms, top = _norms(run["vorticity"] - ref["vorticity"], ref["vorticity"])
-    out["vorticity"] = ({"rel_l2": e_rms / rms, "max": e_max / top, "scale": "reference"}
-                        if rms > 0 else {"rel_l2": e_rms, "max": e_max, "scale": "absolute"})
+        return {"rel_l2": e_rms / rms, "max": e_max / top, "scale": "anomaly"}
+    return {"rel_l2": e_rms / abs(mean), "max": e_max / abs(mean), "scale": "mean depth"}
+
+
+def vector_error(u, v, ur, vr):
+    diff = np.hypot(u - ur, v - vr)
+    e_rms, e_max, rms, top = _norms(diff, np.hypot(ur, vr))
+    if rms > 0:
+        return {"rel_l2": e_rms / rms, "max": e_max / top, "scale": "reference"}
+    return {"rel_l2": e_rms, "max": e_max, "scale": "absolute"}
+
+
+def scalar_error(a, b):
+    e_rms, e_max, rms, top = _norms(a - b, b)
+    if rms > 0:
+        return {"rel_l2": e_rms / rms, "max": e_max / top, "scale": "reference"}
+    return {"rel_l2": e_rms, "max": e_max, "scale": "absolute"}
+
+
+def at_points(f, x0, dx, y0, dy, px, py, chunk=2048):
+    """The trigonometric interpolant of periodic grid samples ``f`` at scattered points."""
+    ny, nx = f.shape
+    F = np.fft.fft2(f) / (nx * ny)
+    px, py = np.ravel(px), np.ravel(py)
+    out = np.empty(px.size)
+    for s in range(0, px.size, chunk):
+        G = F @ _modes(nx, dx, x0, px[s:s + chunk]).T  # (ny, m)
+        out[s:s + chunk] = np.real(np.sum(_modes(ny, dy, y0, py[s:s + chunk]) * G.T, axis=1))
     return out
 
 
-def run_errors(run_dir, scenario, reference):
-    """The ``error`` report of one run (see :mod:`.analyze` for the layout)."""
-    grid_path = Path(run_dir) / layout.GRID
-    if not grid_path.exists():
-        raise InputError(f"{run_dir}: no {layout.GRID} to compare (output.grid was off)")
-    ds = _open(grid_path)
+class _Analytic:
+    def __init__(self, scenario):
+        self.solution = analytic_solution(scenario)
+        d = scenario["domain"]
+        self.box = (d["Lx"], d["Ly"])
+
+    def match(self, times):
+        return {i: float(t) for i, t in enumerate(times)}
+
+    def grid(self, key, x, y):
+        return analytic_fields(self.solution, key, x, y, self.box)
+
+    def points(self, key, px, py):
+        depth, velocity = self.solution(key)
+        u, v = velocity(px, py)
+        n = np.shape(px)
+        return {"depth": np.broadcast_to(depth(px, py), n).astype(float),
+                "u": np.broadcast_to(u, n).astype(float),
+                "v": np.broadcast_to(v, n).astype(float)}
+
+    first = 0.0
+
+
+class _Grid:
+    def __init__(self, reference, scenario):
+        self.ref = read_gridded(reference)
+        self.name = str(reference)
+        Lx, Ly = scenario["domain"]["Lx"], scenario["domain"]["Ly"]
+        if abs(self.ref.Lx - Lx) > 1e-9 * Lx or abs(self.ref.Ly - Ly) > 1e-9 * Ly:
+            raise InputError(f"reference {reference}: its periodic box is {self.ref.Lx:.6g} x "
+                             f"{self.ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must "
+                             "agree")
+        self.first = 0
+
+    def match(self, times):
+        scale = max(1.0, float(np.max(np.abs(times))))
+        out = {}
+        for i, t in enumerate(times):
+            j = np.flatnonzero(np.abs(self.ref.time - t) <= TIME_TOL * scale)
+            if j.size:
+                out[i] = int(j[0])
+        if times.size - 1 not in out:
+            shown = ", ".join(f"{t:.6g}" for t in self.ref.time[:8])
+            raise InputError(f"reference {self.name} has no record at the run's last time "
+                             f"t = {times[-1]:.6g} (it has t = {shown}"
+                             f"{', ...' if self.ref.time.size > 8 else ''}); write the "
+                             "reference at the run's output times")
+        if abs(self.ref.time[0]) > TIME_TOL * scale:
+            raise InputError(f"reference {self.name} does not start at t = 0 (its first time "
+                             f"is {self.ref.time[0]:.6g}); the persistence error needs it")
+        return out
+
+    def grid(self, key, x, y):
+        return self.ref.at(key, x, y)
+
+    def points(self, key, px, py):
+        r = self.ref
+        return {k: at_points(r.fields[k][key], r.x[0], r.dx, r.y[0], r.dy, px, py)
+                for k in ("depth", "u", "v") if k in r.fields}
+
+
+def _read(path, names):
+    ds = _open(path)
     try:
-        missing = [n for n in ("depth", "u", "v", "vorticity") if n not in ds.variables]
-        if missing:
-            raise InputError(f"{run_dir}: {layout.GRID} lacks {', '.join(missing)} (set "
-                             "output.grid_fields to include them to compare with a reference)")
-        x, y = np.asarray(ds["x"].values, float), np.asarray(ds["y"].values, float)
-        times = np.asarray(ds["time"].values, float)
-        fields = {k: np.asarray(ds[k].values, float) for k in ("depth", "u", "v", "vorticity")}
+        return {n: np.asarray(ds[n].values, float) for n in names if n in ds.variables}
     finally:
         ds.close()
-    Lx, Ly = scenario["domain"]["Lx"], scenario["domain"]["Ly"]
+
+
+def run_errors(run_dir, scenario, reference):
+    """The ``error`` report of one run (the layout is in :mod:`.analyze`).
+
+    Depth and velocity are compared at the particles (``trajectories.nc``: the SPH depth
+    (3.2) and the velocity of each particle against the reference at its position), the
+    method's own solution with no output interpolation; vorticity, and the gridded depth
+    (``grid_depth``), on the output grid. Against another run, or without particle data,
+    the depth and velocity are compared on the grid too (``where`` says which)."""
+    run_dir = Path(run_dir)
+    grid = _read(run_dir / layout.GRID, ("x", "y", "time", "depth", "u", "v", "vorticity")) \
+        if (run_dir / layout.GRID).exists() else {}
+    traj = _read(run_dir / layout.TRAJECTORIES, ("time", "x", "y", "u", "v", "depth")) \
+        if (run_dir / layout.TRAJECTORIES).exists() else {}
+    # another run shares only the grid with this one: compare grids then
+    ref_is_run = str(reference) != "analytic" and Path(reference).is_dir()
+    on_particles = not ref_is_run and all(k in traj for k in ("x", "y", "u", "v", "depth"))
+    has_grid = all(k in grid for k in ("x", "y", "time", "depth", "u", "v", "vorticity"))
+    if not on_particles and not has_grid:
+        raise InputError(f"{run_dir}: neither trajectories with x, y, u, v, depth nor a grid "
+                         "with depth, u, v, vorticity to compare with a reference")
+    times = traj["time"] if on_particles else grid["time"]
     if times.size == 0:
-        raise InputError(f"{run_dir}: the run has no grid records yet")
-    if str(reference) == "analytic":
-        solution = analytic_solution(scenario)
-
-        def ref_at(t):
-            return analytic_fields(solution, t, x, y, (Lx, Ly))
-
-        common = list(range(times.size))
-        ref_index = {i: times[i] for i in common}
-    else:
-        ref = read_gridded(reference)
-        if abs(ref.Lx - Lx) > 1e-9 * Lx or abs(ref.Ly - Ly) > 1e-9 * Ly:
-            raise InputError(f"reference {reference}: its periodic box is {ref.Lx:.6g} x "
-                             f"{ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must agree")
-        scale = max(1.0, float(np.max(np.abs(times))))
-        ref_index = {}
-        for i, t in enumerate(times):
-            j = np.flatnonzero(np.abs(ref.time - t) <= TIME_TOL * scale)
-            if j.size:
-                ref_index[i] = int(j[0])
-        if times.size - 1 not in ref_index:
-            shown = ", ".join(f"{t:.6g}" for t in ref.time[:8])
-            raise InputError(f"reference {reference} has no record at the run's last time "
-                             f"t = {times[-1]:.6g} (it has t = {shown}"
-                             f"{', ...' if ref.time.size > 8 else ''}); write the reference at "
-                             "the run's output times")
-        common = sorted(ref_index)
-
-        def ref_at(t_index):
-            return ref.at(t_index, x, y)
-
-    first = {k: v[0] for k, v in fields.items()}
-    series = {f: {"rel_l2": [], "max": []} for f in FIELDS}
-    persist = {f: {"rel_l2": [], "max": []} for f in FIELDS}
-    scales = {}
+        raise InputError(f"{run_dir}: the run has written no records yet")
+    source = _Analytic(scenario) if str(reference) == "analytic" else \
+        _Grid(reference, scenario)
+    index = source.match(times)
+    gindex = {}
+    if has_grid:
+        for i, t in enumerate(grid["time"]):
+            j = np.flatnonzero(np.abs(times - t) <= TIME_TOL * max(1.0, abs(t)))
+            if j.size and int(j[0]) in index:
+                gindex[int(j[0])] = i
+    names = ("depth", "velocity", "vorticity", "grid_depth")
+    series = {n: [] for n in names}
+    persist = {n: [] for n in names}
+    common = sorted(index)
     for i in common:
-        r = ref_at(ref_index[i])
-        e = field_errors({k: v[i] for k, v in fields.items()}, r)
-        p = field_errors(first, r)
-        for f in FIELDS:
-            for key in ("rel_l2", "max"):
-                series[f][key].append(e[f][key])
-                persist[f][key].append(p[f][key])
-            scales[f] = e[f]["scale"]
-    out = {"reference": str(reference), "times": [float(times[i]) for i in common]}
-    for f in FIELDS:
-        out[f] = {"rel_l2": series[f]["rel_l2"][-1], "max": series[f]["max"][-1],
-                  "scale": scales[f], "rel_l2_series": series[f]["rel_l2"],
-                  "max_series": series[f]["max"]}
-    out["persistence"] = {f: {"rel_l2": persist[f]["rel_l2"][-1],
-                              "max": persist[f]["max"][-1],
-                              "rel_l2_series": persist[f]["rel_l2"]} for f in FIELDS}
+        key = index[i]
+        if on_particles:
+            px, py = traj["x"][i], traj["y"][i]
+            r, r0 = source.points(key, px, py), source.points(source.first, px, py)
+            if "u" not in r:
+                raise InputError(f"reference {reference}: no velocity (u, v) to compare")
+            series["depth"].append(depth_error(traj["depth"][i], r["depth"]))
+            series["velocity"].append(vector_error(traj["u"][i], traj["v"][i], r["u"], r["v"]))
+            persist["depth"].append(depth_error(r0["depth"], r["depth"]))
+            persist["velocity"].append(vector_error(r0["u"], r0["v"], r["u"], r["v"]))
+        if i in gindex:
+            g = gindex[i]
+            rg, rg0 = source.grid(key, grid["x"], grid["y"]), \
+                source.grid(source.first, grid["x"], grid["y"])
+            if "vorticity" not in rg:
+                raise InputError(f"reference {reference}: no velocity (u, v) to compare")
+            series["grid_depth"].append(depth_error(grid["depth"][g], rg["depth"]))
+            persist["grid_depth"].append(depth_error(rg0["depth"], rg["depth"]))
+            series["vorticity"].append(scalar_error(grid["vorticity"][g], rg["vorticity"]))
+            persist["vorticity"].append(scalar_error(rg0["vorticity"], rg["vorticity"]))
+            if not on_particles:
+                series["depth"].append(series["grid_depth"][-1])
+                persist["depth"].append(persist["grid_depth"][-1])
+                series["velocity"].append(vector_error(grid["u"][g], grid["v"][g], rg["u"],
+                                                       rg["v"]))
+                persist["velocity"].append(vector_error(rg0["u"], rg0["v"], rg["u"], rg["v"]))
+    out = {"reference": str(reference), "times": [float(times[i]) for i in common],
+           "persistence": {}}
+    for n in names:
+        if not series[n]:
+            out[n] = None
+            out["persistence"][n] = None
+            continue
+        where = "grid" if n in ("vorticity", "grid_depth") or not on_particles else \
+            "particles"
+        out[n] = {"rel_l2": series[n][-1]["rel_l2"], "max": series[n][-1]["max"],
+                  "scale": series[n][-1]["scale"], "where": where,
+                  "rel_l2_series": [e["rel_l2"] for e in series[n]],
+                  "max_series": [e["max"] for e in series[n]]}
+        out["persistence"][n] = {"rel_l2": persist[n][-1]["rel_l2"],
+                                 "max": persist[n][-1]["max"],
+                                 "rel_l2_series": [e["rel_l2"] for e in persist[n]]}
     return out

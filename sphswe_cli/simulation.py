@@ -149,6 +149,12 @@ class Frame:
         g = self.sim.diagnostics.grid
         return self.stepper.fields_at(g.X, g.Y)
 
+    @cached_property
+    def grid_fields_shepard(self):
+        """The grid fields with the Shepard-normalised depth as well."""
+        g = self.sim.diagnostics.grid
+        return self.stepper.fields_at(g.X, g.Y, particle_depth=self.depth)
+
 
 # -- callbacks ------------------------------------------------------------------------------
 

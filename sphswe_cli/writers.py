@@ -115,20 +115,25 @@ class GridWriter(Writer):
 
     filename = layout.GRID
 
+    #: file field -> key of :meth:`core.Sums.fields_at`
+    SOURCES = {"depth": "depth_shepard", "depth_sph": "depth"}
+
     def __init__(self, schedule, *, grid, fields, dtype):
         super().__init__(schedule)
         self.grid = grid
         self.fields = tuple(fields)
         self.dtype = dtype
+        self.needs_depth = "depth" in self.fields  # the Shepard normalisation
 
     def _create(self, path, attrs, units, dtype):
         return netcdf.grid_file(path, xg=self.grid.x, yg=self.grid.y, fields=self.fields,
                                 attrs=attrs, u=units, dtype=dtype)
 
     def record(self, frame):
-        f = frame.grid_fields
+        f = frame.grid_fields_shepard if self.needs_depth else frame.grid_fields
         shape = self.grid.shape
-        return {k: _as_dtype(f[k].reshape(shape), self.dtype) for k in self.fields}
+        return {k: _as_dtype(f[self.SOURCES.get(k, k)].reshape(shape), self.dtype)
+                for k in self.fields}
 
 
 class LoopsWriter(Writer):

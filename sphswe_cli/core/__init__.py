@@ -35,7 +35,7 @@ from .diagnostics import (
 )
 from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at
 from .integrators import SCHEMES, Stepper, get_scheme
-from .kernels import KERNELS, Kernel, make_kernel
+from .kernels import DEFAULT_SUPPORT, KERNELS, Kernel, make_kernel
 from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square_lattice
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
 from .model import MOMENTUM_FORMS, Model, State
@@ -49,7 +49,8 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel", "LatticeModes", "LoopSet",
+    "DEFAULT_SUPPORT", "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel",
+    "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
     "Tracers", "acceleration", "all_finite", "check_support", "circulation", "depth_at",
     "diagnostics",

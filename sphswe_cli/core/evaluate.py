@@ -113,10 +113,13 @@ class Sums:
         """Depth (3.2) at points ``(x, y)``."""
         return self.fields_at(x, y)["depth"]
 
-    def fields_at(self, x, y):
-        """Depth, u, v, relative vorticity and hq at points: a dict of flat arrays."""
+    def fields_at(self, x, y, *, particle_depth=None):
+        """Depth, u, v, relative vorticity and hq at points: a dict of flat arrays. With
+        ``particle_depth`` (the depth at the particles, storage order) also the
+        Shepard-normalised depth ``depth_shepard``."""
         x, y = _points(x, y)
-        return fields_at_points(self.cells, self.state, x, y, self.model.kernel)
+        return fields_at_points(self.cells, self.state, x, y, self.model.kernel,
+                                particle_depth=particle_depth)
 
 
 def depth_at(x, y, *, model, state):

@@ -190,9 +190,10 @@ class Stepper:
             self.accelerations(depth=self._depth)
             self._forces_valid = True
 
-    def fields_at(self, x, y):
-        """Depth, u, v, vorticity and hq of the current state at points (flat arrays)."""
-        return self.sums.fields_at(x, y)
+    def fields_at(self, x, y, *, particle_depth=None):
+        """Depth, u, v, vorticity and hq of the current state at points (flat arrays); see
+        :meth:`~.evaluate.Sums.fields_at` for ``particle_depth``."""
+        return self.sums.fields_at(x, y, particle_depth=particle_depth)
 
     def grad_depth_at(self, x, y):
         """``grad h`` of the current state at points."""

@@ -6,7 +6,13 @@ With ``W_j(x) = W(|x - X_j|)``:
 * velocity (3.4)     ``u(x) = sum_j m_j U_j W_j(x) / h(x)``;
 * vorticity          ``curl u = (d_x(h v) - v d_x h - d_y(h u) + u d_y h) / h``, the exact
   curl of the interpolant (3.4), from the analytic gradients of the sums;
-* ``hq(x) = sum_j q_j m_j W_j(x)``, which equals ``curl u + f0`` at t = 0 only.
+* ``hq(x) = sum_j q_j m_j W_j(x)``, which equals ``curl u + f0`` at t = 0 only;
+* the Shepard-normalised depth ``h_S(x) = h(x) / sum_j (m_j / h_j) W_j(x)`` with
+  ``h_j = h(X_j)``: the same sum divided by the SPH estimate of one. Its denominator carries
+  the kernel's lattice ripple as the numerator does, so the ripple cancels (a uniform depth
+  on a perfect lattice gives a uniform ``h_S``), and it reproduces ``h_j`` at the particles
+  to the order of the kernel's smoothing. It is what a grid should show; ``h`` is the
+  model's own field.
 """
 
 import math
@@ -19,9 +25,9 @@ from .neighbours import min_image, row_piece, row_pieces, stencil_row
 
 
 @nb.njit(cache=True, parallel=True)
-def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-                    support, kind, kp, out):
-    """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq) at point i."""
+def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, rx, ry, Lx,
+                    Ly, support, kind, kp, out):
+    """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq, sum vol W) at point i."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -42,6 +48,7 @@ def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, cell_start, ncx, ncy, rx, ry
         huy = 0.0
         hvx = 0.0
         hq = 0.0
+        one = 0.0
         for a in range(2 * ry + 1):
             jy, shy = stencil_row(cy, a, ry, ncy, Ly)
             row0 = jy * ncx
@@ -55,8 +62,10 @@ def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, cell_start, ncx, ncy, rx, ry
                     if ry == 0:
                         dy = min_image(dy, Ly, hy)
                     q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    w = ms[k] * kernel_w(kind, q, kp) * inv_s2
+                    w0 = kernel_w(kind, q, kp) * inv_s2
+                    w = ms[k] * w0
                     g = ms[k] * kernel_f(kind, q, kp) * inv_s4
+                    one += vols[k] * w0
                     h += w
                     hu += w * us[k]
                     hv += w * vs[k]
@@ -73,25 +82,32 @@ def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, cell_start, ncx, ncy, rx, ry
         out[5, i] = huy
         out[6, i] = hvx
         out[7, i] = hq
+        out[8, i] = one
 
 
-def fields_at_points(cells, state, px, py, kernel):
-    """Depth, u, v, relative vorticity and hq of the SPH interpolants at points.
+def fields_at_points(cells, state, px, py, kernel, particle_depth=None):
+    """Depth, u, v, relative vorticity and hq of the SPH interpolants at points; with
+    ``particle_depth`` (the depth at the particles, storage order) also the
+    Shepard-normalised depth ``depth_shepard``.
 
     ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``.
-    Returns a dict of arrays shaped like ``px``.
+    Returns a dict of flat arrays.
     """
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()
     order = cells.order
     us, vs, qs = state.u[order], state.v[order], state.pv[order]
-    out = np.empty((8, px.size))
-    _sums_at_points(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, cells.cell_start,
+    vols = cells.ms / particle_depth[order] if particle_depth is not None else cells.ms
+    out = np.empty((9, px.size))
+    _sums_at_points(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, vols, cells.cell_start,
                     cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
                     kernel.support, kernel.kind, kernel.params, out)
-    h, hu, hv, hx, hy, huy, hvx, hq = out
+    h, hu, hv, hx, hy, huy, hvx, hq, one = out
     with np.errstate(divide="ignore", invalid="ignore"):
         u = hu / h
         v = hv / h
         zeta = ((hvx - v * hx) - (huy - u * hy)) / h
-    return {"depth": h, "u": u, "v": v, "vorticity": zeta, "hq": hq}
+        fields = {"depth": h, "u": u, "v": v, "vorticity": zeta, "hq": hq}
+        if particle_depth is not None:
+            fields["depth_shepard"] = h / one
+    return fields

@@ -177,10 +177,12 @@ def _cubic_spline(support):
 def _gaussian(support, width=None):
     """Truncated Gaussian ``exp(-(r/l)^2)``, shifted-force cut-off at ``support``.
 
-    ``width`` is ``l``; by default a third of the cut-off (``exp(-9)`` at the cut-off).
+    ``width`` is ``l``; by default a quarter of the cut-off (``exp(-16)`` at the cut-off).
+    Cut at three widths the truncation (``exp(-9)``) leaves an error floor that no particle
+    count removes (``docs/model.md`` §8).
     """
     if width is None:
-        width = support / 3.0
+        width = support / 4.0
     if not 0.0 < width:
         raise ValueError(f"gaussian width must be positive, got {width!r}")
     beta2 = (width / support) ** 2
@@ -219,6 +221,19 @@ KERNELS = {
     "cubic_spline": _cubic_spline,
     "gaussian": _gaussian,
     "imq": _imq,
+}
+
+
+#: the default support of each kernel, in mean particle spacings, chosen on the measured
+#: work-precision front of the balanced vortex (README, "Choosing speed or accuracy"): the
+#: Gaussian at 6 spacings (width 1.5, cut at 4 widths) is the accurate default; the others
+#: are each kernel's best point
+DEFAULT_SUPPORT = {
+    "wendland_c2": 2.5,
+    "wendland_c4": 5.0,
+    "cubic_spline": 2.4,
+    "gaussian": 6.0,
+    "imq": 2.5,
 }
 
 

@@ -11,8 +11,8 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from ..core import DEFAULT_SUPPORT, LOOP_KINDS, MOMENTUM_FORMS
 from ..core import KERNELS as _KERNEL_REGISTRY
-from ..core import LOOP_KINDS, MOMENTUM_FORMS
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
 from ..section import Section
@@ -71,8 +71,10 @@ class Particles(Section):
     placement: Literal["lattice", "equal_mass"] = Field(
         "lattice", description="'lattice': uniform lattice; 'equal_mass': lattice mapped so "
         "that the particle density follows the initial depth (transport map).")
-    masses: Literal["lattice", "equal", "interpolate", "alternating"] = Field(
-        "lattice", description="'lattice': m = h0(X) times the area per particle; 'equal': "
+    masses: Literal["auto", "lattice", "equal", "interpolate", "alternating"] = Field(
+        "auto", description="'auto': 'interpolate' on an unjittered lattice (the accurate "
+        "choice, measured), 'lattice' on a jittered one, 'equal' with placement "
+        "'equal_mass'; 'lattice': m = h0(X) times the area per particle; 'equal': "
         "all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = "
         "h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that "
         "alternates from row to row, in the ratio mass_ratio (the kernel averages it out: "
@@ -89,7 +91,7 @@ class Particles(Section):
                              "(set the other to null)")
         if self.masses != "alternating" and self.mass_ratio != 4.0:
             raise ValueError("particles.mass_ratio applies to masses 'alternating' only")
-        if self.placement == "equal_mass" and self.masses != "equal":
+        if self.placement == "equal_mass" and self.masses not in ("equal", "auto"):
             raise ValueError("particles.placement 'equal_mass' needs particles.masses "
                              "'equal'")
         return self
@@ -98,12 +100,16 @@ class Particles(Section):
 class Kernel(Section):
     """The smoothing kernel (docs/model.md §2); lengths in mean particle spacings."""
 
-    type: Literal[KERNEL_TYPES] = Field(KERNEL_TYPES[0], description="Kernel: " +
+    # the default is the measured accurate point of the work-precision front (README)
+    type: Literal[KERNEL_TYPES] = Field("gaussian", description="Kernel: " +
                                         ", ".join(KERNEL_TYPES) + ".")
-    support: float = Field(2.5, gt=0, description="Support (cut-off for gaussian and imq) "
-                           "in mean spacings; below half the shorter box side.")
+    support: float | None = Field(None, gt=0, description="Support (cut-off for gaussian and "
+                                  "imq) in mean spacings; below half the shorter box side. "
+                                  "Default per kernel: " + ", ".join(
+                                      f"{k} {v:g}" for k, v in DEFAULT_SUPPORT.items()) + ".")
     width: float | None = Field(None, gt=0, description="gaussian only: width l of "
-                                "exp(-(r/l)^2) in mean spacings (default support/3).")
+                                "exp(-(r/l)^2) in mean spacings (default support/4, a cut "
+                                "at four widths).")
     R: float | None = Field(None, gt=0, description="imq only: length R of "
                             "((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).")
     c: float = Field(1.0, gt=0, description="imq only: the dimensionless c.")

@@ -8,7 +8,7 @@ import math
 import netCDF4
 import pytest
 
-from sphswe_cli import layout
+from sphswe_cli import core, layout
 from sphswe_cli.plan import Accuracy, RunPlan, Stability, make_plan
 from sphswe_cli.scenario.resolve import resolve
 from tests.cli.conftest import cli
@@ -55,13 +55,17 @@ def test_the_plans_numbers(tmp_path):
     nx, ny = plan.lattice_shape
     assert plan.particles == nx * ny
     assert plan.spacing == pytest.approx(math.sqrt(sc.domain.Lx * sc.domain.Ly / plan.particles))
-    assert plan.support == pytest.approx(2.5 * plan.spacing)
+    # the default kernel: the Gaussian at its default support, cut at four widths
+    assert plan.kernel == "gaussian" and plan.masses == "interpolate"
+    assert plan.support == pytest.approx(core.DEFAULT_SUPPORT["gaussian"] * plan.spacing)
+    assert plan.kernel_params == {}
     expect_dt = 0.3 * plan.support / (math.sqrt(sc.physics.c0 * plan.depth_max0) +
                                       plan.speed_max0)
     assert plan.dt == pytest.approx(expect_dt, rel=1e-15) and plan.dt_from == "time.cfl"
     assert plan.steps == math.ceil(1.0 / plan.dt) and plan.t_end >= 1.0
     assert plan.stability.stable and 0 < plan.stability.omega_max_dt < 2
-    assert plan.accuracy.truncation == 0.0 and plan.accuracy.lattice_ripple > 0
+    assert plan.accuracy.truncation == pytest.approx(math.exp(-16), rel=1e-12)
+    assert plan.accuracy.lattice_ripple > 0
     # the balanced vortex: H = 1 with a low of 0.1
     assert plan.depth_max0 == pytest.approx(1.0, abs=1e-3)
     assert plan.depth_min0 == pytest.approx(0.9, abs=2e-3)

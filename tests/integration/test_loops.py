@@ -70,9 +70,11 @@ physics:
   f0: 3.0
 particles:
   count: 10000
+  masses: lattice
 kernel:
   type: gaussian
   support: 4.0
+  width: 1.3333333333333333
 initial:
   preset: gaussian_bump
   params: {amplitude: 0.1, width: 0.1}
@@ -132,8 +134,10 @@ def test_enstrophies_are_constant_to_round_off(tmp_path):
             assert np.max(np.abs(q / q[0] - 1)) < 1e-13
 
 
-# the figures at t = 0 for the smooth presets (default scenario files: 4096 particles,
-# Wendland C2 with support 2.5 mean spacings), measured when written; bounds a little above
+# the figures at t = 0 for the smooth presets (scenario files: 4096 particles, Wendland C2
+# with support 2.5 mean spacings, lattice masses), measured when written; bounds a little above
+C2_LATTICE = ("--set", "kernel.type=wendland_c2", "--set", "kernel.support=2.5", "--set",
+              "particles.masses=lattice")
 T0_FIGURES = {
     "inertia_gravity_wave": (0.0021, 0.012),
     "balanced_vortex": (0.017, 0.022),
@@ -148,7 +152,7 @@ def test_quality_is_small_at_t0_for_the_smooth_presets(tmp_path, preset):
 
     scen = Path(__file__).resolve().parents[2] / "experiments" / f"{preset}.yaml"
     assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
-               "--set", "time.steps=1").exit_code == 0
+               "--set", "time.steps=1", *C2_LATTICE).exit_code == 0
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         uU, hq = float(ds["u_U_rms_rel"].values[0]), float(ds["hq_rms_rel"].values[0])
     bound_uU, bound_hq = T0_FIGURES[preset]
@@ -160,7 +164,8 @@ def test_quality_measures_grow_in_a_shear_flow(tmp_path):
 
     scen = Path(__file__).resolve().parents[2] / "experiments" / "shear_layer.yaml"
     assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
-               "--set", "time.steps=600", "--set", "initial.params.U=0.3").exit_code == 0
+               "--set", "time.steps=600", "--set", "initial.params.U=0.3",
+               *C2_LATTICE).exit_code == 0
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         uU, hq = ds["u_U_rms_rel"].values, ds["hq_rms_rel"].values
     assert uU[-1] > 5 * uU[0] and hq[-1] > 5 * hq[0]
@@ -170,11 +175,12 @@ def test_lattice_ripple_figures_and_the_warning(tmp_path):
     from sphswe_cli.initial import lattice_ripple
 
     c2 = lattice_ripple(core.make_kernel("wendland_c2", 2.5), "hex", 1.0)
-    g4 = lattice_ripple(core.make_kernel("gaussian", 4.0), "hex", 1.0)
+    g4 = lattice_ripple(core.make_kernel("gaussian", 4.0, width=4 / 3), "hex", 1.0)
     assert 0.03 < c2 < 0.06 and g4 < 3e-4  # the README's figures (4.5e-2, 1.2e-4)
     path = tmp_path / "t.yaml"
     path.write_text("particles:\n  count: 400\nloops:\n  - kind: tracer\n")
-    res = cli("validate", path)
+    res = cli("validate", path, "--set", "kernel.type=wendland_c2", "--set",
+              "kernel.support=2.5")
     assert res.exit_code == 0 and "warning: tracer loops feel the kernel's lattice ripple" \
         in res.stderr
     quiet = cli("validate", path, "--set", "kernel.type=gaussian", "--set", "kernel.support=4")

@@ -18,6 +18,9 @@ SCENARIO = f"""\
 name: resume test
 particles:
   count: 12000
+  masses: lattice
+kernel:
+  type: wendland_c2
 initial:
   preset: balanced_vortex
 time:
