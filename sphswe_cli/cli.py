@@ -63,6 +63,18 @@ def _set_threads(threads):
     numba.set_num_threads(threads)
 
 
+def _warn(plan, strict):
+    """The plan's warnings on stderr (always: --quiet silences progress only); with
+    ``strict`` they refuse the run."""
+    for w in plan.warnings:
+        click.echo(f"sphswe: warning: {w}", err=True)
+    if strict and plan.warnings:
+        from sphswe_cli.errors import InputError
+
+        raise InputError(f"--strict: the scenario draws {len(plan.warnings)} warning(s) (above); "
+                         "nothing was written")
+
+
 def _command_line():
     return " ".join(shlex.quote(a) for a in sys.argv)
 
@@ -93,10 +105,11 @@ def main() -> None:
 @click.option("--max-wall", "max_wall", type=click.FloatRange(min=0, min_open=True),
               default=None, metavar="MINUTES",
               help="Pause (checkpoint, exit 0, run_status paused) after this much wall time.")
-@click.option("--quiet", "-q", is_flag=True, help="No progress output.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress output (warnings still).")
+@click.option("--strict", is_flag=True, help="Refuse (exit 2) a scenario that draws warnings.")
 @click.option("--threads", type=int, default=None, help="Numba threads (default: all).")
 @_command
-def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, threads):
+def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, strict, threads):
     """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
     run with --resume RUN."""
     from sphswe_cli import runner
@@ -121,9 +134,7 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, th
         from sphswe_cli.plan import make_plan
 
         plan = make_plan(sc, params)
-        if not quiet:
-            for w in plan.warnings:
-                click.echo(f"sphswe: warning: {w}", err=True)
+        _warn(plan, strict)
         result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
                               command_line=_command_line(), max_wall=max_wall, plan=plan)
     b = result.breakdown
@@ -145,8 +156,9 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, th
               "masses, loops) to check it.")
 @click.option("--json", "as_json", is_flag=True,
               help="Print {\"scenario\": ..., \"plan\": ...} as JSON instead.")
+@click.option("--strict", is_flag=True, help="Exit 2 when the scenario draws warnings.")
 @_command
-def validate(scenario, overrides, build_state, as_json):
+def validate(scenario, overrides, build_state, as_json, strict):
     """Check SCENARIO (a file or a run directory); print it fully resolved, and its plan.
 
     The resolved YAML goes to stdout; the run plan (every derived number: particles,
@@ -172,7 +184,9 @@ def validate(scenario, overrides, build_state, as_json):
     click.echo("# plan" + (" (initial state built and checked)" if build_state else ""),
                err=True)
     for line in plan.lines():
-        click.echo(f"#   {line}", err=True)
+        if not line.startswith("warning: "):
+            click.echo(f"#   {line}", err=True)
+    _warn(plan, strict)
 
 
 @main.command()

@@ -27,17 +27,29 @@ WHOLE_STEP_TOL = 1e-9
 FIELD_SAMPLES = 256
 #: tracer loops are warned about above this lattice ripple (max |grad h| spacing / H)
 RIPPLE_WARNING = 1e-2
+#: warn when unstable lattice modes grow by more than this many e-foldings over the run
+LATTICE_EFOLDINGS_WARNING = 1.0
+#: warn when the cut kernel is still above this fraction of its peak at the cut-off: a
+#: Gaussian cut at 3 widths (exp(-9) = 1.2e-4) has an error floor that more particles do
+#: not remove, cut at 3.5 widths (4.8e-6) or 4 (1.1e-7) it converges (README, "Choosing
+#: speed or accuracy")
+TRUNCATION_WARNING = 1e-5
 
 
 @dataclass(frozen=True)
 class Stability:
-    """The step's linear stability on the initial lattice (:class:`core.LatticeModes`)."""
+    """The step's linear stability on the initial lattice (:class:`core.LatticeModes`), and
+    the lattice's own: ``lattice_growth_rate`` is the growth rate (per unit time) of the
+    fastest unstable lattice mode of the exact linear flow (0 when the lattice is stable),
+    ``lattice_efoldings`` that times the run's duration."""
 
     omega_max: float
     omega_max_dt: float
     f0_dt: float
     growth_per_step: float
     stable: bool
+    lattice_growth_rate: float
+    lattice_efoldings: float
 
 
 @dataclass(frozen=True)
@@ -280,7 +292,23 @@ def make_plan(scenario, params):
         gny = max(2, int(round(0.5 * n / gnx)))
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
+    lattice_rate = float(modes.growth_rate(sc.physics.f0))
+    efoldings = lattice_rate * int(steps) * dt
     warnings = []
+    if efoldings > LATTICE_EFOLDINGS_WARNING:
+        warnings.append(
+            f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
+            f"linearly unstable: its fastest lattice mode grows at {lattice_rate:.3g} per unit "
+            f"time, {efoldings:.3g} e-foldings over the run, so the particles will pair or "
+            f"cluster; choose another support or kernel (the default, gaussian at "
+            f"{core.DEFAULT_SUPPORT['gaussian']:g} spacings, is stable)")
+    if kernel.truncation > TRUNCATION_WARNING:
+        warnings.append(
+            f"kernel {sc.kernel.type} is cut where it is still {kernel.truncation:.2g} of its "
+            f"peak: the cut-off changes the physics and leaves an error floor that more "
+            f"particles do not remove"
+            + (" (cut the gaussian at 4 widths or more: kernel.width = support/4)"
+               if sc.kernel.type == "gaussian" else ""))
     if any(kind == core.LOOP_KINDS[0] for kind, _ in loops) and ripple > RIPPLE_WARNING:
         warnings.append(
             f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
@@ -299,6 +327,7 @@ def make_plan(scenario, params):
         depth_max0=depth_max, speed_max0=speed,
         stability=Stability(omega_max=float(modes.omega_max),
                             omega_max_dt=float(est.omega_max_dt), f0_dt=float(est.f0_dt),
-                            growth_per_step=float(est.growth), stable=bool(est.stable)),
+                            growth_per_step=float(est.growth), stable=bool(est.stable),
+                            lattice_growth_rate=lattice_rate, lattice_efoldings=efoldings),
         accuracy=Accuracy(lattice_ripple=ripple, truncation=float(kernel.truncation)),
         loops=loops, warnings=tuple(warnings))

@@ -116,6 +116,7 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "dt": plan.dt,
         "steps_planned": plan.steps,
         "particles": plan.particles,
+        "warnings": "\n".join(plan.warnings) or "none",
         layout.STATUS_ATTR: "running",
     }
 

@@ -30,6 +30,11 @@ from .kernels import kernel_f_array
 # Spectral radii below 1 + this count as neutral (a zero-stiffness direction is a Jordan
 # block whose computed eigenvalues split by ~sqrt(eps)).
 NEUTRAL_TOL = 1e-6
+# Where the lattice itself is unstable (the exact flow grows), the step is stable when its
+# growth rate stays within this fraction of the exact one: a step grows such a mode a
+# little faster or slower than the flow does (an accuracy question), while a numerical
+# instability grows it many times faster.
+FLOW_RATE_TOL = 0.1
 
 
 # -- lattice sums --------------------------------------------------------------------------
@@ -194,7 +199,8 @@ class StabilityEstimate:
     flow_growth : float
         ``exp(gamma dt)`` of the exact linear flow (1 unless the lattice is unstable).
     stable : bool
-        ``growth <= flow_growth * (1 + NEUTRAL_TOL)``.
+        ``growth <= flow_growth * (1 + NEUTRAL_TOL)``, or, where the lattice itself is
+        unstable, the step's growth rate within ``FLOW_RATE_TOL`` of the flow's.
     worst_k : ndarray
         The wave vector of the fastest numerical growth.
     """
@@ -242,6 +248,12 @@ class LatticeModes:
         self.omega_max = float(math.sqrt(max(eig.max(), 0.0)))
         self.min_stiffness = float(eig.min())
 
+    def growth_rate(self, f0=0.0):
+        """Growth rate (1/time) of the fastest unstable mode of the exact linear flow on this
+        lattice (0 when every mode is neutral): the lattice's own instability, whatever
+        the time step."""
+        return flow_growth_rate(self.D, f0)
+
     def estimate(self, dt, f0=0.0, scheme="verlet"):
         """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``."""
         rho = spectral_radius(step_matrices(scheme, self.D, dt, f0))
@@ -251,7 +263,10 @@ class LatticeModes:
         return StabilityEstimate(
             omega_max=self.omega_max, omega_max_dt=self.omega_max * dt, f0_dt=f0 * dt,
             growth=growth, flow_growth=flow,
-            stable=bool(growth <= flow * (1.0 + NEUTRAL_TOL)), worst_k=self.kvecs[worst],
+            stable=bool(growth <= flow * (1.0 + NEUTRAL_TOL) or
+                        (flow > 1.0 and math.log(growth) <=
+                         (1.0 + FLOW_RATE_TOL) * math.log(flow))),
+            worst_k=self.kvecs[worst],
             scheme=scheme, dt=float(dt), f0=float(f0))
 
     def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400):
