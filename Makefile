@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow bench lint docs demo clean
+.PHONY: test test-fast slow bench lint docs demo tradeoff clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,17 @@ demo: $(STAMP)
 	$(VENV)/bin/sphswe run $(DEMO_SCENARIO) -o $(DEMO_RUN) --overwrite
 	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --plot $(DEMO_RUN)-plots
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc), figures in $(DEMO_RUN)-plots/"
+
+# The speed-accuracy experiments (about 20 minutes on 2 cores): runs into runs/tradeoff/,
+# CSV and figures into experiments/tradeoff/results/, the README section regenerated.
+TRADEOFF_OUT ?= runs/tradeoff
+tradeoff: $(STAMP)
+	bash experiments/tradeoff/kernels.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/compositions.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/threads.sh $(TRADEOFF_OUT)
+	mkdir -p experiments/tradeoff/results
+	cp $(TRADEOFF_OUT)/*.csv experiments/tradeoff/results/
+	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme README.md
 
 # Regenerate the scenario reference page from the schema.
 docs: $(STAMP)

@@ -226,8 +226,13 @@ def run_overhead(n=100_000, steps=100, repeats=2):
     from sphswe_cli.plan import make_plan
     from sphswe_cli.scenario.resolve import resolve
 
+    # the benchmark's kernel (Wendland C2 at 2.5 spacings, lattice masses), so that the
+    # figure compares with the core's rates above and with earlier results; the cadences
+    # are the defaults
     sc, params = resolve({"initial": {"preset": "gaussian_bump"},
-                          "particles": {"count": n}, "time": {"steps": steps}})
+                          "particles": {"count": n, "masses": "lattice"},
+                          "kernel": {"type": "wendland_c2", "support": 2.5},
+                          "time": {"steps": steps}})
     for _ in range(repeats):
         plan = make_plan(sc, params)
         with tempfile.TemporaryDirectory() as d:

@@ -13,6 +13,7 @@ JSON layout (``--format json``), stable:
                                                      "final_rel_change", "drift_rate"}
         "momentum": {"mass_weighted": M, "plain": M},  M = {"initial": [x, y],
                                                             "max_abs_change"}
+            (the change of the momentum turned back by f0 t: the invariant on the f-plane)
         "mass": {"initial", "max_rel_change"},
         "enstrophy": {"q": S, "q2": S} or null,
         "circulation": [{"index", "name", "kind", "initial", "max_rel_change",
@@ -86,11 +87,16 @@ def _series(values, t):
             "final_rel_change": float(rel[-1]), "drift_rate": drift}
 
 
-def _momentum(ds, prefix):
-    xs = np.asarray(ds[f"{prefix}_x"].values, float)
-    ys = np.asarray(ds[f"{prefix}_y"].values, float)
-    change = np.hypot(xs - xs[0], ys - ys[0])
-    return {"initial": [float(xs[0]), float(ys[0])], "max_abs_change": float(change.max())}
+def _momentum(ds, prefix, f0, t):
+    """The momentum's change as an invariant: on the f-plane the total momentum turns at
+    the rate f0 (dP/dt = -f0 P_perp: the forces between particles cancel), so it is
+    turned back by f0 t before it is compared with its start."""
+    p = np.asarray(ds[f"{prefix}_x"].values, float) + 1j * np.asarray(ds[f"{prefix}_y"].values,
+                                                                       float)
+    back = p * np.exp(1j * f0 * np.asarray(t, float))
+    change = np.abs(back - back[0])
+    return {"initial": [float(p[0].real), float(p[0].imag)],
+            "max_abs_change": float(change.max())}
 
 
 def summarize(path, reference=None):
@@ -117,8 +123,9 @@ def summarize(path, reference=None):
         except ValueError:
             out["plan"] = None
         out["energy"] = {k: _series(ds[k].values, t) for k in ("E", "H")}
-        out["momentum"] = {"mass_weighted": _momentum(ds, "momentum_mass"),
-                           "plain": _momentum(ds, "momentum")}
+        f0 = float((out["scenario"].get("physics") or {}).get("f0", 0.0) or 0.0)
+        out["momentum"] = {"mass_weighted": _momentum(ds, "momentum_mass", f0, t),
+                           "plain": _momentum(ds, "momentum", f0, t)}
         m = _series(ds["mass"].values, t)
         out["mass"] = {"initial": m["initial"], "max_rel_change": m["max_rel_change"]}
         out["enstrophy"] = ({"q": _series(ds["enstrophy_q"].values, t),

@@ -68,8 +68,8 @@ OPTIONAL_DIAGNOSTICS = {
     "quality": {
         "u_U_rms_rel": ({"long_name": "rms of U_k - u(X_k) relative to rms U (the quality of "
                          "the SPH simulation, paper section 4)", "units": "1"}, "f8"),
-        "hq_rms_rel": ({"long_name": "rms over the grid of hq - (curl u + f0) relative to rms "
-                        "hq", "units": "1"}, "f8"),
+        "hq_rms_rel": ({"long_name": "rms over the grid of hq - (curl u + f0) relative to the "
+                        "rms relative vorticity curl u", "units": "1"}, "f8"),
     },
 }
 

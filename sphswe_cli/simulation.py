@@ -153,7 +153,7 @@ class Frame:
     def grid_fields_shepard(self):
         """The grid fields with the Shepard-normalised depth as well."""
         g = self.sim.diagnostics.grid
-        return self.stepper.fields_at(g.X, g.Y, particle_depth=self.depth)
+        return self.stepper.fields_at(g.X, g.Y, shepard=True)
 
 
 # -- callbacks ------------------------------------------------------------------------------

@@ -123,14 +123,15 @@ class GridWriter(Writer):
         self.grid = grid
         self.fields = tuple(fields)
         self.dtype = dtype
-        self.needs_depth = "depth" in self.fields  # the Shepard normalisation
+        self.shepard = "depth" in self.fields
+        self.needs_depth = self.shepard  # the number density comes with the depth
 
     def _create(self, path, attrs, units, dtype):
         return netcdf.grid_file(path, xg=self.grid.x, yg=self.grid.y, fields=self.fields,
                                 attrs=attrs, u=units, dtype=dtype)
 
     def record(self, frame):
-        f = frame.grid_fields_shepard if self.needs_depth else frame.grid_fields
+        f = frame.grid_fields_shepard if self.shepard else frame.grid_fields
         shape = self.grid.shape
         return {k: _as_dtype(f[self.SOURCES.get(k, k)].reshape(shape), self.dtype)
                 for k in self.fields}

@@ -99,11 +99,18 @@ def enstrophy(state):
     return float(np.sum(state.mass * state.pv)), float(np.sum(state.mass * state.pv**2))
 
 
+#: below this rms vorticity (1/time) the hq mismatch is reported as an absolute figure
+VORTICITY_FLOOR = 1e-12
+
+
 def quality(*, sums, grid_x, grid_y, f0):
     """``(u_U_rms_rel, hq_rms_rel)`` of the state behind ``sums`` (an
     :class:`~.evaluate.Sums`): the particle-velocity mismatch ``U_k - u(X_k)`` relative to
-    rms U, and ``hq - (curl u + f0)`` at the grid points relative to rms hq (each relative
-    figure falls back to the absolute one when its scale is 0)."""
+    rms U (absolute when U = 0), and the mismatch ``hq - (curl u + f0)`` at the grid points
+    relative to the rms relative vorticity ``curl u`` it should follow (absolute when that
+    is below :data:`VORTICITY_FLOOR`). Relative to ``curl u`` and not to ``hq``, which holds
+    ``f0``: under strong rotation a mismatch relative to ``hq`` would look small however
+    wrong the vorticity is."""
     st = sums.state
     at = sums.fields_at(st.x, st.y)
     mismatch = np.sqrt(np.mean((st.u - at["u"]) ** 2 + (st.v - at["v"]) ** 2))
@@ -111,5 +118,5 @@ def quality(*, sums, grid_x, grid_y, f0):
     u_u = float(mismatch / scale) if scale > 0 else float(mismatch)
     g = sums.fields_at(grid_x, grid_y)
     diff = np.sqrt(np.mean((g["hq"] - (g["vorticity"] + f0)) ** 2))
-    hq = np.sqrt(np.mean(g["hq"] ** 2))
-    return u_u, float(diff / hq) if hq > 0 else float(diff)
+    zeta = np.sqrt(np.mean(g["vorticity"] ** 2))
+    return u_u, float(diff / zeta) if zeta > VORTICITY_FLOOR else float(diff)

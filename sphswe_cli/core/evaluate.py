@@ -88,16 +88,18 @@ class Sums:
                 cells.ms[:] = s.mass[cells.order]
         return out
 
-    def acceleration(self, *, out=None, depth=None):
+    def acceleration(self, *, out=None, depth=None, ndens=None):
         """Acceleration of the model's momentum form at the particles (storage order), into
-        ``out = (ax, ay)`` if given; with ``depth`` (an array) also the depth, same pass."""
+        ``out = (ax, ay)`` if given; with ``depth`` (an array) also the depth, and with
+        ``ndens`` as well the number density, in the same pass."""
         cells = self.cells
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n), np.empty(s.n)) if out is None else out
         if m.momentum == "3.6":
-            accel_36(s.x, s.y, *cells.args(), *self._kernel(), m.c0, ax, ay, depth)
+            accel_36(s.x, s.y, *cells.args(), *self._kernel(), m.c0, ax, ay, depth, ndens)
         else:
-            accel_37(s.x, s.y, s.mass, *cells.args(), *self._kernel(), m.c0, ax, ay, depth)
+            accel_37(s.x, s.y, s.mass, *cells.args(), *self._kernel(), m.c0, ax, ay, depth,
+                     ndens)
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
@@ -113,13 +115,21 @@ class Sums:
         """Depth (3.2) at points ``(x, y)``."""
         return self.fields_at(x, y)["depth"]
 
-    def fields_at(self, x, y, *, particle_depth=None):
+    def number_density(self):
+        """``n_k = sum_j W(|X_k - X_j|)`` at the particles (storage order)."""
+        return self.depth_at_particles(weights=np.ones(self.state.n))
+
+    def fields_at(self, x, y, *, shepard=False, ndens=None):
         """Depth, u, v, relative vorticity and hq at points: a dict of flat arrays. With
-        ``particle_depth`` (the depth at the particles, storage order) also the
-        Shepard-normalised depth ``depth_shepard``."""
+        ``shepard`` also the Shepard-normalised depth ``depth_shepard`` (particle volumes
+        ``1 / n_k``, see :mod:`.interpolate`), from the number density ``ndens`` at the
+        particles if given, else from one more sum over the particles."""
         x, y = _points(x, y)
+        if shepard and ndens is None:
+            ndens = self.number_density()
+        volumes = 1.0 / ndens if shepard else None
         return fields_at_points(self.cells, self.state, x, y, self.model.kernel,
-                                particle_depth=particle_depth)
+                                volumes=volumes)
 
 
 def depth_at(x, y, *, model, state):

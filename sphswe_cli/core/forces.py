@@ -32,9 +32,10 @@ from .neighbours import min_image, row_piece, row_pieces, stencil_row
 
 @nb.njit(cache=True, parallel=True)
 def accel_36(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay, depth=None):
+               support, kind, kp, c0, ax, ay, depth=None, ndens=None):
     """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay`` (and the depth (3.2) into
-    ``depth`` if given, for the price of one more kernel value per pair)."""
+    ``depth`` if given, for the price of one more kernel value per pair; with ``depth``,
+    also the number density ``sum_j W_kj`` into ``ndens`` if given)."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -46,6 +47,7 @@ def accel_36(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx,
         sx = 0.0
         sy = 0.0
         acc = 0.0
+        accn = 0.0
         cx = cell_x[i]
         cy = cell_y[i]
         for a in range(2 * ry + 1):
@@ -65,18 +67,23 @@ def accel_36(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx,
                     sx += w * dx
                     sy += w * dy
                     if depth is not None:
-                        acc += ms[k] * kernel_w(kind, q, kp)
+                        wv = kernel_w(kind, q, kp)
+                        acc += ms[k] * wv
+                        if ndens is not None:
+                            accn += wv
         ax[i] = scale * sx
         ay[i] = scale * sy
         if depth is not None:
             depth[i] = acc * inv_s2
+            if ndens is not None:
+                ndens[i] = accn * inv_s2
 
 
 @nb.njit(cache=True, parallel=True)
 def accel_37(x, y, mass, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay, depth=None):
+               support, kind, kp, c0, ax, ay, depth=None, ndens=None):
     """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay`` (and
-    the depth into ``depth`` if given)."""
+    the depth into ``depth``, the number density into ``ndens``, as for (3.6))."""
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -89,6 +96,7 @@ def accel_37(x, y, mass, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, r
         sx = 0.0
         sy = 0.0
         acc = 0.0
+        accn = 0.0
         cx = cell_x[i]
         cy = cell_y[i]
         for a in range(2 * ry + 1):
@@ -108,11 +116,16 @@ def accel_37(x, y, mass, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, r
                     sx += w * dx
                     sy += w * dy
                     if depth is not None:
-                        acc += ms[k] * kernel_w(kind, q, kp)
+                        wv = kernel_w(kind, q, kp)
+                        acc += ms[k] * wv
+                        if ndens is not None:
+                            accn += wv
         ax[i] = scale * sx
         ay[i] = scale * sy
         if depth is not None:
             depth[i] = acc * inv_s2
+            if ndens is not None:
+                ndens[i] = accn * inv_s2
 
 
 @nb.njit(cache=True, parallel=True)

@@ -142,6 +142,7 @@ class Stepper:
         self.ay = np.zeros(n)
         self._forces_valid = False
         self._depth = None  # depth at the current positions, when a force call left one
+        self._ndens = None  # and the number density, computed with it
         self._want_depth = False
         self.force_evaluations = 0
         if self.scheme.splitting:
@@ -156,11 +157,12 @@ class Stepper:
     def _invalidate_cells(self):
         self.sums.invalidate()
 
-    def accelerations(self, out=None, depth=None):
+    def accelerations(self, out=None, depth=None, ndens=None):
         """Force of the momentum form at the current positions, in storage order; with
-        ``depth`` (an array) the depth (3.2) is computed in the same pass."""
+        ``depth`` (an array) the depth (3.2) is computed in the same pass, and with
+        ``ndens`` the number density too."""
         ax, ay = self.sums.acceleration(out=(self.ax, self.ay) if out is None else out,
-                                        depth=depth)
+                                        depth=depth, ndens=ndens)
         self.force_evaluations += 1
         return ax, ay
 
@@ -168,7 +170,8 @@ class Stepper:
         if not self._forces_valid:
             if self._want_depth:
                 self._depth = np.empty(self.state.n)
-                self.accelerations(depth=self._depth)
+                self._ndens = np.empty(self.state.n)
+                self.accelerations(depth=self._depth, ndens=self._ndens)
             else:
                 self.accelerations()
             self._forces_valid = True
@@ -187,13 +190,16 @@ class Stepper:
         the force is the one the kick would compute."""
         if self.scheme.first == "B" and not self._forces_valid:
             self._depth = np.empty(self.state.n)
-            self.accelerations(depth=self._depth)
+            self._ndens = np.empty(self.state.n)
+            self.accelerations(depth=self._depth, ndens=self._ndens)
             self._forces_valid = True
 
-    def fields_at(self, x, y, *, particle_depth=None):
+    def fields_at(self, x, y, *, shepard=False):
         """Depth, u, v, vorticity and hq of the current state at points (flat arrays); see
-        :meth:`~.evaluate.Sums.fields_at` for ``particle_depth``."""
-        return self.sums.fields_at(x, y, particle_depth=particle_depth)
+        :meth:`~.evaluate.Sums.fields_at` for ``shepard`` (the number density comes with the
+        depth of the last kick when :meth:`step` was asked for it)."""
+        ndens = self._ndens if self._depth is not None else None
+        return self.sums.fields_at(x, y, shepard=shepard, ndens=ndens)
 
     def grad_depth_at(self, x, y):
         """``grad h`` of the current state at points."""
@@ -208,6 +214,7 @@ class Stepper:
         self._invalidate_cells()
         self._forces_valid = False
         self._depth = None
+        self._ndens = None
 
     def _reorder(self):
         order = self.sums.cell_order.copy()
@@ -320,3 +327,4 @@ class Stepper:
         self._invalidate_cells()
         self._forces_valid = False
         self._depth = None
+        self._ndens = None

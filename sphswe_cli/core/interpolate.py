@@ -7,12 +7,15 @@ With ``W_j(x) = W(|x - X_j|)``:
 * vorticity          ``curl u = (d_x(h v) - v d_x h - d_y(h u) + u d_y h) / h``, the exact
   curl of the interpolant (3.4), from the analytic gradients of the sums;
 * ``hq(x) = sum_j q_j m_j W_j(x)``, which equals ``curl u + f0`` at t = 0 only;
-* the Shepard-normalised depth ``h_S(x) = h(x) / sum_j (m_j / h_j) W_j(x)`` with
-  ``h_j = h(X_j)``: the same sum divided by the SPH estimate of one. Its denominator carries
-  the kernel's lattice ripple as the numerator does, so the ripple cancels (a uniform depth
-  on a perfect lattice gives a uniform ``h_S``), and it reproduces ``h_j`` at the particles
-  to the order of the kernel's smoothing. It is what a grid should show; ``h`` is the
-  model's own field.
+* the Shepard-normalised depth ``h_S(x) = h(x) / sum_j V_j W_j(x)`` with the particle
+  volumes ``V_j = 1 / n_j``, ``n_j = sum_i W(|X_j - X_i|)`` the number density at the
+  particles: the same sum divided by the SPH estimate of one. The denominator carries the
+  kernel's lattice ripple as the numerator does, so the ripple cancels (a uniform depth on
+  a perfect lattice gives a uniform ``h_S``), and since it is one to the kernel's accuracy
+  whatever the depth, it smooths nothing that ``h`` does not. (Volumes ``m_j / h_j`` would
+  carry the depth's curvature into the denominator: measured on the balanced vortex with
+  interpolated masses, 0.9% error on the grid against 9.5e-6 with ``1 / n_j``.) It is what
+  a grid should show; ``h`` is the model's own field.
 """
 
 import math
@@ -85,10 +88,10 @@ def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, 
         out[8, i] = one
 
 
-def fields_at_points(cells, state, px, py, kernel, particle_depth=None):
+def fields_at_points(cells, state, px, py, kernel, volumes=None):
     """Depth, u, v, relative vorticity and hq of the SPH interpolants at points; with
-    ``particle_depth`` (the depth at the particles, storage order) also the
-    Shepard-normalised depth ``depth_shepard``.
+    ``volumes`` (the particle volumes ``V_j``, storage order) also the Shepard-normalised
+    depth ``depth_shepard``.
 
     ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``.
     Returns a dict of flat arrays.
@@ -97,7 +100,7 @@ def fields_at_points(cells, state, px, py, kernel, particle_depth=None):
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()
     order = cells.order
     us, vs, qs = state.u[order], state.v[order], state.pv[order]
-    vols = cells.ms / particle_depth[order] if particle_depth is not None else cells.ms
+    vols = volumes[order] if volumes is not None else cells.ms
     out = np.empty((9, px.size))
     _sums_at_points(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, vols, cells.cell_start,
                     cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
@@ -108,6 +111,6 @@ def fields_at_points(cells, state, px, py, kernel, particle_depth=None):
         v = hv / h
         zeta = ((hvx - v * hx) - (huy - u * hy)) / h
         fields = {"depth": h, "u": u, "v": v, "vorticity": zeta, "hq": hq}
-        if particle_depth is not None:
+        if volumes is not None:
             fields["depth_shepard"] = h / one
     return fields

@@ -157,8 +157,9 @@ def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
     y[:] = yg
     spec = {
         "depth": {"standard_name": "sea_floor_depth_below_sea_surface",
-                  "long_name": "Shepard-normalised SPH depth h(x) / sum_j (m_j/h_j) W_j(x) "
-                               "(free of the kernel's lattice ripple)", "units": u["length"]},
+                  "long_name": "Shepard-normalised SPH depth h(x) / sum_j W_j(x)/n_j, n_j the "
+                               "number density at particle j (free of the kernel's lattice "
+                               "ripple)", "units": u["length"]},
         "depth_sph": {"long_name": "the model's SPH depth h(x) = sum_j m_j W_j(x), equation "
                                    "(3.2)", "units": u["length"]},
         "u": {"standard_name": "sea_water_x_velocity",

@@ -139,10 +139,10 @@ def test_enstrophies_are_constant_to_round_off(tmp_path):
 C2_LATTICE = ("--set", "kernel.type=wendland_c2", "--set", "kernel.support=2.5", "--set",
               "particles.masses=lattice")
 T0_FIGURES = {
-    "inertia_gravity_wave": (0.0021, 0.012),
-    "balanced_vortex": (0.017, 0.022),
-    "shear_layer": (0.0074, 0.026),
-    "random_balanced": (0.011, 0.017),
+    "inertia_gravity_wave": (0.0021, 1.7),  # hq relative to a vorticity of f0 A / H = 0.01
+    "balanced_vortex": (0.017, 0.031),
+    "shear_layer": (0.0074, 0.025),
+    "random_balanced": (0.011, 0.032),
 }
 
 

@@ -72,7 +72,7 @@ def test_quality_measures_against_brute_force(small):
     g = brute_sums(model, state, gx.ravel(), gy.ravel())
     u, v = g["hu"] / g["h"], g["hv"] / g["h"]
     zeta = ((g["hvx"] - v * g["hx"]) - (g["huy"] - u * g["hy"])) / g["h"]
-    expect = np.sqrt(np.mean((g["hq"] - zeta - model.f0) ** 2)) / np.sqrt(np.mean(g["hq"]**2))
+    expect = np.sqrt(np.mean((g["hq"] - zeta - model.f0) ** 2)) / np.sqrt(np.mean(zeta**2))
     assert hq == pytest.approx(expect, rel=1e-10)
 
 

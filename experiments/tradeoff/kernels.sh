@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Kernel x support x width x particle count on the balanced vortex, against a spectral
+# reference: experiments/tradeoff/kernels.sh OUT. Writes OUT/kernels.csv.
+# Every run takes its own plan's time step, shortened so that it ends exactly at
+# T = 10/f0; so one reference (at t = 0 and T) serves them all.
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+out=${1:?usage: kernels.sh OUT}
+mkdir -p "$out/kernels"
+scen=$here/vortex.yaml
+T=1.6666666666666667
+
+# name: settings (spacings); the default first
+settings=(
+  "gauss-w1.5-s6|"
+  "gauss-w1.5-s6-lattice|--set particles.masses=lattice"
+  "gauss-w1.5-s4.5|--set kernel.support=4.5 --set kernel.width=1.5"
+  "gauss-w1.25-s5|--set kernel.support=5 --set kernel.width=1.25"
+  "gauss-w1.75-s7|--set kernel.support=7 --set kernel.width=1.75"
+  "gauss-w2-s8|--set kernel.support=8 --set kernel.width=2"
+  "gauss-w1-s4|--set kernel.support=4 --set kernel.width=1"
+  "c4-s5|--set kernel.type=wendland_c4 --set kernel.support=5"
+  "c4-s6|--set kernel.type=wendland_c4 --set kernel.support=6"
+  "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5"
+)
+for n in ${COUNTS:-4096 16384 65536}; do
+  for s in "${settings[@]}"; do
+    name=${s%%|*}
+    read -r -a extra <<< "${s#*|}"
+    # the wide settings at 65536 particles cost minutes each: the default and two others
+    if [ "$n" -gt 20000 ] && [[ ! "$name" =~ ^(gauss-w1.5-s6|gauss-w1.5-s4.5|c4-s5)$ ]]; then
+      continue
+    fi
+    echo "kernels: N=$n $name" >&2
+    run_to "n$n-$name" "$scen" "$T" "$out/kernels" --set particles.count="$n" "${extra[@]}"
+  done
+done
+# the spectral reference at t = 0 and T (a 64 x 64 grid agrees with 128 x 128 to 5e-6)
+first=$(ls -d "$out"/kernels/*/ | head -n 1)
+"$PY" "$here/spectral.py" "$first" -o "$out/vortex-reference.nc" --n 64 >/dev/null
+"$SPHSWE" analyze "$out"/kernels/* --reference "$out/vortex-reference.nc" --format csv \
+  > "$out/kernels.csv"
+echo "$out/kernels.csv"
