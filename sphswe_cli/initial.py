@@ -22,6 +22,7 @@ import numpy as np
 
 from . import core
 from .errors import InputError
+from .presets._common import curl
 from .scenario import expressions
 
 # Points per side of the fine grid that integrates h0 (periodic trapezoid: spectral for
@@ -88,15 +89,6 @@ def transport_map(uniform, depth, Lx, Ly, n=QUADRATURE_POINTS // 2, chunk=4096):
         t = np.where(c1 > c0, (e - c0) / np.where(c1 > c0, c1 - c0, 1.0), 0.0)
         y[s:s + chunk] = edges_y[j] + t * (edges_y[j + 1] - edges_y[j])
     return np.column_stack([x, y])
-
-
-def vorticity(velocity, x, y, step):
-    """``dv/dx - du/dy`` of a velocity function by central differences."""
-    _, v_right = velocity(x + step, y)
-    _, v_left = velocity(x - step, y)
-    u_up, _ = velocity(x, y + step)
-    u_down, _ = velocity(x, y - step)
-    return (v_right - v_left - u_up + u_down) / (2.0 * step)
 
 
 def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
@@ -194,20 +186,16 @@ def build_particles(plan, scenario, depth, velocity):
         raise InitialStateError("initial velocity is not finite everywhere")
     state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
     h_sph = core.Sums(model=model, state=state).depth_at_particles()
-    zeta = vorticity(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
+    zeta = curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
     state.pv = (zeta + sc.physics.f0) / h_sph
     return InitialState(model=model, state=state, spacing=plan.spacing,
                         lattice_shape=plan.lattice_shape, depth0=h0, sph_depth=h_sph,
                         zeta0=zeta, **info)
 
 
-def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
-    """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
-    gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
-
-    ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
-    ``spacing``.
-    """
+def _perfect_lattice(kernel, lattice, spacing, n=24):
+    """A perfect lattice of mean spacing ``spacing`` at rest with depth 1, big enough for
+    ``kernel``: ``(model, state)``."""
     side = max(n * spacing, 2.5 * kernel.support)
     nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
     Lx, Ly = side, side
@@ -218,10 +206,31 @@ def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
     model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0)
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], area),
                                    box=(Lx, Ly))
+    return model, state
+
+
+def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
+    """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
+    gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
+
+    ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
+    ``spacing``.
+    """
+    model, state = _perfect_lattice(kernel, lattice, spacing, n)
     rng = np.random.default_rng(seed)
-    px, py = rng.uniform(0, Lx, samples), rng.uniform(0, Ly, samples)
+    px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     gx, gy = core.grad_depth_at(px, py, model=model, state=state)
-    return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(pos.shape[0], Lx, Ly))
+    return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(state.n, model.Lx, model.Ly))
+
+
+def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0):
+    """``(max h - min h) / mean h`` of the SPH depth (3.2) between the sites of a perfect
+    lattice at uniform depth: the ripple a depth anomaly must stand above."""
+    model, state = _perfect_lattice(kernel, lattice, spacing, n)
+    rng = np.random.default_rng(seed)
+    px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
+    d = core.depth_at(px, py, model=model, state=state)
+    return float(np.ptp(d) / np.mean(d))
 
 
 def initial_fields(scenario, params):

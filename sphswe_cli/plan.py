@@ -34,6 +34,11 @@ LATTICE_EFOLDINGS_WARNING = 1.0
 #: not remove, cut at 3.5 widths (4.8e-6) or 4 (1.1e-7) it converges (README, "Choosing
 #: speed or accuracy")
 TRUNCATION_WARNING = 1e-5
+#: warn when the kernel's depth ripple on the lattice exceeds this fraction of the initial
+#: depth's relative variation: on the balanced vortex (a 1% anomaly) every setting with a
+#: ripple above 1e-5 scored worse than doing nothing, every one below it better (README,
+#: "Choosing speed or accuracy")
+DEPTH_RIPPLE_WARNING = 1e-3
 
 
 @dataclass(frozen=True)
@@ -58,11 +63,15 @@ class Accuracy:
 
     ``lattice_ripple``: ``max |grad h| * spacing / H`` between the sites of the perfect
     lattice at rest, the depth gradient a tracer feels where the fluid is uniform (0 for an
-    ideal kernel). ``truncation``: the untruncated kernel's value at the cut-off relative to
-    its peak (0 for compact kernels).
+    ideal kernel). ``depth_ripple``: ``(max h - min h) / mean h`` there, and
+    ``depth_variation`` the same of the initial depth: the signal the ripple must stay far
+    below. ``truncation``: the untruncated kernel's value at the cut-off relative to its peak
+    (0 for compact kernels).
     """
 
     lattice_ripple: float
+    depth_ripple: float
+    depth_variation: float
     truncation: float
 
 
@@ -195,7 +204,8 @@ def _sample_fields(sc, params):
         k = np.unravel_index(int(np.argmin(h)), h.shape)
         raise InputError(f"initial depth must be positive; it is {h[k]:.3g} at (x, y) = "
                          f"({X[k]:.4g}, {Y[k]:.4g})")
-    return float(np.min(h)), float(np.max(h)), float(np.max(speed))
+    return (float(np.min(h)), float(np.max(h)), float(np.max(speed)),
+            float(np.ptp(h) / np.mean(h)))
 
 
 def _instability_message(sc, dt, est, modes):
@@ -260,7 +270,7 @@ def make_plan(scenario, params):
                          f"rows, and this {p.lattice} lattice has {ny}; change "
                          "particles.count or particles.spacing")
     kernel, kernel_params = _kernel(sc, spacing, support)
-    depth_min, depth_max, speed = _sample_fields(sc, params)
+    depth_min, depth_max, speed, variation = _sample_fields(sc, params)
     loops = _loops(sc)
 
     if sc.time.dt is not None:
@@ -292,6 +302,7 @@ def make_plan(scenario, params):
         gny = max(2, int(round(0.5 * n / gnx)))
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
+    depth_ripple = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
     lattice_rate = float(modes.growth_rate(sc.physics.f0))
     efoldings = lattice_rate * int(steps) * dt
     warnings = []
@@ -302,6 +313,14 @@ def make_plan(scenario, params):
             f"time, {efoldings:.3g} e-foldings over the run, so the particles will pair or "
             f"cluster; choose another support or kernel (the default, gaussian at "
             f"{core.DEFAULT_SUPPORT['gaussian']:g} spacings, is stable)")
+    if variation > 0 and depth_ripple > DEPTH_RIPPLE_WARNING * variation:
+        warnings.append(
+            f"kernel {sc.kernel.type} at {support_spacings:g} spacings ripples the depth by "
+            f"{depth_ripple:.2g} of its mean between the particles of a {p.lattice} lattice, "
+            f"{depth_ripple / variation:.2g} of the initial depth's variation "
+            f"({variation:.2g}): moving particles will turn that ripple into noise on the "
+            f"flow (the default gaussian at {core.DEFAULT_SUPPORT['gaussian']:g} spacings "
+            f"ripples by about 4e-8)")
     if kernel.truncation > TRUNCATION_WARNING:
         warnings.append(
             f"kernel {sc.kernel.type} is cut where it is still {kernel.truncation:.2g} of its "
@@ -329,5 +348,6 @@ def make_plan(scenario, params):
                             omega_max_dt=float(est.omega_max_dt), f0_dt=float(est.f0_dt),
                             growth_per_step=float(est.growth), stable=bool(est.stable),
                             lattice_growth_rate=lattice_rate, lattice_efoldings=efoldings),
-        accuracy=Accuracy(lattice_ripple=ripple, truncation=float(kernel.truncation)),
+        accuracy=Accuracy(lattice_ripple=ripple, depth_ripple=depth_ripple,
+                          depth_variation=variation, truncation=float(kernel.truncation)),
         loops=loops, warnings=tuple(warnings))

@@ -35,6 +35,7 @@ import numpy as np
 
 from . import layout
 from .errors import InputError
+from .presets._common import curl
 
 FIELDS = ("depth", "velocity", "vorticity")
 TIME_TOL = 1e-9
@@ -171,14 +172,6 @@ def analytic_solution(scenario):
         raise InputError(f"--reference analytic: {exc}") from None
 
 
-def _curl_of(velocity, X, Y, step):
-    _, v_r = velocity(X + step, Y)
-    _, v_l = velocity(X - step, Y)
-    u_u, _ = velocity(X, Y + step)
-    u_d, _ = velocity(X, Y - step)
-    return (v_r - v_l - u_u + u_d) / (2 * step)
-
-
 def analytic_fields(solution, t, x, y, box):
     X, Y = np.meshgrid(x, y)
     depth, velocity = solution(t)
@@ -187,7 +180,7 @@ def analytic_fields(solution, t, x, y, box):
     return {"depth": np.broadcast_to(depth(X, Y), shape).astype(float),
             "u": np.broadcast_to(u, shape).astype(float),
             "v": np.broadcast_to(v, shape).astype(float),
-            "vorticity": np.broadcast_to(_curl_of(velocity, X, Y, 1e-5 * min(box)),
+            "vorticity": np.broadcast_to(curl(velocity, X, Y, 1e-5 * min(box)),
                                          shape).astype(float)}
 
 

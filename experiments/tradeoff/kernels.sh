@@ -22,6 +22,7 @@ settings=(
   "c4-s5|--set kernel.type=wendland_c4 --set kernel.support=5"
   "c4-s6|--set kernel.type=wendland_c4 --set kernel.support=6"
   "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5"
+  "imq-s5|--set kernel.type=imq --set kernel.support=5"
 )
 for n in ${COUNTS:-4096 16384 65536}; do
   for s in "${settings[@]}"; do

@@ -173,8 +173,17 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel):
             f"* Narrow kernels cannot hold a 1% anomaly on moving particles: Wendland C2 at "
             f"2.5 spacings ({_g(narrow[0]['depth_err'])}) and a Gaussian of width 1 "
             f"({_g(narrow[1]['depth_err'])}) are worse than doing nothing at 16,384 "
-            f"particles. They are fast and conserve E as well as any; use them for "
-            f"conservation studies, not for accuracy.")
+            f"particles, though they are the fastest and Wendland C2 conserves E to "
+            f"{_g(abs(narrow[0]['E_max_rel_change']))} (the default: "
+            f"{_g(abs(d16['E_max_rel_change'])) if d16 else '?'}): conservation says nothing "
+            f"about accuracy.")
+    imq = by.get(("imq-s5", 16384))
+    if imq:
+        lines.append(
+            f"* The truncated inverse multiquadric at its default (support 5, R = support/2.5, "
+            f"cut at 0.37 of its peak) scores {_g(imq['depth_err'])} at 16,384 particles: the "
+            f"cut changes the physics, as the truncation warning says; the paper's global "
+            f"kernel needs the spectral evaluation of issue 12.")
     lat = by.get(("gauss-w1.5-s6-lattice", 16384))
     if lat and d16:
         lines.append(

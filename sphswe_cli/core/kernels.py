@@ -226,14 +226,17 @@ KERNELS = {
 
 #: the default support of each kernel, in mean particle spacings, chosen on the measured
 #: work-precision front of the balanced vortex (README, "Choosing speed or accuracy"): the
-#: Gaussian at 6 spacings (width 1.5, cut at 4 widths) is the accurate default; the others
-#: are each kernel's best point
+#: Gaussian at 6 spacings (width 1.5, cut at 4 widths) is the accurate default. Wendland C2
+#: keeps 2.5 (a stable gap of the hexagonal lattice, the benchmark's setting), the cubic
+#: spline 2.4 (stable near h = 1.2 spacings), Wendland C4 5, and the truncated IMQ 5
+#: (lattice-stable on the hexagonal lattice with R = support/2.5 at 3, 4, 5 and 6 spacings,
+#: unstable at 2.5, 3.5, 4.5 and beyond 7)
 DEFAULT_SUPPORT = {
     "wendland_c2": 2.5,
     "wendland_c4": 5.0,
     "cubic_spline": 2.4,
     "gaussian": 6.0,
-    "imq": 2.5,
+    "imq": 5.0,
 }
 
 
