@@ -27,14 +27,15 @@ slow: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
 
-# The main job on the default scenario: run it, analyse it, print where the output is.
-DEMO_SCENARIO ?= experiments/gaussian_bump.yaml
+# The main job on the demo scenario (a balanced vortex with a circulation loop): run it,
+# analyse it against its exact solution, print where the output is.
+DEMO_SCENARIO ?= experiments/demo.yaml
 DEMO_RUN ?= runs/demo
 demo: $(STAMP)
 	@mkdir -p $(dir $(DEMO_RUN))
 	$(VENV)/bin/sphswe run $(DEMO_SCENARIO) -o $(DEMO_RUN) --overwrite
-	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --plot $(DEMO_RUN)-plots
-	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc), figures in $(DEMO_RUN)-plots/"
+	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --reference analytic --plot $(DEMO_RUN)-plots
+	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 
 # The speed-accuracy experiments (about 20 minutes on 2 cores): runs into runs/tradeoff/,
 # CSV and figures into experiments/tradeoff/results/, the README section regenerated.

@@ -275,6 +275,10 @@ def as_json(reports):
     return json.dumps({"runs": reports, "varied": varied_keys(reports)}, indent=2) + "\n"
 
 
+#: particles drawn over the depth figure (a random sample of them)
+PARTICLES_SHOWN = 1000
+
+
 def plot(path, outdir):
     """PNG figures of one run into ``outdir``; returns the files written."""
     import matplotlib
@@ -332,13 +336,16 @@ def plot(path, outdir):
                     im = ax.pcolormesh(g["x"].values, g["y"].values,
                                        np.asarray(last[field].values), cmap=cmap,
                                        shading="auto")
-                    fig.colorbar(im, ax=ax, label=g[field].attrs.get("long_name", field))
+                    units = g[field].attrs.get("units", "")
+                    fig.colorbar(im, ax=ax, label=f"{field} [{units}]" if units else field)
                     if field == "depth" and traj.exists():
                         tr = _open(traj)
                         try:
                             tl = tr.isel(time=-1)
-                            ax.plot(np.asarray(tl["x"].values), np.asarray(tl["y"].values),
-                                    ",", color="k", alpha=0.5)
+                            # a sample of the particles: all of them would draw the lattice
+                            px, py = np.asarray(tl["x"].values), np.asarray(tl["y"].values)
+                            pick = np.random.default_rng(0).permutation(px.size)[:PARTICLES_SHOWN]
+                            ax.plot(px[pick], py[pick], ".", color="k", ms=1.5, alpha=0.4)
                         finally:
                             tr.close()
                     if lp is not None:
