@@ -42,6 +42,7 @@ demo: $(STAMP)
 TRADEOFF_OUT ?= runs/tradeoff
 tradeoff: $(STAMP)
 	bash experiments/tradeoff/kernels.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/analytic.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/compositions.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/threads.sh $(TRADEOFF_OUT)
 	mkdir -p experiments/tradeoff/results

@@ -224,13 +224,16 @@ def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
 
 
 def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0):
-    """``(max h - min h) / mean h`` of the SPH depth (3.2) between the sites of a perfect
-    lattice at uniform depth: the ripple a depth anomaly must stand above."""
+    """``(ripple, bias)`` of the SPH depth (3.2) of a perfect lattice at uniform depth 1:
+    ``(max h - min h) / mean h`` between its sites (at random points; the ripple a depth
+    anomaly must stand above) and ``|h(X_k) - 1|`` at its particles (the lattice sum's
+    error of the depth itself)."""
     model, state = _perfect_lattice(kernel, lattice, spacing, n)
     rng = np.random.default_rng(seed)
     px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     d = core.depth_at(px, py, model=model, state=state)
-    return float(np.ptp(d) / np.mean(d))
+    at = core.Sums(model=model, state=state).depth_at_particles()
+    return float(np.ptp(d) / np.mean(d)), float(np.max(np.abs(at - 1.0)))
 
 
 def initial_fields(scenario, params):

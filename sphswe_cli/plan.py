@@ -63,14 +63,16 @@ class Accuracy:
 
     ``lattice_ripple``: ``max |grad h| * spacing / H`` between the sites of the perfect
     lattice at rest, the depth gradient a tracer feels where the fluid is uniform (0 for an
-    ideal kernel). ``depth_ripple``: ``(max h - min h) / mean h`` there, and
-    ``depth_variation`` the same of the initial depth: the signal the ripple must stay far
-    below. ``truncation``: the untruncated kernel's value at the cut-off relative to its peak
-    (0 for compact kernels).
+    ideal kernel). ``depth_ripple``: ``(max h - min h) / mean h`` there (at grid points),
+    ``depth_bias`` the depth's relative error at the lattice's particles, and
+    ``depth_variation`` ``(max - min) / mean`` of the initial depth: the signal the ripple
+    must stay far below. ``truncation``: the untruncated kernel's value at the cut-off
+    relative to its peak (0 for compact kernels).
     """
 
     lattice_ripple: float
     depth_ripple: float
+    depth_bias: float
     depth_variation: float
     truncation: float
 
@@ -302,7 +304,7 @@ def make_plan(scenario, params):
         gny = max(2, int(round(0.5 * n / gnx)))
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
-    depth_ripple = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
+    depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
     lattice_rate = float(modes.growth_rate(sc.physics.f0))
     efoldings = lattice_rate * int(steps) * dt
     warnings = []
@@ -349,5 +351,6 @@ def make_plan(scenario, params):
                             growth_per_step=float(est.growth), stable=bool(est.stable),
                             lattice_growth_rate=lattice_rate, lattice_efoldings=efoldings),
         accuracy=Accuracy(lattice_ripple=ripple, depth_ripple=depth_ripple,
-                          depth_variation=variation, truncation=float(kernel.truncation)),
+                          depth_bias=depth_bias, depth_variation=variation,
+                          truncation=float(kernel.truncation)),
         loops=loops, warnings=tuple(warnings))

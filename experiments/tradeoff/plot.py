@@ -2,10 +2,10 @@
 
     python experiments/tradeoff/plot.py OUT [--readme README.md] [--figures DIR]
 
-reads OUT/kernels.csv, OUT/compositions.csv, OUT/stability.csv and OUT/threads.csv (written
-by the scripts beside this file), draws the diagrams (error against wall time, log-log,
-the Pareto front marked) and rewrites the README between its tradeoff markers. Every figure
-in the advice is read from those files.
+reads OUT/kernels.csv, OUT/analytic.csv, OUT/compositions.csv, OUT/stability.csv and
+OUT/threads.csv (written by the scripts beside this file), draws the diagrams (error
+against wall time, log-log, the Pareto front marked) and rewrites the README between its
+tradeoff markers. Every figure in the advice is read from those files.
 """
 
 import argparse
@@ -113,7 +113,36 @@ def _g(x):
     return f"{x:.2g}"
 
 
-def section(kern, front, persistence, comp, stab, threads, figures_rel):
+def analytic_lines(rows_):
+    """The table of the cases with an exact solution."""
+    if not rows_:
+        return []
+    for r in rows_:
+        m = re.match(r"(\w+)-n(\d+)-(.*)", name_of(r))
+        r["case"], r["N"], r["setting"] = m.group(1), int(m.group(2)), m.group(3)
+    lines = ["", "The cases with an exact solution (`analytic.sh`, `--reference analytic`, to "
+             "t = 1): the linear inertia-gravity wave (mode 1, amplitude 1e-3 of the depth) "
+             "and the gradient-wind vortex of the demo (steady, so persistence is exact):",
+             "", "| case | kernel setting | N | depth error | persistence | velocity error | "
+             "wall s |", "|---|---|---|---|---|---|---|"]
+    for r in sorted(rows_, key=lambda r: (r["case"], r["N"], r["depth_err"])):
+        lines.append(f"| {r['case']} | {r['setting']} | {r['N']} | {_g(r['depth_err'])} | "
+                     f"{_g(r['depth_err_persistence'])} | {_g(r['velocity_err'])} | "
+                     f"{r['wall_s']:.2g} |")
+    by = {(r["case"], r["setting"], r["N"]): r for r in rows_}
+    g = [by.get(("wave", "gauss-w1.5-s6", n)) for n in (4096, 16384)]
+    c2 = by.get(("wave", "c2-s2.5", 16384))
+    v = [by.get(("vortex", "gauss-w1.5-s6", n)) for n in (4096, 16384)]
+    if all(g) and c2 and all(v):
+        lines += ["", f"* The default kernel follows the wave to {_g(g[1]['depth_err'])} at "
+                  f"16,384 particles ({_g(g[0]['depth_err'])} at 4,096; the rest is the "
+                  f"kernel's dispersion, `omega^2 = f0^2 + c0 H k^2 What(k)`), Wendland C2 at "
+                  f"2.5 only to {_g(c2['depth_err'])}; it keeps the steady vortex to "
+                  f"{_g(v[1]['depth_err'])} ({_g(v[0]['depth_err'])} at 4,096)."]
+    return lines
+
+
+def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic=()):
     by = {(r["setting"], r["N"]): r for r in kern}
     d16 = by.get(("gauss-w1.5-s6", 16384))
     lines = [
@@ -190,6 +219,7 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel):
             f"* Masses `lattice` instead of `interpolate` cost accuracy "
             f"({_g(lat['depth_err'])} against {_g(d16['depth_err'])}): the SPH depth then "
             f"starts as the smoothed initial depth, not the initial depth itself.")
+    lines += analytic_lines(list(analytic))
     lines += ["", f"![compositions]({figures_rel}/compositions.png)", "",
               "| composition | forces per step | largest stable dt | velocity error at the "
               "largest cfl run | E error there | wall s |", "|---|---|---|---|---|---|"]
@@ -271,9 +301,10 @@ def main(argv=None):
     kern, front, persistence = kernels(args.out, figures)
     comp, stab = compositions(args.out, figures)
     threads = rows(args.out / "threads.csv") if (args.out / "threads.csv").exists() else []
+    analytic = rows(args.out / "analytic.csv") if (args.out / "analytic.csv").exists() else []
     if args.readme:
-        rel = Path(*[".."] * 0, figures.resolve().relative_to(args.readme.resolve().parent))
-        text = section(kern, front, persistence, comp, stab, threads, rel.as_posix())
+        rel = figures.resolve().relative_to(args.readme.resolve().parent)
+        text = section(kern, front, persistence, comp, stab, threads, rel.as_posix(), analytic)
         readme = args.readme.read_text()
         if BEGIN not in readme:
             readme = readme.rstrip("\n") + f"\n\n{BEGIN}\n{END}\n"
