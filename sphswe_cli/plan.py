@@ -15,6 +15,7 @@ checkpoint; ``sphswe validate`` prints it and ``sphswe analyze`` reads it back.
 import dataclasses
 import json
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,9 @@ from .errors import InputError
 WHOLE_STEP_TOL = 1e-9
 #: the fine grid on which the plan samples the initial fields (max depth, max speed, sign)
 FIELD_SAMPLES = 256
+#: memory a run needs per particle, bytes: the core's 144 (make bench, 1e6 particles) and
+#: the copies that diagnostics and output make of a few particle arrays
+BYTES_PER_PARTICLE = 400
 #: tracer loops are warned about above this lattice ripple (max |grad h| spacing / H)
 RIPPLE_WARNING = 1e-2
 #: warn when unstable lattice modes grow by more than this many e-foldings over the run
@@ -243,13 +247,38 @@ def _loops(sc):
     return tuple(specs)
 
 
+def _physical_memory():
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def make_plan(scenario, params):
     """The :class:`RunPlan` of a validated scenario; raises :class:`InputError`."""
+    try:
+        return _make_plan(scenario, params)
+    except (OverflowError, FloatingPointError, ZeroDivisionError) as exc:
+        sc = scenario
+        raise InputError(
+            f"the scenario's numbers overflow while the run is planned ({exc}): physics.f0="
+            f"{sc.physics.f0:g}, physics.c0={sc.physics.c0:g}, time.dt={sc.time.dt}, "
+            f"domain {sc.domain.Lx:g} x {sc.domain.Ly:g}; bring them to a physical range") \
+            from None
+
+
+def _make_plan(scenario, params):
     sc = scenario
     p = sc.particles
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
     n = nx * ny
+    memory = _physical_memory()
+    if memory is not None and n * BYTES_PER_PARTICLE > memory:
+        key = "particles.count" if p.count is not None else "particles.spacing"
+        raise InputError(f"{key}: {n:,} particles need about "
+                         f"{n * BYTES_PER_PARTICLE / 2**30:.3g} GiB, more than this machine's "
+                         f"{memory / 2**30:.3g} GiB; use fewer particles")
     spacing = core.mean_spacing(n, Lx, Ly)
     support_spacings = sc.kernel.support if sc.kernel.support is not None else \
         core.DEFAULT_SUPPORT[sc.kernel.type]
