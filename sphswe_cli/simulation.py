@@ -252,17 +252,14 @@ class Simulation:
         self.stepper.prime()
         self.timers["core_s"] += time.perf_counter() - t0
 
-    def record(self, only_writers=False):
-        """Run the due writers (and, unless ``only_writers``, callbacks and the
-        checkpointer) at the current step."""
+    def record(self):
+        """Run the due writers, callbacks and checkpointer at the current step."""
         frame = Frame(self)
         k, stop = frame.step, self.stop_step
         self._check_finite(frame)
         for w in self.writers:
             if w.schedule.due(k, stop):
                 w.write(frame)
-        if only_writers:
-            return
         for c in self.callbacks:
             if c.schedule is None or c.schedule.due(k, stop):
                 c(self, frame)
