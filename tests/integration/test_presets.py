@@ -40,9 +40,12 @@ def analytic_vorticity(name, sc, p, x, y):
         dom_dr2 = (1.0 / np.sqrt(f0**2 + 4 * s)) * (-s / R**2)  # d(omega)/d(r^2)
         return 2 * om + 2 * r2 * dom_dr2  # (1/r) d(r^2 omega)/dr
     if name == "shear_layer":
+        from sphswe_cli.presets.shear_layer import _images
+
         d = p["thickness"] * Ly
-        return -p["U"] / d * (np.cosh((y - Ly / 4) / d) ** -2 - np.cosh((y - 3 * Ly / 4) / d)
-                              ** -2)
+        return sum(-p["U"] / d * (np.cosh((y - s - Ly / 4) / d) ** -2 -
+                                  np.cosh((y - s - 3 * Ly / 4) / d) ** -2)
+                   for s in _images(d, Ly))
     raise KeyError(name)
 
 

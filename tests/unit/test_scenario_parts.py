@@ -65,3 +65,26 @@ def test_reference_page_is_generated_from_the_schema():
     for key in ("`physics.c0`", "`time.dt`", "`output.every_time`", "`kernel.support`",
                 "### `balanced_vortex`"):
         assert key in page
+
+
+@pytest.mark.parametrize("thickness", [0.02, 0.05, 0.25, 1.0])
+def test_shear_layer_is_periodic_and_balanced_at_every_thickness(thickness):
+    from sphswe_cli.presets import shear_layer
+    from sphswe_cli.scenario.resolve import resolve
+
+    sc, params = resolve({"physics": {"f0": 2.0, "c0": 1.5}, "initial": {
+        "preset": "shear_layer", "params": {"thickness": thickness}}})
+    depth, velocity = shear_layer.fields(params, sc)
+    y = np.linspace(0.0, sc.domain.Ly, 4001)
+    x = np.full_like(y, 0.3)
+    h, (u, v) = depth(x, y), velocity(x, y)
+    dy = y[1] - y[0]
+    shifted = depth(x, y + sc.domain.Ly), velocity(x, y + sc.domain.Ly)
+    for f, g in ((h, shifted[0]), (u, shifted[1][0]), (v, shifted[1][1])):  # one period on
+        assert np.max(np.abs(f - g)) < 1e-12
+    # geostrophic balance of the mean jets: f0 u = -c0 dh/dy (second-order differences)
+    u_mean = velocity(np.zeros_like(y), y)[0]
+    dhdy = np.gradient(h, dy)
+    assert np.max(np.abs(sc.physics.f0 * u_mean + sc.physics.c0 * dhdy)[1:-1]) < \
+        1e-4 * sc.physics.f0 * params.U
+    assert abs(h[:-1].mean() - params.H) < 1e-12
