@@ -254,43 +254,66 @@ class LatticeModes:
         the time step."""
         return flow_growth_rate(self.D, f0)
 
+    def _flow(self, f0):
+        cache = self.__dict__.setdefault("_flow_cache", {})
+        if f0 not in cache:
+            cache[f0] = flow_growth_rate(self.D, f0)
+        return cache[f0]
+
+    def _stable(self, growth, flow):
+        return bool(growth <= flow * (1.0 + NEUTRAL_TOL) or
+                    (flow > 1.0 and math.log(growth) <= (1.0 + FLOW_RATE_TOL) * math.log(flow)))
+
     def estimate(self, dt, f0=0.0, scheme="verlet"):
         """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``."""
         rho = spectral_radius(step_matrices(scheme, self.D, dt, f0))
         worst = int(np.argmax(rho))
-        flow = math.exp(flow_growth_rate(self.D, f0) * dt)
+        flow = math.exp(self._flow(f0) * dt)
         growth = float(rho[worst])
         return StabilityEstimate(
             omega_max=self.omega_max, omega_max_dt=self.omega_max * dt, f0_dt=f0 * dt,
-            growth=growth, flow_growth=flow,
-            stable=bool(growth <= flow * (1.0 + NEUTRAL_TOL) or
-                        (flow > 1.0 and math.log(growth) <=
-                         (1.0 + FLOW_RATE_TOL) * math.log(flow))),
+            growth=growth, flow_growth=flow, stable=self._stable(growth, flow),
             worst_k=self.kvecs[worst],
             scheme=scheme, dt=float(dt), f0=float(f0))
 
-    def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400):
+    def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400,
+                          per_octave=12, octaves=32):
         """Largest ``dt`` such that every step up to it is stable.
 
-        Scans ``dt`` finely (the resonance bands near ``f0 dt = n pi`` are narrow), then
-        bisects the first unstable interval.
+        Rotation opens narrow resonance bands near ``f0 dt = n pi`` (just below it, about
+        ``(omega/f0)^2`` wide: 7e-3 rad at ``f0 = 20 omega_max``, 5e-4 at 60), far narrower
+        than any uniform scan of ``(0, dt_max]`` resolves when ``f0 >> omega_max``. So the
+        scan adds, on both sides of each ``n pi / f0`` below ``dt_max``, points at distances
+        ``pi 2^(-j/per_octave)`` for ``octaves`` octaves, walks them in increasing order
+        until the first unstable one, and bisects between it and the last stable one.
         """
         if dt_max is None:
             dt_max = 4.0 / max(self.omega_max, 1e-300)
-        grid = np.linspace(dt_max / samples, dt_max, samples)
-        ok = [self.estimate(dt, f0, scheme).stable for dt in grid]
-        if all(ok):
-            return float(dt_max)
-        first_bad = ok.index(False)
-        lo = 0.0 if first_bad == 0 else grid[first_bad - 1]
-        hi = grid[first_bad]
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if self.estimate(mid, f0, scheme).stable:
-                lo = mid
-            else:
-                hi = mid
-        return float(lo)
+        f0 = float(f0)
+        uniform = np.linspace(dt_max / samples, dt_max, samples)
+        near = []
+        if f0:
+            offsets = math.pi * 2.0 ** (-np.arange(0, per_octave * octaves + 1) / per_octave)
+            n_max = int(abs(f0) * dt_max / math.pi)
+            for n in range(1, n_max + 1):
+                centre = n * math.pi
+                near.append(np.concatenate([centre - offsets, [centre], centre + offsets]))
+        grid = np.unique(np.concatenate([uniform] + [x / abs(f0) for x in near]))
+        grid = grid[(grid > 0) & (grid <= dt_max)]
+        lo = 0.0
+        for dt in grid:  # increasing: stop at the first unstable step
+            if self.estimate(dt, f0, scheme).stable:
+                lo = dt
+                continue
+            hi = dt
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                if self.estimate(mid, f0, scheme).stable:
+                    lo = mid
+                else:
+                    hi = mid
+            return float(lo)
+        return float(dt_max)
 
 
 def longitudinal_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):

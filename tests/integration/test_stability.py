@@ -98,3 +98,20 @@ def test_lattice_instability_is_not_blamed_on_the_step():
     model, _ = make_scene(NX, NX)
     a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, NX, NX)
     assert stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0).min_stiffness > 0
+
+
+@pytest.mark.parametrize("ratio", [20, 60])
+def test_largest_stable_dt_stops_below_the_first_resonance_band(modes, ratio):
+    """Far above omega_max the first resonance band (just below f0 dt = pi) is narrower
+    than any uniform scan resolves: 7e-3 rad wide at 20 omega_max, 5e-4 at 60. The
+    suggested step must lie below it, found here by brute force at 1e-5 rad."""
+    f0 = ratio * modes.omega_max
+    suggested = modes.largest_stable_dt(f0)
+    window = np.arange(math.pi - 0.01, math.pi + 1e-4, 1e-5)
+    bad = [x for x in window if not modes.estimate(x / f0, f0).stable]
+    assert bad, "no resonance band found near f0 dt = pi"
+    band_start = bad[0]
+    assert f0 * suggested < band_start
+    assert f0 * suggested > band_start - 2e-5  # and not needlessly small
+    for dt in np.linspace(suggested / 300, suggested, 300):
+        assert modes.estimate(dt, f0).stable
