@@ -9,8 +9,8 @@ docs/model.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`
   ``alternating`` (the lattice masses times ``2/(1+r)`` on even rows and ``2r/(1+r)`` on odd
   rows: masses in the ratio ``r`` whose pattern the kernel averages out, so the depth stays
   ``h0``; the paper's conflict needs unequal masses on an undisturbed flow), or
-  ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)`` by conjugate gradients (the
-  matrix is symmetric positive definite for these kernels; the matrix-vector product is the
+  ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)`` by MINRES (the matrix is
+  symmetric, and indefinite for some kernels and supports; the matrix-vector product is the
   core's depth sum); non-positive masses are refused;
 * PV labels ``q_k = (zeta0(X_k) + f0) / h(X_k)`` with ``h`` the SPH depth (3.2) and ``zeta0``
   the curl of ``U0`` by central differences (relative error about 1e-10).
@@ -92,10 +92,15 @@ def transport_map(uniform, depth, Lx, Ly, n=QUADRATURE_POINTS // 2, chunk=4096):
 
 
 def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
-    """Conjugate-gradient solve of ``A m = target`` with ``A_kj = W(|X_k - X_j|)``.
+    """Solve ``A m = target``, ``A_kj = W(|X_k - X_j|)``, by MINRES (Paige & Saunders).
 
+    ``A`` is symmetric, but positive definite only where the kernel's Fourier transform is
+    positive at the lattice's wavenumbers: not for the cubic spline at supports of 3
+    spacings and more, whose transform changes sign, and where conjugate gradients have
+    no footing. MINRES needs symmetry alone and minimises the residual at every iteration.
     The product ``A m`` is the core's depth sum with ``m`` as weights; the particles do not
-    move, so the cell list is built once and only the weights change.
+    move, so the cell list is built once and only the weights change. Returns ``(m,
+    iterations, relative residual)``, the residual recomputed from ``m``.
     """
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(pos.shape[0]),
                                    box=(model.Lx, model.Ly))
@@ -105,25 +110,44 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
     def A(weights):
         return sums.depth_at_particles(out=out, weights=weights).copy()
 
-    m = start.copy()
-    r = target - A(m)
-    p = r.copy()
-    rr = float(r @ r)
     norm = float(np.linalg.norm(target))
-    for it in range(maxiter):
-        if math.sqrt(rr) <= tol * norm:
-            return m, it, math.sqrt(rr) / norm
-        Ap = A(p)
-        alpha = rr / float(p @ Ap)
-        m += alpha * p
-        r -= alpha * Ap
-        rr_new = float(r @ r)
-        p = r + (rr_new / rr) * p
-        rr = rr_new
+    m = start.copy()
+    r1 = target - A(m)
+    beta1 = float(np.linalg.norm(r1))
+    if beta1 <= tol * norm:
+        return m, 0, beta1 / norm
+    r2, y = r1, r1
+    oldb, beta, dbar, epsln, phibar = 0.0, beta1, 0.0, 0.0, beta1
+    cs, sn = -1.0, 0.0
+    w, w2 = np.zeros_like(m), np.zeros_like(m)
+    for it in range(1, maxiter + 1):
+        v = y / beta  # the Lanczos step
+        y = A(v)
+        if it >= 2:
+            y = y - (beta / oldb) * r1
+        alfa = float(v @ y)
+        y = y - (alfa / beta) * r2
+        r1, r2 = r2, y
+        oldb, beta = beta, float(np.linalg.norm(y))
+        oldeps = epsln  # the previous rotation, then the next one
+        delta = cs * dbar + sn * alfa
+        gbar = sn * dbar - cs * alfa
+        epsln, dbar = sn * beta, -cs * beta
+        gamma = max(math.hypot(gbar, beta), np.finfo(float).eps)
+        cs, sn = gbar / gamma, beta / gamma
+        phi, phibar = cs * phibar, sn * phibar
+        w1, w2 = w2, w
+        w = (v - oldeps * w1 - delta * w2) / gamma
+        m = m + phi * w
+        if phibar <= tol * norm or beta == 0.0:  # phibar is the residual's norm
+            break
+    res = float(np.linalg.norm(target - A(m))) / norm
+    if res <= 10.0 * tol:
+        return m, it, res
     raise InitialStateError(
-        f"particles.masses 'interpolate': conjugate gradients did not reach the relative "
-        f"residual {tol:g} in {maxiter} iterations (reached {math.sqrt(rr) / norm:.2e}); "
-        "use a smaller kernel.support or masses 'lattice'")
+        f"particles.masses 'interpolate': MINRES did not reach the relative residual {tol:g} "
+        f"in {it} iterations (reached {res:.2e}): the kernel matrix is nearly singular on "
+        "this lattice; use another kernel.support or masses 'lattice'")
 
 
 class InitialState:
@@ -162,7 +186,7 @@ def build_particles(plan, scenario, depth, velocity):
                                 f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})")
     model = plan.model(sc)
     total = box_integral(depth, Lx, Ly)
-    info = {"integral_h0": total, "cg_iterations": 0, "cg_residual": 0.0}
+    info = {"integral_h0": total, "solve_iterations": 0, "solve_residual": 0.0}
     if plan.masses == "lattice":
         m = h0 * (Lx * Ly / n)
     elif plan.masses == "alternating":
@@ -173,7 +197,7 @@ def build_particles(plan, scenario, depth, velocity):
     else:
         m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n),
                                          p.interpolate_tolerance)
-        info.update(cg_iterations=it, cg_residual=res)
+        info.update(solve_iterations=it, solve_residual=res)
         if not np.all(m > 0):
             k = int(np.argmin(m))
             raise InitialStateError(
