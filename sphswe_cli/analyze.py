@@ -18,7 +18,8 @@ JSON layout (``--format json``), stable:
         "enstrophy": {"q": S, "q2": S} or null,
         "circulation": [{"index", "name", "kind", "initial", "max_rel_change",
                          "final_rel_change", "trapezoid": {...}, "left": {...},
-                         "final_points"}],
+                         "final_points", "health" ("healthy" or the loop_status flags
+                         ever raised, joined by "+"), "health_events" (when)}],
         "quality": {"u_U_rms_rel", "hq_rms_rel", "u_U_rms_rel_initial",
                     "hq_rms_rel_initial"} or null,
         "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"},
@@ -48,16 +49,12 @@ import numpy as np
 
 from . import layout
 from .errors import InputError
+from .io import netcdf
 from .scenario import yaml12
 
 
 def _open(path):
-    import xarray as xr
-
-    try:
-        return xr.open_dataset(path, chunks={}, decode_times=False)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from None
+    return netcdf.open_dataset(path, chunks={})
 
 
 def find_run(path):
@@ -146,13 +143,20 @@ def summarize(path, reference=None):
             names = layout.decode_loop_names(attrs.get(layout.LOOP_NAMES_ATTR), trap.shape[1])
             meaning = layout.decode_flags(ds[layout.LOOP_KIND])
             kinds = [meaning.get(int(k), "unknown") for k in ds[layout.LOOP_KIND].values]
+            status = np.asarray(ds[layout.LOOP_STATUS].values, dtype=np.int64) \
+                if layout.LOOP_STATUS in ds else np.zeros(trap.shape, dtype=np.int64)
             for j in range(trap.shape[1]):
                 s = _series(trap[:, j], t)
+                seen = int(np.bitwise_or.reduce(status[:, j])) if status.shape[0] else 0
                 entry = {"index": j, "name": names[j], "kind": kinds[j],
                          "initial": s["initial"], "max_rel_change": s["max_rel_change"],
                          "final_rel_change": s["final_rel_change"], "trapezoid": s,
                          "left": _series(left[:, j], t),
-                         "final_points": int(npts[-1, j])}
+                         "final_points": int(npts[-1, j]),
+                         "health": "+".join(layout.loop_flag_names(seen)) or "healthy",
+                         "health_events": [line for line in str(attrs.get(
+                             layout.LOOP_HEALTH_ATTR, "")).splitlines()
+                             if line.startswith(f"loop {j} ")]}
                 out["circulation"].append(entry)
         steps = attrs.get("steps")
         if steps is None and "step" in ds:
@@ -171,6 +175,13 @@ def summarize(path, reference=None):
 
         out["error"] = run_errors(run, out["scenario"], reference)
     return out
+
+
+def health_warnings(reports):
+    """One line per flagged loop of each run, for stderr."""
+    return [f"{r['path']}: loop {c['index']} ({c['name']}) is flagged: {c['health']}; "
+            + ("; ".join(c["health_events"]) if c["health_events"] else "see loop_status")
+            for r in reports for c in r["circulation"] if c["health"] != "healthy"]
 
 
 def _num(v):
@@ -225,6 +236,7 @@ def rows(reports):
             row[f"loop{j}_max_rel_change"] = c["max_rel_change"] if c else None
             row[f"loop{j}_left_max_rel_change"] = c["left"]["max_rel_change"] if c else None
             row[f"loop{j}_points"] = c["final_points"] if c else None
+            row[f"loop{j}_health"] = c["health"] if c else None
         if r["quality"]:
             row["u_U_rms_rel"] = r["quality"]["u_U_rms_rel"]
             row["hq_rms_rel"] = r["quality"]["hq_rms_rel"]

@@ -7,6 +7,7 @@ that ``sphswe --help`` stays instant. Library exceptions map to exit codes here 
 """
 
 import functools
+import os
 import shlex
 import sys
 
@@ -35,12 +36,24 @@ def _command(f):
             sys.exit(exc.exit_code)
         except SphsweError as exc:
             click.echo(f"sphswe: error: {exc}", err=True)
-            sys.exit(exc.exit_code)
+            _exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("sphswe: interrupted before the run started; nothing written", err=True)
             sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
+
+
+def _exit(code):
+    """``sys.exit``, unless a failed write left a netCDF file that netCDF-C cannot close:
+    then leave without the interpreter's clean-up, which would crash trying."""
+    from sphswe_cli.io import netcdf
+
+    if netcdf.unclosable():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 def _load(source, overrides):
@@ -107,16 +120,19 @@ def main() -> None:
               help="Pause (checkpoint, exit 0, run_status paused) after this much wall time.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress output (warnings still).")
 @click.option("--strict", is_flag=True, help="Refuse (exit 2) a scenario that draws warnings.")
+@click.option("--force", is_flag=True, help="Run a time step the stability estimate says is "
+              "unstable (to watch it fail: exit 3), with a warning instead of the refusal.")
 @click.option("--threads", type=int, default=None, help="Numba threads (default: all).")
 @_command
-def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, strict, threads):
+def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, strict, force,
+        threads):
     """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
     run with --resume RUN."""
     from sphswe_cli import runner
     from sphswe_cli.errors import InputError
-    from sphswe_cli.progress import NullProgress, Progress
+    from sphswe_cli.progress import Progress, QuietProgress
 
-    progress = NullProgress() if quiet else Progress()
+    progress = QuietProgress() if quiet else Progress()
     if resume_dir is not None:
         if scenario is not None or run_dir is not None or overwrite:
             raise InputError("--resume RUN continues RUN in place: give no SCENARIO, -o or "
@@ -133,7 +149,7 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, st
         _set_threads(threads)
         from sphswe_cli.plan import make_plan
 
-        plan = make_plan(sc, params)
+        plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
         _warn(plan, strict)
         result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
                               command_line=_command_line(), max_wall=max_wall, plan=plan)
@@ -256,6 +272,8 @@ def analyze(runs, fmt, plot_dir, reference):
             written += an.plot(r, plot_dir)
     text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv}[fmt](reports)
     click.echo(text, nl=False)
+    for line in an.health_warnings(reports):
+        click.echo(f"sphswe: warning: {line}", err=True)
     for w in written:
         click.echo(f"sphswe: wrote {w}", err=True)
 

@@ -31,8 +31,9 @@ PARTICLE_FIELDS = ("x", "y", "u", "v", "depth")
 #: ``depth_sph`` the model's own SPH depth (3.2)
 GRID_FIELDS = ("depth", "depth_sph", "u", "v", "vorticity", "hq")
 
-#: run_status attribute values
-STATUS = ("running", "complete", "unstable", "interrupted", "paused", "failed")
+#: run_status attribute values ("complete_with_warnings": complete, with a flagged loop)
+STATUS = ("running", "complete", "complete_with_warnings", "unstable", "interrupted",
+          "paused", "failed")
 
 # name: (attributes, netCDF type); "units" names a key of io.netcdf.units()
 DIAGNOSTIC_VARIABLES = {
@@ -84,6 +85,23 @@ LOOP_DIAGNOSTICS = {
     "loop_area": {"long_name": "signed area enclosed by the loop", "units": "area"},
 }
 LOOP_NPOINTS = "loop_npoints"
+#: per loop and diagnostic record: a CF flag mask of the loop's health (0: healthy)
+LOOP_STATUS = "loop_status"
+LOOP_FLAGS = {"point_limit_reached": 1, "folded": 2, "area_changed": 4}
+LOOP_FLAG_TEXT = {
+    "point_limit_reached": "reached its point limit (loops[].max_points): segments grow "
+                           "unrefined, so its circulation is no longer resolved",
+    "folded": "crosses itself: it no longer encloses one region of fluid",
+    "area_changed": "changed its enclosed area by more than loops[].area_tolerance",
+}
+#: the run status of a complete run with a flagged loop
+COMPLETE_WITH_WARNINGS = "complete_with_warnings"
+LOOP_HEALTH_ATTR = "loop_health"
+
+
+def loop_flag_names(mask):
+    """The flag names set in ``mask`` (``[]`` when healthy)."""
+    return [name for name, bit in LOOP_FLAGS.items() if int(mask) & bit]
 LOOP_KIND = "loop_kind"
 LOOP_NAMES_ATTR = "loop_names"
 

@@ -29,6 +29,13 @@ FIELD_SAMPLES = 256
 #: memory a run needs per particle, bytes: the core's 144 (make bench, 1e6 particles) and
 #: the copies that diagnostics and output make of a few particle arrays
 BYTES_PER_PARTICLE = 400
+#: memory per grid point (the fields and the SPH sums' work arrays, float64) and per loop
+#: point (positions, velocities, segment work, the padded output frame)
+BYTES_PER_GRID_POINT = 120
+BYTES_PER_LOOP_POINT = 160
+#: refuse a run whose output would fill more than this fraction of the free disk space,
+#: warn above WARN
+DISK_REFUSE, DISK_WARN = 1.0, 0.5
 #: tracer loops are warned about above this lattice ripple (max |grad h| spacing / H)
 RIPPLE_WARNING = 1e-2
 #: warn when unstable lattice modes grow by more than this many e-foldings over the run
@@ -113,6 +120,9 @@ class RunPlan:
     accuracy: Accuracy
     loops: tuple
     warnings: tuple
+    #: estimated peak memory and bytes written (files and checkpoints) by the whole run
+    memory_bytes: int = 0
+    output_bytes: int = 0
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -254,10 +264,76 @@ def _physical_memory():
         return None
 
 
-def make_plan(scenario, params):
-    """The :class:`RunPlan` of a validated scenario; raises :class:`InputError`."""
+def _gib(b):
+    return f"{b / 2**30:.3g} GiB"
+
+
+def _check_memory(parts):
+    """Refuse when the parts' bytes (``{key: (bytes, what)}``) exceed physical memory,
+    naming the key of the largest."""
+    memory = _physical_memory()
+    total = sum(b for b, _ in parts.values())
+    if memory is None or total <= memory:
+        return total
+    key, (b, what) = max(parts.items(), key=lambda kv: kv[1][0])
+    raise InputError(f"{key}: {what} need about {_gib(b)} of memory"
+                     + (f" (the run about {_gib(total)} in all)" if total > 1.05 * b else "")
+                     + f", more than this machine's {_gib(memory)}; make it smaller")
+
+
+def _loop_points(lp, spacing, n, Lx, Ly):
+    """The most points a loop can hold: a tracer loop's max_points; a particle loop's
+    particles along its curve (never more than all of them)."""
+    if lp.kind == core.LOOP_KINDS[0]:
+        return lp.max_points
+    if lp.shape == "circle":
+        r = lp.radius if lp.radius is not None else 0.25 * min(Lx, Ly)
+        length = 2 * math.pi * r
+    elif lp.shape == "ellipse":
+        length = 2 * math.pi * max(lp.semi_axes)
+    elif lp.shape == "rectangle":
+        length = 2 * sum(lp.size)
+    else:
+        pts = np.asarray(lp.points, float)
+        length = float(np.sum(np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)))
+    return int(min(n, 4 * length / spacing + 64))
+
+
+def _sizes(sc, n, grid_shape, spacing, steps, out_every):
+    """``(memory, output)`` bytes of the whole run; refuses sizes beyond memory, naming the
+    key. Output: every frame of every file, and the checkpoints kept."""
+    out = sc.output
+    size = 4 if out.dtype == "float32" else 8
+    grid_points = grid_shape[0] * grid_shape[1] if out.grid else 0
+    loop_points = [_loop_points(lp, spacing, n, sc.domain.Lx, sc.domain.Ly) for lp in sc.loops]
+    parts = {("particles.count" if sc.particles.count is not None else "particles.spacing"):
+             (n * BYTES_PER_PARTICLE, f"{n:,} particles"),
+             "output.grid_size": (grid_points * BYTES_PER_GRID_POINT,
+                                  f"{grid_shape[0]} x {grid_shape[1]} grid points")}
+    for i, pts in enumerate(loop_points):
+        key = f"loops[{i}].max_points" if sc.loops[i].kind == core.LOOP_KINDS[0] else \
+            f"loops[{i}]"
+        parts[key] = (pts * BYTES_PER_LOOP_POINT, f"{pts:,} loop points")
+    memory = _check_memory(parts)
+    frames = steps // out_every + 2  # the first, every cadence, a last one
+    diag_frames = steps // sc.diagnostics.every_steps + 2
+    per_frame = 0
+    if out.trajectories:
+        per_frame += n * len(set(out.particle_fields) | {"x", "y"}) * size
+    per_frame += grid_points * len(out.grid_fields) * size
+    per_frame += sum(loop_points) * 2 * size
+    constant = n * 20 + diag_frames * (40 + 6 * len(loop_points)) * 8
+    checkpoints = sc.checkpoint.keep * (n * 8 * 8 + sum(loop_points) * 8 * 8)
+    return int(memory), int(frames * per_frame + constant + checkpoints)
+
+
+def make_plan(scenario, params, force=False):
+    """The :class:`RunPlan` of a validated scenario; raises :class:`InputError`.
+
+    ``force``: plan a step the stability estimate says is unstable (a warning instead of
+    the refusal), to see it fail (``sphswe run --force``)."""
     try:
-        return _make_plan(scenario, params)
+        return _make_plan(scenario, params, force)
     except (OverflowError, FloatingPointError, ZeroDivisionError) as exc:
         sc = scenario
         raise InputError(
@@ -267,18 +343,14 @@ def make_plan(scenario, params):
             from None
 
 
-def _make_plan(scenario, params):
+def _make_plan(scenario, params, force=False):
     sc = scenario
     p = sc.particles
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
     n = nx * ny
-    memory = _physical_memory()
-    if memory is not None and n * BYTES_PER_PARTICLE > memory:
-        key = "particles.count" if p.count is not None else "particles.spacing"
-        raise InputError(f"{key}: {n:,} particles need about "
-                         f"{n * BYTES_PER_PARTICLE / 2**30:.3g} GiB, more than this machine's "
-                         f"{memory / 2**30:.3g} GiB; use fewer particles")
+    key = "particles.count" if p.count is not None else "particles.spacing"
+    _check_memory({key: (n * BYTES_PER_PARTICLE, f"{n:,} particles")})
     spacing = core.mean_spacing(n, Lx, Ly)
     support_spacings = sc.kernel.support if sc.kernel.support is not None else \
         core.DEFAULT_SUPPORT[sc.kernel.type]
@@ -321,8 +393,11 @@ def _make_plan(scenario, params):
     a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
     modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
     est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
+    forced = []
     if not est.stable:
-        raise InputError(_instability_message(sc, dt, est, modes))
+        if not force:
+            raise InputError(_instability_message(sc, dt, est, modes))
+        forced.append("--force: " + _instability_message(sc, dt, est, modes))
 
     if sc.output.grid_size is not None:
         gnx, gny = sc.output.grid_size
@@ -331,12 +406,14 @@ def _make_plan(scenario, params):
         # kernel (2.5 spacings by default), which is all the SPH fields resolve
         gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
         gny = max(2, int(round(0.5 * n / gnx)))
+    memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
+                                        int(out_every))
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
     depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
     lattice_rate = float(modes.growth_rate(sc.physics.f0))
     efoldings = lattice_rate * int(steps) * dt
-    warnings = []
+    warnings = forced
     if efoldings > LATTICE_EFOLDINGS_WARNING:
         warnings.append(
             f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
@@ -382,4 +459,5 @@ def _make_plan(scenario, params):
         accuracy=Accuracy(lattice_ripple=ripple, depth_ripple=depth_ripple,
                           depth_bias=depth_bias, depth_variation=variation,
                           truncation=float(kernel.truncation)),
-        loops=loops, warnings=tuple(warnings))
+        loops=loops, warnings=tuple(warnings), memory_bytes=memory_bytes,
+        output_bytes=output_bytes)

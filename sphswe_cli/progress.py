@@ -5,14 +5,29 @@ import time
 
 
 class NullProgress:
+    """No output at all (the library's default)."""
+
     def start(self, total, dt, n):
         pass
 
     def update(self, step, t, core_seconds):
         pass
 
+    def warn(self, message):
+        pass
+
     def close(self):
         pass
+
+
+class QuietProgress(NullProgress):
+    """No progress, but warnings found during the run on stderr (``sphswe run -q``)."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+
+    def warn(self, message):
+        print(f"sphswe: warning: {message}", file=self.stream, flush=True)
 
 
 class Progress:
@@ -48,6 +63,13 @@ class Progress:
             eta = elapsed / step * (self.total - step) if step else float("nan")
             print(f"sphswe: step {step}/{self.total} t={t:.6g} {rate:.3g} particle-steps/s "
                   f"ETA {eta:.0f} s", file=self.stream, flush=True)
+
+    def warn(self, message):
+        text = f"sphswe: warning: {message}"
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
 
     def close(self):
         if self.bar is not None:

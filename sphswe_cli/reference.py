@@ -35,6 +35,7 @@ import numpy as np
 
 from . import layout
 from .errors import InputError
+from .io import netcdf
 from .presets._common import curl
 
 FIELDS = ("depth", "velocity", "vorticity")
@@ -112,12 +113,7 @@ def spectral_curl(u, v, dx, dy):
 # -- sources of references -------------------------------------------------------------------
 
 def _open(path):
-    import xarray as xr
-
-    try:
-        return xr.open_dataset(path, decode_times=False)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from None
+    return netcdf.open_dataset(path)
 
 
 def read_gridded(path):

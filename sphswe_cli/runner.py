@@ -14,6 +14,8 @@ way, with ``run_status = paused``, and returns normally.
 """
 
 import contextlib
+import dataclasses
+import fcntl
 import math
 import os
 import platform
@@ -30,7 +32,7 @@ from . import __version__, checkpoint, core, layout
 from .build import build
 from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
 from .io import netcdf
-from .plan import WHOLE_STEP_TOL, RunPlan, make_plan
+from .plan import DISK_REFUSE, DISK_WARN, WHOLE_STEP_TOL, RunPlan, make_plan
 from .progress import NullProgress
 from .scenario.resolve import resolve, to_yaml
 from .simulation import (
@@ -38,6 +40,7 @@ from .simulation import (
     EnergyCheck,
     Every,
     Grid,
+    LoopHealth,
     ProgressReport,
     Simulation,
     WallClockLimit,
@@ -85,6 +88,29 @@ def check_destination(run_dir, overwrite):
     return run_dir, partial
 
 
+def check_space(run_dir, plan):
+    """``plan``, with a warning added when its output would fill more than half the free
+    space where ``run_dir`` goes; :class:`InputError` when it would not fit at all."""
+    parent = Path(run_dir).resolve().parent
+    try:
+        free = shutil.disk_usage(parent).free
+    except OSError:
+        return plan
+    need = plan.output_bytes
+    what = (f"the run would write about {need / 2**30:.3g} GiB ({plan.steps // plan.output_every}"
+            f" output frames of {plan.particles:,} particles and a {plan.grid_shape[0]} x "
+            f"{plan.grid_shape[1]} grid, and its checkpoints) and {parent} has "
+            f"{free / 2**30:.3g} GiB free")
+    if need > DISK_REFUSE * free:
+        raise InputError(f"{what}; write less (a larger output.every_steps, fewer "
+                         "output.particle_fields, output.trajectories or output.grid false, "
+                         "output.dtype float32) or write elsewhere")
+    if need > DISK_WARN * free:
+        return dataclasses.replace(plan, warnings=plan.warnings + (
+            f"{what}: more than half of it",))
+    return plan
+
+
 def _library_versions():
     import netCDF4
     import numba
@@ -130,7 +156,9 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     diagnostics = Diagnostics(stepper.model, depth_ref=plan.depth_max0,
                               omega_max_dt=plan.stability.omega_max_dt,
                               enstrophy=sc.diagnostics.enstrophy,
-                              quality=sc.diagnostics.quality, grid=grid, loops=loops)
+                              quality=sc.diagnostics.quality, grid=grid, loops=loops,
+                              loop_names=[name for _, name in plan.loops],
+                              area_tolerance=[lp.area_tolerance for lp in sc.loops])
     writers = [DiagnosticsWriter(diag_every, optional=diagnostics.optional, loops=plan.loops)]
     if loops is not None:
         writers.append(LoopsWriter(out_every, loops=loops, specs=plan.loops, dtype=out_dtype))
@@ -144,6 +172,8 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     energy = "E" if sc.momentum == core.MOMENTUM_FORMS[0] else "H"
     callbacks = [EnergyCheck(diag_every, energy, sc.diagnostics.energy_tolerance),
                  ProgressReport(progress)]
+    if loops is not None:
+        callbacks.append(LoopHealth(diag_every, progress.warn))
     if max_wall is not None:
         callbacks.append(WallClockLimit(60.0 * max_wall))
     ck = sc.checkpoint
@@ -161,15 +191,61 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     return sim
 
 
-def start(scenario, params, run_dir, *, overwrite=False, command_line="", progress=None,
-          max_wall=None, plan=None):
+@contextlib.contextmanager
+def run_lock(run_dir):
+    """Hold the lock of ``run_dir`` (``RUN`` or ``RUN.partial``): a second process that
+    would write the same run is refused with :class:`InputError` naming the holder. The lock
+    is an ``flock`` on ``.RUN.lock`` beside the run, so the kernel drops it when its holder
+    dies, however it dies; the file goes when the run ends."""
+    p = Path(run_dir)
+    if p.name.endswith(layout.PARTIAL_SUFFIX):
+        p = p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+    path = p.parent / f".{p.name}.lock"
+    try:
+        f = open(path, "a+")
+    except OSError as exc:
+        raise InputError(f"cannot write {p}: {exc}") from None
+    try:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "another process"
+            raise InputError(f"{p} is being written by {holder} (lock {path}); wait for it to "
+                             "end, or stop it (SIGINT or SIGTERM), before writing there") \
+                from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"sphswe process {os.getpid()} on {platform.node()}")
+        f.flush()
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                path.unlink()
+    finally:
+        f.close()
+
+
+def start(scenario, params, run_dir, **options):
     """Run a scenario into ``run_dir``; returns a :class:`RunResult`.
 
-    Raises :class:`InputError` before anything is written, :class:`UnstableRunError` (files
-    kept up to the last good frame) or :class:`InterruptedRun` (checkpointed, resumable).
+    ``options``: ``overwrite``, ``command_line``, ``progress`` (a :mod:`.progress`
+    display, whose ``warn`` also gets the loops' health warnings), ``max_wall`` (minutes),
+    ``plan`` (the :class:`RunPlan`, if made already). Holds the run's lock
+    (:func:`run_lock`). Raises :class:`InputError` before anything is written,
+    :class:`UnstableRunError` (files kept up to the last good frame) or
+    :class:`InterruptedRun` (checkpointed, resumable).
     """
+    check_destination(run_dir, options.get("overwrite", False))  # the plain errors first
+    with run_lock(run_dir):
+        return _start(scenario, params, run_dir, **options)
+
+
+def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progress=None,
+           max_wall=None, plan=None):
     run_dir, partial = check_destination(run_dir, overwrite)
-    plan = plan or make_plan(scenario, params)
+    plan = plan or check_space(run_dir, make_plan(scenario, params))
     scene = build(plan, scenario, params)
     stepper = core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=scenario.time.scheme,
                            tracers=scene.loops.tracers if scene.loops else None,
@@ -187,8 +263,7 @@ def start(scenario, params, run_dir, *, overwrite=False, command_line="", progre
             w.create(partial, sim.attrs, sim.units, sim.out_dtype)
         sim.prime()
     except OSError as exc:
-        _close(sim, "failed", {"error": str(exc)})
-        raise SphsweError(f"writing {partial} failed: {exc}") from None
+        raise _write_failed(sim, partial, run_dir, exc) from None
     except KeyboardInterrupt:  # before the first record: nothing to keep
         _close(sim, None)
         shutil.rmtree(partial, ignore_errors=True)
@@ -230,14 +305,21 @@ def _resumed_scenario(data, overrides, where):
     return resolve(stored, overrides, where)
 
 
-def resume(path, overrides=(), *, command_line="", progress=None, max_wall=None):
+def resume(path, overrides=(), **options):
     """Continue the run at ``path`` (``RUN/`` or ``RUN.partial/``) from its last checkpoint.
 
     Records written after that checkpoint are dropped and written again; with the same
     thread count the result is bitwise the uninterrupted run's. ``overrides`` may extend a
     finished run (``time.t_end=...`` or ``time.steps=...``) or change the checkpoint
-    cadence, nothing else.
+    cadence, nothing else. ``options``: ``command_line``, ``progress``, ``max_wall``. Holds
+    the run's lock (:func:`run_lock`).
     """
+    _find_resumable(path)  # the plain errors first
+    with run_lock(path):
+        return _resume(path, overrides, **options)
+
+
+def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None):
     run_dir, files = _find_resumable(path)
     ck_path = checkpoint.latest(files)
     if ck_path is None:
@@ -334,6 +416,21 @@ def _close(sim, status, extra=None):
             w.close()
 
 
+def _write_failed(sim, partial, run_dir, exc):
+    """The error for a run whose files could not be written (a full disk, a file-size
+    limit, a file system gone read-only): every file is closed with exactly the frames
+    written before the failure, and nothing more is attempted there."""
+    for w in sim.writers:
+        w.abandon({layout.STATUS_ATTR: "failed", "error": str(exc), "steps": sim.step})
+    frames = ", ".join(f"{w.filename} {w.file.n}" for w in sim.writers if w.file is not None)
+    last = sim.checkpointer.last_step
+    how = (f"free some space, then continue from its checkpoint at step {last} with: sphswe "
+           f"run --resume {run_dir}" if last else "free some space and start it again")
+    return SphsweError(f"writing the run failed at step {sim.step}: {exc}. The files in "
+                       f"{partial} are intact and hold the frames written before it "
+                       f"({frames}); {how}")
+
+
 def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first=False):
     """Run ``sim``, checkpoint and close its files however it ends, rename the directory.
 
@@ -359,8 +456,7 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first
             if consistent and status != "unstable" and sim.checkpointer.last_step != sim.step:
                 sim.checkpointer.save(sim)
     except OSError as exc:
-        _close(sim, "failed", {"error": str(exc)})
-        raise SphsweError(f"writing {partial} failed: {exc}") from None
+        raise _write_failed(sim, partial, run_dir, exc) from None
     finally:
         progress.close()
     wall = previous_wall + time.perf_counter() - t0
@@ -374,6 +470,10 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first
              "force_evaluations": sim.stepper.force_evaluations}
     if message:
         attrs["error" if status == "unstable" else "stop_reason"] = message
+    if sim.diagnostics.loops is not None:
+        attrs[layout.LOOP_HEALTH_ATTR] = "\n".join(sim.diagnostics.loop_events) or "healthy"
+        if status == "complete" and sim.diagnostics.loops_flagged:
+            status = layout.COMPLETE_WITH_WARNINGS
     _close(sim, status, attrs)
     if run_dir.exists():
         shutil.rmtree(run_dir)

@@ -15,6 +15,7 @@ short enough (about :data:`BLOCK_SECONDS` of stepping) that a stop request is an
 promptly; block boundaries do not change the trajectory.
 """
 
+import json
 import math
 import signal
 import time
@@ -22,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from . import core
+from . import core, layout
 
 BLOCK_SECONDS = 2.0
 
@@ -66,7 +67,8 @@ class Diagnostics:
     groups), from the core's diagnostic functions. Keeps the reference energies ``E0, H0``
     of the first record for the relative changes (saved in checkpoints)."""
 
-    def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops):
+    def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops,
+                 loop_names=(), area_tolerance=()):
         self.model = model
         self.depth_ref = float(depth_ref)
         self.omega_max_dt = float(omega_max_dt)
@@ -74,7 +76,15 @@ class Diagnostics:
         self.quality = bool(quality)
         self.grid = grid
         self.loops = loops
+        self.loop_names = list(loop_names)
+        self.area_tolerance = np.asarray(area_tolerance, float)
         self.E0 = self.H0 = None
+        # loop health: initial areas, flags seen so far, what was found when (for the files)
+        # and what is still to be told (taken by the LoopHealth callback)
+        self.area0 = None
+        self.loop_seen = None
+        self.loop_events = []
+        self.loop_news = []
 
     @property
     def optional(self):
@@ -102,13 +112,51 @@ class Diagnostics:
                 sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0)
         if self.loops is not None:
             row.update(self.loops.circulations(st, self.model.f0))
+            row[layout.LOOP_STATUS] = self._loop_status(row, st)
         return row
 
+    def _loop_status(self, row, st):
+        area = row["loop_area"]
+        if self.area0 is None:
+            self.area0 = area.copy()
+            self.loop_seen = np.zeros(area.size, dtype="i4")
+        flags = layout.LOOP_FLAGS
+        status = np.where(self.loops.capped(), flags["point_limit_reached"], 0)
+        status |= np.where(self.loops.folded(st), flags["folded"], 0)
+        changed = np.abs(area - self.area0) > self.area_tolerance * np.abs(self.area0)
+        status |= np.where(changed & (self.area0 != 0), flags["area_changed"], 0)
+        status = status.astype("i4")
+        for j in np.flatnonzero(status & ~self.loop_seen):
+            for name in layout.loop_flag_names(status[j] & ~self.loop_seen[j]):
+                detail = {"point_limit_reached": f" ({row[layout.LOOP_NPOINTS][j]} points)",
+                          "area_changed": f" (now {area[j] / self.area0[j]:.3g} times the "
+                                          "initial area)"}.get(name, "")
+                text = (f"loop {j} ({self.loop_names[j] if j < len(self.loop_names) else j}) "
+                        f"{layout.LOOP_FLAG_TEXT[name]}{detail}, at step {st.nstep} (t = "
+                        f"{st.t:.6g})")
+                self.loop_events.append(text)
+                self.loop_news.append(text)
+        self.loop_seen |= status
+        return status
+
+    @property
+    def loops_flagged(self):
+        return bool(self.loop_events)
+
     def checkpoint(self):
-        return {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
+        out = {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
+        if self.area0 is not None:
+            out["diagnostics_loop_area0"] = self.area0
+            out["diagnostics_loop_seen"] = self.loop_seen
+            out["diagnostics_loop_events"] = np.array(json.dumps(self.loop_events))
+        return out
 
     def restore(self, data):
         self.E0, self.H0 = (float(v) for v in data["diagnostics_E0_H0"])
+        if "diagnostics_loop_area0" in data:
+            self.area0 = np.array(data["diagnostics_loop_area0"], float)
+            self.loop_seen = np.array(data["diagnostics_loop_seen"], dtype="i4")
+            self.loop_events = list(json.loads(str(data["diagnostics_loop_events"])))
 
 
 class Frame:
@@ -171,6 +219,20 @@ class EnergyCheck:
             raise Stop("unstable", f"the relative change of {self.key} reached {err:.3g} at "
                                    f"step {frame.step} (t = {frame.state.t:.6g}), past "
                                    f"diagnostics.energy_tolerance={self.tolerance:g}")
+
+
+class LoopHealth:
+    """Tells ``warn`` (a callable taking a message) of each loop that newly reaches its
+    point limit, folds or changes its area too much; due with the diagnostics."""
+
+    def __init__(self, schedule, warn):
+        self.schedule, self.warn = schedule, warn
+
+    def __call__(self, sim, frame):
+        frame.diagnostics  # noqa: B018 (computes the loop status)
+        news, sim.diagnostics.loop_news = sim.diagnostics.loop_news, []
+        for text in news:
+            self.warn(text)
 
 
 class WallClockLimit:

@@ -54,6 +54,11 @@ class Writer:
         if self.file is not None:
             self.file.close()
 
+    def abandon(self, attrs):
+        """Close after a failed write, keeping the frames written before it."""
+        if self.file is not None:
+            self.file.abandon(attrs)
+
     # subclasses
     def _create(self, path, attrs, units, dtype):
         raise NotImplementedError

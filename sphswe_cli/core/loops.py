@@ -87,6 +87,82 @@ def circulation(x, y, u, v, f0):
     return left, trapezoid, relative, area
 
 
+@nb.njit(cache=True)
+def _orient(ax, ay, bx, by, cx, cy):
+    v = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return 1 if v > 0.0 else (-1 if v < 0.0 else 0)
+
+
+@nb.njit(cache=True)
+def crossings(x, y, limit=1):
+    """How many pairs of non-adjacent segments of the closed polygon ``x, y`` cross
+    (properly: touching and collinear overlaps are not counted), up to ``limit``.
+
+    A loop that crosses itself has folded: the fluid it encloses is no longer one region.
+    Segments are binned into a uniform grid of cells about two mean segment lengths wide
+    (at most 4 n cells), and each pair is tested in the one cell that holds the lower-left
+    corner of the overlap of their bounding boxes: O(n) for a loop of evenly spaced points.
+    """
+    n = x.size
+    if n < 4:
+        return 0
+    x0, x1, y0, y1 = x.min(), x.max(), y.min(), y.max()
+    length = 0.0
+    for i in range(n):
+        j = (i + 1) % n
+        length += math.hypot(x[j] - x[i], y[j] - y[i])
+    w, h = max(x1 - x0, 1e-300), max(y1 - y0, 1e-300)
+    cell = max(2.0 * length / n, math.sqrt(w * h / (4.0 * n)), 1e-300)
+    nx = min(int(w / cell) + 1, 4 * n)
+    ny = min(int(h / cell) + 1, 4 * n)
+    cx, cy = w / nx * (1.0 + 1e-12), h / ny * (1.0 + 1e-12)
+    bx0 = np.empty(n, np.int64)
+    bx1 = np.empty(n, np.int64)
+    by0 = np.empty(n, np.int64)
+    by1 = np.empty(n, np.int64)
+    count = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        j = (i + 1) % n
+        bx0[i] = int((min(x[i], x[j]) - x0) / cx)
+        bx1[i] = int((max(x[i], x[j]) - x0) / cx)
+        by0[i] = int((min(y[i], y[j]) - y0) / cy)
+        by1[i] = int((max(y[i], y[j]) - y0) / cy)
+        for a in range(bx0[i], bx1[i] + 1):
+            for b in range(by0[i], by1[i] + 1):
+                count[b * nx + a + 1] += 1
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    fill = count[:-1].copy()
+    members = np.empty(count[-1], np.int64)
+    for i in range(n):
+        for a in range(bx0[i], bx1[i] + 1):
+            for b in range(by0[i], by1[i] + 1):
+                members[fill[b * nx + a]] = i
+                fill[b * nx + a] += 1
+    found = 0
+    for c in range(nx * ny):
+        ca, cb = c % nx, c // nx
+        for p in range(count[c], count[c + 1]):
+            i = members[p]
+            i1 = (i + 1) % n
+            for q in range(p + 1, count[c + 1]):
+                j = members[q]
+                if j == i1 or i == (j + 1) % n or j == i:
+                    continue
+                if max(bx0[i], bx0[j]) != ca or max(by0[i], by0[j]) != cb:
+                    continue  # the pair is tested in another cell
+                j1 = (j + 1) % n
+                d1 = _orient(x[i], y[i], x[i1], y[i1], x[j], y[j])
+                d2 = _orient(x[i], y[i], x[i1], y[i1], x[j1], y[j1])
+                d3 = _orient(x[j], y[j], x[j1], y[j1], x[i], y[i])
+                d4 = _orient(x[j], y[j], x[j1], y[j1], x[i1], y[i1])
+                if d1 * d2 < 0 and d3 * d4 < 0:
+                    found += 1
+                    if found >= limit:
+                        return found
+    return found
+
+
 class TracerLoop:
     """One closed loop of massless tracers (unwrapped coordinates)."""
 
@@ -322,6 +398,16 @@ class LoopSet:
             else:
                 out.append(self.chains.chain(j, state))
         return out
+
+    def capped(self):
+        """Per loop: whether refinement has met the loop's point limit (tracers only)."""
+        return np.array([kind == LOOP_KINDS[0] and self.tracers.loops[j].capped
+                         for kind, j in self.specs], dtype=bool)
+
+    def folded(self, state):
+        """Per loop: whether the loop crosses itself."""
+        return np.array([crossings(x, y) > 0 for x, y, _, _ in self.points(state)],
+                        dtype=bool)
 
     def capacity(self):
         """The most points any loop can hold (tracers: their limit; chains: their size)."""

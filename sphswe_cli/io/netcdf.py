@@ -17,6 +17,9 @@ written before it (HDF5-based netCDF-4 can be left unreadable by a kill).
 """
 
 import os
+import resource
+import shutil
+import struct
 
 import numpy as np
 
@@ -25,26 +28,63 @@ from .. import layout
 FORMAT = "NETCDF3_64BIT_OFFSET"
 
 
+#: bytes a file keeps free for its closing header (a frame that would eat into them is
+#: refused before it is written)
+RESERVE = 1 << 20
+_UNCLOSABLE = []
+
+
+class NoRoom(OSError):
+    """A frame that would not fit on the disk or under the file-size limit."""
+
+
+def room(path):
+    """Bytes that may still be appended to ``path``: the free disk space there, and what
+    the process's file-size limit (``ulimit -f``) leaves."""
+    left = shutil.disk_usage(os.path.dirname(os.path.abspath(path))).free
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft != resource.RLIM_INFINITY:
+        left = min(left, soft - os.path.getsize(path))
+    return left
+
+
+def unclosable():
+    """How many files a failed write left open: the process should then end with
+    ``os._exit`` (netCDF-C crashes if it tries to close them again at exit)."""
+    return len(_UNCLOSABLE)
+
+
 class Series:
     """A netCDF file with an unlimited ``time`` dimension, appended frame by frame.
 
+    ``u`` is the run's :func:`units`.
     :meth:`reopen` continues an existing file (after :func:`truncate_records`).
     """
 
-    def __init__(self, path, *, attrs, time_units, dims=(), dtype="f4"):
+    def __init__(self, path, *, attrs, u, dims=(), dtype="f4"):
         import netCDF4
 
         self.path = path
+        # CF standard names imply dimensional canonical units: a model in units "1" has none
+        self.standard_names = dimensional(u)
+        self.failed = False
+        time_units = u["time_since"]
         self.ds = netCDF4.Dataset(path, "w", format=FORMAT)
         self.dtype = dtype
         self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
-        self.ds.createDimension("time", None)
+        self.time = time_name(u)
+        self.ds.createDimension(self.time, None)
         for name, size in dims:
             self.ds.createDimension(name, size)
-        t = self.ds.createVariable("time", "f8", ("time",))
-        t.setncatts({"standard_name": "time", "long_name": "model time", "units": time_units,
-                     "calendar": "standard", "units_metadata": "leap_seconds: none",
-                     "axis": "T"})
+        t = self.ds.createVariable(self.time, "f8", (self.time,))
+        if time_units == DIMENSIONLESS:
+            # a dimensionless model time is no CF time (that needs a reference date): a
+            # plain coordinate along the T axis, which xarray leaves as numbers
+            t.setncatts({"long_name": "model time (dimensionless)", "units": time_units})
+        else:
+            t.setncatts({"standard_name": "time", "long_name": "model time",
+                         "units": time_units, "calendar": "standard",
+                         "units_metadata": "leap_seconds: none", "axis": "T"})
         self.n = 0
 
     @classmethod
@@ -56,61 +96,163 @@ class Series:
         self.path = path
         self.ds = netCDF4.Dataset(path, "a")
         self.dtype = None
-        self.n = len(self.ds.dimensions["time"])
+        self.standard_names = True  # only used when creating variables
+        self.failed = False
+        self.time = _record_dimension(self.ds)
+        self.n = len(self.ds.dimensions[self.time])
         return self
 
-    def variable(self, name, dims, attrs, dtype=None):
-        v = self.ds.createVariable(name, dtype or self.dtype, dims)
+    def variable(self, name, dims, attrs, dtype=None, fill_value=None):
+        v = self.ds.createVariable(name, dtype or self.dtype, dims, fill_value=fill_value)
+        if not self.standard_names:  # CF tools read an axis as latitude/longitude: none
+            attrs = {k: a for k, a in attrs.items() if k not in ("standard_name", "axis")}
         v.setncatts(attrs)
         return v
 
+    def record_bytes(self):
+        """Bytes one frame adds to the file."""
+        size = 0
+        for v in self.ds.variables.values():
+            if v.dimensions[:1] == (self.time,):
+                size += int(np.prod(v.shape[1:], dtype=np.int64)) * v.dtype.itemsize
+        return size
+
     def append(self, t, values):
-        """Write frame ``self.n``: ``values`` maps variable names to arrays; then sync."""
+        """Write frame ``self.n``: ``values`` maps variable names to arrays; then sync.
+
+        A frame that would not fit (the free disk space, or the process's file-size limit,
+        less :data:`RESERVE`) raises :class:`NoRoom` before anything is written; a write that
+        fails all the same raises :class:`OSError` naming the file. Either way :attr:`n`
+        counts the frames completely written."""
         i = self.n
-        self.ds["time"][i] = t
-        for name, a in values.items():
-            self.ds[name][i] = a
+        need = self.record_bytes() + RESERVE
+        left = room(self.path)
+        if left < need:
+            raise NoRoom(f"{self.path}: no room for frame {i} ({need - RESERVE:,} bytes, and "
+                         f"{RESERVE:,} kept in reserve; {max(left, 0):,} bytes left on the "
+                         "disk or under the file-size limit)")
+        try:
+            self.ds[self.time][i] = t
+            for name, a in values.items():
+                self.ds[name][i] = a
+            self.ds.sync()
+        except RuntimeError as exc:  # netCDF-C's errors
+            self.failed = True
+            raise OSError(f"{self.path}: {exc}") from None
         self.n += 1
-        self.ds.sync()
 
     def set_attrs(self, attrs, sync=True):
-        self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
-        if sync:
-            self.ds.sync()
+        try:
+            self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
+            if sync:
+                self.ds.sync()
+        except RuntimeError as exc:
+            raise OSError(f"{self.path}: {exc}") from None
+
+    def abandon(self, attrs):
+        """Close after a failed write, the file holding exactly the frames before it.
+
+        ``attrs`` (the run's status) are written only where :data:`RESERVE` bytes are still
+        free (a growing header may move the data). netCDF-C cannot close a file whose write
+        failed (a second attempt crashes the process), so such a file is left open (see
+        :func:`unclosable`) with its header's record count set back, in place, to the frames
+        completely written."""
+        if not self.failed:
+            try:
+                if room(self.path) >= RESERVE:
+                    self.set_attrs(attrs, sync=False)
+                self.ds.close()
+            except OSError:
+                self.failed = True
+        if self.failed:
+            _UNCLOSABLE.append(self.ds)
+        try:
+            with open(self.path, "r+b") as f:
+                magic = f.read(4)
+                if magic[:3] == b"CDF" and magic[3] in (1, 2):  # 32-bit record count
+                    f.write(struct.pack(">i", self.n))
+        except OSError:
+            pass
 
     def close(self):
         if self.ds.isopen():
             self.ds.close()
 
 
+DIMENSIONLESS = "1"
+
+# a quantity's dimensions as (power of length, power of time)
+_DIMENSIONS = {
+    "length": (1, 0), "velocity": (1, -1), "area": (2, 0), "volume": (3, 0),
+    "rate": (0, -1), "pv": (-1, -1), "energy": (5, -2), "energy_H": (2, -2),
+    "momentum": (4, -1), "momentum_plain": (1, -1), "circulation": (2, -1),
+    "volume_pv": (2, -1), "volume_pv2": (1, -2),
+}
+
+
+def _power(unit, p):
+    if unit == DIMENSIONLESS or p == 0:
+        return ""
+    return unit if p == 1 else f"{unit}{p}"
+
+
 def units(length, time):
-    """CF unit strings of the run's quantities."""
-    return {
-        "length": length,
-        "velocity": f"{length} {time}-1",
-        "area": f"{length}2",
-        "volume": f"{length}3",
-        "rate": f"{time}-1",
-        "pv": f"{length}-1 {time}-1",
-        "energy": f"{length}5 {time}-2",
-        "energy_H": f"{length}2 {time}-2",
-        "momentum": f"{length}4 {time}-1",
-        "momentum_plain": f"{length} {time}-1",
-        "time_since": f"{time} since 2000-01-01 00:00:00",
-        "circulation": f"{length}2 {time}-1",
-        "volume_pv": f"{length}2 {time}-1",
-        "volume_pv2": f"{length} {time}-2",
-    }
+    """CF unit strings of the run's quantities.
+
+    ``length`` and ``time`` are single UDUNITS symbols or names (``m``, ``km``, ``s``,
+    ``day``; checked by the scenario), or ``"1"`` for a dimensionless model, in which case
+    that unit drops out of every product. A dimensionless time coordinate has units ``"1"``
+    (no reference date); a dimensional one counts from 2000-01-01.
+    """
+    out = {}
+    for name, (pl, pt) in _DIMENSIONS.items():
+        parts = [s for s in (_power(length, pl), _power(time, pt)) if s]
+        out[name] = " ".join(parts) or DIMENSIONLESS
+    out["time_since"] = (DIMENSIONLESS if time == DIMENSIONLESS
+                         else f"{time} since 2000-01-01 00:00:00")
+    return out
+
+
+def time_name(u):
+    """The record dimension's (and time coordinate's) name: ``time`` for a dimensional
+    model time, ``t`` for a dimensionless one (CF tools take a ``time`` dimension for a CF
+    time, which needs a reference date). :func:`open_dataset` names both ``time``."""
+    return "t" if u["time_since"] == DIMENSIONLESS else "time"
+
+
+def _record_dimension(ds):
+    return next(name for name, d in ds.dimensions.items() if d.isunlimited())
+
+
+def open_dataset(path, **kwargs):
+    """A run file opened with xarray (times not decoded), the time dimension named
+    ``time`` whatever the units; :class:`InputError` if it cannot be read."""
+    import xarray as xr
+
+    from ..errors import InputError
+
+    try:
+        ds = xr.open_dataset(path, decode_times=False, **kwargs)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from None
+    if "t" in ds.dims and "time" not in ds.variables and "time" not in ds.dims:
+        ds = ds.rename({"t": "time"})
+    return ds
+
+
+def dimensional(u):
+    """Whether the units ``u`` of :func:`units` have both a length and a time."""
+    return u["length"] != DIMENSIONLESS and u["rate"] != DIMENSIONLESS
 
 
 def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
     """Open ``trajectories.nc`` and write the per-particle constants."""
-    s = Series(path, attrs=dict(attrs, featureType="trajectory"), time_units=u["time_since"],
+    s = Series(path, attrs=dict(attrs, featureType="trajectory"), u=u,
                dims=[("trajectory", ids.size)], dtype=dtype)
     tid = s.variable("trajectory", ("trajectory",), {
         "cf_role": "trajectory_id", "long_name": "particle identity"}, dtype="i4")
     tid[:] = ids
-    coords = "time x y"
+    coords = f"{s.time} x y"
     spec = {
         "x": {"standard_name": "projection_x_coordinate",
               "long_name": "particle position along x (folded into the periodic box)",
@@ -127,10 +269,10 @@ def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
                   "units": u["length"], "coordinates": coords},
     }
     for name in ("x", "y"):  # positions always: they locate every other field
-        s.variable(name, ("time", "trajectory"), spec[name])
+        s.variable(name, (s.time, "trajectory"), spec[name])
     for name in fields:
         if name not in ("x", "y"):
-            s.variable(name, ("time", "trajectory"), spec[name])
+            s.variable(name, (s.time, "trajectory"), spec[name])
     m = s.variable("mass", ("trajectory",), {
         "long_name": "particle mass m_k (a fluid volume: depth times area)",
         "units": u["volume"]}, dtype="f8")
@@ -145,7 +287,7 @@ def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
 
 def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
     """Open ``grid.nc`` with its coordinates."""
-    s = Series(path, attrs=attrs, time_units=u["time_since"],
+    s = Series(path, attrs=attrs, u=u,
                dims=[("y", yg.size), ("x", xg.size)], dtype=dtype)
     x = s.variable("x", ("x",), {"standard_name": "projection_x_coordinate",
                                  "long_name": "x coordinate of grid cell centres",
@@ -175,7 +317,7 @@ def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
                "units": u["rate"]},
     }
     for name in fields:
-        s.variable(name, ("time", "y", "x"), spec[name])
+        s.variable(name, (s.time, "y", "x"), spec[name])
     s.ds.sync()
     return s
 
@@ -183,21 +325,27 @@ def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
 def diagnostics_file(path, *, attrs, u, optional=(), loops=(), kinds=()):
     """``loops``: a (kind, name) per loop; adds the ``loop`` dimension and its series."""
     dims = [("loop", len(loops))] if loops else []
-    s = Series(path, attrs=attrs, time_units=u["time_since"], dims=dims)
+    s = Series(path, attrs=attrs, u=u, dims=dims)
     table = dict(layout.DIAGNOSTIC_VARIABLES)
     for group in optional:
         table.update(layout.OPTIONAL_DIAGNOSTICS[group])
     for name, (spec, dtype) in table.items():
         spec = dict(spec)
         spec["units"] = u.get(spec["units"], spec["units"])
-        s.variable(name, ("time",), spec, dtype=dtype)
+        s.variable(name, (s.time,), spec, dtype=dtype)
     if loops:
         _loop_coordinate(s, loops, kinds)
         for name, spec in layout.LOOP_DIAGNOSTICS.items():
             spec = dict(spec, units=u[spec["units"]])
-            s.variable(name, ("time", "loop"), spec, dtype="f8")
-        s.variable(layout.LOOP_NPOINTS, ("time", "loop"), {"long_name": "points on the loop",
-                                                           "units": "1"}, dtype="i4")
+            s.variable(name, (s.time, "loop"), spec, dtype="f8")
+        s.variable(layout.LOOP_NPOINTS, (s.time, "loop"), {"long_name": "points on the loop",
+                                                            "units": "1"}, dtype="i4")
+        s.variable(layout.LOOP_STATUS, (s.time, "loop"), {
+            "long_name": "health of the loop (0: healthy)",
+            "flag_masks": np.array(list(layout.LOOP_FLAGS.values()), dtype="i4"),
+            "flag_meanings": " ".join(layout.LOOP_FLAGS),
+            "valid_range": np.array([0, sum(layout.LOOP_FLAGS.values())], dtype="i4")},
+            dtype="i4")
     s.ds.sync()
     return s
 
@@ -216,16 +364,16 @@ def _loop_coordinate(s, loops, kinds):
 
 def loops_file(path, *, loops, kinds, capacity, attrs, u, dtype):
     """Open ``loops.nc``: loop point positions per output frame, padded to ``capacity``."""
-    s = Series(path, attrs=attrs, time_units=u["time_since"],
+    s = Series(path, attrs=attrs, u=u,
                dims=[("loop", len(loops)), ("loop_point", capacity)], dtype=dtype)
     _loop_coordinate(s, loops, kinds)
     fill = np.float32(np.nan) if dtype == "f4" else np.float64(np.nan)
     for name, axis in (("loop_x", "x"), ("loop_y", "y")):
-        v = s.ds.createVariable(name, dtype, ("time", "loop", "loop_point"), fill_value=fill)
-        v.setncatts({"standard_name": f"projection_{axis}_coordinate",
-                     "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
-                     "units": u["length"]})
-    s.variable(layout.LOOP_NPOINTS, ("time", "loop"), {"long_name": "points on the loop",
+        s.variable(name, (s.time, "loop", "loop_point"), {
+            "standard_name": f"projection_{axis}_coordinate",
+            "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
+            "units": u["length"]}, dtype=dtype, fill_value=fill)
+    s.variable(layout.LOOP_NPOINTS, (s.time, "loop"), {"long_name": "points on the loop",
                                                        "units": "1"}, dtype="i4")
     s.ds.sync()
     return s
@@ -242,10 +390,11 @@ def truncate_records(path, n):
     import netCDF4
 
     with netCDF4.Dataset(path) as src:
-        if len(src.dimensions["time"]) == n:
+        time = _record_dimension(src)
+        if len(src.dimensions[time]) == n:
             return
-        if len(src.dimensions["time"]) < n:
-            raise ValueError(f"{path} holds {len(src.dimensions['time'])} records, fewer "
+        if len(src.dimensions[time]) < n:
+            raise ValueError(f"{path} holds {len(src.dimensions[time])} records, fewer "
                              f"than the {n} its checkpoint saw")
         tmp = f"{path}.truncating"
         with netCDF4.Dataset(tmp, "w", format=src.data_model) as dst:
@@ -259,7 +408,7 @@ def truncate_records(path, n):
                 out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill)
                 out.set_auto_maskandscale(False)
                 out.setncatts(attrs)
-                if var.dimensions[:1] != ("time",):
+                if var.dimensions[:1] != (time,):
                     out[:] = var[:]
                 elif n > 0:
                     out[:n] = var[:n]

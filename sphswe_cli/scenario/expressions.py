@@ -4,7 +4,10 @@ An expression is parsed with :mod:`ast` and walked node by node; nothing is pass
 ``eval``. Allowed: number literals, the names of :data:`NAMES` (plus the scene's constants),
 ``+ - * / ** %``, unary minus, comparisons inside ``where``, and calls of the functions in
 :data:`FUNCTIONS`. Attribute access, subscripts, keywords, lambdas, strings and every other
-name are refused with a message that says which.
+name are refused with a message that says which. Size is bounded before anything is
+parsed or evaluated: at most :data:`MAX_LENGTH` characters and :data:`MAX_DEPTH` levels of
+nesting (a sum of n terms nests n deep), so no expression can exhaust the stack or the
+memory.
 """
 
 import ast
@@ -22,6 +25,8 @@ FUNCTIONS = {
 }
 NAMES = {"pi": math.pi, "e": math.e}
 VARIABLES = ("x", "y")
+MAX_LENGTH = 10_000
+MAX_DEPTH = 400
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod}
@@ -32,6 +37,20 @@ _COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
 
 class ExpressionError(ValueError):
     """A refused or malformed expression; the message says why."""
+
+
+def _short(text, n=80):
+    return repr(text) if len(text) <= n else repr(text[:n]) + f" (... {len(text)} characters)"
+
+
+def _depth(root):
+    """Nesting depth of an AST, without recursion."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(node))
+    return deepest
 
 
 class Expression:
@@ -49,56 +68,70 @@ class Expression:
         if not isinstance(text, str):
             text = repr(text)
         self.text = text
+        self.shown = _short(text)  # how messages quote it
         self.constants = dict(NAMES, **(constants or {}))
+        if len(text) > MAX_LENGTH:
+            raise ExpressionError(f"expression of {len(text)} characters is longer than the "
+                                  f"{MAX_LENGTH} allowed (starts {text[:40]!r})")
         try:
             tree = ast.parse(text.strip(), mode="eval")
         except SyntaxError as exc:
-            raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
+            raise ExpressionError(f"cannot parse {self.shown}: {exc.msg}") from None
+        except (RecursionError, MemoryError):
+            raise ExpressionError(f"{self.shown} is nested too deeply to parse (at most "
+                                  f"{MAX_DEPTH} levels)") from None
+        depth = _depth(tree.body)
+        if depth > MAX_DEPTH:
+            raise ExpressionError(f"{self.shown} nests {depth} levels deep, more than the "
+                                  f"{MAX_DEPTH} allowed (a sum of n terms nests n deep)")
         self._check(tree.body)
         self._tree = tree.body
 
     def _check(self, node):
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
-                raise ExpressionError(f"only numbers are allowed as literals in {self.text!r}")
+                raise ExpressionError(f"only numbers are allowed as literals in "
+                                      f"{self.shown}")
         elif isinstance(node, ast.Name):
             if node.id not in VARIABLES and node.id not in self.constants:
                 allowed = ", ".join(list(VARIABLES) + sorted(self.constants))
-                raise ExpressionError(f"unknown name {node.id!r} in {self.text!r}; "
+                raise ExpressionError(f"unknown name {node.id!r} in {self.shown}; "
                                       f"allowed names: {allowed}")
         elif isinstance(node, ast.BinOp):
             if type(node.op) not in _BINOPS:
                 raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
-                                      f"{self.text!r}")
+                                      f"{self.shown}")
             self._check(node.left)
             self._check(node.right)
         elif isinstance(node, ast.UnaryOp):
             if type(node.op) not in _UNARY:
                 raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
-                                      f"{self.text!r}")
+                                      f"{self.shown}")
             self._check(node.operand)
         elif isinstance(node, ast.Compare):
             if len(node.ops) != 1 or type(node.ops[0]) not in _COMPARE:
                 raise ExpressionError(f"only single <, <=, >, >= comparisons are allowed in "
-                                      f"{self.text!r}")
+                                      f"{self.shown}")
             self._check(node.left)
             self._check(node.comparators[0])
         elif isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name):
                 raise ExpressionError(f"attribute access and computed calls are not allowed "
-                                      f"in {self.text!r}")
+                                      f"in {self.shown}")
             if node.func.id not in FUNCTIONS:
                 raise ExpressionError(f"function {node.func.id!r} is not allowed in "
-                                      f"{self.text!r}; allowed: {', '.join(sorted(FUNCTIONS))}")
+                                      f"{self.shown}; allowed: "
+                                      f"{', '.join(sorted(FUNCTIONS))}")
             if node.keywords:
-                raise ExpressionError(f"keyword arguments are not allowed in {self.text!r}")
+                raise ExpressionError(f"keyword arguments are not allowed in {self.shown}")
             for a in node.args:
                 self._check(a)
         elif isinstance(node, ast.Attribute):
             raise ExpressionError(f"attribute access ('.{node.attr}') is not allowed in "
-                                  f"{self.text!r}")
+                                  f"{self.shown}")
         else:
-            raise ExpressionError(f"{type(node).__name__} is not allowed in {self.text!r}")
+            raise ExpressionError(f"{type(node).__name__} is not allowed in "
+                                  f"{self.shown}")
 
     def _eval(self, node, env):
         if isinstance(node, ast.Constant):
@@ -122,9 +155,9 @@ class Expression:
             try:
                 out = self._eval(self._tree, env)
             except (TypeError, ValueError, ArithmeticError) as exc:
-                raise ExpressionError(f"cannot evaluate {self.text!r}: {exc}") from None
+                raise ExpressionError(f"cannot evaluate {self.shown}: {exc}") from None
         shape = np.broadcast(env["x"], env["y"]).shape
         out = np.broadcast_to(np.asarray(out, dtype=float), shape)
         if not np.all(np.isfinite(out)):
-            raise ExpressionError(f"{self.text!r} gives non-finite values in the domain")
+            raise ExpressionError(f"{self.shown} gives non-finite values in the domain")
         return np.array(out)

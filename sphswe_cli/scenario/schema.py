@@ -7,6 +7,7 @@ converted), so a typo or a quoted number is an error, not a silent default.
 """
 
 import math
+import re
 from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -33,13 +34,49 @@ class Domain(Section):
 
     Lx: float = Field(1.0, gt=0, description="Side of the box along x (length unit).")
     Ly: float = Field(1.0, gt=0, description="Side of the box along y (length unit).")
-    length_unit: str = Field("m", description="UDUNITS length unit written to the files.")
-    time_unit: str = Field("s", description="UDUNITS time unit written to the files.")
+    length_unit: str = Field("m", description="Length unit written to the files: one UDUNITS "
+                             "symbol or name convertible to metres (m, km, ft), or '1' for a "
+                             "dimensionless model.")
+    time_unit: str = Field("s", description="Time unit written to the files: one UDUNITS "
+                           "symbol or name convertible to seconds (s, min, hours, day), or "
+                           "'1' for a dimensionless model (the time coordinate then has no "
+                           "reference date).")
 
     @field_validator("Lx", "Ly")
     @classmethod
     def _fin(cls, v, info):
         return _finite(v, info.field_name)
+
+    @field_validator("length_unit", "time_unit")
+    @classmethod
+    def _unit(cls, v, info):
+        return check_unit(v, "m" if info.field_name == "length_unit" else "s")
+
+
+_UNIT_TOKEN = re.compile(r"[A-Za-z][A-Za-z_]{0,31}")
+
+
+def check_unit(text, base):
+    """``text`` if it is ``"1"`` or a single UDUNITS unit convertible to ``base``.
+
+    One token only: the files build compound units (``m2 s-1``) by appending powers, which a
+    product such as ``10 m`` would corrupt.
+    """
+    if text == "1":
+        return text
+    if not _UNIT_TOKEN.fullmatch(text):
+        raise ValueError(f"{text!r} is not a single unit symbol or name (letters only, e.g. "
+                         f"{'km' if base == 'm' else 'hours'}), nor '1' for dimensionless")
+    import cf_units
+
+    try:
+        unit = cf_units.Unit(text)
+    except ValueError:
+        raise ValueError(f"{text!r} is not a UDUNITS unit") from None
+    if not unit.is_convertible(base):
+        what = "a length (convertible to m)" if base == "m" else "a time (convertible to s)"
+        raise ValueError(f"{text!r} is not {what}")
+    return text
 
 
 class Physics(Section):
@@ -76,9 +113,9 @@ class Particles(Section):
         "choice, measured), 'lattice' on a jittered one, 'equal' with placement "
         "'equal_mass'; 'lattice': m = h0(X) times the area per particle; 'equal': "
         "all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = "
-        "h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that "
-        "alternates from row to row, in the ratio mass_ratio (the kernel averages it out: "
-        "the depth stays h0, the masses are unequal).")
+        "h0(X_k) by MINRES (the matrix may be indefinite); 'alternating': the lattice "
+        "masses times a factor that alternates from row to row, in the ratio mass_ratio "
+        "(the kernel averages it out: the depth stays h0, the masses are unequal).")
     mass_ratio: float = Field(4.0, ge=1, description="'alternating' only: ratio of the "
                               "masses of odd and even lattice rows.")
     interpolate_tolerance: float = Field(1e-10, gt=0, lt=1, description="Relative "
@@ -232,7 +269,12 @@ class Loop(Section):
     refine_length: float = Field(0.5, gt=0, description="tracer: longest segment, in mean "
                                  "particle spacings.")
     max_points: int = Field(4096, ge=8, description="tracer: most points refinement may "
-                            "reach (also the size of the loop dimension in loops.nc).")
+                            "reach (also the size of the loop dimension in loops.nc); a loop "
+                            "that reaches it is flagged.")
+    area_tolerance: float = Field(0.5, gt=0, description="Flag the loop (loop_status, "
+                                  "stderr, analyze) when its enclosed area differs from the "
+                                  "initial one by more than this fraction (a material loop's "
+                                  "area changes only as the mean depth inside it does).")
 
     @model_validator(mode="after")
     def _shape_fields(self):

@@ -63,6 +63,18 @@ CASES = [
      ["output.every_time=0.015", "whole number of steps"]),
     ("dt-beyond-stability", None, ["--set", "time.dt=1.0"], ["dt=1", "unstable",
                                                              "largest stable dt"]),
+    ("expression-20000-terms", SMALL + "initial:\n  preset: null\n  depth: '1" +
+     "+1e-6*x" * 20000 + "'\n", [], ["initial.depth", "longer than the 10000 allowed"]),
+    ("expression-too-deep", SMALL + "initial:\n  preset: null\n  depth: '1" + "+x" * 450 +
+     "'\n", [], ["initial.depth", "nests 452 levels deep"]),
+    ("time-unit-unknown", None, ["--set", "domain.time_unit=foo"],
+     ["domain.time_unit", "'foo' is not a UDUNITS unit"]),
+    ("time-unit-a-length", None, ["--set", "domain.time_unit=m"],
+     ["domain.time_unit", "not a time"]),
+    ("length-unit-a-time", None, ["--set", "domain.length_unit=s"],
+     ["domain.length_unit", "not a length"]),
+    ("unit-a-product", None, ["--set", "domain.time_unit=10 s"],
+     ["domain.time_unit", "single unit"]),
     ("dt-infinite", None, ["--set", "time.dt=1e400"], ["time.dt", "finite"]),
     ("c0-nan", None, ["--set", "physics.c0=.nan"], ["physics.c0", "finite"]),
     ("f0-overflow", None, ["--set", "physics.f0=1e308"], ["physics.f0", "overflow"]),

@@ -12,6 +12,8 @@ import xarray as xr
 from .conftest import cli, cli_subprocess, wait_for_records
 
 FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc")
+DIMENSIONLESS = ["--set", "domain.length_unit=1", "--set", "domain.time_unit=1", "--set",
+                 "loops=[{kind: tracer}]"]
 
 
 def test_run_writes_three_cf_files_that_open_in_xarray(tmp_path, small_yaml):
@@ -45,7 +47,8 @@ def test_run_writes_three_cf_files_that_open_in_xarray(tmp_path, small_yaml):
                                         "initial.preset=balanced_vortex", "--set",
                                         "diagnostics.quality=true", "--set",
                                         "loops=[{kind: tracer}, {kind: particles, "
-                                        "shape: ellipse, semi_axes: [0.2, 0.1]}]"]])
+                                        "shape: ellipse, semi_axes: [0.2, 0.1]}]"],
+                                   DIMENSIONLESS], ids=["plain", "everything", "dimensionless"])
 def test_every_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
     from compliance_checker.runner import CheckSuite, ComplianceChecker
 
@@ -62,6 +65,27 @@ def test_every_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
         text = report.read_text()
         assert passed and not errors, text
         assert "potential issues" not in text, text  # not even a warning
+
+
+def test_a_dimensionless_run_opens_in_xarray_and_analyses(tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q", *DIMENSIONLESS).exit_code == 0
+    with xr.open_dataset(run / "grid.nc") as ds:  # time decoding on: nothing to decode
+        assert ds["t"].attrs["units"] == "1" and ds["t"].dtype == np.float64
+        assert ds["u"].attrs["units"] == "1" and "standard_name" not in ds["u"].attrs
+    res = cli("analyze", run, "--format", "json")
+    assert res.exit_code == 0, res.output
+    assert "Traceback" not in res.output
+
+
+def test_units_are_written_as_given(tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q", "--set", "domain.length_unit=km", "--set",
+               "domain.time_unit=hours").exit_code == 0
+    with xr.open_dataset(run / "grid.nc", decode_times=False) as ds:
+        assert ds["time"].attrs["units"] == "hours since 2000-01-01 00:00:00"
+        assert ds["u"].attrs["units"] == "km hours-1"
+        assert ds["vorticity"].attrs["units"] == "hours-1"
 
 
 def test_progress_goes_to_stderr_as_log_lines_when_not_a_terminal(tmp_path, small_yaml):

@@ -112,8 +112,12 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(reference, scenari
     out, err = res.communicate(timeout=600)
     assert res.returncode == 0, err
     assert not partial.exists() and out.strip() == str(run)
-    with xr.open_dataset(run / layout.DIAGNOSTICS) as ds:
-        assert ds.attrs["run_status"] == "complete"
+    with xr.open_dataset(run / layout.DIAGNOSTICS) as ds, \
+            xr.open_dataset(ref / layout.DIAGNOSTICS) as expected:
+        # the status and the loops' health (flagged on this rippling kernel) carry over
+        assert ds.attrs["run_status"] == expected.attrs["run_status"]
+        assert ds.attrs["run_status"].startswith("complete")
+        assert ds.attrs[layout.LOOP_HEALTH_ATTR] == expected.attrs[layout.LOOP_HEALTH_ATTR]
         assert int(ds["step"].values[-1]) == STEPS
     assert_same_data(ref, run)
 

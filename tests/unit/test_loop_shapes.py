@@ -43,3 +43,34 @@ def test_nearest_chain_is_ordered_and_unique():
     assert ids.size == np.unique(ids).size >= 30
     ang = np.unwrap(np.arctan2(py[ids] - 0.5, px[ids] - 0.5))
     assert np.all(np.diff(ang) > -1e-9)  # counter-clockwise, in order
+
+
+def _crossings_brute(x, y):
+    def orient(a, b, c):
+        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return (v > 0) - (v < 0)
+
+    n, count = x.size, 0
+    p = list(zip(x.tolist(), y.tolist()))
+    for i in range(n):
+        for j in range(i + 2, n):
+            if (j + 1) % n == i:
+                continue
+            a, b, c, d = p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]
+            if orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0:
+                count += 1
+    return count
+
+
+def test_loop_crossings_match_a_brute_force_count():
+    from sphswe_cli.core.loops import crossings
+
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    assert crossings(np.cos(t), np.sin(t), 10**6) == 0  # a circle
+    assert crossings(np.sin(t), np.sin(t) * np.cos(t), 10**6) == 1  # a figure eight
+    rng = np.random.default_rng(3)
+    for x, y in [(np.sin(3 * t), np.sin(2 * t)),
+                 (np.sin(5 * t) + 0.3 * np.cos(7 * t), np.cos(3 * t)),
+                 (rng.uniform(size=120), rng.uniform(size=120))]:
+        assert crossings(x, y, 10**9) == _crossings_brute(x, y)
+    assert crossings(rng.uniform(size=120), rng.uniform(size=120), 1) == 1  # stops early
