@@ -7,6 +7,7 @@ import json
 import math
 import os
 
+import numba
 import numpy as np
 import pytest
 import xarray as xr
@@ -249,7 +250,11 @@ def test_1e5_verlet_steps_of_a_balanced_vortex_keep_e_bounded_without_trend(tmp_
     -1.88e-5, -2.00e-5, -1.76e-5, -1.93e-5 (no trend)."""
     scen = tmp_path / "long.yaml"
     scen.write_text(LONG)
-    res = cli("run", scen, "-o", tmp_path / "RUN", "-q")
+    # one thread: 256 particles gain nothing from two, and lose much if a core is busy
+    try:
+        res = cli("run", scen, "-o", tmp_path / "RUN", "-q", "--threads", 1)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert res.exit_code == 0, res.output
     _finite_files(tmp_path / "RUN")
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc", decode_times=False) as ds:
