@@ -69,6 +69,81 @@ def find_run(path):
     raise InputError(f"{path} is not a sphswe run (no {layout.DIAGNOSTICS} in it{suffix})")
 
 
+def is_run(path):
+    """Whether ``path`` is a run directory (``RUN/`` or ``RUN.partial/``, or ``RUN`` of
+    which only the partial directory exists)."""
+    try:
+        find_run(path)
+        return True
+    except InputError:
+        return False
+
+
+def expand_runs(args, strict=False):
+    """The runs that ``args`` name, in order, each once, and notes on what was skipped.
+
+    Each argument is a run, a folder of runs (its sub-directories that are runs, sorted),
+    or a glob pattern (quoted, so the shell left it alone). What is neither (a folder of
+    figures, a file) is skipped with a note, or refused with ``strict``; no run at all is an
+    :class:`InputError`.
+    """
+    import glob
+
+    runs, notes, seen = [], [], set()
+
+    def add(p):
+        key = str(find_run(p).resolve())
+        if key not in seen:
+            seen.add(key)
+            runs.append(str(p))
+
+    for arg in args:
+        matches = sorted(glob.glob(arg)) if glob.has_magic(arg) else [arg]
+        if not matches:
+            notes.append(f"{arg}: no such run (the pattern matches nothing)")
+        for m in matches:
+            p = Path(m)
+            if is_run(p):
+                add(p)
+                continue
+            inner = [c for c in sorted(p.iterdir()) if c.is_dir() and is_run(c)] \
+                if p.is_dir() else []
+            inner = [c for c in inner if not (c.name.endswith(layout.PARTIAL_SUFFIX) and
+                                              (c.with_name(c.name[:-len(
+                                                  layout.PARTIAL_SUFFIX)])).is_dir())]
+            if inner:
+                for c in inner:
+                    add(c)
+            else:
+                notes.append(f"skipped {m}: not a sphswe run (no {layout.DIAGNOSTICS}) nor a "
+                             "folder of runs")
+    if strict and notes:
+        raise InputError("--strict: " + "; ".join(notes))
+    if not runs:
+        raise InputError("no sphswe run among " + ", ".join(args) +
+                         (" (" + "; ".join(notes) + ")" if notes else ""))
+    return runs, notes
+
+
+def figure_stems(paths):
+    """A figure name per run: its folder's name, extended by its parents' names (joined by
+    ``__``) only as far as needed to tell same-named runs in different folders apart."""
+    parts = []
+    for path in paths:
+        p = Path(path)
+        if p.name.endswith(layout.PARTIAL_SUFFIX):
+            p = p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+        parts.append([x for x in p.resolve().parts if x not in ("/", "")] or ["run"])
+    depth = [1] * len(parts)
+    while True:
+        names = ["__".join(q[-d:]) for q, d in zip(parts, depth)]
+        clash = [i for i, n in enumerate(names) if names.count(n) > 1 and depth[i] < len(parts[i])]
+        if not clash:
+            return dict(zip(map(str, paths), names))
+        for i in clash:
+            depth[i] += 1
+
+
 def _series(values, t):
     v = np.asarray(values, float)
     ok = np.isfinite(v)
@@ -291,8 +366,9 @@ def as_json(reports):
 PARTICLES_SHOWN = 1000
 
 
-def plot(path, outdir):
-    """PNG figures of one run into ``outdir``; returns the files written."""
+def plot(path, outdir, stem=None):
+    """PNG figures of one run into ``outdir``, named ``STEM_*.png`` (default: the run's
+    folder name); returns the files written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -301,7 +377,7 @@ def plot(path, outdir):
     run = find_run(path)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    stem = Path(path).name.removesuffix(layout.PARTIAL_SUFFIX) or "run"
+    stem = stem or figure_stems([path])[str(path)]
     written = []
     ds = _open(run / layout.DIAGNOSTICS)
     try:

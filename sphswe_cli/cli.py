@@ -256,20 +256,27 @@ def init(preset, path, overwrite):
 @click.option("--reference", "reference", default=None, metavar="REF",
               help="Report solution errors against REF: another run, a netCDF file with "
               "depth (u, v) on a periodic grid and a time axis, or 'analytic'.")
+@click.option("--strict", is_flag=True, help="Refuse (exit 2) an argument that is not a run "
+              "or a folder of runs, instead of skipping it with a note.")
 @_command
-def analyze(runs, fmt, plot_dir, reference):
+def analyze(runs, fmt, plot_dir, reference, strict):
     """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
     quality and cost; one row per run, with the scenario values that differ as columns.
 
-    Reads only the files of the runs (finished, stopped or still RUN.partial/).
+    RUNS are run directories, folders of runs, or glob patterns. Reads only the files of
+    the runs (finished, stopped or still RUN.partial/).
     """
     from sphswe_cli import analyze as an
 
+    runs, notes = an.expand_runs(runs, strict=strict)
+    for note in notes:
+        click.echo(f"sphswe: note: {note}", err=True)
     reports = [an.summarize(r, reference=reference) for r in runs]
     written = []
     if plot_dir is not None:
+        stems = an.figure_stems(runs)
         for r in runs:
-            written += an.plot(r, plot_dir)
+            written += an.plot(r, plot_dir, stem=stems[str(r)])
     text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv}[fmt](reports)
     click.echo(text, nl=False)
     for line in an.health_warnings(reports):

@@ -71,8 +71,9 @@ def test_table_and_plots(sweep, tmp_path):
     assert res.exit_code == 0, res.output
     assert "E_max_rel_change" in res.stdout.splitlines()[0]
     pngs = sorted((tmp_path / "plots").glob("*.png"))
-    names = {p.name.split("_", 3)[-1] for p in pngs}
+    names = {p.name.rsplit("_", 1)[-1] for p in pngs}
     assert {"energy.png", "circulation.png", "depth.png", "pv.png"} <= names
+    assert all(p.name.startswith(tuple(r.name + "_" for r in sweep[:2])) for p in pngs)
     assert all(p.stat().st_size > 10_000 for p in pngs)
 
 
@@ -132,3 +133,28 @@ def test_the_conflict_experiment(tmp_path):
     with xr.open_dataset(out / "m3.7_unequal" / "diagnostics.nc") as ds:
         assert np.abs(ds["E_rel_change"].values).max() > 100 * np.abs(
             ds["H_rel_change"].values).max()
+
+
+def test_folders_of_runs_and_globs_skip_what_is_not_a_run(sweep, tmp_path):
+    base = sweep[0].parent
+    (base / "plots").mkdir(exist_ok=True)  # what `make demo` leaves beside its run
+    res = cli("analyze", str(base / "*"), "--format", "csv")  # a quoted glob
+    assert res.exit_code == 0, res.output
+    assert "note: skipped" in res.stderr and "plots" in res.stderr
+    assert len(list(csv.DictReader(io.StringIO(res.stdout)))) == 4
+    res = cli("analyze", base, "--format", "csv")  # the folder of runs
+    assert res.exit_code == 0 and len(list(csv.DictReader(io.StringIO(res.stdout)))) == 4
+    res = cli("analyze", base / "plots", "--strict")
+    assert res.exit_code == 2 and "not a sphswe run" in res.stderr
+    res = cli("analyze", str(tmp_path / "nothing*"))
+    assert res.exit_code == 2 and "no sphswe run" in res.stderr
+
+
+def test_figures_of_same_named_runs_in_two_folders_both_exist(sweep, tmp_path):
+    for folder in ("a", "b"):
+        shutil.copytree(sweep[0], tmp_path / folder / "run")
+    res = cli("analyze", tmp_path / "a" / "run", tmp_path / "b" / "run", "--plot",
+              tmp_path / "figs")
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in (tmp_path / "figs").glob("*_energy.png")}
+    assert names == {"a__run_energy.png", "b__run_energy.png"}
