@@ -1,7 +1,7 @@
 """`sphswe analyze`: what a run conserved, read from its files alone (xarray, lazily).
 
 Never imports the numerical core or the simulation: a run directory (finished, stopped or
-still ``RUN.partial/``) is all it needs. Datasets open with dask chunks, so only the reduced
+still ``RUN.partial/``) is all it needs. Datasets open lazily (xarray), so only the reduced
 series and the last frame are ever loaded.
 
 JSON layout (``--format json``), stable:
@@ -54,7 +54,7 @@ from .scenario import yaml12
 
 
 def _open(path):
-    return netcdf.open_dataset(path, chunks={})
+    return netcdf.open_dataset(path)
 
 
 def find_run(path):

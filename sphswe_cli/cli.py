@@ -115,6 +115,8 @@ def main() -> None:
               "time.t_end=... extend a finished run.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=SET_HELP)
 @click.option("--overwrite", is_flag=True, help="Replace an existing run directory.")
+@click.option("--skip-existing", is_flag=True, help="Do nothing (exit 0) when RUN exists "
+              "and is complete: for shell sweeps that are run again.")
 @click.option("--max-wall", "max_wall", type=click.FloatRange(min=0, min_open=True),
               default=None, metavar="MINUTES",
               help="Pause (checkpoint, exit 0, run_status paused) after this much wall time.")
@@ -124,8 +126,8 @@ def main() -> None:
               "unstable (to watch it fail: exit 3), with a warning instead of the refusal.")
 @click.option("--threads", type=int, default=None, help="Numba threads (default: all).")
 @_command
-def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, strict, force,
-        threads):
+def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_wall, quiet,
+        strict, force, threads):
     """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
     run with --resume RUN."""
     from sphswe_cli import runner
@@ -145,6 +147,10 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, max_wall, quiet, st
             raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run "
                              "--help")
         sc, params, _ = _load(scenario, overrides)
+        if skip_existing and runner.completed(run_dir):
+            click.echo(f"sphswe: {run_dir} exists and is complete; skipped", err=True)
+            click.echo(str(run_dir))
+            return
         runner.check_destination(run_dir, overwrite)
         _set_threads(threads)
         from sphswe_cli.plan import make_plan

@@ -81,11 +81,45 @@ def check_destination(run_dir, overwrite):
         raise InputError(f"{partial} exists (an interrupted or running run); pass "
                          f"--resume {run_dir} to continue it or --overwrite to replace it")
     parent = run_dir.resolve().parent
-    if not parent.is_dir():
-        raise InputError(f"cannot write {run_dir}: the directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write {run_dir}: the directory {parent} is not writable")
+    existing = next(p for p in (parent, *parent.parents) if p.exists())
+    if not existing.is_dir():
+        raise InputError(f"cannot write {run_dir}: {existing} is not a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write {run_dir}: the directory {existing} is not writable")
     return run_dir, partial
+
+
+def completed(run_dir):
+    """Whether ``run_dir`` holds a run that ran to its end (``complete`` or
+    ``complete_with_warnings``)."""
+    path = Path(run_dir) / layout.DIAGNOSTICS
+    if not path.is_file():
+        return False
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(path) as ds:
+            status = ds.getncattr(layout.STATUS_ATTR) \
+                if layout.STATUS_ATTR in ds.ncattrs() else ""
+    except OSError:
+        return False
+    return status in ("complete", layout.COMPLETE_WITH_WARNINGS)
+
+
+@contextlib.contextmanager
+def _parents(run_dir):
+    """Create the missing folders above ``run_dir``; remove them again (when still empty)
+    if what follows fails before the run has written anything there."""
+    parent = Path(run_dir).resolve().parent
+    missing = [p for p in (parent, *parent.parents) if not p.exists()]
+    parent.mkdir(parents=True, exist_ok=True)
+    try:
+        yield
+    except BaseException:
+        for p in missing:  # innermost first
+            with contextlib.suppress(OSError):
+                p.rmdir()
+        raise
 
 
 def check_space(run_dir, plan):
@@ -238,7 +272,7 @@ def start(scenario, params, run_dir, **options):
     :class:`InterruptedRun` (checkpointed, resumable).
     """
     check_destination(run_dir, options.get("overwrite", False))  # the plain errors first
-    with run_lock(run_dir):
+    with _parents(run_dir), run_lock(run_dir):
         return _start(scenario, params, run_dir, **options)
 
 

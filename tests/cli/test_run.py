@@ -181,3 +181,25 @@ def test_subprocess_exit_codes_and_no_traceback(tmp_path, small_yaml):
     bad = cli_subprocess("run", tmp_path / "missing.yaml", "-o", tmp_path / "RUN")
     assert bad.returncode == 2 and "does not exist" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def test_missing_parent_folders_of_the_output_are_created(tmp_path, small_yaml):
+    run = tmp_path / "a" / "b" / "RUN"
+    res = cli("run", small_yaml, "-o", run, "-q")
+    assert res.exit_code == 0, res.output
+    assert (run / "diagnostics.nc").exists()
+    # refused input creates nothing, not even the folders
+    res = cli("run", small_yaml, "-o", tmp_path / "c" / "d" / "RUN", "-q", "--set",
+              "time.dt=-1")
+    assert res.exit_code == 2 and not (tmp_path / "c").exists()
+
+
+def test_skip_existing_skips_a_complete_run_only(tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q").exit_code == 0
+    before = (run / "diagnostics.nc").stat().st_mtime_ns
+    res = cli("run", small_yaml, "-o", run, "-q", "--skip-existing")
+    assert res.exit_code == 0 and "skipped" in res.stderr and res.stdout.strip() == str(run)
+    assert (run / "diagnostics.nc").stat().st_mtime_ns == before
+    res = cli("run", small_yaml, "-o", tmp_path / "NEW", "-q", "--skip-existing")
+    assert res.exit_code == 0 and (tmp_path / "NEW" / "diagnostics.nc").exists()
