@@ -10,14 +10,16 @@ JSON layout (``--format json``), stable:
         "path", "status", "scenario" (the resolved scenario, a mapping),
         "plan" (the run plan: every derived number, see sphswe validate),
         "energy": {"E": S, "H": S},            S = {"initial", "max_rel_change",
-                                                     "final_rel_change", "drift_rate"}
+                                                     "final_rel_change", "drift_rate",
+                                                     "max_abs_change"}
         "momentum": {"mass_weighted": M, "plain": M},  M = {"initial": [x, y],
                                                             "max_abs_change"}
             (the change of the momentum turned back by f0 t: the invariant on the f-plane)
         "mass": {"initial", "max_rel_change"},
         "enstrophy": {"q": S, "q2": S} or null,
         "circulation": [{"index", "name", "kind", "initial", "max_rel_change",
-                         "final_rel_change", "trapezoid": {...}, "left": {...},
+                         "final_rel_change", "max_abs_change", "trapezoid": {...},
+                         "left": {...},
                          "final_points", "health" ("healthy" or the loop_status flags
                          ever raised, joined by "+"), "health_events" (when)}],
         "quality": {"u_U_rms_rel", "hq_rms_rel", "u_U_rms_rel_initial",
@@ -34,9 +36,11 @@ JSON layout (``--format json``), stable:
      "varied": ["physics.f0", ...]}
 
 ``circulation[j].max_rel_change`` and friends are those of the trapezoidal form; the left
-sum's are under ``left``. A relative change is ``(x - x0) / |x0|`` (or the absolute change
-when ``x0 = 0``); the drift rate is the slope of a least-squares line through the relative
-change against time.
+sum's are under ``left``. A relative change is ``(x - x0) / |x0|``, null when ``x0 = 0``
+(a circulation or an enstrophy that starts at zero), where ``max_abs_change`` is the measure
+(the table then has a ``*_max_abs_change`` column instead); the drift rate is the slope of a
+least-squares line through the relative change against time. Counts (``particles``,
+``steps``, ``final_points``) are integers.
 """
 
 import csv
@@ -150,13 +154,17 @@ def _series(values, t):
     v, tt = v[ok], np.asarray(t, float)[ok]
     if v.size == 0:
         return {"initial": None, "max_rel_change": None, "final_rel_change": None,
-                "drift_rate": None}
+                "drift_rate": None, "max_abs_change": None}
     v0 = v[0]
-    scale = abs(v0) if v0 != 0 else 1.0
-    rel = (v - v0) / scale
-    drift = float(np.polyfit(tt, rel, 1)[0]) if v.size >= 3 and np.ptp(tt) > 0 else 0.0
-    return {"initial": float(v0), "max_rel_change": float(np.max(np.abs(rel))),
-            "final_rel_change": float(rel[-1]), "drift_rate": drift}
+    change = v - v0
+    out = {"initial": float(v0), "max_abs_change": float(np.max(np.abs(change))),
+           "max_rel_change": None, "final_rel_change": None, "drift_rate": None}
+    if v0 != 0:  # a relative change only where there is something to be relative to
+        rel = change / abs(v0)
+        out.update(max_rel_change=float(np.max(np.abs(rel))), final_rel_change=float(rel[-1]),
+                   drift_rate=float(np.polyfit(tt, rel, 1)[0])
+                   if v.size >= 3 and np.ptp(tt) > 0 else 0.0)
+    return out
 
 
 def _momentum(ds, prefix, f0, t):
@@ -225,7 +233,8 @@ def summarize(path, reference=None):
                 seen = int(np.bitwise_or.reduce(status[:, j])) if status.shape[0] else 0
                 entry = {"index": j, "name": names[j], "kind": kinds[j],
                          "initial": s["initial"], "max_rel_change": s["max_rel_change"],
-                         "final_rel_change": s["final_rel_change"], "trapezoid": s,
+                         "final_rel_change": s["final_rel_change"],
+                         "max_abs_change": s["max_abs_change"], "trapezoid": s,
                          "left": _series(left[:, j], t),
                          "final_points": int(npts[-1, j]),
                          "health": "+".join(layout.loop_flag_names(seen)) or "healthy",
@@ -240,7 +249,7 @@ def summarize(path, reference=None):
                        "steps": int(steps) if steps is not None else None,
                        "particle_steps_per_second": _num(attrs.get(
                            "particle_steps_per_second")),
-                       "particles": _num(attrs.get("particles"))}
+                       "particles": _int(attrs.get("particles"))}
         out["time"] = {"final": float(t[-1]) if t.size else None, "records": int(t.size)}
     finally:
         ds.close()
@@ -257,6 +266,10 @@ def health_warnings(reports):
     return [f"{r['path']}: loop {c['index']} ({c['name']}) is flagged: {c['health']}; "
             + ("; ".join(c["health_events"]) if c["health_events"] else "see loop_status")
             for r in reports for c in r["circulation"] if c["health"] != "healthy"]
+
+
+def _int(v):
+    return None if v is None else int(v)
 
 
 def _num(v):
@@ -304,12 +317,12 @@ def rows(reports):
         row["momentum_max_change"] = r["momentum"]["plain"]["max_abs_change"]
         row["mass_max_rel_change"] = r["mass"]["max_rel_change"]
         if r["enstrophy"]:
-            row["Q2_max_rel_change"] = r["enstrophy"]["q2"]["max_rel_change"]
+            _change(row, "Q2", r["enstrophy"]["q2"])
         for j in range(nloops):
             c = r["circulation"][j] if j < len(r["circulation"]) else None
             row[f"loop{j}_circulation"] = c["initial"] if c else None
-            row[f"loop{j}_max_rel_change"] = c["max_rel_change"] if c else None
-            row[f"loop{j}_left_max_rel_change"] = c["left"]["max_rel_change"] if c else None
+            _change(row, f"loop{j}", c)
+            _change(row, f"loop{j}_left", c["left"] if c else None)
             row[f"loop{j}_points"] = c["final_points"] if c else None
             row[f"loop{j}_health"] = c["health"] if c else None
         if r["quality"]:
@@ -328,6 +341,15 @@ def rows(reports):
     return out, varied
 
 
+def _change(row, name, series):
+    """``NAME_max_rel_change``, or ``NAME_max_abs_change`` where the series starts at 0."""
+    if series is not None and series.get("max_rel_change") is None and \
+            series.get("max_abs_change") is not None:
+        row[f"{name}_max_abs_change"] = series["max_abs_change"]
+    else:
+        row[f"{name}_max_rel_change"] = series["max_rel_change"] if series else None
+
+
 def _fmt(v):
     if v is None:
         return "–"
@@ -336,9 +358,27 @@ def _fmt(v):
     return str(v)
 
 
-def as_table(reports):
-    table, _ = rows(reports)
+def columns(table, wanted=None):
+    """The table's columns, or those of ``wanted`` (names or glob patterns such as
+    ``loop*``, in the order given; ``run`` always first); an unknown one is an
+    :class:`InputError` listing the columns there are."""
+    import fnmatch
+
     cols = list(dict.fromkeys(k for r in table for k in r))
+    if not wanted:
+        return cols
+    out = ["run"]
+    for w in wanted:
+        hits = [c for c in cols if fnmatch.fnmatchcase(c, w)]
+        if not hits:
+            raise InputError(f"--columns: no column {w!r}; the columns are: {', '.join(cols)}")
+        out += [c for c in hits if c not in out]
+    return out
+
+
+def as_table(reports, wanted=None):
+    table, _ = rows(reports)
+    cols = columns(table, wanted)
     cells = [[_fmt(r.get(c)) for c in cols] for r in table]
     widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(cols)]
     lines = ["  ".join(c.ljust(w) for c, w in zip(cols, widths))]
@@ -347,18 +387,27 @@ def as_table(reports):
     return "\n".join(lines) + "\n"
 
 
-def as_csv(reports):
+def as_markdown(reports, wanted=None):
     table, _ = rows(reports)
-    cols = list(dict.fromkeys(k for r in table for k in r))
+    cols = columns(table, wanted)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)).replace("|", "\\|") for c in cols) + " |"
+              for r in table]
+    return "\n".join(lines) + "\n"
+
+
+def as_csv(reports, wanted=None):
+    table, _ = rows(reports)
+    cols = columns(table, wanted)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
     w.writeheader()
     for r in table:
         w.writerow({k: ("" if v is None else v) for k, v in r.items()})
     return buf.getvalue()
 
 
-def as_json(reports):
+def as_json(reports, wanted=None):
     return json.dumps({"runs": reports, "varied": varied_keys(reports)}, indent=2) + "\n"
 
 

@@ -255,8 +255,12 @@ def init(preset, path, overwrite):
 
 @main.command()
 @click.argument("runs", nargs=-1, required=True, type=click.Path())
-@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table",
-              show_default=True, help="Output format (json keys: see the README).")
+@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv", "markdown"]),
+              default="table", show_default=True,
+              help="Output format (json keys: see the README).")
+@click.option("--columns", "wanted", default=None, metavar="COLS",
+              help="Comma-separated columns of the table, csv or markdown (names or globs: "
+              "'E_*,loop*_health'); the run is always first.")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="Write PNG figures of each run into this directory.")
 @click.option("--reference", "reference", default=None, metavar="REF",
@@ -265,7 +269,7 @@ def init(preset, path, overwrite):
 @click.option("--strict", is_flag=True, help="Refuse (exit 2) an argument that is not a run "
               "or a folder of runs, instead of skipping it with a note.")
 @_command
-def analyze(runs, fmt, plot_dir, reference, strict):
+def analyze(runs, fmt, wanted, plot_dir, reference, strict):
     """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
     quality and cost; one row per run, with the scenario values that differ as columns.
 
@@ -273,6 +277,7 @@ def analyze(runs, fmt, plot_dir, reference, strict):
     the runs (finished, stopped or still RUN.partial/).
     """
     from sphswe_cli import analyze as an
+    from sphswe_cli.errors import InputError
 
     runs, notes = an.expand_runs(runs, strict=strict)
     for note in notes:
@@ -283,7 +288,11 @@ def analyze(runs, fmt, plot_dir, reference, strict):
         stems = an.figure_stems(runs)
         for r in runs:
             written += an.plot(r, plot_dir, stem=stems[str(r)])
-    text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv}[fmt](reports)
+    if wanted is not None and fmt == "json":
+        raise InputError("--columns applies to the table, csv and markdown formats, not json")
+    wanted = [c.strip() for c in wanted.split(",") if c.strip()] if wanted else None
+    text = {"table": an.as_table, "json": an.as_json, "csv": an.as_csv,
+            "markdown": an.as_markdown}[fmt](reports, wanted)
     click.echo(text, nl=False)
     for line in an.health_warnings(reports):
         click.echo(f"sphswe: warning: {line}", err=True)

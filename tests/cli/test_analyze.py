@@ -158,3 +158,32 @@ def test_figures_of_same_named_runs_in_two_folders_both_exist(sweep, tmp_path):
     assert res.exit_code == 0, res.output
     names = {p.name for p in (tmp_path / "figs").glob("*_energy.png")}
     assert names == {"a__run_energy.png", "b__run_energy.png"}
+
+
+def test_columns_and_markdown(sweep):
+    res = cli("analyze", *sweep, "--format", "markdown", "--columns", "E_*,loop*_health")
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert lines[0] == ("| run | E_max_rel_change | E_drift_rate | loop0_health | "
+                        "loop1_health |")
+    assert lines[1].startswith("|---|") and len(lines) == 2 + len(sweep)
+    res = cli("analyze", *sweep, "--format", "csv", "--columns", "physics.f0,wall_s")
+    assert list(csv.DictReader(io.StringIO(res.stdout)))[0].keys() == {"run", "physics.f0",
+                                                                       "wall_s"}
+    res = cli("analyze", *sweep, "--columns", "nope")
+    assert res.exit_code == 2 and "no column 'nope'" in res.stderr and "E_drift_rate" in \
+        res.stderr
+
+
+def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_integers(
+        tmp_path):
+    scen = tmp_path / "rest.yaml"
+    scen.write_text(SMALL + "loops:\n  - kind: particles\n")  # no flow, no rotation: 0
+    assert cli("run", scen, "-o", tmp_path / "RUN", "-q").exit_code == 0
+    data = json.loads(cli("analyze", tmp_path / "RUN", "--format", "json").stdout)["runs"][0]
+    loop = data["circulation"][0]
+    assert loop["initial"] == 0.0 and loop["max_rel_change"] is None
+    assert loop["max_abs_change"] is not None and loop["max_abs_change"] < 1e-12
+    assert isinstance(data["cost"]["particles"], int) and isinstance(data["cost"]["steps"], int)
+    table = cli("analyze", tmp_path / "RUN").stdout
+    assert "loop0_max_abs_change" in table and "loop0_max_rel_change" not in table
