@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow bench lint docs demo tradeoff clean
+.PHONY: test test-fast slow fuzz bench lint docs demo tradeoff clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,11 @@ test-fast: $(STAMP)
 
 slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
+
+# The fuzz tests with ten times the examples (drawn afresh each time; about 5 minutes).
+# make test runs them at scale 1, reproducibly.
+fuzz: $(STAMP)
+	SPHSWE_FUZZ_SCALE=10 $(PY) -m pytest -q tests/fuzz -p no:cacheprovider
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md

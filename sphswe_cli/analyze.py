@@ -415,9 +415,47 @@ def as_json(reports, wanted=None):
 PARTICLES_SHOWN = 1000
 
 
-def plot(path, outdir, stem=None):
-    """PNG figures of one run into ``outdir``, named ``STEM_*.png`` (default: the run's
-    folder name); returns the files written."""
+FIGURE_SIZE = (6.4, 4.8)
+FIGURE_DPI = 150
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def _unit(ds, name):
+    """The units of ``name`` in ``ds`` for an axis label: ``" [m s-1]"``, the time's unit
+    without its reference date, or nothing where dimensionless."""
+    units = str(ds[name].attrs.get("units", "")) if name in ds.variables else ""
+    units = units.split(" since ")[0]
+    return f" [{units}]" if units and units != "1" else ""
+
+
+def _field_figure(plt, g, last, field, label, stem):
+    """One grid field at the last frame: a centred diverging map where it changes sign."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    values = np.asarray(last[field].values, float)
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+    if lo < 0 < hi:
+        m = max(-lo, hi)
+        kw = {"cmap": "RdBu_r", "norm": TwoSlopeNorm(0.0, -m, m)}
+    else:
+        kw = {"cmap": "viridis"}
+    im = ax.pcolormesh(g["x"].values, g["y"].values, values, shading="auto", **kw)
+    fig.colorbar(im, ax=ax, label=label + _unit(g, field))
+    ax.set_xlabel("x" + _unit(g, "x"))
+    ax.set_ylabel("y" + _unit(g, "y"))
+    ax.set_aspect("equal")
+    return fig, ax
+
+
+def plot(path, outdir, stem=None, formats=("png",)):
+    """Figures of one run into ``outdir``, named ``STEM_*.png`` (and ``.pdf``/``.svg`` if
+    asked; default stem: the run's folder name); returns the files written.
+
+    Energy errors and circulation against time; at the last frame the Shepard depth (with a
+    sample of the particles and the loops), the relative vorticity ``curl u`` and the
+    absolute vorticity ``hq`` (``curl u + f0`` as the particles carry it), signed fields on a
+    colour map centred at zero."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -428,32 +466,40 @@ def plot(path, outdir, stem=None):
     outdir.mkdir(parents=True, exist_ok=True)
     stem = stem or figure_stems([path])[str(path)]
     written = []
+
+    def save(fig, name):
+        written.extend(_save(fig, outdir / f"{stem}_{name}", formats))
+
     ds = _open(run / layout.DIAGNOSTICS)
     try:
         t = np.asarray(ds["time"].values, float)
-        fig, ax = plt.subplots(figsize=(7, 4))
+        tlabel = "time" + _unit(ds, "time")
+        fig, ax = plt.subplots(figsize=FIGURE_SIZE)
         for key in ("E_rel_change", "H_rel_change"):
             v = np.abs(np.asarray(ds[key].values, float))
             ax.semilogy(t[1:], np.maximum(v[1:], 1e-17), label=key.split("_")[0])
-        ax.set_xlabel("time")
-        ax.set_ylabel("|relative energy change|")
+        ax.set_xlabel(tlabel)
+        ax.set_ylabel("|relative change of the energy|")
         ax.set_title(f"{stem}: energy errors (momentum {_momentum_form(ds)})")
         ax.legend()
-        written.append(_save(fig, outdir / f"{stem}_energy.png"))
+        save(fig, "energy")
         if "circulation_trapezoid" in ds:
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
             left = np.asarray(ds["circulation_left"].values, float)
-            fig, ax = plt.subplots(figsize=(7, 4))
+            fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+            relative = True
             for j in range(trap.shape[1]):
                 for series, style, label in ((trap, "-", "trapezoid"), (left, ":", "left")):
                     g = series[:, j]
+                    relative = relative and g[0] != 0
                     scale = abs(g[0]) if g[0] != 0 else 1.0
                     ax.plot(t, (g - g[0]) / scale, style, label=f"loop {j} {label}")
-            ax.set_xlabel("time")
-            ax.set_ylabel("relative circulation change")
+            ax.set_xlabel(tlabel)
+            ax.set_ylabel("relative change of the circulation" if relative else
+                          "change of the circulation (relative where it starts non-zero)")
             ax.set_title(f"{stem}: Kelvin circulation")
             ax.legend(fontsize="small")
-            written.append(_save(fig, outdir / f"{stem}_circulation.png"))
+            save(fig, "circulation")
     finally:
         ds.close()
     traj = run / layout.TRAJECTORIES
@@ -465,16 +511,14 @@ def plot(path, outdir, stem=None):
             g = _open(grid)
             try:
                 last = g.isel(time=-1)
-                for field, cmap, name in (("depth", "viridis", "depth"),
-                                          ("hq", "RdBu_r", "pv")):
+                when = f"t = {float(last['time']):.4g} {_unit(g, 'time').strip(' []')}"
+                for field, label, name in (
+                        ("depth", "depth h", "depth"),
+                        ("vorticity", "relative vorticity curl u", "vorticity"),
+                        ("hq", "absolute vorticity hq (curl u + f0)", "pv")):
                     if field not in g:
                         continue
-                    fig, ax = plt.subplots(figsize=(6, 5))
-                    im = ax.pcolormesh(g["x"].values, g["y"].values,
-                                       np.asarray(last[field].values), cmap=cmap,
-                                       shading="auto")
-                    units = g[field].attrs.get("units", "")
-                    fig.colorbar(im, ax=ax, label=f"{field} [{units}]" if units else field)
+                    fig, ax = _field_figure(plt, g, last, field, label, stem)
                     if field == "depth" and traj.exists():
                         tr = _open(traj)
                         try:
@@ -487,15 +531,95 @@ def plot(path, outdir, stem=None):
                             tr.close()
                     if lp is not None:
                         _draw_loops(ax, lp, g)
-                    ax.set_aspect("equal")
-                    ax.set_title(f"{stem}: {name} at t = {float(last['time']):.4g}")
-                    written.append(_save(fig, outdir / f"{stem}_{name}.png"))
+                    ax.set_title(f"{stem}: {label} at {when}")
+                    save(fig, name)
             finally:
                 g.close()
     finally:
         if lp is not None:
             lp.close()
     return written
+
+
+MOVIE_FIELDS = ("particles", "depth", "depth_sph", "u", "v", "vorticity", "hq")
+
+
+def movie(path, outdir, field, stem=None, fps=10):
+    """An animation of ``field`` (a grid field, or ``particles``: every particle coloured by
+    its PV label) over the run's output frames: MP4 when ffmpeg is there, else GIF (Pillow,
+    always there). Returns ``(file, note)``, the note saying which writer was used."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    if field not in MOVIE_FIELDS:
+        raise InputError(f"--movie {field!r}: choose one of {', '.join(MOVIE_FIELDS)}")
+    run = find_run(path)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    stem = stem or figure_stems([path])[str(path)]
+    source = run / (layout.TRAJECTORIES if field == "particles" else layout.GRID)
+    if not source.exists():
+        raise InputError(f"--movie {field}: {path} has no {source.name}")
+    ds = _open(source)
+    try:
+        if field != "particles" and field not in ds:
+            raise InputError(f"--movie {field}: {source} has no {field!r} (output.grid_fields)")
+        times = np.asarray(ds["time"].values, float)
+        fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+        ax.set_xlabel("x" + _unit(ds, "x"))
+        ax.set_ylabel("y" + _unit(ds, "y"))
+        ax.set_aspect("equal")
+        if field == "particles":
+            pv = np.asarray(ds["pv"].values, float)
+            art = ax.scatter(ds["x"].values[0], ds["y"].values[0], c=pv, s=2, cmap="viridis")
+            fig.colorbar(art, ax=ax, label="PV label q" + _unit(ds, "pv"))
+            L = _box(ds)
+            ax.set_xlim(0, L[0])
+            ax.set_ylim(0, L[1])
+
+            def frame(i):
+                art.set_offsets(np.column_stack([ds["x"].values[i], ds["y"].values[i]]))
+                ax.set_title(f"{stem}: particles at t = {times[i]:.4g}")
+                return (art,)
+        else:
+            data = np.asarray(ds[field].values, float)
+            lo, hi = float(np.nanmin(data)), float(np.nanmax(data))
+            signed = lo < 0 < hi
+            m = max(-lo, hi)
+            art = ax.pcolormesh(ds["x"].values, ds["y"].values, data[0], shading="auto",
+                                cmap="RdBu_r" if signed else "viridis",
+                                vmin=-m if signed else lo, vmax=m if signed else hi)
+            fig.colorbar(art, ax=ax, label=field + _unit(ds, field))
+
+            def frame(i):
+                art.set_array(data[i].ravel())
+                ax.set_title(f"{stem}: {field} at t = {times[i]:.4g}")
+                return (art,)
+
+        anim = animation.FuncAnimation(fig, frame, frames=len(times), blit=False)
+        if animation.writers.is_available("ffmpeg"):
+            target, writer, note = outdir / f"{stem}_{field}.mp4", \
+                animation.FFMpegWriter(fps=fps), "ffmpeg"
+        else:
+            target, writer, note = outdir / f"{stem}_{field}.gif", \
+                animation.PillowWriter(fps=fps), "no ffmpeg here: a GIF instead of an MP4"
+        anim.save(target, writer=writer, dpi=100)
+        plt.close(fig)
+    finally:
+        ds.close()
+    return target, note
+
+
+def _box(ds):
+    try:
+        sc = yaml12.load(ds.attrs.get(layout.SCENARIO_ATTR, "")) or {}
+        d = sc.get("domain") or {}
+        return float(d.get("Lx", 1.0)), float(d.get("Ly", 1.0))
+    except Exception:
+        return 1.0, 1.0
 
 
 def _draw_loops(ax, lp, grid):
@@ -522,10 +646,15 @@ def _momentum_form(ds):
         return "?"
 
 
-def _save(fig, path):
+def _save(fig, path, formats=("png",)):
+    """Write ``fig`` as ``path.FORMAT`` for each format; returns the files."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    out = []
+    for fmt in formats:
+        target = path.with_name(f"{path.name}.{fmt}")
+        fig.savefig(target, dpi=FIGURE_DPI)
+        out.append(target)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
-    return path
+    return out

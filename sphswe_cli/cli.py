@@ -10,6 +10,7 @@ import functools
 import os
 import shlex
 import sys
+import warnings
 
 import click
 
@@ -28,20 +29,29 @@ def _command(f):
         from sphswe_cli.errors import RunStopped, SphsweError
 
         try:
-            return f(*args, **kwargs)
+            with warnings.catch_warnings():
+                # numpy's overflow and invalid-value warnings: the numbers they are about
+                # are checked (refused up front, or caught as non-finite by the run)
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return f(*args, **kwargs)
         except RunStopped as exc:
-            click.echo(f"sphswe: error: {exc}", err=True)
+            click.echo(f"sphswe: error: {_one_line(exc)}", err=True)
             if exc.hint:
                 click.echo(f"sphswe: {exc.hint}", err=True)
             sys.exit(exc.exit_code)
         except SphsweError as exc:
-            click.echo(f"sphswe: error: {exc}", err=True)
+            click.echo(f"sphswe: error: {_one_line(exc)}", err=True)
             _exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("sphswe: interrupted before the run started; nothing written", err=True)
             sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
+
+
+def _one_line(exc):
+    """The message as one line: line breaks the user typed (in a key, a value) escaped."""
+    return str(exc).replace("\r", "\\r").replace("\n", "\\n")
 
 
 def _exit(code):
@@ -262,14 +272,19 @@ def init(preset, path, overwrite):
               help="Comma-separated columns of the table, csv or markdown (names or globs: "
               "'E_*,loop*_health'); the run is always first.")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
-              help="Write PNG figures of each run into this directory.")
+              help="Write figures of each run into this directory (PNG, 150 dpi).")
+@click.option("--plot-format", "plot_formats", default="png", show_default=True,
+              metavar="FORMATS", help="Comma-separated figure formats: png, pdf, svg.")
+@click.option("--movie", "movie_field", default=None, metavar="FIELD",
+              help="With --plot: also an animation of FIELD over the output frames "
+              "(particles, depth, vorticity, hq, u, v): MP4 with ffmpeg, else GIF.")
 @click.option("--reference", "reference", default=None, metavar="REF",
               help="Report solution errors against REF: another run, a netCDF file with "
               "depth (u, v) on a periodic grid and a time axis, or 'analytic'.")
 @click.option("--strict", is_flag=True, help="Refuse (exit 2) an argument that is not a run "
               "or a folder of runs, instead of skipping it with a note.")
 @_command
-def analyze(runs, fmt, wanted, plot_dir, reference, strict):
+def analyze(runs, fmt, wanted, plot_dir, plot_formats, movie_field, reference, strict):
     """Report what RUNS conserved: energies, momenta, mass, enstrophies, circulation,
     quality and cost; one row per run, with the scenario values that differ as columns.
 
@@ -285,9 +300,21 @@ def analyze(runs, fmt, wanted, plot_dir, reference, strict):
     reports = [an.summarize(r, reference=reference) for r in runs]
     written = []
     if plot_dir is not None:
+        formats = [f.strip().lower() for f in plot_formats.split(",") if f.strip()]
+        bad = [f for f in formats if f not in an.FIGURE_FORMATS]
+        if bad or not formats:
+            raise InputError(f"--plot-format {plot_formats!r}: choose among "
+                             f"{', '.join(an.FIGURE_FORMATS)}")
         stems = an.figure_stems(runs)
         for r in runs:
-            written += an.plot(r, plot_dir, stem=stems[str(r)])
+            written += an.plot(r, plot_dir, stem=stems[str(r)], formats=formats)
+            if movie_field is not None:
+                target, note = an.movie(r, plot_dir, movie_field, stem=stems[str(r)])
+                written.append(target)
+                if note != "ffmpeg":
+                    click.echo(f"sphswe: note: {note}", err=True)
+    elif movie_field is not None or plot_formats != "png":
+        raise InputError("--movie and --plot-format need --plot DIR")
     if wanted is not None and fmt == "json":
         raise InputError("--columns applies to the table, csv and markdown formats, not json")
     wanted = [c.strip() for c in wanted.split(",") if c.strip()] if wanted else None

@@ -111,6 +111,10 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
         return sums.depth_at_particles(out=out, weights=weights).copy()
 
     norm = float(np.linalg.norm(target))
+    if not (math.isfinite(norm) and norm > 0):
+        raise InitialStateError(f"particles.masses 'interpolate': the initial depth's norm at "
+                                f"the particles is {norm:g} (a depth so small it underflows, "
+                                "or overflows); bring the depth to a physical range")
     m = start.copy()
     r1 = target - A(m)
     beta1 = float(np.linalg.norm(r1))

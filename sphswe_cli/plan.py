@@ -253,8 +253,39 @@ def _loops(sc):
                 "move in the field U whose acceleration is -c0 grad h, which is the "
                 "particles' acceleration only under (3.6); under (3.7) the loop would not "
                 "follow the fluid. Use kind 'particles' to see (3.7)'s circulation")
+        _check_loop_extent(lp, where, sc.domain.Lx, sc.domain.Ly)
         specs.append((lp.kind, lp.name))
     return tuple(specs)
+
+
+#: a loop may span at most this many box sides, and its centre lie this far out (loops
+#: live on unwrapped coordinates, but beyond these they are numbers, not curves)
+LOOP_EXTENT_LIMIT = 10.0
+LOOP_CENTER_LIMIT = 1e3
+
+
+def _check_loop_extent(lp, where, Lx, Ly):
+    box = max(Lx, Ly)
+    if lp.shape == "circle":
+        extent = 2 * (lp.radius if lp.radius is not None else 0.25 * min(Lx, Ly))
+    elif lp.shape == "ellipse":
+        extent = 2 * max(lp.semi_axes)
+    elif lp.shape == "rectangle":
+        extent = float(np.hypot(*lp.size))
+    else:
+        pts = np.asarray(lp.points, float)
+        if not np.all(np.isfinite(pts)):
+            raise InputError(f"{where}: the points must be finite numbers")
+        extent = float(np.hypot(*np.ptp(pts, axis=0)))
+    if not extent <= LOOP_EXTENT_LIMIT * box:
+        raise InputError(f"{where}: the curve spans {extent:.3g}, more than "
+                         f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
+                         "a loop is a curve in the fluid: make it smaller")
+    if lp.center is not None and not max(abs(c) for c in lp.center) <= \
+            LOOP_CENTER_LIMIT * box:
+        raise InputError(f"{where}: center {lp.center} lies more than "
+                         f"{LOOP_CENTER_LIMIT:g} box sides away; the box is periodic, so put "
+                         "it inside")
 
 
 def _physical_memory():
@@ -391,13 +422,20 @@ def _make_plan(scenario, params, force=False):
         whole_steps(sc.output.every_time, dt, "output.every_time")
 
     a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
-    modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
-    est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
-    forced = []
-    if not est.stable:
-        if not force:
-            raise InputError(_instability_message(sc, dt, est, modes))
-        forced.append("--force: " + _instability_message(sc, dt, est, modes))
+    scale = (sc.physics.c0 * depth_max * dt**2 / spacing**2, sc.physics.f0 * dt)
+    if not all(math.isfinite(v) for v in scale):  # the step matrices would hold inf/NaN
+        raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = {scale[1]:g}")
+    try:
+        modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
+        est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
+        forced = []
+        if not est.stable:
+            if not force:
+                raise InputError(_instability_message(sc, dt, est, modes))
+            forced.append("--force: " + _instability_message(sc, dt, est, modes))
+        lattice_rate = float(modes.growth_rate(sc.physics.f0))
+    except (np.linalg.LinAlgError, ValueError) as exc:  # inf/NaN in the matrices, math domain
+        raise OverflowError(str(exc)) from None
 
     if sc.output.grid_size is not None:
         gnx, gny = sc.output.grid_size
@@ -411,7 +449,6 @@ def _make_plan(scenario, params, force=False):
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
     depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
-    lattice_rate = float(modes.growth_rate(sc.physics.f0))
     efoldings = lattice_rate * int(steps) * dt
     warnings = forced
     if efoldings > LATTICE_EFOLDINGS_WARNING:

@@ -41,8 +41,8 @@ def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, 
     for i in nb.prange(px.size):
         xi = px[i] - Lx * math.floor(px[i] / Lx)
         yi = py[i] - Ly * math.floor(py[i] / Ly)
-        cx = min(int(xi * fx), ncx - 1)
-        cy = min(int(yi * fy), ncy - 1)
+        cx = min(max(int(xi * fx), 0), ncx - 1)  # 0 also for a non-finite point
+        cy = min(max(int(yi * fy), 0), ncy - 1)
         h = 0.0
         hu = 0.0
         hv = 0.0

@@ -44,8 +44,8 @@ def grad_depth_at_points(px, py, xs, ys, ms, cell_start, ncx, ncy, rx, ry, Lx, L
     for i in nb.prange(px.size):
         xi = px[i] - Lx * math.floor(px[i] / Lx)
         yi = py[i] - Ly * math.floor(py[i] / Ly)
-        cx = min(int(xi * fx), ncx - 1)
-        cy = min(int(yi * fy), ncy - 1)
+        cx = min(max(int(xi * fx), 0), ncx - 1)  # 0 also for a non-finite point
+        cy = min(max(int(yi * fy), 0), ncy - 1)
         sx = 0.0
         sy = 0.0
         for a in range(2 * ry + 1):

@@ -157,7 +157,11 @@ class Expression:
             except (TypeError, ValueError, ArithmeticError) as exc:
                 raise ExpressionError(f"cannot evaluate {self.shown}: {exc}") from None
         shape = np.broadcast(env["x"], env["y"]).shape
-        out = np.broadcast_to(np.asarray(out, dtype=float), shape)
+        try:
+            out = np.broadcast_to(np.asarray(out, dtype=float), shape)
+        except (TypeError, ValueError):
+            raise ExpressionError(f"{self.shown} does not give one number per point (a "
+                                  "function called with too few arguments?)") from None
         if not np.all(np.isfinite(out)):
             raise ExpressionError(f"{self.shown} gives non-finite values in the domain")
         return np.array(out)

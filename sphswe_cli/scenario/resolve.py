@@ -51,6 +51,8 @@ def read_source(source):
 def parse_yaml(text, where):
     try:
         data = yaml12.load(text)
+    except yaml12.DocumentError as exc:
+        raise InputError(f"{where}: refused: {exc}") from None
     except Exception as exc:  # yaml.YAMLError and its marks
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -124,8 +126,10 @@ def apply_override(data, item, preset_params=None):
     else:
         try:
             value = yaml12.load(text) if text.strip() else None
+        except yaml12.DocumentError as exc:
+            raise InputError(f"--set {key}: refused: {exc}") from None
         except Exception:
-            raise InputError(f"--set {key}: cannot parse the value {text!r}") from None
+            raise InputError(f"--set {key}: cannot parse the value {_short(text)}") from None
     node = data
     parts = key.split(".")
     for part in parts[:-1]:
@@ -169,6 +173,16 @@ def _model_at(loc, root):
     return model
 
 
+def _short(value, n=120):
+    """``repr(value)``, cut to ``n`` characters (a value can be megabytes, or an integer
+    whose decimal form Python refuses to write)."""
+    try:
+        text = repr(value)
+    except ValueError:
+        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
+    return text if len(text) <= n else text[:n] + f"... ({len(text):,} characters)"
+
+
 def format_validation_error(exc, where, root=Scenario, prefix=()):
     """One paragraph naming every offending key and value."""
     msgs = []
@@ -187,7 +201,7 @@ def format_validation_error(exc, where, root=Scenario, prefix=()):
             msgs.append(msg if not path else f"{path}: {msg}")
         else:
             got = err.get("input")
-            shown = f" (got {got!r})" if not isinstance(got, dict) else ""
+            shown = f" (got {_short(got)})" if not isinstance(got, dict) else ""
             msgs.append(f"{path or 'scenario'}: {err['msg'][0].lower() + err['msg'][1:]}{shown}")
     return f"invalid scenario {where}: " + "; ".join(msgs)
 

@@ -56,9 +56,55 @@ Loader12.add_constructor("tag:yaml.org,2002:int", _construct_int)
 Loader12.add_constructor("tag:yaml.org,2002:float", _construct_float)
 
 
+#: the most values a document may expand to (aliases count each time they are used) and
+#: the largest integer it may hold: beyond either it is refused, not built
+MAX_NODES = 100_000
+MAX_INT = 2**63 - 1
+
+
+class DocumentError(ValueError):
+    """A document too large once its aliases are expanded, or holding a huge integer."""
+
+
+def check_size(data, max_nodes=MAX_NODES):
+    """Raise :class:`DocumentError` if ``data`` expands to more than ``max_nodes`` values
+    (shared sub-trees, as aliases make them, counted once per use, without expanding them)
+    or holds an integer beyond 64 bits."""
+    memo = {}
+
+    def size(x, depth=0):
+        if depth > 200:
+            raise DocumentError("the document nests more than 200 levels deep")
+        if isinstance(x, bool) or x is None or isinstance(x, (float, str)):
+            return 1
+        if isinstance(x, int):
+            if abs(x) > MAX_INT:
+                raise DocumentError("an integer beyond 64 bits (more than 19 digits)")
+            return 1
+        if not isinstance(x, (dict, list, tuple, set)):
+            return 1  # a date, bytes: one value
+        key = id(x)
+        if key in memo:
+            return memo[key]
+        items = x.items() if isinstance(x, dict) else x
+        n = 1
+        for item in items:
+            n += sum(size(i, depth + 1) for i in item) if isinstance(x, dict) else \
+                size(item, depth + 1)
+            if n > max_nodes:
+                raise DocumentError(f"the document expands to more than {max_nodes:,} values "
+                                    "(aliases repeating aliases?)")
+        memo[key] = n
+        return n
+
+    size(data)
+    return data
+
+
 def load(text):
-    """Parse YAML 1.2 text."""
-    return yaml.load(text, Loader=Loader12)  # noqa: S506 - a SafeLoader subclass
+    """Parse YAML 1.2 text; :class:`DocumentError` for a document that :func:`check_size`
+    refuses."""
+    return check_size(yaml.load(text, Loader=Loader12))  # noqa: S506 - a SafeLoader subclass
 
 
 class _Dumper(yaml.SafeDumper):

@@ -187,3 +187,20 @@ def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_inte
     assert isinstance(data["cost"]["particles"], int) and isinstance(data["cost"]["steps"], int)
     table = cli("analyze", tmp_path / "RUN").stdout
     assert "loop0_max_abs_change" in table and "loop0_max_rel_change" not in table
+
+
+def test_figures_in_several_formats_and_a_movie(sweep, tmp_path):
+    res = cli("analyze", sweep[0], "--plot", tmp_path / "f", "--plot-format", "png,svg",
+              "--movie", "vorticity")
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in (tmp_path / "f").iterdir()}
+    stem = sweep[0].name
+    for kind in ("energy", "circulation", "depth", "vorticity", "pv"):
+        assert {f"{stem}_{kind}.png", f"{stem}_{kind}.svg"} <= names
+    movie = [n for n in names if n.startswith(f"{stem}_vorticity.") and
+             n.endswith((".mp4", ".gif"))]
+    assert movie and (tmp_path / "f" / movie[0]).stat().st_size > 1000
+    for bad in (["--plot-format", "bmp"], ["--movie", "nope"]):
+        res = cli("analyze", sweep[0], "--plot", tmp_path / "g", *bad)
+        assert res.exit_code == 2 and "Traceback" not in res.output
+    assert cli("analyze", sweep[0], "--movie", "depth").exit_code == 2  # needs --plot
