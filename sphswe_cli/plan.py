@@ -225,8 +225,9 @@ def _sample_fields(sc, params):
 
 
 def _instability_message(sc, dt, est, modes):
+    # no composition is stable past omega_max dt = 4: the search need not go further
     limit = modes.largest_stable_dt(sc.physics.f0, sc.time.scheme,
-                                    dt_max=max(dt, 4.0 / modes.omega_max))
+                                    dt_max=min(dt, 4.0 / modes.omega_max))
     where = ""
     if sc.physics.f0 and est.omega_max_dt < 2.0:
         n_pi = round(est.f0_dt / math.pi)

@@ -35,6 +35,8 @@ NEUTRAL_TOL = 1e-6
 # little faster or slower than the flow does (an accuracy question), while a numerical
 # instability grows it many times faster.
 FLOW_RATE_TOL = 0.1
+#: resonance bands near f0 dt = n pi scanned finely by largest_stable_dt (n = 1, 2, ...)
+RESONANCE_BANDS_SCANNED = 8
 
 
 # -- lattice sums --------------------------------------------------------------------------
@@ -284,8 +286,9 @@ class LatticeModes:
         ``(omega/f0)^2`` wide: 7e-3 rad at ``f0 = 20 omega_max``, 5e-4 at 60), far narrower
         than any uniform scan of ``(0, dt_max]`` resolves when ``f0 >> omega_max``. So the
         scan adds, on both sides of each ``n pi / f0`` below ``dt_max``, points at distances
-        ``pi 2^(-j/per_octave)`` for ``octaves`` octaves, walks them in increasing order
-        until the first unstable one, and bisects between it and the last stable one.
+        ``pi 2^(-j/per_octave)`` for ``octaves`` octaves (the first
+        :data:`RESONANCE_BANDS_SCANNED` bands), walks them in increasing order until the first
+        unstable one, and bisects between it and the last stable one.
         """
         if dt_max is None:
             dt_max = 4.0 / max(self.omega_max, 1e-300)
@@ -294,7 +297,8 @@ class LatticeModes:
         near = []
         if f0:
             offsets = math.pi * 2.0 ** (-np.arange(0, per_octave * octaves + 1) / per_octave)
-            n_max = int(abs(f0) * dt_max / math.pi)
+            # the first band is met long before the last when f0 >> omega_max: a few do
+            n_max = min(int(abs(f0) * dt_max / math.pi), RESONANCE_BANDS_SCANNED)
             for n in range(1, n_max + 1):
                 centre = n * math.pi
                 near.append(np.concatenate([centre - offsets, [centre], centre + offsets]))
