@@ -541,7 +541,7 @@ def plot(path, outdir, stem=None, formats=("png",)):
     return written
 
 
-MOVIE_FIELDS = ("particles", "depth", "depth_sph", "u", "v", "vorticity", "hq")
+MOVIE_FIELDS = ("particles",) + layout.GRID_FIELDS
 
 
 def movie(path, outdir, field, stem=None, fps=10):

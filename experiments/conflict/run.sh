@@ -5,7 +5,12 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 out="${1:-runs/conflict}"
 shift || true
-sphswe="${SPHSWE:-sphswe}"
+root="$(cd "$here/../.." && pwd)"
+# the repository's environment (make demo builds it), else whatever sphswe is on PATH
+if [ -n "${SPHSWE:-}" ]; then sphswe=$SPHSWE
+elif [ -x "$root/.venv/bin/sphswe" ]; then sphswe=$root/.venv/bin/sphswe
+elif command -v sphswe > /dev/null; then sphswe=sphswe
+else echo "no sphswe: run 'make demo' first (or set SPHSWE)" >&2; exit 2; fi
 mkdir -p "$out"
 for momentum in 3.6 3.7; do
   "$sphswe" run "$here/conflict.yaml" -o "$out/m${momentum}_unequal" --overwrite -q \

@@ -107,6 +107,9 @@ def test_the_conflict_experiment(tmp_path):
     the (3.7) one; with equal masses the two schemes give the same circulation to 1e-12; E is
     bounded under (3.6), H under (3.7)."""
     env = dict(os.environ, SPHSWE=str(Path(sys.executable).parent / "sphswe"))
+    if (ROOT / ".venv" / "bin" / "sphswe").exists():  # as after make demo: no activation,
+        env.pop("SPHSWE")                            # nothing on PATH, the script finds it
+        env["PATH"] = "/usr/bin:/bin"
     script = ROOT / "experiments" / "conflict" / "run.sh"
     out = tmp_path / "conflict"
     res = subprocess.run(["bash", str(script), str(out)], capture_output=True, text=True,

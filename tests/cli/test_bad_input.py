@@ -134,13 +134,12 @@ def test_existing_run_is_not_touched_without_overwrite(tmp_path, small_yaml):
     assert again.exit_code == 0 and tree(run) != before
 
 
-@pytest.mark.parametrize("where", ["missing-parent", "parent-is-a-file"])
+@pytest.mark.parametrize("where", ["parent-is-a-file", "grandparent-is-a-file"])
 def test_unwritable_output_is_refused(tmp_path, small_yaml, where):
-    if where == "missing-parent":
-        out = tmp_path / "no" / "such" / "RUN"
-    else:
-        (tmp_path / "file").write_text("x")
-        out = tmp_path / "file" / "RUN"
+    # (missing parent folders are created: tests/cli/test_run.py; read-only: test_disk.py)
+    (tmp_path / "file").write_text("x")
+    out = tmp_path / "file" / "RUN" if where == "parent-is-a-file" else \
+        tmp_path / "file" / "sub" / "RUN"
     res = cli("run", small_yaml, "-o", out, "-q")
     assert res.exit_code == 2 and "cannot write" in res.stderr and "Traceback" not in res.output
     assert not out.exists()
