@@ -1,0 +1,147 @@
+"""`sphswe sweep` on a dask.distributed LocalCluster: the same numbers as a shell loop, a
+rerun that runs nothing, a lost worker whose runs still complete, bad sweep files refused."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from .conftest import cli
+
+pytest.importorskip("distributed")
+
+BASE = """\
+particles:
+  count: 400
+initial:
+  preset: random_balanced
+output:
+  every_steps: 10
+diagnostics:
+  every_steps: 5
+"""
+SWEEP = """\
+base: base.yaml
+grid:
+  product:
+    physics.f0: [1.0, 2.0, 3.0]
+  zip:
+    kernel.support: [5, 6]
+    kernel.min_neighbours: [6, 7]
+name: "f0={physics.f0}_s={kernel.support}"
+set: ["time.steps=STEPS"]
+"""
+FIGURES = ("E_max_rel_change", "H_max_rel_change", "momentum_max_change", "Q2_max_rel_change")
+
+
+def _files(tmp_path, steps=20, sweep=SWEEP):
+    (tmp_path / "base.yaml").write_text(BASE)
+    (tmp_path / "sweep.yaml").write_text(sweep.replace("STEPS", str(steps)))
+    return tmp_path / "sweep.yaml"
+
+
+def _sweep(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "sweep", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _by_name(summary):
+    return {Path(r["path"]).name: r for r in summary["runs"]}
+
+
+def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
+    sweep = _files(tmp_path)
+    res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 2)
+    assert res.returncode == 0, res.stderr
+    assert "sweep 6/6: 6 done, 0 skipped, 0 failed" in res.stderr
+    summary = json.loads((tmp_path / "OUT" / "summary.json").read_text())
+    assert len(summary["runs"]) == 6 and summary["failures"] == []
+    assert set(summary["varied"]) == {"physics.f0", "kernel.support", "kernel.min_neighbours"}
+    # the same six runs from a shell loop
+    loop = tmp_path / "LOOP"
+    for f0 in (1.0, 2.0, 3.0):
+        for support, nmin in ((5, 6), (6, 7)):
+            name = f"f0={f0}_s={support}"
+            r = cli("run", tmp_path / "base.yaml", "-o", loop / name, "-q", "--threads", 1,
+                    "--set", "time.steps=20", "--set", f"physics.f0={f0}", "--set",
+                    f"kernel.support={support}", "--set", f"kernel.min_neighbours={nmin}")
+            assert r.exit_code == 0, r.output
+    shell = _by_name(json.loads(cli("analyze", loop, "--format", "json").stdout))
+    swept = _by_name(summary)
+    assert set(shell) == set(swept)
+    for name, r in swept.items():
+        for key in ("E", "H"):
+            assert r["energy"][key] == shell[name]["energy"][key], (name, key)
+        assert r["momentum"] == shell[name]["momentum"]
+    csv_rows = (tmp_path / "OUT" / "summary.csv").read_text().splitlines()
+    assert len(csv_rows) == 7 and all(f in csv_rows[0] for f in FIGURES[:2])
+    # again: nothing runs, the same summary
+    before = (tmp_path / "OUT" / "summary.json").read_text()
+    res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 2)
+    assert res.returncode == 0, res.stderr
+    assert "0 done, 6 skipped, 0 failed" in res.stderr
+    assert (tmp_path / "OUT" / "summary.json").read_text() == before
+
+
+def _cmdline(pid):
+    try:
+        return (Path("/proc") / str(pid) / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
+    sweep = _files(tmp_path, steps=3000)
+    out = tmp_path / "OUT"
+    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "sweep", str(sweep), "-o",
+                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        victim = None
+        while victim is None and time.time() < deadline:
+            # a worker with a run going: the parent of a `sphswe_cli.cli run` process
+            for pid in [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()]:
+                if "sphswe_cli.cli run" in _cmdline(pid) and list(out.glob("*.partial")):
+                    stat = (Path("/proc") / str(pid) / "stat").read_text()
+                    victim = int(stat.rsplit(")", 1)[1].split()[1])
+                    break
+            time.sleep(0.2)
+        assert victim is not None, "no run started"
+        assert "spawn_main" in _cmdline(victim)  # a dask worker process, not the sweep
+        os.kill(victim, signal.SIGKILL)
+        _, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failures"] == [] and len(summary["runs"]) == 6
+    assert all(r["status"] == "complete" for r in summary["runs"])
+
+
+@pytest.mark.parametrize("text,words", [
+    (SWEEP.replace("physics.f0", "physics.f00"), ["sweep run", "physics.f00",
+                                                  "did you mean 'physics.f0'"]),
+    (SWEEP.replace("base: base.yaml", "base: nowhere.yaml"), ["base 'nowhere.yaml'",
+                                                              "does not exist"]),
+    ("base: base.yaml\ngrid: {}\n", ["grid is empty"]),
+    ("base: base.yaml\ngrid:\n  product:\n    physics.f0: []\n", ["physics.f0",
+                                                                 "empty list"]),
+    (SWEEP.replace("grid:", "gird:"), ["gird"]),
+    (SWEEP.replace('"f0={physics.f0}_s={kernel.support}"', '"{physics.c0}"'),
+     ["{physics.c0}", "not a grid key"]),
+])
+def test_bad_sweep_files_are_refused_naming_the_problem(tmp_path, text, words):
+    sweep = _files(tmp_path, sweep=text)
+    res = cli("sweep", sweep, "-o", tmp_path / "OUT")
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    for w in words:
+        assert w in res.stderr, (w, res.stderr)
+    assert not (tmp_path / "OUT").exists()
