@@ -73,12 +73,29 @@ def _load(source, overrides):
     return load(source, overrides)
 
 
+def default_threads():
+    """The run's thread count when ``--threads`` is not given: ``NUMBA_NUM_THREADS``, else
+    ``OMP_NUM_THREADS``, else the cores this process may use (``os.sched_getaffinity``: a
+    ``taskset`` or a batch system's CPU set counts, not the machine's cores)."""
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS"):
+        try:
+            n = int(os.environ.get(var, ""))
+        except ValueError:
+            continue
+        if n >= 1:
+            return n
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
 def _set_threads(threads):
-    if threads is None:
-        return
     import numba
 
     limit = numba.config.NUMBA_NUM_THREADS
+    if threads is None:
+        numba.set_num_threads(min(default_threads(), limit))
+        return
     if not 1 <= threads <= limit:
         from sphswe_cli.errors import InputError
 
@@ -135,7 +152,8 @@ def main() -> None:
 @click.option("--strict", is_flag=True, help="Refuse (exit 2) a scenario that draws warnings.")
 @click.option("--force", is_flag=True, help="Run a time step the stability estimate says is "
               "unstable (to watch it fail: exit 3), with a warning instead of the refusal.")
-@click.option("--threads", type=int, default=None, help="Numba threads (default: all).")
+@click.option("--threads", type=int, default=None, help="Numba threads (default: "
+              "NUMBA_NUM_THREADS, else OMP_NUM_THREADS, else the cores this process may use).")
 @_command
 def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_wall, quiet,
         strict, force, threads):

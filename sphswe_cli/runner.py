@@ -145,6 +145,12 @@ def check_space(run_dir, plan):
     return plan
 
 
+def _threads():
+    import numba
+
+    return int(numba.get_num_threads())
+
+
 def _library_versions():
     import netCDF4
     import numba
@@ -171,6 +177,7 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "sphswe_version": __version__,
         "command_line": command_line,
         "library_versions": _library_versions(),
+        "threads": _threads(),
         layout.SCENARIO_ATTR: scenario_yaml,
         layout.PLAN_ATTR: plan.to_json(),
         "dt": plan.dt,
@@ -222,6 +229,7 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     sim.units = netcdf.units(sc.domain.length_unit, sc.domain.time_unit)
     sim.attrs = _attrs(sc, plan, command_line, scenario_yaml)
     sim.out_dtype = out_dtype
+    sim.compress = sc.output.compress
     return sim
 
 
@@ -509,6 +517,12 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first
         if status == "complete" and sim.diagnostics.loops_flagged:
             status = layout.COMPLETE_WITH_WARNINGS
     _close(sim, status, attrs)
+    if status.startswith("complete") and sim.compress != "none":
+        for w in sim.writers:
+            try:
+                netcdf.compress(partial / w.filename)
+            except (OSError, RuntimeError) as exc:  # the netCDF-3 file stays, complete
+                progress.warn(f"{w.filename} was not compressed: {exc}")
     if run_dir.exists():
         shutil.rmtree(run_dir)
     partial.rename(run_dir)

@@ -386,18 +386,21 @@ def as_dtype(a, dtype):
 def truncate_records(path, n):
     """Keep the first ``n`` records of a file (what a checkpoint saw), dropping any written
     after it: the file is copied, up to record ``n``, into a temporary file that replaces
-    it (netCDF-3 cannot shrink a record dimension in place)."""
+    it (netCDF-3 cannot shrink a record dimension in place), as netCDF-3 even where it was
+    compressed to netCDF-4."""
     import netCDF4
 
     with netCDF4.Dataset(path) as src:
         time = _record_dimension(src)
-        if len(src.dimensions[time]) == n:
+        if len(src.dimensions[time]) == n and src.data_model == FORMAT:
             return
         if len(src.dimensions[time]) < n:
             raise ValueError(f"{path} holds {len(src.dimensions[time])} records, fewer "
                              f"than the {n} its checkpoint saw")
         tmp = f"{path}.truncating"
-        with netCDF4.Dataset(tmp, "w", format=src.data_model) as dst:
+        # always netCDF-3: a compressed (netCDF-4) file that is extended goes back to the
+        # format a crash cannot corrupt, and is compressed again when the run completes
+        with netCDF4.Dataset(tmp, "w", format=FORMAT) as dst:
             dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
             for name, dim in src.dimensions.items():
                 dst.createDimension(name, None if dim.isunlimited() else len(dim))
@@ -413,3 +416,49 @@ def truncate_records(path, n):
                 elif n > 0:
                     out[:n] = var[:n]
         os.replace(tmp, path)
+
+
+CHUNK_BYTES = 1 << 20
+
+
+def compress(path, level=4):
+    """Rewrite the file ``path`` as netCDF-4, every variable deflated (zlib ``level``) with
+    the shuffle filter, record variables chunked in whole frames of about
+    :data:`CHUNK_BYTES`; atomically (a temporary file, then renamed), and only where the
+    result is smaller. Returns ``(bytes before, bytes after)``."""
+    import netCDF4
+
+    before = os.path.getsize(path)
+    tmp = f"{path}.compressing"
+    try:
+        with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as dst:
+            dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
+            for name, dim in src.dimensions.items():
+                dst.createDimension(name, None if dim.isunlimited() else len(dim))
+            time = _record_dimension(src)
+            for name, var in src.variables.items():
+                var.set_auto_maskandscale(False)
+                attrs = {k: var.getncattr(k) for k in var.ncattrs()}
+                fill = attrs.pop("_FillValue", None)
+                chunks = None
+                if var.dimensions[:1] == (time,):
+                    # whole frames, about CHUNK_BYTES a chunk (a frame at least)
+                    rest = [len(src.dimensions[d]) for d in var.dimensions[1:]]
+                    frame = max(int(np.prod(rest, dtype=np.int64)) * var.dtype.itemsize, 1)
+                    chunks = [max(1, min(CHUNK_BYTES // frame, max(var.shape[0], 1)))] + rest
+                out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill,
+                                         zlib=bool(var.dimensions), complevel=level,
+                                         shuffle=True, chunksizes=chunks if var.dimensions
+                                         else None)
+                out.set_auto_maskandscale(False)
+                out.setncatts(attrs)
+                if var.dimensions and var.shape and 0 in var.shape:
+                    continue
+                out[...] = var[...]
+        if os.path.getsize(tmp) < before:  # a small file gains nothing: it stays netCDF-3
+            os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return before, os.path.getsize(path)
+

@@ -203,6 +203,10 @@ class Output(Section):
                                      "must be a whole number of steps.")
     dtype: Literal["float32", "float64"] = Field("float32", description="Storage precision "
                                                  "of output fields.")
+    compress: Literal["none", "zlib"] = Field(
+        "none", description="'zlib': when the run completes, rewrite its files as netCDF-4, "
+        "deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a "
+        "crash cannot corrupt; a stopped run stays so). See the README for the sizes.")
 
     @model_validator(mode="after")
     def _cadence(self):

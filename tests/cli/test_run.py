@@ -1,5 +1,6 @@
 """`sphswe run` end to end: files, CF compliance, xarray, progress, exit codes 3 and 130."""
 
+import os
 import shutil
 import signal
 import subprocess
@@ -203,3 +204,54 @@ def test_skip_existing_skips_a_complete_run_only(tmp_path, small_yaml):
     assert (run / "diagnostics.nc").stat().st_mtime_ns == before
     res = cli("run", small_yaml, "-o", tmp_path / "NEW", "-q", "--skip-existing")
     assert res.exit_code == 0 and (tmp_path / "NEW" / "diagnostics.nc").exists()
+
+
+@pytest.mark.parametrize("env,expected", [({"OMP_NUM_THREADS": "1"}, 1),
+                                          ({"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "2"},
+                                           1)])
+def test_the_default_thread_count_follows_the_environment(tmp_path, small_yaml, env, expected):
+    run = tmp_path / "RUN"
+    proc = subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "run", str(small_yaml), "-o",
+                           str(run), "-q"], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, **env})
+    assert proc.returncode == 0, proc.stderr
+    with xr.open_dataset(run / "diagnostics.nc") as ds:
+        assert int(ds.attrs["threads"]) == expected
+
+
+def test_the_default_thread_count_is_the_cores_this_process_may_use(monkeypatch):
+    from sphswe_cli.cli import default_threads
+
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS"):
+        monkeypatch.delenv(var, raising=False)
+    assert default_threads() == len(os.sched_getaffinity(0))
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    assert default_threads() == 3
+
+
+def test_compressed_output_holds_the_same_data_and_extends(tmp_path):
+    scen = tmp_path / "s.yaml"
+    scen.write_text("particles:\n  count: 2000\ninitial:\n  preset: random_balanced\n"
+                    "time:\n  steps: 40\noutput:\n  every_steps: 5\n")
+    plain, packed = tmp_path / "PLAIN", tmp_path / "PACKED"
+    assert cli("run", scen, "-o", plain, "-q", "--threads", 1).exit_code == 0
+    res = cli("run", scen, "-o", packed, "-q", "--threads", 1, "--set", "output.compress=zlib")
+    assert res.exit_code == 0, res.output
+    import netCDF4
+
+    for name in FILES:
+        with netCDF4.Dataset(packed / name) as ds:  # the small diagnostics gain nothing
+            assert ds.data_model == ("NETCDF4" if name != "diagnostics.nc" else
+                                     "NETCDF3_64BIT_OFFSET")
+        with xr.open_dataset(plain / name) as a, xr.open_dataset(packed / name) as b:
+            for v in a.data_vars:
+                assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
+    size = {d: sum((d / n).stat().st_size for n in FILES) for d in (plain, packed)}
+    assert size[packed] < size[plain]  # the demo's files: 0.45 (README)
+    # extending a compressed run: back to netCDF-3 while it runs, compressed again at the end
+    res = cli("run", "--resume", packed, "-q", "--threads", 1, "--set", "time.steps=60")
+    assert res.exit_code == 0, res.output
+    with xr.open_dataset(packed / "trajectories.nc") as ds:
+        assert ds.sizes["time"] == 13 and ds.attrs["run_status"] == "complete"
+    with netCDF4.Dataset(packed / "trajectories.nc") as ds:
+        assert ds.data_model == "NETCDF4"
