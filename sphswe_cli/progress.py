@@ -16,6 +16,9 @@ class NullProgress:
     def warn(self, message):
         pass
 
+    def note(self, message):
+        pass
+
     def close(self):
         pass
 
@@ -65,7 +68,13 @@ class Progress:
                   f"ETA {eta:.0f} s", file=self.stream, flush=True)
 
     def warn(self, message):
-        text = f"sphswe: warning: {message}"
+        self._line(f"sphswe: warning: {message}")
+
+    def note(self, message):
+        """A line of information (not a warning: silenced by --quiet)."""
+        self._line(f"sphswe: {message}")
+
+    def _line(self, text):
         if self.bar is not None:
             self.bar.write(text, file=self.stream)
         else:

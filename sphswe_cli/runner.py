@@ -145,6 +145,29 @@ def check_space(run_dir, plan):
     return plan
 
 
+#: what a cold start takes on the 2-core machine of the README (measured: 13 s for a first
+#: run of 400 particles with an empty cache, 0.9 s with it)
+COMPILE_SECONDS = 15
+
+
+def _announce_compilation(progress):
+    """A notice before the core is compiled (numba's cache is empty); returns whether."""
+    if core.compiled_cache_found():
+        return False
+    progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; numba "
+                  "caches it for every later run)")
+    return True
+
+
+def _warm_up(stepper, scheme, progress, cold):
+    """Compile (or load) what a step uses before any timer starts: the run's core time and
+    particle-steps per second exclude compilation."""
+    t0 = time.perf_counter()
+    core.warm_up(stepper, scheme)
+    if cold:
+        progress.note(f"compiled in {time.perf_counter() - t0:.1f} s")
+
+
 def _threads():
     import numba
 
@@ -288,14 +311,16 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
            max_wall=None, plan=None):
     run_dir, partial = check_destination(run_dir, overwrite)
     plan = plan or check_space(run_dir, make_plan(scenario, params))
+    progress = progress or NullProgress()
+    cold = _announce_compilation(progress)
     scene = build(plan, scenario, params)
     stepper = core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=scenario.time.scheme,
                            tracers=scene.loops.tracers if scene.loops else None,
                            chains=scene.loops.chains if scene.loops else None)
+    _warm_up(stepper, scenario.time.scheme, progress, cold)
     if partial.exists():
         shutil.rmtree(partial)
     started = time.perf_counter()
-    progress = progress or NullProgress()
     partial.mkdir(parents=True)
     sim = _simulation(scenario, plan, stepper, scene.loops, run_dir=partial, progress=progress,
                       max_wall=max_wall, command_line=command_line)
@@ -385,9 +410,12 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
         raise InputError(f"--resume {path}: the run is already at step {step} of {plan.steps}"
                          f" (t = {step * plan.dt:.6g}); extend it with --set time.t_end=... "
                          "or --set time.steps=...")
-    started = time.perf_counter()
+    progress = progress or NullProgress()
+    cold = _announce_compilation(progress)
     model = plan.model(sc)
     stepper = core.Stepper.restore(model, data, scheme=sc.time.scheme)
+    _warm_up(stepper, sc.time.scheme, progress, cold)
+    started = time.perf_counter()
     loops = None
     if "tracers_count" in data or "chains_count" in data:
         loops = core.LoopSet(stepper.tracers, stepper.chains,

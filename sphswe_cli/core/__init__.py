@@ -43,6 +43,30 @@ from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
+def compiled_cache_found():
+    """Whether numba's on-disk cache already holds the core's force loop (so a run starts at
+    once); ``True`` when that cannot be told (the question is only for a notice)."""
+    from .forces import accel_36
+
+    try:
+        return bool(accel_36._cache._cache_file._load_index())  # {} when there is none
+    except Exception:  # numba's cache internals moved: no notice rather than a wrong one
+        return True
+
+
+def warm_up(stepper, scheme):
+    """Compile (or load from numba's cache) what a step of ``stepper`` uses, by stepping a
+    copy of it once: ``stepper`` itself is untouched, so its run stays bit for bit the same,
+    and the time of compilation falls before, not inside, the run's core time."""
+    import numpy as np
+
+    data = {k: np.array(v, copy=True) for k, v in stepper.checkpoint().items()}
+    twin = Stepper.restore(stepper.model, data, scheme=scheme)
+    twin.prime()
+    twin.step(2)  # the second step's kicks compute their own force, without the depth
+    twin.step(1, depth_at_end=True)
+
+
 def diagnostics(stepper):
     """Energies, momenta, mass and depth range of a stepper's current state."""
     return summary(stepper.model, stepper.state, stepper.depth())
@@ -52,9 +76,10 @@ __all__ = [
     "DEFAULT_SUPPORT", "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
-    "Tracers", "acceleration", "all_finite", "check_support", "circulation", "depth_at",
+    "Tracers", "acceleration", "all_finite", "check_support", "circulation",
+    "compiled_cache_found", "depth_at",
     "diagnostics",
     "energy_E", "energy_H", "enstrophy", "fields_at", "get_scheme", "grad_depth_at", "hex_box",
     "hex_lattice", "lattice_vectors", "loops", "make_kernel", "mean_spacing", "momentum_mass",
-    "momentum_plain", "quality", "square_lattice", "summary",
+    "momentum_plain", "quality", "square_lattice", "summary", "warm_up",
 ]

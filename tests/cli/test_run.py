@@ -255,3 +255,26 @@ def test_compressed_output_holds_the_same_data_and_extends(tmp_path):
         assert ds.sizes["time"] == 13 and ds.attrs["run_status"] == "complete"
     with netCDF4.Dataset(packed / "trajectories.nc") as ds:
         assert ds.data_model == "NETCDF4"
+
+
+def test_a_cold_cache_is_announced_and_a_warm_one_is_not(tmp_path, small_yaml):
+    """numba compiles the core once per cache (about 13 s here); the notice comes first,
+    and the compilation is done on a copy of the stepper before the run's timers start."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    outs = []
+    for name in ("COLD", "WARM"):
+        proc = subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "run", str(small_yaml),
+                               "-o", str(tmp_path / name)], capture_output=True, text=True,
+                              timeout=600, env=env)
+        assert proc.returncode == 0, proc.stderr
+        outs.append(proc.stderr)
+    assert outs[0].startswith("sphswe: compiling the numerical core, once")
+    assert "sphswe: compiled in" in outs[0]
+    assert "compil" not in outs[1]
+    import io
+
+    from sphswe_cli.progress import QuietProgress
+
+    buf = io.StringIO()
+    QuietProgress(buf).note("compiling")  # -q: a notice is progress, not a warning
+    assert buf.getvalue() == ""
