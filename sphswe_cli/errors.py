@@ -14,6 +14,16 @@ Library code raises, it never prints or exits. Every exception carries its exit 
 import signal
 
 
+def shorten(value, n=120):
+    """``repr(value)`` for a message, cut to ``n`` characters: a value can be megabytes, or
+    an integer whose decimal form Python refuses to write."""
+    try:
+        text = repr(value)
+    except ValueError:
+        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
+    return text if len(text) <= n else text[:n] + f"... ({len(text):,} characters)"
+
+
 class SphsweError(Exception):
     """Anything that stops sphswe; exit code 1."""
 

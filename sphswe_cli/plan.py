@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import core, initial
+from . import core, initial, loopbuild
 from .errors import InputError
 
 WHOLE_STEP_TOL = 1e-9
@@ -242,7 +242,8 @@ def _instability_message(sc, dt, est, modes):
 
 
 def _loops(sc):
-    specs = []
+    """The loops' ``(kind, name)`` and the lengths of their curves at t = 0."""
+    specs, lengths = [], []
     if sc.loops and not core.get_scheme(sc.time.scheme).splitting:
         raise InputError(f"loops: circulation loops move under the split flows, so they need a "
                          f"splitting scheme; time.scheme {sc.time.scheme!r} has none")
@@ -254,9 +255,9 @@ def _loops(sc):
                 "move in the field U whose acceleration is -c0 grad h, which is the "
                 "particles' acceleration only under (3.6); under (3.7) the loop would not "
                 "follow the fluid. Use kind 'particles' to see (3.7)'s circulation")
-        _check_loop_extent(lp, where, sc.domain.Lx, sc.domain.Ly)
+        lengths.append(_check_loop_extent(lp, where, sc.domain.Lx, sc.domain.Ly))
         specs.append((lp.kind, lp.name))
-    return tuple(specs)
+    return tuple(specs), lengths
 
 
 #: a loop may span at most this many box sides, and its centre lie this far out (loops
@@ -266,27 +267,23 @@ LOOP_CENTER_LIMIT = 1e3
 
 
 def _check_loop_extent(lp, where, Lx, Ly):
+    """Refuse a loop too large or too far out to be a curve; returns its length."""
     box = max(Lx, Ly)
-    if lp.shape == "circle":
-        extent = 2 * (lp.radius if lp.radius is not None else 0.25 * min(Lx, Ly))
-    elif lp.shape == "ellipse":
-        extent = 2 * max(lp.semi_axes)
-    elif lp.shape == "rectangle":
-        extent = float(np.hypot(*lp.size))
-    else:
-        pts = np.asarray(lp.points, float)
-        if not np.all(np.isfinite(pts)):
-            raise InputError(f"{where}: the points must be finite numbers")
-        extent = float(np.hypot(*np.ptp(pts, axis=0)))
-    if not extent <= LOOP_EXTENT_LIMIT * box:
-        raise InputError(f"{where}: the curve spans {extent:.3g}, more than "
-                         f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
-                         "a loop is a curve in the fluid: make it smaller")
     if lp.center is not None and not max(abs(c) for c in lp.center) <= \
             LOOP_CENTER_LIMIT * box:
         raise InputError(f"{where}: center {lp.center} lies more than "
                          f"{LOOP_CENTER_LIMIT:g} box sides away; the box is periodic, so put "
                          "it inside")
+    x, y = loopbuild.curve(lp, Lx, Ly, 1024)
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = float(np.hypot(np.ptp(x), np.ptp(y)))
+        length = float(np.sum(np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)))
+    if not extent <= LOOP_EXTENT_LIMIT * box:
+        size = f"{extent:.3g}" if math.isfinite(extent) else "beyond floating point"
+        raise InputError(f"{where}: the curve spans {size}, more than "
+                         f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
+                         "a loop is a curve in the fluid: make it smaller")
+    return length
 
 
 def _physical_memory():
@@ -313,31 +310,22 @@ def _check_memory(parts):
                      + f", more than this machine's {_gib(memory)}; make it smaller")
 
 
-def _loop_points(lp, spacing, n, Lx, Ly):
+def _loop_points(lp, length, spacing, n):
     """The most points a loop can hold: a tracer loop's max_points; a particle loop's
-    particles along its curve (never more than all of them)."""
+    particles along its curve of ``length`` (never more than all of them)."""
     if lp.kind == core.LOOP_KINDS[0]:
         return lp.max_points
-    if lp.shape == "circle":
-        r = lp.radius if lp.radius is not None else 0.25 * min(Lx, Ly)
-        length = 2 * math.pi * r
-    elif lp.shape == "ellipse":
-        length = 2 * math.pi * max(lp.semi_axes)
-    elif lp.shape == "rectangle":
-        length = 2 * sum(lp.size)
-    else:
-        pts = np.asarray(lp.points, float)
-        length = float(np.sum(np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)))
     return int(min(n, 4 * length / spacing + 64))
 
 
-def _sizes(sc, n, grid_shape, spacing, steps, out_every):
+def _sizes(sc, n, grid_shape, spacing, steps, out_every, loop_lengths):
     """``(memory, output)`` bytes of the whole run; refuses sizes beyond memory, naming the
     key. Output: every frame of every file, and the checkpoints kept."""
     out = sc.output
     size = 4 if out.dtype == "float32" else 8
     grid_points = grid_shape[0] * grid_shape[1] if out.grid else 0
-    loop_points = [_loop_points(lp, spacing, n, sc.domain.Lx, sc.domain.Ly) for lp in sc.loops]
+    loop_points = [_loop_points(lp, length, spacing, n)
+                   for lp, length in zip(sc.loops, loop_lengths)]
     parts = {("particles.count" if sc.particles.count is not None else "particles.spacing"):
              (n * BYTES_PER_PARTICLE, f"{n:,} particles"),
              "output.grid_size": (grid_points * BYTES_PER_GRID_POINT,
@@ -406,7 +394,7 @@ def _make_plan(scenario, params, force=False):
                          "particles.count or particles.spacing")
     kernel, kernel_params = _kernel(sc, spacing, support)
     depth_min, depth_max, speed, variation = _sample_fields(sc, params)
-    loops = _loops(sc)
+    loops, loop_lengths = _loops(sc)
 
     if sc.time.dt is not None:
         dt, dt_from = float(sc.time.dt), "time.dt"
@@ -446,7 +434,7 @@ def _make_plan(scenario, params, force=False):
         gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
         gny = max(2, int(round(0.5 * n / gnx)))
     memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
-                                        int(out_every))
+                                        int(out_every), loop_lengths)
 
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
     depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing)

@@ -160,12 +160,14 @@ def _announce_compilation(progress):
 
 
 def _warm_up(stepper, scheme, progress, cold):
-    """Compile (or load) what a step uses before any timer starts: the run's core time and
-    particle-steps per second exclude compilation."""
+    """With a cold cache, compile what a step uses before any timer starts: the run's core
+    time and particle-steps per second exclude compilation. (A warm cache only loads, in
+    a fraction of a second: no copy of the state is stepped for it.)"""
+    if not cold:
+        return
     t0 = time.perf_counter()
     core.warm_up(stepper, scheme)
-    if cold:
-        progress.note(f"compiled in {time.perf_counter() - t0:.1f} s")
+    progress.note(f"compiled in {time.perf_counter() - t0:.1f} s")
 
 
 def _threads():

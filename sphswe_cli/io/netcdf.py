@@ -16,6 +16,7 @@ synced after every frame, so a crash or Ctrl-C leaves a valid file holding every
 written before it (HDF5-based netCDF-4 can be left unreadable by a kill).
 """
 
+import functools
 import os
 import resource
 import shutil
@@ -109,8 +110,9 @@ class Series:
         v.setncatts(attrs)
         return v
 
+    @functools.cached_property
     def record_bytes(self):
-        """Bytes one frame adds to the file."""
+        """Bytes one frame adds to the file (asked once the variables exist)."""
         size = 0
         for v in self.ds.variables.values():
             if v.dimensions[:1] == (self.time,):
@@ -125,7 +127,7 @@ class Series:
         fails all the same raises :class:`OSError` naming the file. Either way :attr:`n`
         counts the frames completely written."""
         i = self.n
-        need = self.record_bytes() + RESERVE
+        need = self.record_bytes + RESERVE
         left = room(self.path)
         if left < need:
             raise NoRoom(f"{self.path}: no room for frame {i} ({need - RESERVE:,} bytes, and "
@@ -383,6 +385,30 @@ def as_dtype(a, dtype):
     return np.asarray(a, dtype=np.float32 if dtype == "f4" else np.float64)
 
 
+def _copy(src, dst, records=None, options=lambda var, time: {}):
+    """Copy the attributes, dimensions and variables of ``src`` into ``dst``: of record
+    variables the first ``records`` records (all if ``None``). ``options(var, time)`` gives
+    extra ``createVariable`` arguments for each variable (compression, chunks)."""
+    dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
+    for name, dim in src.dimensions.items():
+        dst.createDimension(name, None if dim.isunlimited() else len(dim))
+    time = _record_dimension(src)
+    for name, var in src.variables.items():
+        var.set_auto_maskandscale(False)
+        attrs = {k: var.getncattr(k) for k in var.ncattrs()}
+        fill = attrs.pop("_FillValue", None)
+        out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill,
+                                 **options(var, time))
+        out.set_auto_maskandscale(False)
+        out.setncatts(attrs)
+        if var.dimensions[:1] == (time,):
+            n = var.shape[0] if records is None else records
+            if n > 0:
+                out[:n] = var[:n]
+        else:
+            out[...] = var[...]
+
+
 def truncate_records(path, n):
     """Keep the first ``n`` records of a file (what a checkpoint saw), dropping any written
     after it: the file is copied, up to record ``n``, into a temporary file that replaces
@@ -401,20 +427,7 @@ def truncate_records(path, n):
         # always netCDF-3: a compressed (netCDF-4) file that is extended goes back to the
         # format a crash cannot corrupt, and is compressed again when the run completes
         with netCDF4.Dataset(tmp, "w", format=FORMAT) as dst:
-            dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
-            for name, dim in src.dimensions.items():
-                dst.createDimension(name, None if dim.isunlimited() else len(dim))
-            for name, var in src.variables.items():
-                var.set_auto_maskandscale(False)
-                attrs = {k: var.getncattr(k) for k in var.ncattrs()}
-                fill = attrs.pop("_FillValue", None)
-                out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill)
-                out.set_auto_maskandscale(False)
-                out.setncatts(attrs)
-                if var.dimensions[:1] != (time,):
-                    out[:] = var[:]
-                elif n > 0:
-                    out[:n] = var[:n]
+            _copy(src, dst, records=n)
         os.replace(tmp, path)
 
 
@@ -428,37 +441,24 @@ def compress(path, level=4):
     result is smaller. Returns ``(bytes before, bytes after)``."""
     import netCDF4
 
+    def options(var, time):
+        if not var.dimensions:
+            return {}
+        chunks = None
+        if var.dimensions[:1] == (time,):  # whole frames, about CHUNK_BYTES a chunk
+            rest = list(var.shape[1:])
+            frame = max(int(np.prod(rest, dtype=np.int64)) * var.dtype.itemsize, 1)
+            chunks = [max(1, min(CHUNK_BYTES // frame, max(var.shape[0], 1)))] + rest
+        return {"zlib": True, "complevel": level, "shuffle": True, "chunksizes": chunks}
+
     before = os.path.getsize(path)
     tmp = f"{path}.compressing"
     try:
         with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as dst:
-            dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
-            for name, dim in src.dimensions.items():
-                dst.createDimension(name, None if dim.isunlimited() else len(dim))
-            time = _record_dimension(src)
-            for name, var in src.variables.items():
-                var.set_auto_maskandscale(False)
-                attrs = {k: var.getncattr(k) for k in var.ncattrs()}
-                fill = attrs.pop("_FillValue", None)
-                chunks = None
-                if var.dimensions[:1] == (time,):
-                    # whole frames, about CHUNK_BYTES a chunk (a frame at least)
-                    rest = [len(src.dimensions[d]) for d in var.dimensions[1:]]
-                    frame = max(int(np.prod(rest, dtype=np.int64)) * var.dtype.itemsize, 1)
-                    chunks = [max(1, min(CHUNK_BYTES // frame, max(var.shape[0], 1)))] + rest
-                out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill,
-                                         zlib=bool(var.dimensions), complevel=level,
-                                         shuffle=True, chunksizes=chunks if var.dimensions
-                                         else None)
-                out.set_auto_maskandscale(False)
-                out.setncatts(attrs)
-                if var.dimensions and var.shape and 0 in var.shape:
-                    continue
-                out[...] = var[...]
+            _copy(src, dst, options=options)
         if os.path.getsize(tmp) < before:  # a small file gains nothing: it stays netCDF-3
             os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
     return before, os.path.getsize(path)
-

@@ -16,6 +16,8 @@ import operator
 
 import numpy as np
 
+from ..errors import shorten
+
 FUNCTIONS = {
     "sin": np.sin, "cos": np.cos, "tan": np.tan, "arcsin": np.arcsin, "arccos": np.arccos,
     "arctan": np.arctan, "arctan2": np.arctan2, "sinh": np.sinh, "cosh": np.cosh,
@@ -37,10 +39,6 @@ _COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
 
 class ExpressionError(ValueError):
     """A refused or malformed expression; the message says why."""
-
-
-def _short(text, n=80):
-    return repr(text) if len(text) <= n else repr(text[:n]) + f" (... {len(text)} characters)"
 
 
 def _depth(root):
@@ -68,7 +66,7 @@ class Expression:
         if not isinstance(text, str):
             text = repr(text)
         self.text = text
-        self.shown = _short(text)  # how messages quote it
+        self.shown = shorten(text)  # how messages quote it
         self.constants = dict(NAMES, **(constants or {}))
         if len(text) > MAX_LENGTH:
             raise ExpressionError(f"expression of {len(text)} characters is longer than the "

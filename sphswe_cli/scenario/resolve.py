@@ -15,7 +15,7 @@ from pathlib import Path
 from pydantic import BaseModel, ValidationError
 
 from .. import layout
-from ..errors import InputError
+from ..errors import InputError, shorten
 from . import yaml12
 from .schema import Scenario
 
@@ -129,7 +129,7 @@ def apply_override(data, item, preset_params=None):
         except yaml12.DocumentError as exc:
             raise InputError(f"--set {key}: refused: {exc}") from None
         except Exception:
-            raise InputError(f"--set {key}: cannot parse the value {_short(text)}") from None
+            raise InputError(f"--set {key}: cannot parse the value {shorten(text)}") from None
     node = data
     parts = key.split(".")
     for part in parts[:-1]:
@@ -173,16 +173,6 @@ def _model_at(loc, root):
     return model
 
 
-def _short(value, n=120):
-    """``repr(value)``, cut to ``n`` characters (a value can be megabytes, or an integer
-    whose decimal form Python refuses to write)."""
-    try:
-        text = repr(value)
-    except ValueError:
-        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
-    return text if len(text) <= n else text[:n] + f"... ({len(text):,} characters)"
-
-
 def format_validation_error(exc, where, root=Scenario, prefix=()):
     """One paragraph naming every offending key and value."""
     msgs = []
@@ -201,7 +191,7 @@ def format_validation_error(exc, where, root=Scenario, prefix=()):
             msgs.append(msg if not path else f"{path}: {msg}")
         else:
             got = err.get("input")
-            shown = f" (got {_short(got)})" if not isinstance(got, dict) else ""
+            shown = f" (got {shorten(got)})" if not isinstance(got, dict) else ""
             msgs.append(f"{path or 'scenario'}: {err['msg'][0].lower() + err['msg'][1:]}{shown}")
     return f"invalid scenario {where}: " + "; ".join(msgs)
 
