@@ -37,7 +37,6 @@ STATUS = ("running", "complete", "complete_with_warnings", "unstable", "interrup
 
 # name: (attributes, netCDF type); "units" names a key of io.netcdf.units()
 DIAGNOSTIC_VARIABLES = {
-    "step": ({"long_name": "time step number", "units": "1"}, "i4"),
     "E": ({"long_name": "mass-weighted energy E = sum m|U|^2/2 + (c0/2) sum m h",
            "units": "energy"}, "f8"),
     "H": ({"long_name": "the paper's H = sum |U|^2/2 + (c0/2) sum h", "units": "energy_H"},
@@ -84,6 +83,7 @@ LOOP_DIAGNOSTICS = {
                              "(no rotation term)", "units": "circulation"},
     "loop_area": {"long_name": "signed area enclosed by the loop", "units": "area"},
 }
+STEP = "step"  # every file's integer coordinate beside time: the record's time step
 LOOP_NPOINTS = "loop_npoints"
 #: per loop and diagnostic record: a CF flag mask of the loop's health (0: healthy)
 LOOP_STATUS = "loop_status"

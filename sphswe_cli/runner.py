@@ -197,8 +197,9 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "references": "J. Frank and S. Reich, Conservation properties of smoothed particle "
                       "hydrodynamics applied to the shallow water equations, CWI "
                       "MAS-R0111 (2001)",
-        "comment": "Doubly periodic box; the time origin 2000-01-01 is nominal (model "
-                   "time starts at 0).",
+        "comment": "Doubly periodic box; model time starts at 0" + (
+            " (the time origin 2000-01-01 is nominal)."
+            if sc.output.time_coordinate == "calendar" else "."),
         "sphswe_version": __version__,
         "command_line": command_line,
         "library_versions": _library_versions(),
@@ -251,7 +252,8 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
                "loop_specs_index": [j for _, j in (loops.specs if loops else [])]})
     sim = Simulation(stepper, stop_step=plan.steps, diagnostics=diagnostics, writers=writers,
                      callbacks=callbacks, checkpointer=checkpointer)
-    sim.units = netcdf.units(sc.domain.length_unit, sc.domain.time_unit)
+    sim.units = netcdf.units(sc.domain.length_unit, sc.domain.time_unit,
+                             calendar=sc.output.time_coordinate == "calendar")
     sim.attrs = _attrs(sc, plan, command_line, scenario_yaml)
     sim.out_dtype = out_dtype
     sim.compress = sc.output.compress

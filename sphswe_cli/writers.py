@@ -43,7 +43,7 @@ class Writer:
         not the depth and diagnostics the frame computes for everyone."""
         before = frame.diagnostics_s
         t0 = time.perf_counter()
-        self.file.append(frame.state.t, self.record(frame))
+        self.file.append(frame.state.t, self.record(frame), step=frame.state.nstep)
         self.seconds += time.perf_counter() - t0 - (frame.diagnostics_s - before)
 
     def set_attrs(self, attrs, sync=True):
@@ -86,8 +86,8 @@ class DiagnosticsWriter(Writer):
         return netcdf.diagnostics_file(path, attrs=attrs, u=units, optional=self.optional,
                                        loops=self.loops, kinds=core.LOOP_KINDS)
 
-    def record(self, frame):
-        return frame.diagnostics
+    def record(self, frame):  # the step number is every file's coordinate
+        return {k: v for k, v in frame.diagnostics.items() if k != layout.STEP}
 
 
 class TrajectoryWriter(Writer):

@@ -69,7 +69,6 @@ class Series:
         # CF standard names imply dimensional canonical units: a model in units "1" has none
         self.standard_names = dimensional(u)
         self.failed = False
-        time_units = u["time_since"]
         self.ds = netCDF4.Dataset(path, "w", format=FORMAT)
         self.dtype = dtype
         self.ds.setncatts({k: v for k, v in attrs.items() if v is not None})
@@ -78,14 +77,10 @@ class Series:
         for name, size in dims:
             self.ds.createDimension(name, size)
         t = self.ds.createVariable(self.time, "f8", (self.time,))
-        if time_units == DIMENSIONLESS:
-            # a dimensionless model time is no CF time (that needs a reference date): a
-            # plain coordinate along the T axis, which xarray leaves as numbers
-            t.setncatts({"long_name": "model time (dimensionless)", "units": time_units})
-        else:
-            t.setncatts({"standard_name": "time", "long_name": "model time",
-                         "units": time_units, "calendar": "standard",
-                         "units_metadata": "leap_seconds: none", "axis": "T"})
+        t.setncatts(time_attrs(u))
+        step = self.ds.createVariable(layout.STEP, "i4", (self.time,))
+        step.setncatts({"long_name": "time step number of the record (0: the initial state)",
+                        "units": "1"})
         self.n = 0
 
     @classmethod
@@ -107,6 +102,9 @@ class Series:
         v = self.ds.createVariable(name, dtype or self.dtype, dims, fill_value=fill_value)
         if not self.standard_names:  # CF tools read an axis as latitude/longitude: none
             attrs = {k: a for k, a in attrs.items() if k not in ("standard_name", "axis")}
+        if dims[:1] == (self.time,):  # the step number is an auxiliary coordinate
+            attrs = dict(attrs, coordinates=" ".join(
+                filter(None, (attrs.get("coordinates"), layout.STEP))))
         v.setncatts(attrs)
         return v
 
@@ -119,8 +117,9 @@ class Series:
                 size += int(np.prod(v.shape[1:], dtype=np.int64)) * v.dtype.itemsize
         return size
 
-    def append(self, t, values):
-        """Write frame ``self.n``: ``values`` maps variable names to arrays; then sync.
+    def append(self, t, values, step=None):
+        """Write frame ``self.n`` at model time ``t`` and time step ``step``: ``values``
+        maps variable names to arrays; then sync.
 
         A frame that would not fit (the free disk space, or the process's file-size limit,
         less :data:`RESERVE`) raises :class:`NoRoom` before anything is written; a write that
@@ -135,6 +134,8 @@ class Series:
                          "disk or under the file-size limit)")
         try:
             self.ds[self.time][i] = t
+            if step is not None and layout.STEP in self.ds.variables:  # older runs have none
+                self.ds[layout.STEP][i] = step
             for name, a in values.items():
                 self.ds[name][i] = a
             self.ds.sync()
@@ -198,28 +199,43 @@ def _power(unit, p):
     return unit if p == 1 else f"{unit}{p}"
 
 
-def units(length, time):
+def units(length, time, calendar=False):
     """CF unit strings of the run's quantities.
 
     ``length`` and ``time`` are single UDUNITS symbols or names (``m``, ``km``, ``s``,
     ``day``; checked by the scenario), or ``"1"`` for a dimensionless model, in which case
-    that unit drops out of every product. A dimensionless time coordinate has units ``"1"``
-    (no reference date); a dimensional one counts from 2000-01-01.
+    that unit drops out of every product. The time coordinate is plain model time in the
+    time unit; with ``calendar`` a dimensional one is a CF time counted from 2000-01-01 (a
+    dimensionless one has no reference date, and is named ``t``).
     """
     out = {}
     for name, (pl, pt) in _DIMENSIONS.items():
         parts = [s for s in (_power(length, pl), _power(time, pt)) if s]
         out[name] = " ".join(parts) or DIMENSIONLESS
-    out["time_since"] = (DIMENSIONLESS if time == DIMENSIONLESS
-                         else f"{time} since 2000-01-01 00:00:00")
+    if calendar and time != DIMENSIONLESS:
+        out["time_coordinate"] = f"{time} since 2000-01-01 00:00:00"
+    else:
+        out["time_coordinate"] = time
+    out["time_dimension"] = "t" if calendar and time == DIMENSIONLESS else "time"
     return out
 
 
 def time_name(u):
-    """The record dimension's (and time coordinate's) name: ``time`` for a dimensional
-    model time, ``t`` for a dimensionless one (CF tools take a ``time`` dimension for a CF
-    time, which needs a reference date). :func:`open_dataset` names both ``time``."""
-    return "t" if u["time_since"] == DIMENSIONLESS else "time"
+    """The record dimension's (and time coordinate's) name: ``time``, except for a
+    dimensionless model in calendar mode, ``t`` (CF tools take a ``time`` dimension for a
+    CF time, which needs a reference date). :func:`open_dataset` names both ``time``."""
+    return u["time_dimension"]
+
+
+def time_attrs(u):
+    """The time coordinate's attributes: a CF calendar time counted from 2000-01-01, or a
+    plain model time in the run's time unit (which xarray leaves as numbers)."""
+    units = u["time_coordinate"]
+    if " since " in units:
+        return {"standard_name": "time", "long_name": "model time", "units": units,
+                "calendar": "standard", "units_metadata": "leap_seconds: none", "axis": "T"}
+    return {"long_name": "model time" + (" (dimensionless)" if units == DIMENSIONLESS
+                                         else ""), "units": units}
 
 
 def _record_dimension(ds):

@@ -203,6 +203,12 @@ class Output(Section):
                                      "must be a whole number of steps.")
     dtype: Literal["float32", "float64"] = Field("float32", description="Storage precision "
                                                  "of output fields.")
+    time_coordinate: Literal["plain", "calendar"] = Field(
+        "plain", description="'plain': the time coordinate is model time in "
+        "domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). "
+        "'calendar': a CF time counted from 2000-01-01 00:00:00, which CF tools and xarray "
+        "decode to dates (the CF checker's name rule for a 'time' coordinate is then met; "
+        "see the README's Time paragraph).")
     compress: Literal["none", "zlib"] = Field(
         "none", description="'zlib': when the run completes, rewrite its files as netCDF-4, "
         "deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a "

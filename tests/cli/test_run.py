@@ -43,36 +43,73 @@ def test_run_writes_three_cf_files_that_open_in_xarray(tmp_path, small_yaml):
         assert np.all(ds["mass"].values == ds["mass"].values[0])
 
 
-@pytest.mark.parametrize("extra", [[], ["--set", "output.dtype=float64", "--set",
-                                        "physics.f0=1.0", "--set",
-                                        "initial.preset=balanced_vortex", "--set",
-                                        "diagnostics.quality=true", "--set",
-                                        "loops=[{kind: tracer}, {kind: particles, "
-                                        "shape: ellipse, semi_axes: [0.2, 0.1]}]"],
-                                   DIMENSIONLESS], ids=["plain", "everything", "dimensionless"])
-def test_every_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
+CALENDAR = ["--set", "output.time_coordinate=calendar"]
+EVERYTHING = ["--set", "output.dtype=float64", "--set", "physics.f0=1.0", "--set",
+              "initial.preset=balanced_vortex", "--set", "diagnostics.quality=true", "--set",
+              "loops=[{kind: tracer}, {kind: particles, shape: ellipse, semi_axes: [0.2, 0.1]}]"]
+# the checker's one rule a plain model time breaks: it takes any dimension named "time" for
+# a CF time (which needs a reference date; CF itself does not standardise names)
+PLAIN_TIME = "* Coordinate variable 'time' should have standard_name='time', found: 'None'"
+
+
+def _cf_findings(tmp_path, run, files):
     from compliance_checker.runner import CheckSuite, ComplianceChecker
 
     CheckSuite.load_all_available_checkers()
-    run = tmp_path / "RUN"
-    assert cli("run", small_yaml, "-o", run, "-q", *extra).exit_code == 0
-    files = FILES + (("loops.nc",) if extra else ())
-    assert all((run / f).exists() for f in files)
+    found = {}
     for name in files:
         report = tmp_path / f"{name}.txt"
-        passed, errors = ComplianceChecker.run_checker(
-            str(run / name), ["cf:1.11"], verbose=0, criteria="strict",
-            output_filename=str(report), output_format="text")
+        ComplianceChecker.run_checker(str(run / name), ["cf:1.11"], verbose=0,
+                                      criteria="strict", output_filename=str(report),
+                                      output_format="text")
         text = report.read_text()
-        assert passed and not errors, text
-        assert "potential issues" not in text, text  # not even a warning
+        found[name] = {line for line in text.splitlines() if line.startswith("* ")}
+        assert ("potential issue" in text) == bool(found[name]), text
+    return found
+
+
+@pytest.mark.parametrize("extra", [CALENDAR, CALENDAR + EVERYTHING, DIMENSIONLESS,
+                                   CALENDAR + DIMENSIONLESS],
+                         ids=["calendar", "calendar-everything", "dimensionless-plain",
+                              "dimensionless-calendar"])
+def test_every_calendar_file_passes_the_cf_checker(tmp_path, small_yaml, extra):
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q", *extra).exit_code == 0
+    files = FILES + (("loops.nc",) if "loops" in " ".join(extra) else ())
+    assert all((run / f).exists() for f in files)
+    for name, found in _cf_findings(tmp_path, run, files).items():
+        if extra[:2] == CALENDAR:
+            assert not found, (name, found)  # not even a warning
+        else:  # a dimensionless plain time is a "time" dimension too
+            assert found == {PLAIN_TIME}, (name, found)
+
+
+def test_a_plain_model_time_selects_in_xarray_and_breaks_only_the_checkers_name_rule(
+        tmp_path, small_yaml):
+    run = tmp_path / "RUN"
+    assert cli("run", small_yaml, "-o", run, "-q", *EVERYTHING).exit_code == 0
+    files = FILES + ("loops.nc",)
+    for name, found in _cf_findings(tmp_path, run, files).items():
+        assert found == {PLAIN_TIME}, (name, found)
+    with xr.open_dataset(run / "diagnostics.nc") as ds:  # no decode_times=False
+        assert ds["time"].dtype == np.float64 and ds["time"].attrs["units"] == "s"
+        t = float(ds["time"][2])
+        row = ds.sel(time=t)
+        assert int(row["step"]) == 10 and "step" in ds.coords
+        assert np.allclose(np.diff(ds["time"].values), ds["time"].values[1])  # even steps
+    for name in files:
+        with xr.open_dataset(run / name) as ds:
+            assert ds["step"].dtype == np.int32 and "step" in ds.coords
+            assert np.all(np.diff(ds["step"].values) > 0)
+    with xr.open_dataset(run / "grid.nc") as ds:
+        assert list(ds["step"].values) == [0, 10, 20]
 
 
 def test_a_dimensionless_run_opens_in_xarray_and_analyses(tmp_path, small_yaml):
     run = tmp_path / "RUN"
     assert cli("run", small_yaml, "-o", run, "-q", *DIMENSIONLESS).exit_code == 0
     with xr.open_dataset(run / "grid.nc") as ds:  # time decoding on: nothing to decode
-        assert ds["t"].attrs["units"] == "1" and ds["t"].dtype == np.float64
+        assert ds["time"].attrs["units"] == "1" and ds["time"].dtype == np.float64
         assert ds["u"].attrs["units"] == "1" and "standard_name" not in ds["u"].attrs
     res = cli("analyze", run, "--format", "json")
     assert res.exit_code == 0, res.output
@@ -83,6 +120,11 @@ def test_units_are_written_as_given(tmp_path, small_yaml):
     run = tmp_path / "RUN"
     assert cli("run", small_yaml, "-o", run, "-q", "--set", "domain.length_unit=km", "--set",
                "domain.time_unit=hours").exit_code == 0
+    with xr.open_dataset(run / "grid.nc") as ds:
+        assert ds["time"].attrs["units"] == "hours" and ds["time"].dtype == np.float64
+    assert cli("run", small_yaml, "-o", run, "-q", "--overwrite", "--set",
+               "domain.length_unit=km", "--set", "domain.time_unit=hours",
+               *CALENDAR).exit_code == 0
     with xr.open_dataset(run / "grid.nc", decode_times=False) as ds:
         assert ds["time"].attrs["units"] == "hours since 2000-01-01 00:00:00"
         assert ds["u"].attrs["units"] == "km hours-1"
