@@ -35,8 +35,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SUPPORT_SPACINGS = 2.5
 
 
-def scene(n_target, seed=0):
-    """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow."""
+def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, support=None):
+    """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow;
+    ``support`` in mean spacings (default: the benchmark's 2.5 for Wendland C2, else the
+    kernel's default)."""
     from sphswe_cli import core
 
     nx = int(round(math.sqrt(n_target / (math.sqrt(3) / 2))))
@@ -49,21 +51,25 @@ def scene(n_target, seed=0):
     rng = np.random.default_rng(seed)
     pos = pos + 0.05 * rng.standard_normal(pos.shape)
     vel = 0.05 * rng.standard_normal(pos.shape)
-    kernel = core.make_kernel("wendland_c2", SUPPORT_SPACINGS * core.mean_spacing(n, Lx, Ly))
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, f0=0.0, momentum="3.6")
-    state = core.State.from_arrays(pos, vel, np.full(n, Lx * Ly / n), box=(Lx, Ly))
+    if support is None:
+        support = SUPPORT_SPACINGS if kernel == "wendland_c2" else core.DEFAULT_SUPPORT[kernel]
+    k = core.make_kernel(kernel, support * core.mean_spacing(n, Lx, Ly))
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=f0, momentum=momentum)
+    mass = np.full(n, Lx * Ly / n) * (1.0 + 0.1 * rng.uniform(-1, 1, n))
+    state = core.State.from_arrays(pos, vel, mass, box=(Lx, Ly))
     return model, state
 
 
-def core_rate(n_target, threads, seconds=3.0):
-    """Median particle-steps per second of the numba core."""
+def core_rate(n_target, threads, seconds=3.0, **config):
+    """Median particle-steps per second of the numba core (a scene of :func:`scene`)."""
     import numba
 
     from sphswe_cli import core
 
     numba.set_num_threads(threads)
-    model, state = scene(n_target)
-    stepper = core.Stepper(model, state, dt=0.1)
+    model, state = scene(n_target, **config)
+    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
+                                                                    model.Ly))
     stepper.step(2)
     t0 = time.perf_counter()
     stepper.step(2)
@@ -78,6 +84,75 @@ def core_rate(n_target, threads, seconds=3.0):
     neighbours = neighbour_count(model, state)
     return {"n": state.n, "threads": threads, "particle_steps_per_s": float(np.median(rates)),
             "blocks": len(rates), "steps_per_block": block, "mean_neighbours": neighbours}
+
+
+def reference_script():
+    """The reference pair loop's script: ``SPHSWE_REFERENCE_LOOP``, else the shared
+    folder beside the repository; ``None`` when neither is there."""
+    path = Path(os.environ.get("SPHSWE_REFERENCE_LOOP",
+                               ROOT.parent / "shared" / "perf" / "reference_rate.py"))
+    return path if path.is_file() else None
+
+
+def reference_rate(script, n_target, threads, seconds=3.0):
+    """The reference loop's median particle-steps per second, in a fresh process."""
+    out = subprocess.run([sys.executable, str(script), str(n_target), str(threads),
+                          str(seconds)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def versus_reference(sizes, seconds, rounds=2):
+    """Core and reference loop alternately (reference, core, reference, core, ...) at each
+    size and thread count: medians of each and their ratio."""
+    script = reference_script()
+    out = []
+    for n in sizes:
+        for threads in (1, 2):
+            core_runs, ref_runs = [], []
+            for _ in range(rounds):
+                if script is not None:
+                    ref_runs.append(reference_rate(script, n, threads, seconds))
+                core_runs.append(core_rate(n, threads, seconds))
+            c = core_runs[-1]
+            row = {"n": c["n"], "threads": threads, "mean_neighbours": c["mean_neighbours"],
+                   "core": float(np.median([r["particle_steps_per_s"] for r in core_runs]))}
+            if ref_runs:
+                row["reference"] = float(np.median([r["median"] for r in ref_runs]))
+                row["reference_n"] = ref_runs[-1]["n"]
+                row["ratio"] = row["core"] / row["reference"]
+            print(f"N={row['n']} threads={threads}: core {row['core']:.3g}"
+                  + (f", reference {row['reference']:.3g}, ratio {row['ratio']:.2f}"
+                     if ref_runs else " (no reference loop: ratio skipped)"), file=sys.stderr)
+            out.append(row)
+    return out, script is not None
+
+
+#: every kernel (at its default support), both momentum forms, with and without rotation
+VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
+            for k in ("wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq")
+            for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
+
+
+def pair_throughput(n_target, threads, seconds):
+    """Particle-steps/s times mean neighbours of every variant, relative to Wendland C2
+    under (3.6) without rotation (measured first and last; their mean is the yardstick)."""
+    base = dict(kernel="wendland_c2", momentum="3.6", f0=0.0)
+    first = core_rate(n_target, threads, seconds, **base)
+    rows = []
+    for v in VARIANTS:
+        r = core_rate(n_target, threads, seconds, **v)
+        r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
+        rows.append(r)
+    last = core_rate(n_target, threads, seconds, **base)
+    yard = 0.5 * (first["particle_steps_per_s"] * first["mean_neighbours"]
+                  + last["particle_steps_per_s"] * last["mean_neighbours"])
+    for r in rows:
+        r["relative_pair_throughput"] = r["pairs_per_s"] / yard
+        print(f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
+              f"{r['particle_steps_per_s']:.3g} particle-steps/s x {r['mean_neighbours']:.0f} "
+              f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
+              file=sys.stderr)
+    return rows
 
 
 def neighbour_count(model, state):
@@ -245,13 +320,28 @@ def run_overhead(n=100_000, steps=100, repeats=2):
 
 
 def readme_table(res):
-    rows = ["| N | threads | sphswe core (particle-steps/s) | NumPy/cKDTree baseline | speed-up |",
-            "|---|---|---|---|---|"]
+    rows = ["| N | threads | sphswe core (particle-steps/s) | reference loop | core / reference "
+            "| NumPy/cKDTree baseline | core / baseline |",
+            "|---|---|---|---|---|---|---|"]
     base = {b["n"]: b["particle_steps_per_s"] for b in res["baseline"]}
     for r in res["core"]:
         b = base.get(r["n"])
-        rows.append(f"| {r['n']:,} | {r['threads']} | {r['particle_steps_per_s']:.3g} | "
-                    + (f"{b:.3g} | {r['particle_steps_per_s'] / b:.0f}x |" if b else "– | – |"))
+        ref = (f"{r['reference']:.3g} | {r['ratio']:.2f} |" if "ratio" in r
+               else "skipped (no reference loop) | – |")
+        rows.append(f"| {r['n']:,} | {r['threads']} | {r['core']:.3g} | {ref} "
+                    + (f"{b:.3g} | {r['core'] / b:.0f}x |" if b else "– | – |"))
+    rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
+             f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
+             "at its default support:", "",
+             "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
+             "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
+             "|---|---|---|---|---|---|---|---|"]
+    for i in range(0, len(res["variants"]["1"]), 3):
+        one, two = res["variants"]["1"][i:i + 3], res["variants"]["2"][i:i + 3]
+        rows.append(f"| {one[0]['kernel']} | {one[0]['mean_neighbours']:.0f} | "
+                    + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
+                    + " |")
+    rows.append("")
     mem = res["memory"]
     st = res["start"]
     rows += [
@@ -270,7 +360,8 @@ def readme_table(res):
         f"{100 * res['run']['outside_core_fraction']:.1f}% outside the core (diagnostics "
         f"{res['run']['diagnostics_s']:.3f} s, output {res['run']['output_s']:.3f} s, other "
         f"{res['run']['other_s']:.3f} s).",
-        f"Mean neighbours {res['core'][0]['mean_neighbours']:.1f}; "
+        f"Mean neighbours {res['core'][0]['mean_neighbours']:.1f} (the reference loop's "
+        "square lattice about 19); "
         f"machine: {res['machine']['cpus']} CPUs, {res['machine']['processor']}; "
         f"{res['date']}.",
     ]
@@ -283,6 +374,8 @@ def main(argv=None):
     ap.add_argument("--readme", default=None, help="README to update between the markers")
     ap.add_argument("--sizes", default="1e4,1e5,1e6")
     ap.add_argument("--seconds", type=float, default=3.0, help="timing per configuration")
+    ap.add_argument("--variants-n", type=float, default=1e5,
+                    help="particles of the kernel / momentum / rotation comparison")
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",")]
 
@@ -299,13 +392,9 @@ def main(argv=None):
     }
     print("start-up times (fresh processes) ...", file=sys.stderr)
     res["start"] = start_times()
-    res["core"] = []
-    for n in sizes:
-        for threads in (1, 2):
-            r = core_rate(n, threads, args.seconds)
-            print(f"core N={r['n']} threads={threads}: {r['particle_steps_per_s']:.3g} "
-                  "particle-steps/s", file=sys.stderr)
-            res["core"].append(r)
+    res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
+    res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
+                       for t in (1, 2)}
     res["baseline_max_velocity_difference"] = check_baseline_agrees()
     res["baseline"] = []
     for n in sizes:

@@ -150,9 +150,9 @@ def check_space(run_dir, plan):
 COMPILE_SECONDS = 15
 
 
-def _announce_compilation(progress):
+def _announce_compilation(progress, model):
     """A notice before the core is compiled (numba's cache is empty); returns whether."""
-    if core.compiled_cache_found():
+    if core.compiled_cache_found(model.kernel.kind, model.momentum):
         return False
     progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; numba "
                   "caches it for every later run)")
@@ -316,7 +316,7 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
     run_dir, partial = check_destination(run_dir, overwrite)
     plan = plan or check_space(run_dir, make_plan(scenario, params))
     progress = progress or NullProgress()
-    cold = _announce_compilation(progress)
+    cold = _announce_compilation(progress, plan.model(scenario))
     scene = build(plan, scenario, params)
     stepper = core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=scenario.time.scheme,
                            tracers=scene.loops.tracers if scene.loops else None,
@@ -415,8 +415,8 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
                          f" (t = {step * plan.dt:.6g}); extend it with --set time.t_end=... "
                          "or --set time.steps=...")
     progress = progress or NullProgress()
-    cold = _announce_compilation(progress)
     model = plan.model(sc)
+    cold = _announce_compilation(progress, model)
     stepper = core.Stepper.restore(model, data, scheme=sc.time.scheme)
     _warm_up(stepper, sc.time.scheme, progress, cold)
     started = time.perf_counter()

@@ -43,13 +43,17 @@ from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
-def compiled_cache_found():
-    """Whether numba's on-disk cache already holds the core's force loop (so a run starts at
-    once); ``True`` when that cannot be told (the question is only for a notice)."""
-    from .forces import accel_36
+def compiled_cache_found(kernel_kind, momentum):
+    """Whether numba's on-disk cache already holds the force loop of this kernel and
+    momentum form (so a run starts at once); ``True`` when that cannot be told (the question
+    is only for a notice)."""
+    from .forces import FORCE_36, FORCE_37, particle_gather
 
+    gather = particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37)
     try:
-        return bool(accel_36._cache._cache_file._load_index())  # {} when there is none
+        cache = gather._cache
+        ours = cache._index_key(None, gather.targetctx.codegen())[2]  # code and closure
+        return any(key[2] == ours for key in cache._cache_file._load_index())
     except Exception:  # numba's cache internals moved: no notice rather than a wrong one
         return True
 

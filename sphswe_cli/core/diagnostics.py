@@ -23,11 +23,16 @@ import numpy as np
 
 
 @nb.njit(cache=True)
-def _sums(mass, u, v, depth):
-    """Serial sums (deterministic, no temporaries): sum m|U|^2, sum m h, sum |U|^2, sum h,
-    sum m u, sum m v, sum u, sum v, sum m."""
-    out = np.zeros(9)
+def _sums(mass, u, v, depth, ident):
+    """Serial sums in identity order (``ident[i]`` the identity of storage slot ``i``), so
+    that they do not depend on how the stepper has permuted the storage: sum m|U|^2,
+    sum m h, sum |U|^2, sum h, sum m u, sum m v, sum u, sum v, sum m."""
+    slot = np.empty(mass.size, np.int64)
     for i in range(mass.size):
+        slot[ident[i]] = i
+    out = np.zeros(9)
+    for k in range(mass.size):
+        i = slot[k]
         m = mass[i]
         q = u[i] * u[i] + v[i] * v[i]
         out[0] += m * q
@@ -58,29 +63,29 @@ def all_finite(*arrays):
 
 def energy_E(model, state, depth):
     """Mass-weighted energy ``E`` given the depth at the particles (storage order)."""
-    s = _sums(state.mass, state.u, state.v, depth)
+    s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return 0.5 * s[0] + 0.5 * model.c0 * s[1]
 
 
 def energy_H(model, state, depth):
     """The paper's ``H`` given the depth at the particles (storage order)."""
-    s = _sums(state.mass, state.u, state.v, depth)
+    s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return 0.5 * s[2] + 0.5 * model.c0 * s[3]
 
 
 def momentum_mass(state):
     """``sum_k m_k U_k`` as a length-2 array."""
-    return _sums(state.mass, state.u, state.v, state.u)[4:6].copy()
+    return _sums(state.mass, state.u, state.v, state.u, state.ident)[4:6].copy()
 
 
 def momentum_plain(state):
     """``sum_k U_k`` as a length-2 array."""
-    return _sums(state.mass, state.u, state.v, state.u)[6:8].copy()
+    return _sums(state.mass, state.u, state.v, state.u, state.ident)[6:8].copy()
 
 
 def summary(model, state, depth):
     """All the state functions of this module as a dict of floats (and 2-arrays)."""
-    s = _sums(state.mass, state.u, state.v, depth)
+    s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return {
         "t": state.t,
         "step": state.nstep,

@@ -20,7 +20,7 @@ The sums (``docs/model.md``, section 2):
 
 import numpy as np
 
-from .forces import accel_36, accel_37, depth_at_particles
+from .forces import accelerations, depth_at_particles
 from .interpolate import fields_at_points
 from .loops import grad_depth_at_points
 from .neighbours import CellList
@@ -82,7 +82,7 @@ class Sums:
         if weights is not None:
             cells.ms[:] = np.asarray(weights, dtype=np.float64)[cells.order]
         try:
-            depth_at_particles(s.x, s.y, *cells.args(), *self._kernel(), out)
+            depth_at_particles(cells, self.model.kernel, s.mass, out)
         finally:
             if weights is not None:
                 cells.ms[:] = s.mass[cells.order]
@@ -95,11 +95,7 @@ class Sums:
         cells = self.cells
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n), np.empty(s.n)) if out is None else out
-        if m.momentum == "3.6":
-            accel_36(s.x, s.y, *cells.args(), *self._kernel(), m.c0, ax, ay, depth, ndens)
-        else:
-            accel_37(s.x, s.y, s.mass, *cells.args(), *self._kernel(), m.c0, ax, ay, depth,
-                     ndens)
+        accelerations(cells, m.kernel, m.c0, m.momentum, s.mass, ax, ay, depth, ndens)
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
@@ -107,8 +103,9 @@ class Sums:
         x, y = _points(x, y)
         gx, gy = (np.empty(x.size), np.empty(x.size)) if out is None else out
         c = self.cells
-        grad_depth_at_points(x, y, c.xs, c.ys, c.ms, c.cell_start, c.ncx, c.ncy, c.rx, c.ry,
-                             c.Lx, c.Ly, *self._kernel(), gx, gy)
+        k = self.model.kernel
+        grad_depth_at_points(k.kind)(x, y, c.xs, c.ys, c.ms, c.cell_start, c.ncx, c.ncy,
+                                     c.Lx, c.Ly, k.support, k.params, gx, gy)
         return gx, gy
 
     def depth_at(self, x, y):

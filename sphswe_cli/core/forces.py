@@ -7,156 +7,164 @@ With ``W_kj = W(|X_k - X_j|)`` and ``grad_k W_kj = f(q) (X_k - X_j) / s**4``
 * (3.6):        ``dU_k/dt = -c0 sum_j m_j grad_k W_kj = -c0 grad h(X_k)``;
 * (3.7):        ``dU_k/dt = -(c0/2) sum_j (m_k + m_j) grad_k W_kj``.
 
-The neighbour loop is the same in each: the rows of a particle's block of cells, each
-row one or two contiguous ranges of the cell-ordered copies with a fixed periodic shift
-(:mod:`.neighbours`); the minimum image only where a side holds a single cell. It is written
-out in every gather here and in :mod:`.interpolate` and :mod:`.loops` rather than shared: a
-numba function that takes the pair's body as a function argument is recompiled in every
-process (no cache, see :mod:`.kernels`), and a shared generator costs speed in this loop.
+One loop computes them all (:func:`particle_gather`): parallel over blocks of cells; for each
+cell the candidates of its 3x3 block are copied once, with the periodic shift of their image,
+into a contiguous buffer, and every particle of the cell runs one branch-free loop over it
+(far candidates add an exact zero), which LLVM vectorises under the fastmath flags of
+:data:`.kernels.FAST` (no ``nnan``/``ninf``: a NaN still propagates to the run's checks).
 
-Each loop is parallel over the particles ``k`` and each thread writes only its own
-particle's entry, so there are no races and the result does not depend on the number of
-threads: a particle's sum always runs over its neighbours in the same (cell, then storage)
-order. Coriolis is not here: it lives in the exact drift of :mod:`.flows`.
+The loop is specialised at compile time on the kernel and on what it sums (depth, (3.6),
+(3.7)): :func:`particle_gather` makes one numba function per pair from a single source, the
+two integers frozen in as closure constants, so the kernel's formula is inlined without a
+switch and each specialisation has its own entry in numba's cache (the cache key hashes
+the closure's values).
+
+Each particle's sum runs over its cell's buffer in a fixed order, whatever the number of
+threads, and each thread writes only the particles of its own cells, so the result does not
+depend on the number of threads. Coriolis is not here: it lives in the exact drift of
+:mod:`.flows`.
 
 ``*_direct`` functions are the O(N^2) all-pairs references used by the tests.
 """
 
-import math
+import functools
 
 import numba as nb
+import numpy as np
 
-from .kernels import kernel_f, kernel_w
-from .neighbours import min_image, row_piece, row_pieces, stencil_row
+from .kernels import FAST, kernel_f, kernel_w
+from .neighbours import block_cell, min_image
+
+#: what a particle gather sums
+DEPTH = 0  # the depth (3.2) only (or any weights in place of the masses)
+FORCE_36 = 1  # the (3.6) acceleration, and optionally the depth and number density
+FORCE_37 = 2  # the (3.7) acceleration, likewise
+
+#: parallel tasks of a gather (each a run of consecutive cells): enough to balance the
+#: threads of a large machine, few enough that a task's buffers are reused many times
+BLOCKS = 512
 
 
-@nb.njit(cache=True, parallel=True)
-def accel_36(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay, depth=None, ndens=None):
-    """(3.6) acceleration ``-c0 grad h(X_k)`` into ``ax, ay`` (and the depth (3.2) into
-    ``depth`` if given, for the price of one more kernel value per pair; with ``depth``,
-    also the number density ``sum_j W_kj`` into ``ndens`` if given)."""
-    hx = 0.5 * Lx
-    hy = 0.5 * Ly
-    s2 = support * support
-    inv_s2 = 1.0 / s2
-    scale = -c0 / (s2 * s2)
-    for i in nb.prange(x.size):
-        xi = x[i]
-        yi = y[i]
-        sx = 0.0
-        sy = 0.0
-        acc = 0.0
-        accn = 0.0
-        cx = cell_x[i]
-        cy = cell_y[i]
-        for a in range(2 * ry + 1):
-            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
-            row0 = jy * ncx
-            for p in range(row_pieces(cx, rx, ncx)):
-                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
-                for k in range(lo, hi):
-                    dx = (xi - xs[k]) + shx
-                    dy = (yi - ys[k]) + shy
-                    if rx == 0:
-                        dx = min_image(dx, Lx, hx)
-                    if ry == 0:
-                        dy = min_image(dy, Ly, hy)
-                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    w = ms[k] * kernel_f(kind, q, kp)
-                    sx += w * dx
-                    sy += w * dy
+@nb.njit(cache=True)
+def _largest_cell(cell_start):
+    big = 0
+    for c in range(cell_start.size - 1):
+        big = max(big, cell_start[c + 1] - cell_start[c])
+    return big
+
+
+# One loop per sum, each its own function: a sum then comes out bit for bit the same
+# whichever others are computed with it (the vectoriser would lay a fused loop out
+# differently), so a force computed with the depth equals one computed without, and a run
+# resumed from a checkpoint repeats the uninterrupted one exactly.
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp):
+    """``sum_k (bm_k + mi) f(q_k) (xi - bx_k, yi - by_k)`` over the buffer."""
+    fx = 0.0
+    fy = 0.0
+    for k in range(n):
+        dx = xi - bx[k]
+        dy = yi - by[k]
+        f = (bm[k] + mi) * kernel_f(kind, min((dx * dx + dy * dy) * inv_s2, 1.0), kp)
+        fx += f * dx
+        fy += f * dy
+    return fx, fy
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind, kp):
+    """``sum_k bm_k w(q_k)`` over the buffer."""
+    h = 0.0
+    for k in range(n):
+        dx = xi - bx[k]
+        dy = yi - by[k]
+        h += bm[k] * kernel_w(kind, min((dx * dx + dy * dy) * inv_s2, 1.0), kp)
+    return h
+
+
+@functools.cache
+def particle_gather(kind, form):
+    """The gather over particles for kernel ``kind`` and sum ``form`` (:data:`DEPTH`,
+    :data:`FORCE_36`, :data:`FORCE_37`), compiled on first use and cached.
+
+    The function's arguments: the cell list's ``xs, ys, ms, order, cell_start, ncx, ncy,
+    Lx, Ly``, then ``support, kp, c0, mass, ax, ay, depth, ndens``. Results go to storage
+    order: ``ax, ay`` the acceleration (ignored for :data:`DEPTH`), ``depth`` the depth
+    (``None``: not wanted, except for :data:`DEPTH`), ``ndens`` the number density
+    ``sum_j W_kj`` (``None``: not wanted). ``mass`` is the storage-order mass of (3.7)."""
+    force = form != DEPTH
+    symmetric = form == FORCE_37
+
+    @nb.njit(cache=True, parallel=True, fastmath=FAST)
+    def gather(xs, ys, ms, order, cell_start, ncx, ncy, Lx, Ly, support, kp, c0, mass,
+               ax, ay, depth, ndens):
+        s2 = support * support
+        inv_s2 = 1.0 / s2
+        scale = (-0.5 if symmetric else -1.0) * c0 / (s2 * s2)
+        ncell = ncx * ncy
+        cap = 9 * _largest_cell(cell_start)
+        nblk = min(ncell, BLOCKS)
+        per = (ncell + nblk - 1) // nblk
+        for blk in nb.prange(nblk):
+            bx = np.empty(cap)
+            by = np.empty(cap)
+            bm = np.empty(cap)
+            ones = np.empty(cap if ndens is not None else 0)
+            for c in range(blk * per, min(ncell, (blk + 1) * per)):
+                first = cell_start[c]
+                last = cell_start[c + 1]
+                if first == last:
+                    continue
+                cy = c // ncx
+                cx = c - cy * ncx
+                n = 0
+                for oy in range(-1, 2):
+                    jy, sy = block_cell(cy + oy, ncy, Ly)
+                    for ox in range(-1, 2):
+                        jx, sx = block_cell(cx + ox, ncx, Lx)
+                        cc = jy * ncx + jx
+                        for q in range(cell_start[cc], cell_start[cc + 1]):
+                            bx[n] = xs[q] + sx
+                            by[n] = ys[q] + sy
+                            bm[n] = ms[q]
+                            n += 1
+                if ndens is not None:
+                    for k in range(n):
+                        ones[k] = 1.0
+                for p in range(first, last):
+                    xi = xs[p]
+                    yi = ys[p]
+                    i = order[p]
+                    if force:
+                        mi = mass[i] if symmetric else 0.0
+                        fx, fy = _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp)
+                        ax[i] = scale * fx
+                        ay[i] = scale * fy
                     if depth is not None:
-                        wv = kernel_w(kind, q, kp)
-                        acc += ms[k] * wv
-                        if ndens is not None:
-                            accn += wv
-        ax[i] = scale * sx
-        ay[i] = scale * sy
-        if depth is not None:
-            depth[i] = acc * inv_s2
-            if ndens is not None:
-                ndens[i] = accn * inv_s2
+                        depth[i] = _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind,
+                                               kp) * inv_s2
+                        if ndens is not None:  # the same loop, unit weights
+                            ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, inv_s2, kind,
+                                                   kp) * inv_s2
+
+    return gather
 
 
-@nb.njit(cache=True, parallel=True)
-def accel_37(x, y, mass, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, c0, ax, ay, depth=None, ndens=None):
-    """(3.7) acceleration ``-(c0/2) sum_j (m_k + m_j) grad_k W_kj`` into ``ax, ay`` (and
-    the depth into ``depth``, the number density into ``ndens``, as for (3.6))."""
-    hx = 0.5 * Lx
-    hy = 0.5 * Ly
-    s2 = support * support
-    inv_s2 = 1.0 / s2
-    scale = -0.5 * c0 / (s2 * s2)
-    for i in nb.prange(x.size):
-        xi = x[i]
-        yi = y[i]
-        mi = mass[i]
-        sx = 0.0
-        sy = 0.0
-        acc = 0.0
-        accn = 0.0
-        cx = cell_x[i]
-        cy = cell_y[i]
-        for a in range(2 * ry + 1):
-            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
-            row0 = jy * ncx
-            for p in range(row_pieces(cx, rx, ncx)):
-                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
-                for k in range(lo, hi):
-                    dx = (xi - xs[k]) + shx
-                    dy = (yi - ys[k]) + shy
-                    if rx == 0:
-                        dx = min_image(dx, Lx, hx)
-                    if ry == 0:
-                        dy = min_image(dy, Ly, hy)
-                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    w = (mi + ms[k]) * kernel_f(kind, q, kp)
-                    sx += w * dx
-                    sy += w * dy
-                    if depth is not None:
-                        wv = kernel_w(kind, q, kp)
-                        acc += ms[k] * wv
-                        if ndens is not None:
-                            accn += wv
-        ax[i] = scale * sx
-        ay[i] = scale * sy
-        if depth is not None:
-            depth[i] = acc * inv_s2
-            if ndens is not None:
-                ndens[i] = accn * inv_s2
+def accelerations(cells, kernel, c0, momentum, mass, ax, ay, depth=None, ndens=None):
+    """The acceleration of momentum form ``momentum`` ("3.6" or "3.7") at the particles of
+    the built cell list ``cells`` into ``ax, ay`` (storage order); with ``depth`` also the
+    depth, and with ``ndens`` as well the number density, in the same pass."""
+    form = FORCE_36 if momentum == "3.6" else FORCE_37
+    particle_gather(kernel.kind, form)(*cells.args(), kernel.support, kernel.params, c0,
+                                       mass, ax, ay, depth, ndens)
 
 
-@nb.njit(cache=True, parallel=True)
-def depth_at_particles(x, y, xs, ys, ms, cell_x, cell_y, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-               support, kind, kp, out):
-    """(3.2) depth ``h(X_k) = sum_j m_j W_kj`` into ``out``."""
-    hx = 0.5 * Lx
-    hy = 0.5 * Ly
-    s2 = support * support
-    inv_s2 = 1.0 / s2
-    for i in nb.prange(x.size):
-        xi = x[i]
-        yi = y[i]
-        acc = 0.0
-        cx = cell_x[i]
-        cy = cell_y[i]
-        for a in range(2 * ry + 1):
-            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
-            row0 = jy * ncx
-            for p in range(row_pieces(cx, rx, ncx)):
-                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
-                for k in range(lo, hi):
-                    dx = (xi - xs[k]) + shx
-                    dy = (yi - ys[k]) + shy
-                    if rx == 0:
-                        dx = min_image(dx, Lx, hx)
-                    if ry == 0:
-                        dy = min_image(dy, Ly, hy)
-                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    acc += ms[k] * kernel_w(kind, q, kp)
-        out[i] = acc * inv_s2
+def depth_at_particles(cells, kernel, mass, out):
+    """The depth (3.2) at the particles of the built cell list ``cells`` into ``out``
+    (storage order), with ``cells.ms`` as the masses."""
+    particle_gather(kernel.kind, DEPTH)(*cells.args(), kernel.support, kernel.params, 0.0,
+                                        mass, out, out, out, None)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -175,7 +183,7 @@ def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
             r2 = dx * dx + dy * dy
             if r2 < s2:
                 mj = 0.5 * (mass[i] + mass[j]) if symmetric else mass[j]
-                w = mj * kernel_f(kind, math.sqrt(r2 * inv_s2), kp)
+                w = mj * kernel_f(kind, r2 * inv_s2, kp)
                 sx += w * dx
                 sy += w * dy
         ax[i] = -c0 * sx * inv_s2 * inv_s2
@@ -196,6 +204,6 @@ def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
             dy = min_image(y[i] - y[j], Ly, hy)
             r2 = dx * dx + dy * dy
             if r2 < s2:
-                acc += mass[j] * kernel_w(kind, math.sqrt(r2 * inv_s2), kp)
+                acc += mass[j] * kernel_w(kind, r2 * inv_s2, kp)
         out[i] = acc * inv_s2
 

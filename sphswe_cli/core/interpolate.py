@@ -18,74 +18,70 @@ With ``W_j(x) = W(|x - X_j|)``:
   a grid should show; ``h`` is the model's own field.
 """
 
-import math
+import functools
 
 import numba as nb
 import numpy as np
 
-from .kernels import kernel_f, kernel_w
-from .neighbours import min_image, row_piece, row_pieces, stencil_row
+from .kernels import FAST, kernel_f, kernel_w
+from .neighbours import block_cell, point_cell
 
 
-@nb.njit(cache=True, parallel=True)
-def _sums_at_points(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, rx, ry, Lx,
-                    Ly, support, kind, kp, out):
-    """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq, sum vol W) at point i."""
-    hx = 0.5 * Lx
-    hy = 0.5 * Ly
-    s2 = support * support
-    inv_s2 = 1.0 / s2
-    inv_s4 = inv_s2 * inv_s2
-    fx = ncx / Lx
-    fy = ncy / Ly
-    for i in nb.prange(px.size):
-        xi = px[i] - Lx * math.floor(px[i] / Lx)
-        yi = py[i] - Ly * math.floor(py[i] / Ly)
-        cx = min(max(int(xi * fx), 0), ncx - 1)  # 0 also for a non-finite point
-        cy = min(max(int(yi * fy), 0), ncy - 1)
-        h = 0.0
-        hu = 0.0
-        hv = 0.0
-        gx = 0.0
-        gy = 0.0
-        huy = 0.0
-        hvx = 0.0
-        hq = 0.0
-        one = 0.0
-        for a in range(2 * ry + 1):
-            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
-            row0 = jy * ncx
-            for p in range(row_pieces(cx, rx, ncx)):
-                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
-                for k in range(lo, hi):
-                    dx = (xi - xs[k]) + shx
-                    dy = (yi - ys[k]) + shy
-                    if rx == 0:
-                        dx = min_image(dx, Lx, hx)
-                    if ry == 0:
-                        dy = min_image(dy, Ly, hy)
-                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    w0 = kernel_w(kind, q, kp) * inv_s2
-                    w = ms[k] * w0
-                    g = ms[k] * kernel_f(kind, q, kp) * inv_s4
-                    one += vols[k] * w0
-                    h += w
-                    hu += w * us[k]
-                    hv += w * vs[k]
-                    hq += w * qs[k]
-                    gx += g * dx
-                    gy += g * dy
-                    huy += g * dy * us[k]
-                    hvx += g * dx * vs[k]
-        out[0, i] = h
-        out[1, i] = hu
-        out[2, i] = hv
-        out[3, i] = gx
-        out[4, i] = gy
-        out[5, i] = huy
-        out[6, i] = hvx
-        out[7, i] = hq
-        out[8, i] = one
+@functools.cache
+def _sums_at_points(kind):
+    """The gather of the interpolated sums at points for kernel ``kind`` (specialised at
+    compile time like :func:`.forces.particle_gather`)."""
+
+    @nb.njit(cache=True, parallel=True, fastmath=FAST)
+    def sums(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, Lx, Ly, support,
+             kp, out):
+        """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq, sum vol W) at i."""
+        inv_s2 = 1.0 / (support * support)
+        inv_s4 = inv_s2 * inv_s2
+        for i in nb.prange(px.size):
+            cx, xi = point_cell(px[i], Lx, ncx)
+            cy, yi = point_cell(py[i], Ly, ncy)
+            h = 0.0
+            hu = 0.0
+            hv = 0.0
+            gx = 0.0
+            gy = 0.0
+            huy = 0.0
+            hvx = 0.0
+            hq = 0.0
+            one = 0.0
+            for oy in range(-1, 2):
+                jy, sy = block_cell(cy + oy, ncy, Ly)
+                for ox in range(-1, 2):
+                    jx, sx = block_cell(cx + ox, ncx, Lx)
+                    cc = jy * ncx + jx
+                    for k in range(cell_start[cc], cell_start[cc + 1]):
+                        dx = xi - (xs[k] + sx)
+                        dy = yi - (ys[k] + sy)
+                        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
+                        w0 = kernel_w(kind, q2, kp) * inv_s2
+                        w = ms[k] * w0
+                        g = ms[k] * kernel_f(kind, q2, kp) * inv_s4
+                        one += vols[k] * w0
+                        h += w
+                        hu += w * us[k]
+                        hv += w * vs[k]
+                        hq += w * qs[k]
+                        gx += g * dx
+                        gy += g * dy
+                        huy += g * dy * us[k]
+                        hvx += g * dx * vs[k]
+            out[0, i] = h
+            out[1, i] = hu
+            out[2, i] = hv
+            out[3, i] = gx
+            out[4, i] = gy
+            out[5, i] = huy
+            out[6, i] = hvx
+            out[7, i] = hq
+            out[8, i] = one
+
+    return sums
 
 
 def fields_at_points(cells, state, px, py, kernel, volumes=None):
@@ -102,9 +98,9 @@ def fields_at_points(cells, state, px, py, kernel, volumes=None):
     us, vs, qs = state.u[order], state.v[order], state.pv[order]
     vols = volumes[order] if volumes is not None else cells.ms
     out = np.empty((9, px.size))
-    _sums_at_points(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, vols, cells.cell_start,
-                    cells.ncx, cells.ncy, cells.rx, cells.ry, cells.Lx, cells.Ly,
-                    kernel.support, kernel.kind, kernel.params, out)
+    _sums_at_points(kernel.kind)(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, vols,
+                                 cells.cell_start, cells.ncx, cells.ncy, cells.Lx, cells.Ly,
+                                 kernel.support, kernel.params, out)
     h, hu, hv, hx, hy, huy, hvx, hq, one = out
     with np.errstate(divide="ignore", invalid="ignore"):
         u = hu / h

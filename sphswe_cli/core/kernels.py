@@ -36,55 +36,91 @@ GAUSSIAN = 3
 IMQ = 4
 
 _PI = math.pi
+PARAMS = 6  # length of every kernel's parameter tuple
 
 
-@nb.njit(cache=True, inline="always")
-def kernel_w(kind, q, p):
-    """Dimensionless kernel value ``w(q)`` for ``0 <= q <= 1`` (exactly 0 at 1)."""
+#: fastmath flags of the gathers: reassociation and contraction let LLVM vectorise the
+#: pair sums; no ``nnan``/``ninf``, so that NaN and infinity propagate and are caught
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+#: Taylor coefficients of ``exp(-y)`` for ``0 <= y <= 1/2`` (degree 16: truncation below
+#: 1e-17 relative), Horner order, highest first
+_EXP_TAYLOR = tuple((-1.0) ** k / math.factorial(k) for k in range(16, -1, -1))
+#: :func:`exp_neg` squares ``2**-_EXP_SQUARINGS`` of its argument back up this many times
+_EXP_SQUARINGS = 7
+#: its arguments are clamped here (``exp(-64)`` = 1.6e-28)
+EXP_NEG_MAX = 0.5 * 2.0**_EXP_SQUARINGS
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def exp_neg(x):
+    """``exp(-x)`` for ``x >= 0`` with no library call, so that a pair loop calling it
+    vectorises (numba's ``math.exp`` is a scalar call without Intel's SVML):
+    ``exp(-x) = exp(-x / 128)**128``, the small exponential by its Taylor polynomial.
+    Relative error below 1e-13 for ``x <= EXP_NEG_MAX`` = 64; beyond it the value stays
+    ``exp(-64)``, a tail 1.6e-28 below the peak that no double-precision sum resolves."""
+    y = min(x, EXP_NEG_MAX) * (1.0 / 2.0**_EXP_SQUARINGS)
+    e = _EXP_TAYLOR[0]
+    for c in _EXP_TAYLOR[1:]:
+        e = e * y + c
+    for _ in range(_EXP_SQUARINGS):
+        e = e * e
+    return e
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def kernel_w(kind, q2, p):
+    """Dimensionless kernel value ``w(q)`` at ``q2 = q**2`` (exactly 0 for ``q2 >= 1``)."""
     if kind == WENDLAND_C2:
+        q = math.sqrt(q2)
         t = 1.0 - q
         t2 = t * t
-        return p[0] * t2 * t2 * (1.0 + 4.0 * q)
-    if kind == WENDLAND_C4:
+        w = p[0] * t2 * t2 * (1.0 + 4.0 * q)
+    elif kind == WENDLAND_C4:
+        q = math.sqrt(q2)
         t = 1.0 - q
         t2 = t * t
-        return p[0] * t2 * t2 * t2 * (1.0 + 6.0 * q + (35.0 / 3.0) * q * q)
-    if kind == CUBIC_SPLINE:
-        u = 2.0 * q
-        if u < 1.0:
-            return p[0] * (1.0 - 1.5 * u * u + 0.75 * u * u * u)
+        w = p[0] * t2 * t2 * t2 * (1.0 + 6.0 * q + (35.0 / 3.0) * q2)
+    elif kind == CUBIC_SPLINE:
+        u = 2.0 * math.sqrt(q2)
         t = 2.0 - u
-        return p[0] * 0.25 * t * t * t
-    if kind == GAUSSIAN:
-        # p = (1/N, 1/beta**2, g(1), 0)
-        return p[0] * (math.exp(-q * q * p[1]) - p[2] + (q * q - 1.0) * p[2] * p[1])
-    # IMQ: p = (1/N, 1/rho**2, c**2, g(1)), g(q) = (q**2/rho**2 + c**2)**-1/2
-    g1 = p[3]
-    dg1 = -p[1] * g1 * g1 * g1  # g'(1) for q = 1
-    return p[0] * (1.0 / math.sqrt(q * q * p[1] + p[2]) - g1 - 0.5 * (q * q - 1.0) * dg1)
+        inner = 1.0 - 1.5 * u * u + 0.75 * u * u * u
+        w = p[0] * (inner if u < 1.0 else 0.25 * t * t * t)
+    elif kind == GAUSSIAN:
+        # p = (1/N, 1/beta**2, g(1), 0, 0, 0)
+        w = p[0] * (exp_neg(q2 * p[1]) - p[2] + (q2 - 1.0) * p[2] * p[1])
+    else:
+        # IMQ: p = (1/N, 1/rho**2, c**2, g(1), 0, 0), g(q) = (q**2/rho**2 + c**2)**-1/2
+        g1 = p[3]
+        dg1 = -p[1] * g1 * g1 * g1  # g'(1) for q = 1
+        w = p[0] * (1.0 / math.sqrt(q2 * p[1] + p[2]) - g1 - 0.5 * (q2 - 1.0) * dg1)
+    return w if q2 < 1.0 else 0.0
 
 
-@nb.njit(cache=True, inline="always")
-def kernel_f(kind, q, p):
-    """``w'(q) / q`` for ``0 <= q <= 1``, finite at the origin (exactly 0 at 1)."""
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def kernel_f(kind, q2, p):
+    """``w'(q) / q`` at ``q2 = q**2``, finite at the origin (exactly 0 for ``q2 >= 1``)."""
     if kind == WENDLAND_C2:
-        t = 1.0 - q
-        return -20.0 * p[0] * t * t * t
-    if kind == WENDLAND_C4:
+        t = 1.0 - math.sqrt(q2)
+        f = -20.0 * p[0] * t * t * t
+    elif kind == WENDLAND_C4:
+        q = math.sqrt(q2)
         t = 1.0 - q
         t2 = t * t
-        return -(56.0 / 3.0) * p[0] * t2 * t2 * t * (1.0 + 5.0 * q)
-    if kind == CUBIC_SPLINE:
-        u = 2.0 * q
-        if u < 1.0:
-            return p[0] * 4.0 * (-3.0 + 2.25 * u)
+        f = -(56.0 / 3.0) * p[0] * t2 * t2 * t * (1.0 + 5.0 * q)
+    elif kind == CUBIC_SPLINE:
+        u = 2.0 * math.sqrt(q2)
         t = 2.0 - u
-        return -p[0] * 3.0 * t * t / u
-    if kind == GAUSSIAN:
-        return -2.0 * p[0] * p[1] * (math.exp(-q * q * p[1]) - p[2])
-    g1 = p[3]
-    g = 1.0 / math.sqrt(q * q * p[1] + p[2])
-    return -p[0] * p[1] * (g * g * g - g1 * g1 * g1)
+        # the outer branch divides by u = 0 at the origin: select, never used there
+        outer = -p[0] * 3.0 * t * t / max(u, 1.0)
+        f = p[0] * 4.0 * (-3.0 + 2.25 * u) if u < 1.0 else outer
+    elif kind == GAUSSIAN:
+        f = -2.0 * p[0] * p[1] * (exp_neg(q2 * p[1]) - p[2])
+    else:
+        g1 = p[3]
+        g = 1.0 / math.sqrt(q2 * p[1] + p[2])
+        f = -p[0] * p[1] * (g * g * g - g1 * g1 * g1)
+    return f if q2 < 1.0 else 0.0
 
 
 @nb.njit(cache=True)
@@ -92,7 +128,8 @@ def kernel_w_array(kind, q, p):
     """Vectorised :func:`kernel_w` over an array of ``q >= 0`` (zero beyond the support)."""
     out = np.empty(q.size)
     for i in range(q.size):
-        out[i] = kernel_w(kind, min(q.flat[i], 1.0), p)
+        qi = q.flat[i]
+        out[i] = kernel_w(kind, qi * qi, p)
     return out.reshape(q.shape)
 
 
@@ -101,7 +138,8 @@ def kernel_f_array(kind, q, p):
     """Vectorised :func:`kernel_f` over an array of ``q >= 0`` (zero beyond the support)."""
     out = np.empty(q.size)
     for i in range(q.size):
-        out[i] = kernel_f(kind, min(q.flat[i], 1.0), p)
+        qi = q.flat[i]
+        out[i] = kernel_f(kind, qi * qi, p)
     return out.reshape(q.shape)
 
 
@@ -118,7 +156,9 @@ class Kernel:
         self.name = name
         self.kind = int(kind)
         self.support = float(support)
-        self.params = tuple(float(v) for v in params)
+        params = tuple(float(v) for v in params)
+        # one tuple type for every kernel (the gathers compile once per kernel kind)
+        self.params = params + (0.0,) * (PARAMS - len(params))
         self.compact = bool(compact)
         self.description = description
 
@@ -186,10 +226,11 @@ def _gaussian(support, width=None):
     if not 0.0 < width:
         raise ValueError(f"gaussian width must be positive, got {width!r}")
     beta2 = (width / support) ** 2
-    g1 = math.exp(-1.0 / beta2)
+    # g(1) by the same exponential as the gathers'
+    g1 = float(exp_neg(1.0 / beta2))
     # N = int 2 pi q w_t dq = pi beta^2 (1 - g1) - pi g1 + pi g'(1)/4, g'(1) = -2 g1 / beta^2
     norm = _PI * beta2 * (1.0 - g1) - _PI * g1 - _PI * g1 / (2.0 * beta2)
-    return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1, 0.0), False,
+    return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1), False,
                   _gaussian.__doc__)
 
 

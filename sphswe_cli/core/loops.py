@@ -21,51 +21,47 @@ spacing. ``f0/2 oint Xperp . dX = f0 * area``: the relative circulation ``sum Ub
 changes by ``-f0`` times the change of the enclosed area.
 """
 
+import functools
 import math
 
 import numba as nb
 import numpy as np
 
 from .flows import rotation_coefficients
-from .kernels import kernel_f
-from .neighbours import min_image, row_piece, row_pieces, stencil_row
+from .kernels import FAST, kernel_f
+from .neighbours import block_cell, point_cell
 
 
-@nb.njit(cache=True, parallel=True)
-def grad_depth_at_points(px, py, xs, ys, ms, cell_start, ncx, ncy, rx, ry, Lx, Ly,
-                         support, kind, kp, gx, gy):
-    """``grad h`` of the SPH depth (3.2) at arbitrary (unfolded) points."""
-    hx = 0.5 * Lx
-    hy = 0.5 * Ly
-    inv_s2 = 1.0 / (support * support)
-    inv_s4 = inv_s2 * inv_s2
-    fx = ncx / Lx
-    fy = ncy / Ly
-    for i in nb.prange(px.size):
-        xi = px[i] - Lx * math.floor(px[i] / Lx)
-        yi = py[i] - Ly * math.floor(py[i] / Ly)
-        cx = min(max(int(xi * fx), 0), ncx - 1)  # 0 also for a non-finite point
-        cy = min(max(int(yi * fy), 0), ncy - 1)
-        sx = 0.0
-        sy = 0.0
-        for a in range(2 * ry + 1):
-            jy, shy = stencil_row(cy, a, ry, ncy, Ly)
-            row0 = jy * ncx
-            for p in range(row_pieces(cx, rx, ncx)):
-                lo, hi, shx = row_piece(cell_start, row0, cx, rx, ncx, Lx, p)
-                for k in range(lo, hi):
-                    dx = (xi - xs[k]) + shx
-                    dy = (yi - ys[k]) + shy
-                    if rx == 0:
-                        dx = min_image(dx, Lx, hx)
-                    if ry == 0:
-                        dy = min_image(dy, Ly, hy)
-                    q = math.sqrt(min((dx * dx + dy * dy) * inv_s2, 1.0))
-                    w = ms[k] * kernel_f(kind, q, kp)
-                    sx += w * dx
-                    sy += w * dy
-        gx[i] = sx * inv_s4
-        gy[i] = sy * inv_s4
+@functools.cache
+def grad_depth_at_points(kind):
+    """The gather of ``grad h`` of the SPH depth (3.2) at arbitrary (unfolded) points, for
+    kernel ``kind`` (specialised at compile time like :func:`.forces.particle_gather`)."""
+
+    @nb.njit(cache=True, parallel=True, fastmath=FAST)
+    def gather(px, py, xs, ys, ms, cell_start, ncx, ncy, Lx, Ly, support, kp, gx, gy):
+        inv_s2 = 1.0 / (support * support)
+        inv_s4 = inv_s2 * inv_s2
+        for i in nb.prange(px.size):
+            cx, xi = point_cell(px[i], Lx, ncx)
+            cy, yi = point_cell(py[i], Ly, ncy)
+            sx = 0.0
+            sy = 0.0
+            for oy in range(-1, 2):
+                jy, shy = block_cell(cy + oy, ncy, Ly)
+                for ox in range(-1, 2):
+                    jx, shx = block_cell(cx + ox, ncx, Lx)
+                    cc = jy * ncx + jx
+                    for k in range(cell_start[cc], cell_start[cc + 1]):
+                        dx = xi - (xs[k] + shx)
+                        dy = yi - (ys[k] + shy)
+                        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
+                        w = ms[k] * kernel_f(kind, q2, kp)
+                        sx += w * dx
+                        sy += w * dy
+            gx[i] = sx * inv_s4
+            gy[i] = sy * inv_s4
+
+    return gather
 
 
 def circulation(x, y, u, v, f0):

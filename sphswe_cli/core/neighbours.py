@@ -1,17 +1,17 @@
 """Cell-list neighbour search on the doubly periodic rectangle ``[0,Lx) x [0,Ly)``.
 
 Every force evaluation rebuilds the list by a stable counting sort of the particles into
-cells, then copies positions and masses into cell order (``xs, ys, ms``), so that the gather
-loops of :mod:`.forces` read neighbours from contiguous memory.
+cells (parallel over chunks of particles, and still stable), then copies positions and
+masses into cell order (``xs, ys, ms``).
 
-Along each side the cells are at least ``s/reach`` wide and a particle's neighbours lie in the
-``2 reach + 1`` cells around its own: ``reach = 2``, cells of about ``s/2`` and a 5x5 block
-that covers 6.25 s^2 instead of the 9 s^2 of a 3x3 block of s-cells. In a row the block's
-cells are adjacent in memory, so a row is one contiguous range (two where it wraps round the
-box). A periodic image is then a fixed shift of the whole range, added once per range, not
-tested per pair. A side too short for
-five cells of width ``s/2`` gets a single cell and the minimum image per pair, which is unique
-because the support is below half the shorter side (checked by :func:`check_support`).
+The cells are at least the kernel's support ``s`` wide, so a particle's neighbours lie in
+the 3x3 block of cells around its own. The gathers of :mod:`.forces` copy a cell's block
+once into a contiguous buffer, each candidate with the periodic shift of its image, and run
+every particle of the cell over that buffer in one branch-free loop (about 2.9 candidates per
+neighbour, but the loop vectorises). A side of fewer than three cells lists a cell twice or
+three times in a block, with different shifts: at most one image of a particle lies within
+the support, because the support is below half the shorter side (:func:`check_support`),
+so no minimum image is ever taken.
 
 The particle arrays themselves are permuted into cell order every few steps by
 :func:`reorder` (the caller keeps an identity array), which keeps the gathers cache-friendly
@@ -37,62 +37,63 @@ def check_support(support, Lx, Ly):
 
 
 def axis_cells(support, L):
-    """``(cells, reach)`` along a side of length ``L``; ``reach = 0``: one cell, minimum image.
-
-    Since ``support < L/2`` there are always at least four half-support cells; five are needed
-    for the block of a particle to hold distinct cells.
-    """
-    n = int(math.floor(2.0 * L / support))
-    return (n, 2) if n >= 5 else (1, 0)
+    """Cells along a side of length ``L``: as many as fit with a width of at least
+    ``support`` (at least 2, since ``support < L/2``)."""
+    return max(1, int(math.floor(L / support)))
 
 
 def grid_shape(support, Lx, Ly):
-    """``(ncx, ncy, reach_x, reach_y)`` of the cell grid for this support and box."""
+    """``(ncx, ncy)`` of the cell grid for this support and box."""
     check_support(support, Lx, Ly)
-    (ncx, rx), (ncy, ry) = axis_cells(support, Lx), axis_cells(support, Ly)
-    return ncx, ncy, rx, ry
+    return axis_cells(support, Lx), axis_cells(support, Ly)
+
+
+@nb.njit(cache=True, inline="always")
+def _index(v, n):
+    """``int(v)`` clamped to ``[0, n)``: positions are wrapped into ``[0, L)``, but rounding
+    may land on the upper edge; a non-finite one (a run about to stop) goes to an edge cell,
+    never to the undefined integer of a converted NaN or infinity."""
+    if v >= 0.0 and v < n:
+        return int(v)
+    return n - 1 if v >= n else 0
 
 
 @nb.njit(cache=True, parallel=True)
-def _cell_ids(x, y, Lx, Ly, ncx, ncy, cell_x, cell_y, cell_of):
+def _cell_ids(x, y, Lx, Ly, ncx, ncy, cell_of):
     fx = ncx / Lx
     fy = ncy / Ly
     for i in nb.prange(x.size):
-        cx = int(x[i] * fx)
-        cy = int(y[i] * fy)
-        # positions are wrapped into [0, L); rounding may still land on the upper edge
-        if cx >= ncx:
-            cx = ncx - 1
-        elif cx < 0:
-            cx = 0
-        if cy >= ncy:
-            cy = ncy - 1
-        elif cy < 0:
-            cy = 0
-        cell_x[i] = cx
-        cell_y[i] = cy
-        cell_of[i] = cy * ncx + cx
+        cell_of[i] = _index(y[i] * fy, ncy) * ncx + _index(x[i] * fx, ncx)
 
 
-@nb.njit(cache=True)
-def _counting_sort(cell_of, cell_start, order):
+@nb.njit(cache=True, parallel=True)
+def _counting_sort(cell_of, cell_start, order, hist):
+    """Stable counting sort by cell, parallel over ``hist.shape[0]`` chunks of particles:
+    each chunk counts its cells, the prefix sums give every (cell, chunk) its slots in chunk
+    order, and each chunk fills its own. Within a cell, particles keep their storage order
+    (deterministic sums) whatever the number of chunks."""
+    n = cell_of.size
     ncell = cell_start.size - 1
-    for c in range(ncell + 1):
-        cell_start[c] = 0
-    for i in range(cell_of.size):
-        cell_start[cell_of[i] + 1] += 1
+    nchunk = hist.shape[0]
+    per = (n + nchunk - 1) // nchunk
+    for t in nb.prange(nchunk):
+        for c in range(ncell):
+            hist[t, c] = 0
+        for i in range(t * per, min(n, (t + 1) * per)):
+            hist[t, cell_of[i]] += 1
+    run = 0
     for c in range(ncell):
-        cell_start[c + 1] += cell_start[c]
-    # stable fill: within a cell, particles keep their storage order (deterministic sums).
-    # Filling advances cell_start[c] to the start of cell c+1; shifting back restores it
-    # without a scratch copy.
-    for i in range(cell_of.size):
-        c = cell_of[i]
-        order[cell_start[c]] = i
-        cell_start[c] += 1
-    for c in range(ncell, 0, -1):
-        cell_start[c] = cell_start[c - 1]
-    cell_start[0] = 0
+        cell_start[c] = run
+        for t in range(nchunk):
+            count = hist[t, c]
+            hist[t, c] = run
+            run += count
+    cell_start[ncell] = run
+    for t in nb.prange(nchunk):
+        for i in range(t * per, min(n, (t + 1) * per)):
+            c = cell_of[i]
+            order[hist[t, c]] = i
+            hist[t, c] += 1
 
 
 @nb.njit(cache=True, parallel=True)
@@ -108,19 +109,22 @@ class CellList:
     """Preallocated cell list for ``n`` particles with support ``support``.
 
     After :meth:`build`, ``cell_start[c]:cell_start[c+1]`` indexes the particles of cell
-    ``c`` in the sorted copies ``xs, ys, ms``; ``order[k]`` is the storage index of sorted
-    slot ``k``; ``cell_of[i]`` is the cell of storage index ``i`` and ``cell_x[i], cell_y[i]``
-    its coordinates (kept as well: dividing the index back into them in every gather cost
-    4.5% of the force evaluation).
+    ``c`` (row-major, ``c = cy * ncx + cx``) in the sorted copies ``xs, ys, ms``;
+    ``order[k]`` is the storage index of sorted slot ``k``; ``cell_of[i]`` is the cell of
+    storage index ``i``.
     """
+
+    #: chunks of the parallel counting sort: enough for the threads of this machine, and
+    #: few enough that each chunk's histogram of the cells stays small beside the particles
+    CHUNKS = 8
 
     def __init__(self, n, support, Lx, Ly):
         self.support = float(support)
         self.Lx = float(Lx)
         self.Ly = float(Ly)
-        self.ncx, self.ncy, self.rx, self.ry = grid_shape(support, Lx, Ly)
-        self.cell_x = np.empty(n, dtype=np.int32)
-        self.cell_y = np.empty(n, dtype=np.int32)
+        self.ncx, self.ncy = grid_shape(support, Lx, Ly)
+        chunks = max(1, min(self.CHUNKS, n // max(1, self.ncx * self.ncy)))
+        self.hist = np.empty((chunks, self.ncx * self.ncy), dtype=np.int64)
         self.cell_of = np.empty(n, dtype=np.int64)
         self.order = np.empty(n, dtype=np.int64)
         self.cell_start = np.empty(self.ncx * self.ncy + 1, dtype=np.int64)
@@ -130,15 +134,14 @@ class CellList:
 
     def build(self, x, y, mass):
         """Sort the particles into cells and fill the sorted copies."""
-        _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_x, self.cell_y,
-                  self.cell_of)
-        _counting_sort(self.cell_of, self.cell_start, self.order)
+        _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_of)
+        _counting_sort(self.cell_of, self.cell_start, self.order, self.hist)
         _gather_sorted(self.order, x, y, mass, self.xs, self.ys, self.ms)
 
     def args(self):
         """The arrays and sizes the gather loops take, in their order."""
-        return (self.xs, self.ys, self.ms, self.cell_x, self.cell_y, self.cell_start,
-                self.ncx, self.ncy, self.rx, self.ry, self.Lx, self.Ly)
+        return (self.xs, self.ys, self.ms, self.order, self.cell_start, self.ncx, self.ncy,
+                self.Lx, self.Ly)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -163,43 +166,27 @@ def reorder(order, arrays):
 
 
 @nb.njit(cache=True, inline="always")
-def stencil_row(cy, a, ry, ncy, Ly):
-    """Row ``a`` of the block around cell row ``cy``: its index and the y-shift of its image."""
-    jy = cy - ry + a
-    if jy < 0:
-        return jy + ncy, Ly
-    if jy >= ncy:
-        return jy - ncy, -Ly
-    return jy, 0.0
+def block_cell(j, n, L):
+    """Cell ``j`` of a block along a side of ``n`` cells (``-1 <= j <= n``): its index, and
+    the shift that brings its particles' image next to the block's centre cell."""
+    if j < 0:
+        return j + n, -L
+    if j >= n:
+        return j - n, L
+    return j, 0.0
 
 
 @nb.njit(cache=True, inline="always")
-def row_pieces(cx, rx, ncx):
-    """Number of contiguous pieces (1, or 2 where the block wraps) of a row of the block."""
-    if cx - rx < 0 or cx + rx >= ncx:
-        return 2
-    return 1
-
-
-@nb.njit(cache=True, inline="always")
-def row_piece(cell_start, row0, cx, rx, ncx, Lx, p):
-    """Piece ``p`` of the block's row starting at cell ``row0``: ``(lo, hi, x-shift)``."""
-    lo = cx - rx
-    hi = cx + rx
-    if lo < 0:
-        if p == 0:
-            return cell_start[row0 + lo + ncx], cell_start[row0 + ncx], Lx
-        return cell_start[row0], cell_start[row0 + hi + 1], 0.0
-    if hi >= ncx:
-        if p == 0:
-            return cell_start[row0 + lo], cell_start[row0 + ncx], 0.0
-        return cell_start[row0], cell_start[row0 + hi - ncx + 1], -Lx
-    return cell_start[row0 + lo], cell_start[row0 + hi + 1], 0.0
+def point_cell(x, L, n):
+    """Cell index along a side for a coordinate ``x`` of any size (folded into the box;
+    0 also for a non-finite one) and the coordinate folded."""
+    xf = x - L * math.floor(x / L)
+    return _index(xf * (n / L), n), xf
 
 
 @nb.njit(cache=True, inline="always")
 def min_image(d, L, half):
-    """Minimum-image separation for ``|d| < L``."""
+    """Minimum-image separation for ``|d| < L`` (the all-pairs references)."""
     if d > half:
         return d - L
     if d < -half:

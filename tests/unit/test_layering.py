@@ -54,10 +54,10 @@ def test_the_check_sees_a_private_import(tmp_path):
     # the checker itself: a module that reaches into core.forces is caught
     (tmp_path / "sub").mkdir()
     fake = tmp_path / "sub" / "probe.py"
-    fake.write_text("from ..core.forces import accel_36\nfrom .. import core\n"
+    fake.write_text("from ..core.forces import accelerations\nfrom .. import core\n"
                     "core.neighbours\n")
     found = _core_names_used(fake, package=tmp_path)
-    assert ("sphswe_cli.core.forces", "accel_36") in found
+    assert ("sphswe_cli.core.forces", "accelerations") in found
     assert ("sphswe_cli.core", "neighbours") in found and "neighbours" not in core.__all__
 
 

@@ -26,13 +26,12 @@ def positions(kind, n, rng):
 def cell_sums(x, y, mass, kernel, c0):
     cl = CellList(x.size, kernel.support, LX, LY)
     cl.build(x, y, mass)
-    kargs = (kernel.support, kernel.kind, kernel.params)
     a36 = np.empty(x.size), np.empty(x.size)
     a37 = np.empty(x.size), np.empty(x.size)
     h = np.empty(x.size)
-    forces.accel_36(x, y, *cl.args(), *kargs, c0, *a36)
-    forces.accel_37(x, y, mass, *cl.args(), *kargs, c0, *a37)
-    forces.depth_at_particles(x, y, *cl.args(), *kargs, h)
+    forces.accelerations(cl, kernel, c0, "3.6", mass, *a36)
+    forces.accelerations(cl, kernel, c0, "3.7", mass, *a37)
+    forces.depth_at_particles(cl, kernel, mass, h)
     return np.array(a36), np.array(a37), h
 
 
@@ -53,7 +52,8 @@ def rel_err(a, b):
 
 @pytest.mark.parametrize("kind", ["random", "lattice", "edges"])
 @pytest.mark.parametrize("support", [0.45, 1.3, 2.4, 2.9, 3.4999])  # the last: just under LY/2
-@pytest.mark.parametrize("kernel_name", ["wendland_c2", "cubic_spline", "imq"])
+@pytest.mark.parametrize("kernel_name", ["wendland_c2", "wendland_c4", "cubic_spline",
+                                         "gaussian", "imq"])
 def test_cell_list_matches_all_pairs(kind, support, kernel_name):
     rng = np.random.default_rng(7)
     pos = positions(kind, 900, rng)
@@ -67,9 +67,10 @@ def test_cell_list_matches_all_pairs(kind, support, kernel_name):
     assert rel_err(got[0], got[1]) > 1e-3  # the two forms really differ here
 
 
-def test_grid_uses_distinct_cells_when_few_fit():
-    assert grid_shape(3.4999, LX, LY) == (5, 1, 2, 0)  # 7/3.4999 < 2.5: one row of cells
-    assert grid_shape(1.0, LX, LY) == (20, 14, 2, 2)
+def test_cells_are_at_least_the_support_wide():
+    assert grid_shape(3.4999, LX, LY) == (2, 2)  # a block lists each cell with two shifts
+    assert grid_shape(1.0, LX, LY) == (10, 7)
+    assert grid_shape(0.3, LX, LY) == (33, 23)
     with pytest.raises(ValueError, match="below half the shorter box side"):
         grid_shape(3.5, LX, LY)
 
@@ -85,3 +86,25 @@ def test_counting_sort_is_a_stable_permutation():
     for c in np.unique(cells):  # stable inside every cell
         assert np.all(np.diff(cl.order[cells == c]) > 0)
     assert np.array_equal(cl.xs, x[cl.order])
+
+
+@pytest.mark.parametrize("momentum", ["3.6", "3.7"])
+@pytest.mark.parametrize("kernel_name", ["wendland_c2", "gaussian"])
+def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, kernel_name):
+    # the gathers are compiled with fastmath but without nnan/ninf: a NaN injected into one
+    # velocity must reach the run's non-finite check (and spreads to the neighbours' sums,
+    # not optimised away as "impossible")
+    pos = core.hex_lattice(20, 20, *core.hex_box(20, 20, 1.0))
+    Lx, Ly = core.hex_box(20, 20, 1.0)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=core.make_kernel(kernel_name, 3.0), c0=1.0,
+                       momentum=momentum)
+    state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(len(pos)), box=(Lx, Ly))
+    stepper = core.Stepper(model, state, dt=0.05)
+    stepper.step(2)
+    assert core.all_finite(state.x, state.y, state.u, state.v)
+    state.u[7] = np.nan
+    stepper.step(3)
+    assert not core.all_finite(state.x, state.y, state.u, state.v)
+    assert not core.all_finite(state.u) and not core.all_finite(state.x)
+    assert 1 < np.count_nonzero(~np.isfinite(state.u)) < state.n  # a NaN force nearby
+    assert not np.isfinite(core.diagnostics(stepper)["E"])  # the diagnostics' check too
