@@ -32,7 +32,7 @@ import functools
 import numba as nb
 import numpy as np
 
-from .kernels import FAST, kernel_f, kernel_w
+from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
 from .neighbours import block_cell, min_image
 
 #: what a particle gather sums
@@ -96,9 +96,13 @@ def particle_gather(kind, form):
     force = form != DEPTH
     symmetric = form == FORCE_37
 
+    stamp = SOURCE_STAMP
+
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
     def gather(xs, ys, ms, order, cell_start, ncx, ncy, Lx, Ly, support, kp, c0, mass,
                ax, ay, depth, ndens):
+        if stamp < 0:  # never: the stamp is in the closure for numba's cache key
+            return
         s2 = support * support
         inv_s2 = 1.0 / s2
         scale = (-0.5 if symmetric else -1.0) * c0 / (s2 * s2)

@@ -23,7 +23,7 @@ import functools
 import numba as nb
 import numpy as np
 
-from .kernels import FAST, kernel_f, kernel_w
+from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
 from .neighbours import block_cell, point_cell
 
 
@@ -32,10 +32,14 @@ def _sums_at_points(kind):
     """The gather of the interpolated sums at points for kernel ``kind`` (specialised at
     compile time like :func:`.forces.particle_gather`)."""
 
+    stamp = SOURCE_STAMP
+
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
     def sums(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, Lx, Ly, support,
              kp, out):
         """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq, sum vol W) at i."""
+        if stamp < 0:  # never: the stamp is in the closure for numba's cache key
+            return
         inv_s2 = 1.0 / (support * support)
         inv_s4 = inv_s2 * inv_s2
         for i in nb.prange(px.size):

@@ -25,6 +25,8 @@ at the origin. The normalisation of the truncated kernel is then computed in clo
 """
 
 import math
+import os
+import zlib
 
 import numba as nb
 import numpy as np
@@ -39,32 +41,63 @@ _PI = math.pi
 PARAMS = 6  # length of every kernel's parameter tuple
 
 
+def _source_stamp():
+    """A checksum of the sources that the gathers inline. Numba's cache notices a change
+    of a cached function's own file only, not of the functions it inlines from others; the
+    gathers capture this stamp as a closure value, which numba's cache key includes, so an
+    edited kernel is never served from a stale cache."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    crc = 0
+    for name in ("kernels.py", "neighbours.py", "forces.py"):
+        with open(os.path.join(here, name), "rb") as f:
+            crc = zlib.crc32(f.read(), crc)
+    return crc
+
+
+SOURCE_STAMP = _source_stamp()
+
 #: fastmath flags of the gathers: reassociation and contraction let LLVM vectorise the
 #: pair sums; no ``nnan``/``ninf``, so that NaN and infinity propagate and are caught
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
-#: Taylor coefficients of ``exp(-y)`` for ``0 <= y <= 1/2`` (degree 16: truncation below
-#: 1e-17 relative), Horner order, highest first
-_EXP_TAYLOR = tuple((-1.0) ** k / math.factorial(k) for k in range(16, -1, -1))
-#: :func:`exp_neg` squares ``2**-_EXP_SQUARINGS`` of its argument back up this many times
-_EXP_SQUARINGS = 7
-#: its arguments are clamped here (``exp(-64)`` = 1.6e-28)
-EXP_NEG_MAX = 0.5 * 2.0**_EXP_SQUARINGS
+#: :func:`exp_neg` clamps its argument here (``exp(-64)`` = 1.6e-28)
+EXP_NEG_MAX = 64.0
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def exp_neg(x):
-    """``exp(-x)`` for ``x >= 0`` with no library call, so that a pair loop calling it
-    vectorises (numba's ``math.exp`` is a scalar call without Intel's SVML):
-    ``exp(-x) = exp(-x / 128)**128``, the small exponential by its Taylor polynomial.
-    Relative error below 1e-13 for ``x <= EXP_NEG_MAX`` = 64; beyond it the value stays
-    ``exp(-64)``, a tail 1.6e-28 below the peak that no double-precision sum resolves."""
-    y = min(x, EXP_NEG_MAX) * (1.0 / 2.0**_EXP_SQUARINGS)
-    e = _EXP_TAYLOR[0]
-    for c in _EXP_TAYLOR[1:]:
-        e = e * y + c
-    for _ in range(_EXP_SQUARINGS):
-        e = e * e
+    """``exp(-x)`` for ``x >= 0`` with no library call and no inner loop, so that a pair loop
+    calling it vectorises (numba's ``math.exp`` is a scalar call without Intel's SVML):
+    ``exp(-x) = exp(-x / 128)**128``, the small exponential (argument at most 1/2) by its
+    Taylor polynomial of degree 16 (truncation below 1e-17), written out in Horner form, then
+    squared seven times. Relative error below 1e-13 for ``x <= EXP_NEG_MAX`` = 64; beyond it
+    the value stays ``exp(-64)``, a tail 1.6e-28 below the peak that no double-precision sum
+    resolves."""
+    y = min(x, EXP_NEG_MAX) * (1.0 / 128.0)
+    e = 4.779477332387385e-14
+    e = e * y + -7.647163731819816e-13
+    e = e * y + 1.1470745597729725e-11
+    e = e * y + -1.6059043836821613e-10
+    e = e * y + 2.08767569878681e-09
+    e = e * y + -2.505210838544172e-08
+    e = e * y + 2.755731922398589e-07
+    e = e * y + -2.7557319223985893e-06
+    e = e * y + 2.48015873015873e-05
+    e = e * y + -0.0001984126984126984
+    e = e * y + 0.001388888888888889
+    e = e * y + -0.008333333333333333
+    e = e * y + 0.041666666666666664
+    e = e * y + -0.16666666666666666
+    e = e * y + 0.5
+    e = e * y + -1.0
+    e = e * y + 1.0
+    e = e * e
+    e = e * e
+    e = e * e
+    e = e * e
+    e = e * e
+    e = e * e
+    e = e * e
     return e
 
 

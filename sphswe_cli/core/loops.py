@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .flows import rotation_coefficients
-from .kernels import FAST, kernel_f
+from .kernels import FAST, SOURCE_STAMP, kernel_f
 from .neighbours import block_cell, point_cell
 
 
@@ -37,8 +37,12 @@ def grad_depth_at_points(kind):
     """The gather of ``grad h`` of the SPH depth (3.2) at arbitrary (unfolded) points, for
     kernel ``kind`` (specialised at compile time like :func:`.forces.particle_gather`)."""
 
+    stamp = SOURCE_STAMP
+
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
     def gather(px, py, xs, ys, ms, cell_start, ncx, ncy, Lx, Ly, support, kp, gx, gy):
+        if stamp < 0:  # never: the stamp is in the closure for numba's cache key
+            return
         inv_s2 = 1.0 / (support * support)
         inv_s4 = inv_s2 * inv_s2
         for i in nb.prange(px.size):
