@@ -268,6 +268,50 @@ _SUBPROCESS_START = textwrap.dedent("""
 """)
 
 
+def _run_rate(n, steps, extra, directory):
+    """Particle-steps/s in the core of a ``sphswe run`` (the benchmark's kernel, diagnostics
+    only), read from the run's files."""
+    import xarray as xr
+
+    run = Path(directory) / f"run-{n}-{'-'.join(extra) or 'default'}"
+    scenario = Path(directory) / "empty.yaml"
+    scenario.write_text("{}\n")
+    subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario), "-o",
+                    str(run), "-q",
+                    "--overwrite", *extra,
+                    "--set", "initial.preset=gaussian_bump", "--set", f"particles.count={n}",
+                    "--set", "particles.masses=lattice", "--set", "kernel.type=wendland_c2",
+                    "--set", "kernel.support=2.5", "--set", f"time.steps={steps}",
+                    "--set", "output.trajectories=false", "--set", "output.grid=false"],
+                   capture_output=True, text=True, check=True, cwd=ROOT)
+    with xr.open_dataset(run / "diagnostics.nc") as ds:
+        return float(ds.attrs["particle_steps_per_second"]), int(ds.attrs["threads"])
+
+
+def oversubscribed(sizes=(20_000, 200_000), particle_steps=1.5e8):
+    """With one core kept busy by another process: the core speed of ``sphswe run`` with
+    its default threads (the process's cores, adapted by the thread governor), with two
+    threads given (``--threads 2``: no governor) and with one thread."""
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    out = []
+    try:
+        with tempfile.TemporaryDirectory() as d:
+            for n in sizes:
+                steps = int(particle_steps / n)
+                row = {"n": n, "steps": steps}
+                for label, extra in (("default", []), ("two", ["--threads", "2"]),
+                                     ("one", ["--threads", "1"])):
+                    row[label], row[f"{label}_threads"] = _run_rate(n, steps, extra, d)
+                row["default_ratio"] = row["default"] / row["one"]
+                row["two_ratio"] = row["two"] / row["one"]
+                print(f"one core busy, N={n}: default / one thread = {row['default_ratio']:.2f}"
+                      f", two threads / one = {row['two_ratio']:.2f}", file=sys.stderr)
+                out.append(row)
+    finally:
+        spinner.kill()
+    return out
+
+
 def memory_per_particle(n_target):
     code = _SUBPROCESS_MEMORY.format(bench=str(Path(__file__).parent), n=n_target)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -342,6 +386,15 @@ def readme_table(res):
                     + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
                     + " |")
     rows.append("")
+    over = res["oversubscribed"]
+    rows += ["With one of the two cores kept busy by another process, `sphswe run` (Wendland "
+             "C2, diagnostics only) with its default threads (two here, adapted by the thread "
+             "governor) and with two threads given, against one thread (core particle-steps/s "
+             "ratio; below 1 is slower):", "",
+             "| N | steps | default threads / one | `--threads 2` / one |", "|---|---|---|---|"]
+    rows += [f"| {r['n']:,} | {r['steps']} | {r['default_ratio']:.2f} | {r['two_ratio']:.2f} |"
+             for r in over]
+    rows.append("")
     mem = res["memory"]
     st = res["start"]
     rows += [
@@ -401,6 +454,8 @@ def main(argv=None):
         r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
         print(f"baseline N={r['n']}: {r['particle_steps_per_s']:.3g}", file=sys.stderr)
         res["baseline"].append(r)
+    print("oversubscribed ...", file=sys.stderr)
+    res["oversubscribed"] = oversubscribed()
     print("run overhead ...", file=sys.stderr)
     res["run"] = run_overhead()
     print("memory ...", file=sys.stderr)

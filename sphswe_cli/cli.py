@@ -90,18 +90,24 @@ def default_threads():
 
 
 def _set_threads(threads):
+    """Set the run's threads; returns whether the count was left to sphswe (neither
+    ``--threads`` nor an environment variable chose it), so that the run may adapt it."""
     import numba
 
     limit = numba.config.NUMBA_NUM_THREADS
     if threads is None:
-        numba.set_num_threads(min(default_threads(), limit))
-        return
+        n = min(default_threads(), limit)
+        numba.set_num_threads(n)
+        chosen = any(os.environ.get(v, "").strip() for v in ("NUMBA_NUM_THREADS",
+                                                             "OMP_NUM_THREADS"))
+        return n > 1 and not chosen
     if not 1 <= threads <= limit:
         from sphswe_cli.errors import InputError
 
         raise InputError(f"--threads {threads}: must be between 1 and {limit} (the CPUs "
                          "numba can use here)")
     numba.set_num_threads(threads)
+    return False
 
 
 def _warn(plan, strict):
@@ -168,9 +174,9 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
         if scenario is not None or run_dir is not None or overwrite:
             raise InputError("--resume RUN continues RUN in place: give no SCENARIO, -o or "
                              "--overwrite with it")
-        _set_threads(threads)
+        adaptive = _set_threads(threads)
         result = runner.resume(resume_dir, overrides, command_line=_command_line(),
-                               progress=progress, max_wall=max_wall)
+                               progress=progress, max_wall=max_wall, adaptive_threads=adaptive)
     else:
         if scenario is None or run_dir is None:
             raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run "
@@ -181,13 +187,14 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
             click.echo(str(run_dir))
             return
         runner.check_destination(run_dir, overwrite)
-        _set_threads(threads)
+        adaptive = _set_threads(threads)
         from sphswe_cli.plan import make_plan
 
         plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
         _warn(plan, strict)
         result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
-                              command_line=_command_line(), max_wall=max_wall, plan=plan)
+                              command_line=_command_line(), max_wall=max_wall, plan=plan,
+                              adaptive_threads=adaptive)
     b = result.breakdown
     if result.status == "paused":
         click.echo(f"sphswe: {result.message}; resume with: sphswe run --resume "

@@ -43,6 +43,7 @@ from .simulation import (
     LoopHealth,
     ProgressReport,
     Simulation,
+    ThreadGovernor,
     WallClockLimit,
 )
 from .writers import DiagnosticsWriter, GridWriter, LoopsWriter, TrajectoryWriter
@@ -214,7 +215,8 @@ def _attrs(sc, plan, command_line, scenario_yaml):
     }
 
 
-def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, command_line):
+def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, command_line,
+                adaptive_threads=False):
     """The simulation of a plan: writers, callbacks, checkpointer (nothing opened yet)."""
     st = stepper.state
     out_dtype = "f4" if sc.output.dtype == "float32" else "f8"
@@ -243,6 +245,8 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
         callbacks.append(LoopHealth(diag_every, progress.warn))
     if max_wall is not None:
         callbacks.append(WallClockLimit(60.0 * max_wall))
+    if adaptive_threads:
+        callbacks.append(ThreadGovernor(_threads(), note=progress.note))
     ck = sc.checkpoint
     scenario_yaml = to_yaml(sc)
     checkpointer = checkpoint.Checkpointer(
@@ -301,7 +305,9 @@ def start(scenario, params, run_dir, **options):
 
     ``options``: ``overwrite``, ``command_line``, ``progress`` (a :mod:`.progress`
     display, whose ``warn`` also gets the loops' health warnings), ``max_wall`` (minutes),
-    ``plan`` (the :class:`RunPlan`, if made already). Holds the run's lock
+    ``plan`` (the :class:`RunPlan`, if made already), ``adaptive_threads`` (the thread
+    count was not chosen: a :class:`~.simulation.ThreadGovernor` may lower it while other
+    work shares the cores). Holds the run's lock
     (:func:`run_lock`). Raises :class:`InputError` before anything is written,
     :class:`UnstableRunError` (files kept up to the last good frame) or
     :class:`InterruptedRun` (checkpointed, resumable).
@@ -312,7 +318,7 @@ def start(scenario, params, run_dir, **options):
 
 
 def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progress=None,
-           max_wall=None, plan=None):
+           max_wall=None, plan=None, adaptive_threads=False):
     run_dir, partial = check_destination(run_dir, overwrite)
     plan = plan or check_space(run_dir, make_plan(scenario, params))
     progress = progress or NullProgress()
@@ -327,7 +333,8 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
     started = time.perf_counter()
     partial.mkdir(parents=True)
     sim = _simulation(scenario, plan, stepper, scene.loops, run_dir=partial, progress=progress,
-                      max_wall=max_wall, command_line=command_line)
+                      max_wall=max_wall, command_line=command_line,
+                      adaptive_threads=adaptive_threads)
     progress.start(sim.stop_step, sim.stepper.dt, sim.stepper.state.n)
     try:
         for w in sim.writers:
@@ -382,7 +389,8 @@ def resume(path, overrides=(), **options):
     Records written after that checkpoint are dropped and written again; with the same
     thread count the result is bitwise the uninterrupted run's. ``overrides`` may extend a
     finished run (``time.t_end=...`` or ``time.steps=...``) or change the checkpoint
-    cadence, nothing else. ``options``: ``command_line``, ``progress``, ``max_wall``. Holds
+    cadence, nothing else. ``options``: ``command_line``, ``progress``, ``max_wall``,
+    ``adaptive_threads`` (as for :func:`start`). Holds
     the run's lock (:func:`run_lock`).
     """
     _find_resumable(path)  # the plain errors first
@@ -390,7 +398,8 @@ def resume(path, overrides=(), **options):
         return _resume(path, overrides, **options)
 
 
-def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None):
+def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None,
+            adaptive_threads=False):
     run_dir, files = _find_resumable(path)
     ck_path = checkpoint.latest(files)
     if ck_path is None:
@@ -430,7 +439,8 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
         files = partial_of(run_dir)
     progress = progress or NullProgress()
     sim = _simulation(sc, plan, stepper, loops, run_dir=files, progress=progress,
-                      max_wall=max_wall, command_line=command_line)
+                      max_wall=max_wall, command_line=command_line,
+                      adaptive_threads=adaptive_threads)
     sim.diagnostics.restore(data)
     sim.checkpointer.last_step = step
     try:

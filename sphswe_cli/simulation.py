@@ -251,6 +251,64 @@ class WallClockLimit:
                                  f"{self.seconds / 60:g} minutes")
 
 
+class ThreadGovernor:
+    """Keeps the run at the thread count that steps fastest, for a run whose count was not
+    given: all of its cores while they are free, one thread while other work shares them.
+
+    Threads wait for each other at the end of every parallel loop, so a thread that shares
+    its core with another process holds all of them back: with one of two cores busy, two
+    threads ran 2.6x slower than one (README, "Performance"). The governor measures the
+    core's steps per second of core time at each candidate count (``threads`` and 1, for
+    ``measure_seconds`` of core time each), keeps the fastest, and tries the others again
+    every ``probe_seconds``. The results do not depend on the thread count, so switching
+    changes nothing but the speed. ``set_threads`` is numba's (a parameter for the tests).
+    """
+
+    schedule = None  # every block
+
+    def __init__(self, threads, *, note=None, set_threads=None, measure_seconds=0.5,
+                 probe_seconds=30.0, clock=time.monotonic):
+        import numba
+
+        self.options = sorted({int(threads), 1}, reverse=True)
+        self.set_threads = set_threads or numba.set_num_threads
+        self.note = note
+        self.measure_seconds = float(measure_seconds)
+        self.probe_seconds = float(probe_seconds)
+        self.clock = clock
+        self.current = self.options[0]
+        self.rates = {}  # threads -> (steps per core second, when measured)
+        self.mark = None  # (core seconds, step) when the current count was set
+        self.noted = False
+
+    def __call__(self, sim, frame):
+        if len(self.options) == 1:
+            return
+        core_s, step = sim.timers["core_s"], frame.step
+        if self.mark is None:
+            self.mark = core_s, step
+            return
+        spent = core_s - self.mark[0]
+        if spent < self.measure_seconds:
+            return
+        now = self.clock()
+        self.rates[self.current] = ((step - self.mark[1]) / spent, now)
+        stale = [t for t in self.options
+                 if t not in self.rates or now - self.rates[t][1] > self.probe_seconds]
+        best = max(self.rates, key=lambda t: self.rates[t][0])
+        nxt = stale[0] if stale else best
+        if not stale and best != self.options[0] and not self.noted and self.note:
+            slow = self.rates[self.options[0]][0] / self.rates[best][0]
+            self.note(f"other work shares the cores: stepping with {best} thread(s) "
+                      f"({self.options[0]} ran {slow:.2f}x as fast); trying "
+                      f"{self.options[0]} again every {self.probe_seconds:g} s")
+            self.noted = True
+        if nxt != self.current:
+            self.set_threads(nxt)
+            self.current = nxt
+        self.mark = core_s, step
+
+
 class ProgressReport:
     """Feeds a progress display (:mod:`.progress`) after every block."""
 

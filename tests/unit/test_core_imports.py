@@ -18,7 +18,8 @@ def test_core_sources_import_only_numpy_numba_and_math():
                 names = [] if node.level else [node.module.split(".")[0]]
             else:
                 continue
-            assert set(names) <= {"numpy", "numba", "math", "functools", "os", "zlib"}, (path.name, names)
+            allowed = {"numpy", "numba", "math", "functools", "os", "zlib"}
+            assert set(names) <= allowed, (path.name, names)
 
 
 def test_importing_core_loads_nothing_beyond_numba():
