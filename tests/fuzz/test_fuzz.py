@@ -14,6 +14,7 @@ Example counts scale with ``SPHSWE_FUZZ_SCALE`` (``make fuzz`` sets 10).
 import copy
 import json
 import math
+from fractions import Fraction
 
 import pytest
 import yaml
@@ -257,7 +258,8 @@ def _like(key, value):
     if isinstance(value, bool):
         return st.booleans()
     if isinstance(value, int):
-        return INTS_LIKE | FACTORS.map(lambda f: int(value * f))
+        # exact: an int beyond a float's range (an extreme) times a factor is still an int
+        return INTS_LIKE | FACTORS.map(lambda f: int(Fraction(value) * Fraction(f)))
     if isinstance(value, float):
         return FLOATS_LIKE | FACTORS.map(lambda f: value * f)
     if isinstance(value, str):
