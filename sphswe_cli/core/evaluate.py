@@ -50,17 +50,27 @@ class Sums:
         self.state = state
         self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly)
         self._valid = False
+        self._ids_ready = False
 
-    def invalidate(self):
-        """The particles moved (or were permuted): rebuild the cell list before the next sum."""
+    def invalidate(self, ids_ready=False):
+        """The particles moved (or were permuted): rebuild the cell list before the next sum.
+        ``ids_ready``: the mover wrote the cells of the new positions into
+        :meth:`cell_ids` (see :func:`.flows.drift`)."""
         self._valid = False
+        self._ids_ready = ids_ready
+
+    def cell_ids(self):
+        """``(cell_of, ncx, ncy)``, for a drift that computes the cells as it moves."""
+        c = self._cells
+        return c.cell_of, c.ncx, c.ncy
 
     @property
     def cells(self):
         if not self._valid:
             s = self.state
-            self._cells.build(s.x, s.y, s.mass)
+            self._cells.build(s.x, s.y, s.mass, ids_ready=self._ids_ready)
             self._valid = True
+            self._ids_ready = False
         return self._cells
 
     @property

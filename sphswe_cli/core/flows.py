@@ -17,6 +17,8 @@ import math
 import numba as nb
 import numpy as np
 
+from .neighbours import cell_index
+
 # Below this |theta| the series of S and C are used (truncation error < 1e-17).
 _SERIES_THETA = 1e-3
 
@@ -48,27 +50,37 @@ def wrap(x, L):
 
 
 @nb.njit(cache=True, parallel=True)
-def drift(x, y, u, v, t, Lx, Ly):
-    """Plain drift ``X += t U`` (the A flow for ``f0 = 0``), folded into the box."""
+def drift(x, y, u, v, t, Lx, Ly, cell_of=None, ncx=1, ncy=1):
+    """Plain drift ``X += t U`` (the A flow for ``f0 = 0``), folded into the box; with
+    ``cell_of`` also each particle's cell of an ``ncx`` x ``ncy`` grid, in the same pass."""
+    fx = ncx / Lx
+    fy = ncy / Ly
     for i in nb.prange(x.size):
-        xi = x[i] + t * u[i]
-        yi = y[i] + t * v[i]
-        x[i] = wrap(xi, Lx)
-        y[i] = wrap(yi, Ly)
+        xi = wrap(x[i] + t * u[i], Lx)
+        yi = wrap(y[i] + t * v[i], Ly)
+        x[i] = xi
+        y[i] = yi
+        if cell_of is not None:
+            cell_of[i] = cell_index(xi, yi, fx, fy, ncx, ncy)
 
 
 @nb.njit(cache=True, parallel=True)
-def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly):
-    """Exact drift with rotation (the A flow for ``f0 != 0``); see :func:`rotation_coefficients`."""
+def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly, cell_of=None, ncx=1, ncy=1):
+    """Exact drift with rotation (the A flow for ``f0 != 0``); see :func:`rotation_coefficients`
+    (and :func:`drift` for ``cell_of``)."""
+    fx = ncx / Lx
+    fy = ncy / Ly
     for i in nb.prange(x.size):
         ui = u[i]
         vi = v[i]
-        xi = x[i] + a * ui + b * vi
-        yi = y[i] + a * vi - b * ui
-        x[i] = wrap(xi, Lx)
-        y[i] = wrap(yi, Ly)
+        xi = wrap(x[i] + a * ui + b * vi, Lx)
+        yi = wrap(y[i] + a * vi - b * ui, Ly)
+        x[i] = xi
+        y[i] = yi
         u[i] = cos_t * ui + sin_t * vi
         v[i] = cos_t * vi - sin_t * ui
+        if cell_of is not None:
+            cell_of[i] = cell_index(xi, yi, fx, fy, ncx, ncy)
 
 
 @nb.njit(cache=True, parallel=True)

@@ -207,11 +207,12 @@ class Stepper:
 
     def _drift(self, t, rot):
         s, m = self.state, self.model
+        ids = self.sums.cell_ids()  # the next cell list's cells, in the drift's pass
         if m.rotating:
-            drift_rotating(s.x, s.y, s.u, s.v, *rot, m.Lx, m.Ly)
+            drift_rotating(s.x, s.y, s.u, s.v, *rot, m.Lx, m.Ly, *ids)
         else:
-            drift(s.x, s.y, s.u, s.v, t, m.Lx, m.Ly)
-        self._invalidate_cells()
+            drift(s.x, s.y, s.u, s.v, t, m.Lx, m.Ly, *ids)
+        self.sums.invalidate(ids_ready=True)
         self._forces_valid = False
         self._depth = None
         self._ndens = None

@@ -58,20 +58,27 @@ def _index(v, n):
     return n - 1 if v >= n else 0
 
 
+@nb.njit(cache=True, inline="always")
+def cell_index(x, y, fx, fy, ncx, ncy):
+    """The cell of a position folded into the box, ``fx = ncx / Lx``, ``fy = ncy / Ly``."""
+    return _index(y * fy, ncy) * ncx + _index(x * fx, ncx)
+
+
 @nb.njit(cache=True, parallel=True)
 def _cell_ids(x, y, Lx, Ly, ncx, ncy, cell_of):
     fx = ncx / Lx
     fy = ncy / Ly
     for i in nb.prange(x.size):
-        cell_of[i] = _index(y[i] * fy, ncy) * ncx + _index(x[i] * fx, ncx)
+        cell_of[i] = cell_index(x[i], y[i], fx, fy, ncx, ncy)
 
 
 @nb.njit(cache=True, parallel=True)
-def _counting_sort(cell_of, cell_start, order, hist):
+def _counting_sort(cell_of, cell_start, order, hist, x, y, m, xs, ys, ms):
     """Stable counting sort by cell, parallel over ``hist.shape[0]`` chunks of particles:
     each chunk counts its cells, the prefix sums give every (cell, chunk) its slots in chunk
-    order, and each chunk fills its own. Within a cell, particles keep their storage order
-    (deterministic sums) whatever the number of chunks."""
+    order, and each chunk fills its own, copying positions and masses into cell order as it
+    goes (``xs, ys, ms``). Within a cell, particles keep their storage order (deterministic
+    sums) whatever the number of chunks."""
     n = cell_of.size
     ncell = cell_start.size - 1
     nchunk = hist.shape[0]
@@ -92,17 +99,12 @@ def _counting_sort(cell_of, cell_start, order, hist):
     for t in nb.prange(nchunk):
         for i in range(t * per, min(n, (t + 1) * per)):
             c = cell_of[i]
-            order[hist[t, c]] = i
-            hist[t, c] += 1
-
-
-@nb.njit(cache=True, parallel=True)
-def _gather_sorted(order, x, y, m, xs, ys, ms):
-    for k in nb.prange(order.size):
-        i = order[k]
-        xs[k] = x[i]
-        ys[k] = y[i]
-        ms[k] = m[i]
+            k = hist[t, c]
+            order[k] = i
+            xs[k] = x[i]
+            ys[k] = y[i]
+            ms[k] = m[i]
+            hist[t, c] = k + 1
 
 
 class CellList:
@@ -132,11 +134,13 @@ class CellList:
         self.ys = np.empty(n)
         self.ms = np.empty(n)
 
-    def build(self, x, y, mass):
-        """Sort the particles into cells and fill the sorted copies."""
-        _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_of)
-        _counting_sort(self.cell_of, self.cell_start, self.order, self.hist)
-        _gather_sorted(self.order, x, y, mass, self.xs, self.ys, self.ms)
+    def build(self, x, y, mass, ids_ready=False):
+        """Sort the particles into cells and fill the sorted copies; ``ids_ready``: the
+        drift has already written :attr:`cell_of` (:func:`.flows.drift`)."""
+        if not ids_ready:
+            _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_of)
+        _counting_sort(self.cell_of, self.cell_start, self.order, self.hist, x, y, mass,
+                       self.xs, self.ys, self.ms)
 
     def args(self):
         """The arrays and sizes the gather loops take, in their order."""

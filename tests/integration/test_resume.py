@@ -87,6 +87,13 @@ def scenario(tmp_path_factory):
 @pytest.fixture(scope="module", params=[1, 2], ids=["1-thread", "2-threads"])
 def reference(request, scenario, tmp_path_factory):
     threads = request.param
+    # a few steps of the same scene first, so that every run below loads the core from
+    # numba's cache: a process that compiles a fastmath gather can round it differently in
+    # the last bit from one that loads it (README, "Reproducibility"), and the guarantee is
+    # between runs of the cached core
+    warm = tmp_path_factory.mktemp(f"warm{threads}") / "RUN"
+    assert sphswe("run", scenario, "-o", warm, "-q", "--threads", threads, "--set",
+                  "time.steps=12").wait(timeout=600) == 0
     run = tmp_path_factory.mktemp(f"ref{threads}") / "RUN"
     proc = sphswe("run", scenario, "-o", run, "-q", "--threads", threads)
     out, err = proc.communicate(timeout=600)
