@@ -43,17 +43,33 @@ from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
-def compiled_cache_found(kernel_kind, momentum):
-    """Whether numba's on-disk cache already holds the force loop of this kernel and
-    momentum form (so a run starts at once); ``True`` when that cannot be told (the question
-    is only for a notice)."""
-    from .forces import FORCE_36, FORCE_37, particle_gather
+def _compiled_functions(kernel_kind, momentum):
+    """The numba functions a run of this kernel and momentum form compiles."""
+    from .diagnostics import _sums
+    from .flows import drift, drift_rotating, kick
+    from .forces import DEPTH, FORCE_36, FORCE_37, particle_gather
+    from .interpolate import _sums_at_points
+    from .loops import grad_depth_at_points
+    from .neighbours import _counting_sort, _permute_into
 
-    gather = particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37)
+    return (particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37),
+            particle_gather(kernel_kind, DEPTH), _sums_at_points(kernel_kind),
+            grad_depth_at_points(kernel_kind), drift, drift_rotating, kick, _counting_sort,
+            _permute_into, _sums)
+
+
+def compiled_cache_found(kernel_kind, momentum):
+    """Whether numba's on-disk cache already holds the compiled core for this kernel and
+    momentum form, its sums, flows and sorts (so a run starts at once, and compiles nothing
+    inside its timed steps); ``True`` when that cannot be told (the question is only for a
+    notice and a warm-up)."""
     try:
-        cache = gather._cache
-        ours = cache._index_key(None, gather.targetctx.codegen())[2]  # code and closure
-        return any(key[2] == ours for key in cache._cache_file._load_index())
+        for f in _compiled_functions(kernel_kind, momentum):
+            cache = f._cache
+            ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
+            if not any(key[2] == ours for key in cache._cache_file._load_index()):
+                return False
+        return True
     except Exception:  # numba's cache internals moved: no notice rather than a wrong one
         return True
 
@@ -69,6 +85,10 @@ def warm_up(stepper, scheme):
     twin.prime()
     twin.step(2)  # the second step's kicks compute their own force, without the depth
     twin.step(1, depth_at_end=True)
+    x, y = twin.state.x[:4].copy(), twin.state.y[:4].copy()
+    twin.fields_at(x, y, shepard=True)  # the grid's and the quality measures' sums
+    twin.grad_depth_at(x, y)  # the tracers' forces
+    diagnostics(twin)
 
 
 def diagnostics(stepper):
