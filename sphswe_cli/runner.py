@@ -153,7 +153,7 @@ COMPILE_SECONDS = 15
 
 def _announce_compilation(progress, model):
     """A notice before the core is compiled (numba's cache is empty); returns whether."""
-    if core.compiled_cache_found(model.kernel.kind, model.momentum):
+    if core.compiled_cache_found(model.kernel.kind, model.momentum, model.rotating):
         return False
     progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; numba "
                   "caches it for every later run)")

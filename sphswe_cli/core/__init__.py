@@ -43,7 +43,7 @@ from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
-def _compiled_functions(kernel_kind, momentum):
+def _compiled_functions(kernel_kind, momentum, rotating):
     """The numba functions a run of this kernel and momentum form compiles."""
     from .diagnostics import _sums
     from .flows import drift, drift_rotating, kick
@@ -54,17 +54,17 @@ def _compiled_functions(kernel_kind, momentum):
 
     return (particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37),
             particle_gather(kernel_kind, DEPTH), _sums_at_points(kernel_kind),
-            grad_depth_at_points(kernel_kind), drift, drift_rotating, kick, _counting_sort,
-            _permute_into, _sums)
+            grad_depth_at_points(kernel_kind), drift_rotating if rotating else drift, kick,
+            _counting_sort, _permute_into, _sums)
 
 
-def compiled_cache_found(kernel_kind, momentum):
+def compiled_cache_found(kernel_kind, momentum, rotating=False):
     """Whether numba's on-disk cache already holds the compiled core for this kernel and
     momentum form, its sums, flows and sorts (so a run starts at once, and compiles nothing
     inside its timed steps); ``True`` when that cannot be told (the question is only for a
     notice and a warm-up)."""
     try:
-        for f in _compiled_functions(kernel_kind, momentum):
+        for f in _compiled_functions(kernel_kind, momentum, rotating):
             cache = f._cache
             ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
             if not any(key[2] == ours for key in cache._cache_file._load_index()):
