@@ -2,21 +2,22 @@
 
 Every kernel is written in the dimensionless radius ``q = r/s``, where ``s`` is the support
 (compact kernels) or cut-off radius (truncated global kernels), and normalised so that
-``∫ W dx = 2 pi ∫_0^1 w(q) q dq = 1``. The core needs two scalar functions of ``q``:
+``∫ W dx = 2 pi ∫_0^1 w(q) q dq = 1``. The core needs two scalar functions, both taken of
+``q2 = q**2`` (the Gaussian and the IMQ then need no square root):
 
-* ``kernel_w(kind, q, p)``, the dimensionless value ``w(q)``, giving the depth (3.2);
-* ``kernel_f(kind, q, p)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so a
-  gradient is ``grad W(x) = kernel_f(|x|/s) * x / s**4`` with no division by ``r``.
+* ``kernel_w(kind, q2, p)``, the dimensionless value ``w(q)``, giving the depth (3.2);
+* ``kernel_f(kind, q2, p)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so a
+  gradient is ``grad W(x) = kernel_f(|x|^2/s^2) * x / s**4`` with no division by ``r``.
 
-Both take ``0 <= q <= 1`` and every formula vanishes *exactly* at ``q = 1``. The gather loops
-clamp ``q`` to 1 instead of testing ``r < s``: a far candidate then adds an exact zero, and
-the loop has no data-dependent branch (half the candidates of a cell block lie outside the
-support, so that branch would be mispredicted at random; dropping it saved 6%).
+Both return exactly 0 for ``q2 >= 1`` (a select, not a branch). The gather loops clamp
+``q2`` to 1 instead of testing ``r < s``: a far candidate then adds an exact zero, and the
+loop has no data-dependent branch, so it vectorises.
 
-``kind`` is a small integer chosen once per run by the Python-level registry; the branch on it
-is loop-invariant and predicted. Numba cannot cache a function specialised on a dispatcher
-argument (it recompiles in every process), so first-class kernel functions would cost a full
-compile on every run; the integer switch keeps ``cache=True`` effective.
+``kind`` is a small integer; the gathers are specialised on it at compile time (closure
+constants of the factories in :mod:`.forces`, :mod:`.interpolate` and :mod:`.loops`), so the
+switch below folds away and the kernel's formula is inlined. The Gaussian's exponential is
+:func:`exp_neg`, a polynomial, because numba's ``math.exp`` is a library call that keeps a
+loop from vectorising.
 
 The truncated kernels (Gaussian, inverse multiquadric) use a shifted-force correction in
 ``q**2``: ``w_t(q) = g(q) - g(1) - (q**2 - 1) g'(1) / 2``, so that ``w_t(1) = w_t'(1) = 0``

@@ -51,9 +51,10 @@ def test_a_second_run_into_the_same_directory_is_refused(tmp_path):
     with xr.open_dataset(run / "trajectories.nc") as ds:
         assert ds.attrs["run_status"] == "interrupted"
         assert ds.sizes["time"] >= 3 and np.all(np.isfinite(ds["x"].values))
+        reached = int(ds["step"].values[-1])  # however fast the run went
     assert not (tmp_path / ".RUN.lock").exists()
-    # the holder is gone: the run can be continued
-    res = cli("run", "--resume", run, "-q", "--set", "time.steps=60")
+    # the holder is gone: the run can be continued (a few steps past where it stopped)
+    res = cli("run", "--resume", run, "-q", "--set", f"time.steps={reached + 20}")
     assert res.exit_code == 0, res.output
 
 

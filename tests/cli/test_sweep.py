@@ -2,6 +2,7 @@
 rerun that runs nothing, a lost worker whose runs still complete, bad sweep files refused."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -50,6 +51,17 @@ def _sweep(*args, timeout=600):
                           capture_output=True, text=True, timeout=timeout)
 
 
+def _close(a, b):
+    """Numbers equal to 1e-12 relative (1e-15 absolute), in nested dicts and lists alike."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15)
+    return a == b
+
+
 def _by_name(summary):
     return {Path(r["path"]).name: r for r in summary["runs"]}
 
@@ -75,9 +87,12 @@ def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
     swept = _by_name(summary)
     assert set(shell) == set(swept)
     for name, r in swept.items():
+        # equal to the last bits: the loop runs in this process, which may have compiled the
+        # core's fastmath sums itself, the sweep's runs load them from numba's cache, and the
+        # two can round differently in the last bit (README, "Reproducibility")
         for key in ("E", "H"):
-            assert r["energy"][key] == shell[name]["energy"][key], (name, key)
-        assert r["momentum"] == shell[name]["momentum"]
+            assert _close(r["energy"][key], shell[name]["energy"][key]), (name, key)
+        assert _close(r["momentum"], shell[name]["momentum"]), name
     csv_rows = (tmp_path / "OUT" / "summary.csv").read_text().splitlines()
     assert len(csv_rows) == 7 and all(f in csv_rows[0] for f in FIGURES[:2])
     # again: nothing runs, the same summary
