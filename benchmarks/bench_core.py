@@ -87,11 +87,13 @@ def core_rate(n_target, threads, seconds=3.0, **config):
 
 
 def reference_script():
-    """The reference pair loop's script: ``SPHSWE_REFERENCE_LOOP``, else the shared
-    folder beside the repository; ``None`` when neither is there."""
-    path = Path(os.environ.get("SPHSWE_REFERENCE_LOOP",
-                               ROOT.parent / "shared" / "perf" / "reference_rate.py"))
-    return path if path.is_file() else None
+    """The reference pair loop's script: ``SPHSWE_REFERENCE_LOOP``, else a
+    ``perf/reference_rate.py`` in a folder beside the repository; ``None`` when neither is
+    there."""
+    if "SPHSWE_REFERENCE_LOOP" in os.environ:
+        path = Path(os.environ["SPHSWE_REFERENCE_LOOP"])
+        return path if path.is_file() else None
+    return next(iter(sorted(ROOT.parent.glob("*/perf/reference_rate.py"))), None)
 
 
 def reference_rate(script, n_target, threads, seconds=3.0):

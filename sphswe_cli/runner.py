@@ -146,9 +146,9 @@ def check_space(run_dir, plan):
     return plan
 
 
-#: what a cold start takes on the 2-core machine of the README (measured: 13 s for a first
-#: run of 400 particles with an empty cache, 0.9 s with it)
-COMPILE_SECONDS = 15
+#: what a cold start takes on the 2-core machine of the README (measured: the demo compiled
+#: in 8.0 and 8.3 s with an empty cache, in two tries)
+COMPILE_SECONDS = 10
 
 
 def _announce_compilation(progress, model):

@@ -78,10 +78,6 @@ class Sums:
         """``order[k]``: the storage slot of the ``k``-th particle in cell order."""
         return self.cells.order
 
-    def _kernel(self):
-        k = self.model.kernel
-        return k.support, k.kind, k.params
-
     def depth_at_particles(self, *, out=None, weights=None):
         """Depth (3.2) at the particles, storage order. ``weights`` replaces the masses in
         the sum (the particles stay where they are): the matrix-vector product

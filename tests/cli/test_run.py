@@ -300,7 +300,7 @@ def test_compressed_output_holds_the_same_data_and_extends(tmp_path):
 
 
 def test_a_cold_cache_is_announced_and_a_warm_one_is_not(tmp_path, small_yaml):
-    """numba compiles the core once per cache (about 13 s here); the notice comes first,
+    """numba compiles the core once per cache (about 8 s here); the notice comes first,
     and the compilation is done on a copy of the stepper before the run's timers start."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     outs = []
