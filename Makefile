@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow fuzz bench lint docs demo tradeoff clean
+.PHONY: test test-fast slow fuzz bench precision lint docs demo tradeoff clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,11 @@ fuzz: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
+
+# What precision: float32 costs in accuracy and gains in speed (about a minute and a half):
+# the table in experiments/precision/results.md and the README's "Precision" section.
+precision: $(STAMP)
+	$(PY) experiments/precision/measure.py --readme README.md
 
 # The main job on the demo scenario (a balanced vortex with a circulation loop): run it,
 # analyse it against its exact solution, print where the output is.

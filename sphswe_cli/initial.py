@@ -216,6 +216,8 @@ def build_particles(plan, scenario, depth, velocity):
     h_sph = core.Sums(model=model, state=state).depth_at_particles()
     zeta = curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
     state.pv = (zeta + sc.physics.f0) / h_sph
+    if sc.precision != "float64":  # built in float64, rounded once
+        state = state.astype(sc.precision, box=(Lx, Ly))
     return InitialState(model=model, state=state, spacing=plan.spacing,
                         lattice_shape=plan.lattice_shape, depth0=h0, sph_depth=h_sph,
                         zeta0=zeta, **info)

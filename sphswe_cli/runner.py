@@ -151,9 +151,10 @@ def check_space(run_dir, plan):
 COMPILE_SECONDS = 10
 
 
-def _announce_compilation(progress, model):
+def _announce_compilation(progress, model, precision):
     """A notice before the core is compiled (numba's cache is empty); returns whether."""
-    if core.compiled_cache_found(model.kernel.kind, model.momentum, model.rotating):
+    if core.compiled_cache_found(model.kernel.kind, model.momentum, model.rotating,
+                                 precision):
         return False
     progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; numba "
                   "caches it for every later run)")
@@ -193,7 +194,7 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "institution": "sphswe",
         "source": f"sphswe {__version__}: SPH for the rotating shallow water equations "
                   f"(momentum {sc.momentum}, kernel {sc.kernel.type}, scheme "
-                  f"{sc.time.scheme})",
+                  f"{sc.time.scheme}, {sc.precision})",
         "history": f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())} {command_line}",
         "references": "J. Frank and S. Reich, Conservation properties of smoothed particle "
                       "hydrodynamics applied to the shallow water equations, CWI "
@@ -207,6 +208,7 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "threads": _threads(),
         layout.SCENARIO_ATTR: scenario_yaml,
         layout.PLAN_ATTR: plan.to_json(),
+        "precision": sc.precision,
         "dt": plan.dt,
         "steps_planned": plan.steps,
         "particles": plan.particles,
@@ -322,7 +324,7 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
     run_dir, partial = check_destination(run_dir, overwrite)
     plan = plan or check_space(run_dir, make_plan(scenario, params))
     progress = progress or NullProgress()
-    cold = _announce_compilation(progress, plan.model(scenario))
+    cold = _announce_compilation(progress, plan.model(scenario), scenario.precision)
     scene = build(plan, scenario, params)
     stepper = core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=scenario.time.scheme,
                            tracers=scene.loops.tracers if scene.loops else None,
@@ -425,7 +427,7 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
                          "or --set time.steps=...")
     progress = progress or NullProgress()
     model = plan.model(sc)
-    cold = _announce_compilation(progress, model)
+    cold = _announce_compilation(progress, model, sc.precision)
     stepper = core.Stepper.restore(model, data, scheme=sc.time.scheme)
     _warm_up(stepper, sc.time.scheme, progress, cold)
     started = time.perf_counter()

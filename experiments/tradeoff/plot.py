@@ -241,9 +241,9 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
         lines.append(
             f"* Two threads ran the default vortex in {t2['wall_s']:.2g} s against "
             f"{t1['wall_s']:.2g} s for one ({t1['wall_s'] / t2['wall_s']:.2g} x) with the "
-            f"same error ({_g(t2['depth_err'])} and {_g(t1['depth_err'])}). The core "
-            "computes in float64 only (float32 is not offered yet), so there is no "
-            "precision trade to measure.")
+            f"same error ({_g(t2['depth_err'])} and {_g(t1['depth_err'])}). The precision "
+            "trade (float32 against float64) is measured by `make precision`: see "
+            "\"Precision\" below.")
     return "\n".join(lines)
 
 

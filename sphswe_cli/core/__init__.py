@@ -38,13 +38,13 @@ from .integrators import SCHEMES, Stepper, get_scheme
 from .kernels import DEFAULT_SUPPORT, KERNELS, Kernel, make_kernel
 from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square_lattice
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
-from .model import MOMENTUM_FORMS, Model, State
+from .model import MOMENTUM_FORMS, PRECISIONS, Model, State
 from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
-def _compiled_functions(kernel_kind, momentum, rotating):
-    """The numba functions a run of this kernel and momentum form compiles."""
+def _compiled_functions(kernel_kind, momentum, rotating, precision):
+    """The numba functions a run of this kernel, momentum form and precision compiles."""
     from .diagnostics import _sums
     from .flows import drift, drift_rotating, kick
     from .forces import DEPTH, FORCE_36, FORCE_37, particle_gather
@@ -52,22 +52,26 @@ def _compiled_functions(kernel_kind, momentum, rotating):
     from .loops import grad_depth_at_points
     from .neighbours import _counting_sort, _permute_into
 
-    return (particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37),
-            particle_gather(kernel_kind, DEPTH), _sums_at_points(kernel_kind),
+    return (particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37,
+                            precision),
+            particle_gather(kernel_kind, DEPTH, precision), _sums_at_points(kernel_kind),
             grad_depth_at_points(kernel_kind), drift_rotating if rotating else drift, kick,
             _counting_sort, _permute_into, _sums)
 
 
-def compiled_cache_found(kernel_kind, momentum, rotating=False):
-    """Whether numba's on-disk cache already holds the compiled core for this kernel and
-    momentum form, its sums, flows and sorts (so a run starts at once, and compiles nothing
-    inside its timed steps); ``True`` when that cannot be told (the question is only for a
-    notice and a warm-up)."""
+def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float64"):
+    """Whether numba's on-disk cache already holds the compiled core for this kernel,
+    momentum form and precision, its sums, flows and sorts (so a run starts at once, and
+    compiles nothing inside its timed steps); ``True`` when that cannot be told (the
+    question is only for a notice and a warm-up)."""
     try:
-        for f in _compiled_functions(kernel_kind, momentum, rotating):
+        for f in _compiled_functions(kernel_kind, momentum, rotating, precision):
             cache = f._cache
             ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
-            if not any(key[2] == ours for key in cache._cache_file._load_index()):
+            # a float32 run compiles every function for float32 arrays (in its signature)
+            if not any(key[2] == ours and (precision == "float64"
+                                           or "float32" in str(key[0]))
+                       for key in cache._cache_file._load_index()):
                 return False
         return True
     except Exception:  # numba's cache internals moved: no notice rather than a wrong one
@@ -97,7 +101,8 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "DEFAULT_SUPPORT", "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "SCHEMES", "Kernel",
+    "DEFAULT_SUPPORT", "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "PRECISIONS", "SCHEMES",
+    "Kernel",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
     "Tracers", "acceleration", "all_finite", "check_support", "circulation",

@@ -33,16 +33,19 @@ def _sums(mass, u, v, depth, ident):
     out = np.zeros(9)
     for k in range(mass.size):
         i = slot[k]
-        m = mass[i]
-        q = u[i] * u[i] + v[i] * v[i]
+        m = np.float64(mass[i])  # float64 whatever the state's precision
+        ui = np.float64(u[i])
+        vi = np.float64(v[i])
+        hi = np.float64(depth[i])
+        q = ui * ui + vi * vi
         out[0] += m * q
-        out[1] += m * depth[i]
+        out[1] += m * hi
         out[2] += q
-        out[3] += depth[i]
-        out[4] += m * u[i]
-        out[5] += m * v[i]
-        out[6] += u[i]
-        out[7] += v[i]
+        out[3] += hi
+        out[4] += m * ui
+        out[5] += m * vi
+        out[6] += ui
+        out[7] += vi
         out[8] += m
     return out
 

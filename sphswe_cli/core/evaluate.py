@@ -48,7 +48,8 @@ class Sums:
     def __init__(self, *, model, state):
         self.model = model
         self.state = state
-        self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly)
+        self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly,
+                               state.precision)
         self._valid = False
         self._ids_ready = False
 
@@ -84,9 +85,9 @@ class Sums:
         ``sum_j w_j W(X_k - X_j)`` of the interpolate-mass solve."""
         cells = self.cells
         s = self.state
-        out = np.empty(s.n) if out is None else out
+        out = np.empty(s.n, s.precision) if out is None else out
         if weights is not None:
-            cells.ms[:] = np.asarray(weights, dtype=np.float64)[cells.order]
+            cells.ms[:] = np.asarray(weights, dtype=s.precision)[cells.order]
         try:
             depth_at_particles(cells, self.model.kernel, s.mass, out)
         finally:
@@ -100,7 +101,7 @@ class Sums:
         ``ndens`` as well the number density, in the same pass."""
         cells = self.cells
         s, m = self.state, self.model
-        ax, ay = (np.empty(s.n), np.empty(s.n)) if out is None else out
+        ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
         accelerations(cells, m.kernel, m.c0, m.momentum, s.mass, ax, ay, depth, ndens)
         return ax, ay
 

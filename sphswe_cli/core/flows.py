@@ -9,7 +9,10 @@
   ``f0 = 0`` is a plain drift, handled by its own loop so a non-rotating scene pays nothing.
 * B, kick: ``dX/dt = 0, dU/dt = F(X)``, exact because ``F`` depends on ``X`` alone.
 
-Positions are folded back into the box after every drift.
+Positions are folded back into the box after every drift. The drifts work in float64
+whatever the state's precision and round once, on storing; a float32 position that rounds
+up to the box's edge is folded to 0, and the cell a drift writes is that of the stored
+position.
 """
 
 import math
@@ -49,6 +52,23 @@ def wrap(x, L):
     return x
 
 
+@nb.njit(cache=True, inline="always")
+def _store(x, y, i, xi, yi, Lx, Ly):
+    """Store a folded position at ``i`` in the arrays' precision; returns what was stored
+    (a float32 value that rounded up to the edge becomes 0)."""
+    x[i] = xi
+    y[i] = yi
+    xs = x[i]
+    ys = y[i]
+    if xs >= Lx:
+        x[i] = 0.0
+        xs = x[i]
+    if ys >= Ly:
+        y[i] = 0.0
+        ys = y[i]
+    return xs, ys
+
+
 @nb.njit(cache=True, parallel=True)
 def drift(x, y, u, v, t, Lx, Ly, cell_of=None, ncx=1, ncy=1):
     """Plain drift ``X += t U`` (the A flow for ``f0 = 0``), folded into the box; with
@@ -56,10 +76,7 @@ def drift(x, y, u, v, t, Lx, Ly, cell_of=None, ncx=1, ncy=1):
     fx = ncx / Lx
     fy = ncy / Ly
     for i in nb.prange(x.size):
-        xi = wrap(x[i] + t * u[i], Lx)
-        yi = wrap(y[i] + t * v[i], Ly)
-        x[i] = xi
-        y[i] = yi
+        xi, yi = _store(x, y, i, wrap(x[i] + t * u[i], Lx), wrap(y[i] + t * v[i], Ly), Lx, Ly)
         if cell_of is not None:
             cell_of[i] = cell_index(xi, yi, fx, fy, ncx, ncy)
 
@@ -73,10 +90,8 @@ def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly, cell_of=None, ncx=1, 
     for i in nb.prange(x.size):
         ui = u[i]
         vi = v[i]
-        xi = wrap(x[i] + a * ui + b * vi, Lx)
-        yi = wrap(y[i] + a * vi - b * ui, Ly)
-        x[i] = xi
-        y[i] = yi
+        xi, yi = _store(x, y, i, wrap(x[i] + a * ui + b * vi, Lx),
+                        wrap(y[i] + a * vi - b * ui, Ly), Lx, Ly)
         u[i] = cos_t * ui + sin_t * vi
         v[i] = cos_t * vi - sin_t * ui
         if cell_of is not None:
@@ -97,4 +112,6 @@ def wrap_array(x, L):
     out = np.empty_like(x)
     for i in nb.prange(x.size):
         out[i] = wrap(x[i], L)
+        if out[i] >= L:  # a float32 value rounded up to the edge
+            out[i] = 0.0
     return out

@@ -32,13 +32,19 @@ import functools
 import numba as nb
 import numpy as np
 
-from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
+from .kernels import FAST, FLOAT_TYPES, SOURCE_STAMP, kernel_f, kernel_w
 from .neighbours import block_cell, min_image
 
 #: what a particle gather sums
 DEPTH = 0  # the depth (3.2) only (or any weights in place of the masses)
 FORCE_36 = 1  # the (3.6) acceleration, and optionally the depth and number density
 FORCE_37 = 2  # the (3.7) acceleration, likewise
+
+#: a cell's buffer is padded to a multiple of this many candidates: float32 loops run 32
+#: lanes an iteration (8-wide vectors, unrolled 4 times), and a particle's ~57 candidates
+#: would leave a long scalar remainder (measured at 1e5 particles, one thread: the float32
+#: gather 5.3 ms unpadded, 4.5 ms padded to 32); float64 gains nothing from it
+PAD = {"float64": 1, "float32": 32}
 
 #: parallel tasks of a gather (each a run of consecutive cells): enough to balance the
 #: threads of a large machine, few enough that a task's buffers are reused many times
@@ -59,34 +65,39 @@ def _largest_cell(cell_start):
 # resumed from a checkpoint repeats the uninterrupted one exactly.
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp):
-    """``sum_k (bm_k + mi) f(q_k) (xi - bx_k, yi - by_k)`` over the buffer."""
-    fx = 0.0
-    fy = 0.0
+def _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp, F):
+    """``sum_k (bm_k + mi) f(q_k) (xi - bx_k, yi - by_k)`` over the buffer, in the float
+    type ``F``."""
+    fx = F(0.0)
+    fy = F(0.0)
+    one = F(1.0)
     for k in range(n):
         dx = xi - bx[k]
         dy = yi - by[k]
-        f = (bm[k] + mi) * kernel_f(kind, min((dx * dx + dy * dy) * inv_s2, 1.0), kp)
+        f = (bm[k] + mi) * kernel_f(kind, min((dx * dx + dy * dy) * inv_s2, one), kp, F)
         fx += f * dx
         fy += f * dy
     return fx, fy
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind, kp):
-    """``sum_k bm_k w(q_k)`` over the buffer."""
-    h = 0.0
+def _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind, kp, F):
+    """``sum_k bm_k w(q_k)`` over the buffer, in the float type ``F``."""
+    h = F(0.0)
+    one = F(1.0)
     for k in range(n):
         dx = xi - bx[k]
         dy = yi - by[k]
-        h += bm[k] * kernel_w(kind, min((dx * dx + dy * dy) * inv_s2, 1.0), kp)
+        h += bm[k] * kernel_w(kind, min((dx * dx + dy * dy) * inv_s2, one), kp, F)
     return h
 
 
 @functools.cache
-def particle_gather(kind, form):
-    """The gather over particles for kernel ``kind`` and sum ``form`` (:data:`DEPTH`,
-    :data:`FORCE_36`, :data:`FORCE_37`), compiled on first use and cached.
+def particle_gather(kind, form, precision="float64"):
+    """The gather over particles for kernel ``kind``, sum ``form`` (:data:`DEPTH`,
+    :data:`FORCE_36`, :data:`FORCE_37`) and arithmetic ``precision`` ("float64" or
+    "float32": the particle arrays, the buffers, the kernel's constants and every sum are of
+    that type), compiled on first use and cached.
 
     The function's arguments: the cell list's ``xs, ys, ms, order, cell_start, ncx, ncy,
     Lx, Ly``, then ``support, kp, c0, mass, ax, ay, depth, ndens``. Results go to storage
@@ -95,6 +106,8 @@ def particle_gather(kind, form):
     ``sum_j W_kj`` (``None``: not wanted). ``mass`` is the storage-order mass of (3.7)."""
     force = form != DEPTH
     symmetric = form == FORCE_37
+    F = FLOAT_TYPES[precision]
+    lanes = PAD[precision]
 
     stamp = SOURCE_STAMP
 
@@ -104,17 +117,18 @@ def particle_gather(kind, form):
         if stamp < 0:  # never: the stamp is in the closure for numba's cache key
             return
         s2 = support * support
-        inv_s2 = 1.0 / s2
-        scale = (-0.5 if symmetric else -1.0) * c0 / (s2 * s2)
+        inv_s2 = F(1.0 / s2)
+        scale = F((-0.5 if symmetric else -1.0) * c0 / (s2 * s2))
         ncell = ncx * ncy
-        cap = 9 * _largest_cell(cell_start)
+        cap = 9 * _largest_cell(cell_start) + lanes
+        far = F(4.0 * (Lx + Ly))
         nblk = min(ncell, BLOCKS)
         per = (ncell + nblk - 1) // nblk
         for blk in nb.prange(nblk):
-            bx = np.empty(cap)
-            by = np.empty(cap)
-            bm = np.empty(cap)
-            ones = np.empty(cap if ndens is not None else 0)
+            bx = np.empty(cap, F)
+            by = np.empty(cap, F)
+            bm = np.empty(cap, F)
+            ones = np.empty(cap if ndens is not None else 0, F)
             for c in range(blk * per, min(ncell, (blk + 1) * per)):
                 first = cell_start[c]
                 last = cell_start[c + 1]
@@ -129,28 +143,36 @@ def particle_gather(kind, form):
                         jx, sx = block_cell(cx + ox, ncx, Lx)
                         cc = jy * ncx + jx
                         for q in range(cell_start[cc], cell_start[cc + 1]):
-                            bx[n] = xs[q] + sx
-                            by[n] = ys[q] + sy
+                            bx[n] = xs[q] + F(sx)
+                            by[n] = ys[q] + F(sy)
                             bm[n] = ms[q]
                             n += 1
+                # pad to whole vectors with candidates far from every particle (mass 0,
+                # beyond the support: each adds an exact zero), so that no particle's loop
+                # ends in a long scalar remainder (:data:`PAD`)
+                while n % lanes:
+                    bx[n] = far
+                    by[n] = far
+                    bm[n] = F(0.0)
+                    n += 1
                 if ndens is not None:
                     for k in range(n):
-                        ones[k] = 1.0
+                        ones[k] = F(1.0)
                 for p in range(first, last):
                     xi = xs[p]
                     yi = ys[p]
                     i = order[p]
                     if force:
-                        mi = mass[i] if symmetric else 0.0
-                        fx, fy = _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp)
+                        mi = mass[i] if symmetric else F(0.0)
+                        fx, fy = _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp, F)
                         ax[i] = scale * fx
                         ay[i] = scale * fy
                     if depth is not None:
                         depth[i] = _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind,
-                                               kp) * inv_s2
+                                               kp, F) * inv_s2
                         if ndens is not None:  # the same loop, unit weights
                             ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, inv_s2, kind,
-                                                   kp) * inv_s2
+                                                   kp, F) * inv_s2
 
     return gather
 
@@ -160,15 +182,19 @@ def accelerations(cells, kernel, c0, momentum, mass, ax, ay, depth=None, ndens=N
     the built cell list ``cells`` into ``ax, ay`` (storage order); with ``depth`` also the
     depth, and with ``ndens`` as well the number density, in the same pass."""
     form = FORCE_36 if momentum == "3.6" else FORCE_37
-    particle_gather(kernel.kind, form)(*cells.args(), kernel.support, kernel.params, c0,
-                                       mass, ax, ay, depth, ndens)
+    precision = cells.precision
+    particle_gather(kernel.kind, form, precision)(
+        *cells.args(), kernel.support, kernel.params_in(precision), c0, mass, ax, ay, depth,
+        ndens)
 
 
 def depth_at_particles(cells, kernel, mass, out):
     """The depth (3.2) at the particles of the built cell list ``cells`` into ``out``
     (storage order), with ``cells.ms`` as the masses."""
-    particle_gather(kernel.kind, DEPTH)(*cells.args(), kernel.support, kernel.params, 0.0,
-                                        mass, out, out, out, None)
+    precision = cells.precision
+    particle_gather(kernel.kind, DEPTH, precision)(
+        *cells.args(), kernel.support, kernel.params_in(precision), 0.0, mass, out, out, out,
+        None)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -187,7 +213,7 @@ def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
             r2 = dx * dx + dy * dy
             if r2 < s2:
                 mj = 0.5 * (mass[i] + mass[j]) if symmetric else mass[j]
-                w = mj * kernel_f(kind, r2 * inv_s2, kp)
+                w = mj * kernel_f(kind, r2 * inv_s2, kp, np.float64)
                 sx += w * dx
                 sy += w * dy
         ax[i] = -c0 * sx * inv_s2 * inv_s2
@@ -208,6 +234,6 @@ def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
             dy = min_image(y[i] - y[j], Ly, hy)
             r2 = dx * dx + dy * dy
             if r2 < s2:
-                acc += mass[j] * kernel_w(kind, r2 * inv_s2, kp)
+                acc += mass[j] * kernel_w(kind, r2 * inv_s2, kp, np.float64)
         out[i] = acc * inv_s2
 

@@ -138,8 +138,8 @@ class Stepper:
         n = state.n
         #: SPH sums over the current particles (cell list rebuilt after every drift)
         self.sums = Sums(model=model, state=state)
-        self.ax = np.zeros(n)
-        self.ay = np.zeros(n)
+        self.ax = np.zeros(n, state.precision)
+        self.ay = np.zeros(n, state.precision)
         self._forces_valid = False
         self._depth = None  # depth at the current positions, when a force call left one
         self._ndens = None  # and the number density, computed with it
@@ -169,8 +169,8 @@ class Stepper:
     def _forces(self):
         if not self._forces_valid:
             if self._want_depth:
-                self._depth = np.empty(self.state.n)
-                self._ndens = np.empty(self.state.n)
+                self._depth = np.empty(self.state.n, self.state.precision)
+                self._ndens = np.empty(self.state.n, self.state.precision)
                 self.accelerations(depth=self._depth, ndens=self._ndens)
             else:
                 self.accelerations()
@@ -189,8 +189,8 @@ class Stepper:
         nothing for schemes that start with a drift. The trajectory is the same either way:
         the force is the one the kick would compute."""
         if self.scheme.first == "B" and not self._forces_valid:
-            self._depth = np.empty(self.state.n)
-            self._ndens = np.empty(self.state.n)
+            self._depth = np.empty(self.state.n, self.state.precision)
+            self._ndens = np.empty(self.state.n, self.state.precision)
             self.accelerations(depth=self._depth, ndens=self._ndens)
             self._forces_valid = True
 
@@ -304,7 +304,7 @@ class Stepper:
         s.x, s.y = wrap_array(x, m.Lx), wrap_array(y, m.Ly)
         self._invalidate_cells()
         self._depth = None
-        ax, ay = self.accelerations(out=(np.empty(s.n), np.empty(s.n)))
+        ax, ay = self.accelerations(out=(np.empty(s.n, s.precision), np.empty(s.n, s.precision)))
         if m.rotating:
             ax = ax + m.f0 * v
             ay = ay - m.f0 * u

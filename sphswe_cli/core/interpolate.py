@@ -63,9 +63,9 @@ def _sums_at_points(kind):
                         dx = xi - (xs[k] + sx)
                         dy = yi - (ys[k] + sy)
                         q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
-                        w0 = kernel_w(kind, q2, kp) * inv_s2
+                        w0 = kernel_w(kind, q2, kp, np.float64) * inv_s2
                         w = ms[k] * w0
-                        g = ms[k] * kernel_f(kind, q2, kp) * inv_s4
+                        g = ms[k] * kernel_f(kind, q2, kp, np.float64) * inv_s4
                         one += vols[k] * w0
                         h += w
                         hu += w * us[k]

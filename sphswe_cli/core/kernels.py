@@ -3,11 +3,13 @@
 Every kernel is written in the dimensionless radius ``q = r/s``, where ``s`` is the support
 (compact kernels) or cut-off radius (truncated global kernels), and normalised so that
 ``∫ W dx = 2 pi ∫_0^1 w(q) q dq = 1``. The core needs two scalar functions, both taken of
-``q2 = q**2`` (the Gaussian and the IMQ then need no square root):
+``q2 = q**2`` (the Gaussian and the IMQ then need no square root) and computed in the float
+type ``F`` (``np.float64``, or ``np.float32`` for a float32 run: every constant is cast, so
+no operation is promoted to double):
 
-* ``kernel_w(kind, q2, p)``, the dimensionless value ``w(q)``, giving the depth (3.2);
-* ``kernel_f(kind, q2, p)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so a
-  gradient is ``grad W(x) = kernel_f(|x|^2/s^2) * x / s**4`` with no division by ``r``.
+* ``kernel_w(kind, q2, p, F)``, the dimensionless value ``w(q)``, giving the depth (3.2);
+* ``kernel_f(kind, q2, p, F)`` = ``w'(q) / q``, finite at ``q = 0`` for every kernel here, so
+  a gradient is ``grad W(x) = kernel_f(|x|^2/s^2) * x / s**4`` with no division by ``r``.
 
 Both return exactly 0 for ``q2 >= 1`` (a select, not a branch). The gather loops clamp
 ``q2`` to 1 instead of testing ``r < s``: a far candidate then adds an exact zero, and the
@@ -61,37 +63,45 @@ SOURCE_STAMP = _source_stamp()
 #: pair sums; no ``nnan``/``ninf``, so that NaN and infinity propagate and are caught
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
+#: the float type of each arithmetic precision of the core (``precision`` of a scenario)
+FLOAT_TYPES = {"float64": np.float64, "float32": np.float32}
+
 #: :func:`exp_neg` clamps its argument here (``exp(-64)`` = 1.6e-28)
 EXP_NEG_MAX = 64.0
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def exp_neg(x):
-    """``exp(-x)`` for ``x >= 0`` with no library call and no inner loop, so that a pair loop
-    calling it vectorises (numba's ``math.exp`` is a scalar call without Intel's SVML):
-    ``exp(-x) = exp(-x / 128)**128``, the small exponential (argument at most 1/2) by its
-    Taylor polynomial of degree 16 (truncation below 1e-17), written out in Horner form, then
-    squared seven times. Relative error below 1e-13 for ``x <= EXP_NEG_MAX`` = 64; beyond it
-    the value stays ``exp(-64)``, a tail 1.6e-28 below the peak that no double-precision sum
-    resolves."""
-    y = min(x, EXP_NEG_MAX) * (1.0 / 128.0)
-    e = 4.779477332387385e-14
-    e = e * y + -7.647163731819816e-13
-    e = e * y + 1.1470745597729725e-11
-    e = e * y + -1.6059043836821613e-10
-    e = e * y + 2.08767569878681e-09
-    e = e * y + -2.505210838544172e-08
-    e = e * y + 2.755731922398589e-07
-    e = e * y + -2.7557319223985893e-06
-    e = e * y + 2.48015873015873e-05
-    e = e * y + -0.0001984126984126984
-    e = e * y + 0.001388888888888889
-    e = e * y + -0.008333333333333333
-    e = e * y + 0.041666666666666664
-    e = e * y + -0.16666666666666666
-    e = e * y + 0.5
-    e = e * y + -1.0
-    e = e * y + 1.0
+def exp_neg(x, F):
+    """``exp(-x)`` for ``x >= 0`` in the float type ``F``, with no library call and no inner
+    loop, so that a pair loop calling it vectorises (numba's ``math.exp`` is a scalar call
+    without Intel's SVML): ``exp(-x) = exp(-x / 128)**128``, the small exponential
+    (argument ``y`` at most 1/2) by its polynomial interpolant at the Chebyshev points of
+    ``[0, 1/2]`` (coefficients from a 50-digit solve, written out in Horner form), then
+    squared seven times. Degree 10 in float64 (relative error 2.2e-16 on ``[0, 1/2]``, as
+    Taylor's degree 16; below 1e-13 overall for ``x <= EXP_NEG_MAX`` = 64, the squarings
+    doubling the error each time), degree 5 in float32 (1.3e-8 on ``[0, 1/2]``, below float32
+    rounding). Beyond 64 the value stays ``exp(-64)``, a tail 1.6e-28 below the peak that no
+    sum resolves."""
+    y = min(x, F(EXP_NEG_MAX)) * F(1.0 / 128.0)
+    if F(0.1) == 0.1:  # float64 (folds away at compile time)
+        e = F(2.1489623463155237e-07)
+        e = e * y + F(-2.6867625024636036e-06)
+        e = e * y + F(2.4756298103111157e-05)
+        e = e * y + F(-0.00019839406612992203)
+        e = e * y + F(0.0013888839425077668)
+        e = e * y + F(-0.00833333248783924)
+        e = e * y + F(0.041666666576420694)
+        e = e * y + F(-0.16666666666104085)
+        e = e * y + F(0.49999999999982)
+        e = e * y + F(-0.9999999999999978)
+        e = e * y + F(1.0)
+    else:
+        e = F(-0.006504507302585644)
+        e = e * y + F(0.0406822005220916)
+        e = e * y + F(-0.16641667401368868)
+        e = e * y + F(0.4999710205703791)
+        e = e * y + F(-0.9999987645338653)
+        e = e * y + F(0.999999991429106)
     e = e * e
     e = e * e
     e = e * e
@@ -103,58 +113,85 @@ def exp_neg(x):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def kernel_w(kind, q2, p):
-    """Dimensionless kernel value ``w(q)`` at ``q2 = q**2`` (exactly 0 for ``q2 >= 1``)."""
+def reciprocal_1_2(u, F):
+    """``1/u`` for ``1 <= u <= 2`` without a division (a vector division shares the divider
+    with the square root, and a pair loop that needs both runs at the divider's pace):
+    the linear estimate ``24/17 - 8/17 u`` (relative error at most 1/17) refined by Newton's
+    ``y (2 - u y)``, which squares the error: four steps in float64 (2e-20), three in
+    float32 (1.4e-10), so the result is the rounded quotient to within an ulp or two."""
+    y = F(24.0 / 17.0) - F(8.0 / 17.0) * u
+    two = F(2.0)
+    y = y * (two - u * y)
+    y = y * (two - u * y)
+    y = y * (two - u * y)
+    if F(0.1) == 0.1:  # float64
+        y = y * (two - u * y)
+    return y
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def kernel_w(kind, q2, p, F):
+    """Dimensionless kernel value ``w(q)`` at ``q2 = q**2`` (exactly 0 for ``q2 >= 1``), in
+    the float type ``F`` (``np.float64`` or ``np.float32``: every constant is cast, so a
+    float32 sum stays in float32; ``q2`` and ``p`` are of type ``F``)."""
+    one = F(1.0)
     if kind == WENDLAND_C2:
         q = math.sqrt(q2)
-        t = 1.0 - q
+        t = one - q
         t2 = t * t
-        w = p[0] * t2 * t2 * (1.0 + 4.0 * q)
+        w = p[0] * t2 * t2 * (one + F(4.0) * q)
     elif kind == WENDLAND_C4:
         q = math.sqrt(q2)
-        t = 1.0 - q
+        t = one - q
         t2 = t * t
-        w = p[0] * t2 * t2 * t2 * (1.0 + 6.0 * q + (35.0 / 3.0) * q2)
+        w = p[0] * t2 * t2 * t2 * (one + F(6.0) * q + F(35.0 / 3.0) * q2)
     elif kind == CUBIC_SPLINE:
-        u = 2.0 * math.sqrt(q2)
-        t = 2.0 - u
-        inner = 1.0 - 1.5 * u * u + 0.75 * u * u * u
-        w = p[0] * (inner if u < 1.0 else 0.25 * t * t * t)
+        # p = (N, 0, ...): w = N (2-u)^3/4 - N (1-u)^3 [u < 1], u = 2q, as two clamped cubes
+        # (no branch: the loop vectorises)
+        u = F(2.0) * math.sqrt(q2)
+        t = F(2.0) - u
+        s = max(one - u, F(0.0))
+        w = p[0] * (F(0.25) * t * t * t - s * s * s)
     elif kind == GAUSSIAN:
         # p = (1/N, 1/beta**2, g(1), 0, 0, 0)
-        w = p[0] * (exp_neg(q2 * p[1]) - p[2] + (q2 - 1.0) * p[2] * p[1])
+        w = p[0] * (exp_neg(q2 * p[1], F) - p[2] + (q2 - one) * p[2] * p[1])
     else:
         # IMQ: p = (1/N, 1/rho**2, c**2, g(1), 0, 0), g(q) = (q**2/rho**2 + c**2)**-1/2
         g1 = p[3]
         dg1 = -p[1] * g1 * g1 * g1  # g'(1) for q = 1
-        w = p[0] * (1.0 / math.sqrt(q2 * p[1] + p[2]) - g1 - 0.5 * (q2 - 1.0) * dg1)
-    return w if q2 < 1.0 else 0.0
+        w = p[0] * (one / math.sqrt(q2 * p[1] + p[2]) - g1 - F(0.5) * (q2 - one) * dg1)
+    return w if q2 < one else F(0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def kernel_f(kind, q2, p):
-    """``w'(q) / q`` at ``q2 = q**2``, finite at the origin (exactly 0 for ``q2 >= 1``)."""
+def kernel_f(kind, q2, p, F):
+    """``w'(q) / q`` at ``q2 = q**2``, finite at the origin (exactly 0 for ``q2 >= 1``), in
+    the float type ``F`` (see :func:`kernel_w`)."""
+    one = F(1.0)
     if kind == WENDLAND_C2:
-        t = 1.0 - math.sqrt(q2)
-        f = -20.0 * p[0] * t * t * t
+        t = one - math.sqrt(q2)
+        f = F(-20.0) * p[0] * t * t * t
     elif kind == WENDLAND_C4:
         q = math.sqrt(q2)
-        t = 1.0 - q
+        t = one - q
         t2 = t * t
-        f = -(56.0 / 3.0) * p[0] * t2 * t2 * t * (1.0 + 5.0 * q)
+        f = F(-56.0 / 3.0) * p[0] * t2 * t2 * t * (one + F(5.0) * q)
     elif kind == CUBIC_SPLINE:
-        u = 2.0 * math.sqrt(q2)
-        t = 2.0 - u
-        # the outer branch divides by u = 0 at the origin: select, never used there
-        outer = -p[0] * 3.0 * t * t / max(u, 1.0)
-        f = p[0] * 4.0 * (-3.0 + 2.25 * u) if u < 1.0 else outer
+        # w'(q)/q = 4 N M'(u) / u with u = 2q: -3 N (4 - 3u) inside u < 1 (no division, so
+        # finite at the origin) and -3 N (2 - u)^2 / u beyond (u >= 1 there: the quotient
+        # by :func:`reciprocal_1_2`, no division)
+        u = F(2.0) * math.sqrt(q2)
+        t = F(2.0) - u
+        inner = F(4.0) - F(3.0) * u
+        outer = t * t * reciprocal_1_2(max(u, one), F)
+        f = F(-3.0) * p[0] * (inner if u < one else outer)
     elif kind == GAUSSIAN:
-        f = -2.0 * p[0] * p[1] * (exp_neg(q2 * p[1]) - p[2])
+        f = F(-2.0) * p[0] * p[1] * (exp_neg(q2 * p[1], F) - p[2])
     else:
         g1 = p[3]
-        g = 1.0 / math.sqrt(q2 * p[1] + p[2])
+        g = one / math.sqrt(q2 * p[1] + p[2])
         f = -p[0] * p[1] * (g * g * g - g1 * g1 * g1)
-    return f if q2 < 1.0 else 0.0
+    return f if q2 < one else F(0.0)
 
 
 @nb.njit(cache=True)
@@ -163,7 +200,7 @@ def kernel_w_array(kind, q, p):
     out = np.empty(q.size)
     for i in range(q.size):
         qi = q.flat[i]
-        out[i] = kernel_w(kind, qi * qi, p)
+        out[i] = kernel_w(kind, qi * qi, p, np.float64)
     return out.reshape(q.shape)
 
 
@@ -173,7 +210,7 @@ def kernel_f_array(kind, q, p):
     out = np.empty(q.size)
     for i in range(q.size):
         qi = q.flat[i]
-        out[i] = kernel_f(kind, qi * qi, p)
+        out[i] = kernel_f(kind, qi * qi, p, np.float64)
     return out.reshape(q.shape)
 
 
@@ -195,6 +232,14 @@ class Kernel:
         self.params = params + (0.0,) * (PARAMS - len(params))
         self.compact = bool(compact)
         self.description = description
+
+    def params_in(self, precision):
+        """:attr:`params` as a tuple of the float type of ``precision`` (what a gather of
+        that precision takes)."""
+        if precision == "float64":
+            return self.params
+        F = FLOAT_TYPES[precision]
+        return tuple(F(v) for v in self.params)
 
     def value(self, r):
         """``W(r)`` for an array of distances."""
@@ -261,7 +306,7 @@ def _gaussian(support, width=None):
         raise ValueError(f"gaussian width must be positive, got {width!r}")
     beta2 = (width / support) ** 2
     # g(1) by the same exponential as the gathers'
-    g1 = float(exp_neg(1.0 / beta2))
+    g1 = float(exp_neg(1.0 / beta2, np.float64))
     # N = int 2 pi q w_t dq = pi beta^2 (1 - g1) - pi g1 + pi g'(1)/4, g'(1) = -2 g1 / beta^2
     norm = _PI * beta2 * (1.0 - g1) - _PI * g1 - _PI * g1 / (2.0 * beta2)
     return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1), False,

@@ -59,7 +59,7 @@ def grad_depth_at_points(kind):
                         dx = xi - (xs[k] + shx)
                         dy = yi - (ys[k] + shy)
                         q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
-                        w = ms[k] * kernel_f(kind, q2, kp)
+                        w = ms[k] * kernel_f(kind, q2, kp, np.float64)
                         sx += w * dx
                         sy += w * dy
             gx[i] = sx * inv_s4
@@ -72,8 +72,10 @@ def circulation(x, y, u, v, f0):
     """``(left, trapezoid, relative, area)`` of the closed chain of points ``x, y, u, v``.
 
     ``relative`` is the trapezoidal ``sum Ubar . dXbar`` without the rotation term and
-    ``area`` the signed enclosed area (positive counter-clockwise).
+    ``area`` the signed enclosed area (positive counter-clockwise). Summed in float64
+    whatever the points' precision.
     """
+    x, y, u, v = (np.asarray(a, dtype=np.float64) for a in (x, y, u, v))
     dx = np.roll(x, -1) - x
     dy = np.roll(y, -1) - y
     um = 0.5 * (u + np.roll(u, -1))
@@ -312,7 +314,9 @@ class ParticleChains:
             np.zeros(0, np.int64)
         self._index = [np.searchsorted(self.members, c) for c in self.chains]
         self.reindex(state)
-        self.last_x, self.last_y = state.x[self.slots].copy(), state.y[self.slots].copy()
+        # float64 whatever the state's precision: the unwrapped positions accumulate
+        self.last_x = state.x[self.slots].astype(np.float64)
+        self.last_y = state.y[self.slots].astype(np.float64)
         self.ux, self.uy = self.last_x.copy(), self.last_y.copy()
         for j, (rx, ry) in enumerate(near or []):
             idx = self._index[j]
@@ -350,7 +354,7 @@ class ParticleChains:
         self.slots = slot[self.members]
 
     def track(self, state):
-        x, y = state.x[self.slots], state.y[self.slots]
+        x, y = state.x[self.slots].astype(np.float64), state.y[self.slots].astype(np.float64)
         dx = x - self.last_x
         dy = y - self.last_y
         dx -= self.Lx * np.round(dx / self.Lx)

@@ -4,7 +4,8 @@ A :class:`Model` fixes the box, kernel, gravity ``c0``, Coriolis ``f0`` and mome
 (``"3.6"`` or ``"3.7"``). A :class:`State` holds particle arrays in *storage* order, which
 the stepper permutes into cell order now and then; ``ident[k]`` is the identity of storage
 slot ``k``, so the accessors return every array in identity order and output order never
-changes.
+changes. Its positions, velocities and masses are of one float type, its ``precision``
+(float64, or float32 for a faster, less accurate run); the PV labels stay float64.
 """
 
 import numpy as np
@@ -13,6 +14,7 @@ from .kernels import Kernel
 from .neighbours import check_support, reorder
 
 MOMENTUM_FORMS = ("3.6", "3.7")
+PRECISIONS = ("float64", "float32")
 
 
 class Model:
@@ -106,6 +108,22 @@ class State:
     def n(self):
         return self.x.size
 
+    @property
+    def precision(self):
+        """"float64" or "float32": the float type of positions, velocities and masses."""
+        return self.x.dtype.name
+
+    def astype(self, precision, *, box):
+        """A copy whose positions, velocities and masses are of ``precision``; a position
+        that rounds up to the upper edge of the box ``box = (Lx, Ly)`` is folded to 0."""
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        x, y, u, v, m = (np.array(a, dtype=precision) for a in
+                         (self.x, self.y, self.u, self.v, self.mass))
+        x[x >= box[0]] = 0.0
+        y[y >= box[1]] = 0.0
+        return State(x, y, u, v, m, self.pv.copy(), self.ident.copy(), self.t, self.nstep)
+
     def by_identity(self, a):
         """``a`` (storage order) returned in identity order."""
         out = np.empty_like(a)
@@ -132,7 +150,8 @@ class State:
     ARRAYS = ("x", "y", "u", "v", "mass", "pv", "ident")
 
     def checkpoint(self, prefix="state_"):
-        """The full float64 state as a flat dict of arrays (storage order, with identities),
+        """The full state, in its own precision, as a flat dict of arrays (storage order,
+        with identities),
         from which :meth:`restore` rebuilds it bit for bit. The arrays are the state's own
         (no copies): write them out before the state moves on."""
         out = {prefix + name: getattr(self, name) for name in self.ARRAYS}

@@ -108,7 +108,8 @@ def _counting_sort(cell_of, cell_start, order, hist, x, y, m, xs, ys, ms):
 
 
 class CellList:
-    """Preallocated cell list for ``n`` particles with support ``support``.
+    """Preallocated cell list for ``n`` particles with support ``support``; the sorted
+    copies are of the particles' ``precision`` ("float64" or "float32").
 
     After :meth:`build`, ``cell_start[c]:cell_start[c+1]`` indexes the particles of cell
     ``c`` (row-major, ``c = cy * ncx + cx``) in the sorted copies ``xs, ys, ms``;
@@ -120,7 +121,8 @@ class CellList:
     #: few enough that each chunk's histogram of the cells stays small beside the particles
     CHUNKS = 8
 
-    def __init__(self, n, support, Lx, Ly):
+    def __init__(self, n, support, Lx, Ly, precision="float64"):
+        self.precision = precision
         self.support = float(support)
         self.Lx = float(Lx)
         self.Ly = float(Ly)
@@ -130,9 +132,9 @@ class CellList:
         self.cell_of = np.empty(n, dtype=np.int64)
         self.order = np.empty(n, dtype=np.int64)
         self.cell_start = np.empty(self.ncx * self.ncy + 1, dtype=np.int64)
-        self.xs = np.empty(n)
-        self.ys = np.empty(n)
-        self.ms = np.empty(n)
+        self.xs = np.empty(n, precision)
+        self.ys = np.empty(n, precision)
+        self.ms = np.empty(n, precision)
 
     def build(self, x, y, mass, ids_ready=False):
         """Sort the particles into cells and fill the sorted copies; ``ids_ready``: the
@@ -157,14 +159,14 @@ def _permute_into(order, src, dst):
 def reorder(order, arrays):
     """Permute each of ``arrays`` in place into cell order (``new[k] = old[order[k]]``).
 
-    One scratch buffer serves all arrays (8-byte items), so reordering costs 8 bytes per
-    particle of extra memory, not a copy of the whole state.
+    One scratch buffer serves all arrays (items of at most 8 bytes), so reordering costs 8
+    bytes per particle of extra memory, not a copy of the whole state.
     """
-    scratch = np.empty(order.size)
+    scratch = np.empty(8 * order.size, np.uint8)
     for a in arrays:
-        if a.dtype.itemsize != 8:
-            raise TypeError("reorder expects arrays of 8-byte items")
-        buf = scratch.view(a.dtype)
+        if a.dtype.itemsize > 8 or a.size != order.size:
+            raise TypeError("reorder expects arrays of the order's size, items of <= 8 bytes")
+        buf = scratch[:a.dtype.itemsize * a.size].view(a.dtype)
         _permute_into(order, a, buf)
         a[:] = buf
 

@@ -12,7 +12,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from ..core import DEFAULT_SUPPORT, LOOP_KINDS, MOMENTUM_FORMS
+from ..core import DEFAULT_SUPPORT, LOOP_KINDS, MOMENTUM_FORMS, PRECISIONS
 from ..core import KERNELS as _KERNEL_REGISTRY
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
@@ -343,6 +343,10 @@ class Scenario(Section):
     momentum: Literal[MOMENTUM_FORMS] = Field(
         MOMENTUM_FORMS[0], description="Momentum equation of the paper: '3.6' conserves E and "
         "Kelvin circulation, '3.7' conserves H.")
+    precision: Literal[PRECISIONS] = Field(
+        PRECISIONS[0], description="Arithmetic and storage of the particles and their sums: "
+        "'float64', or 'float32' (faster, less accurate: see the README's 'Precision'). "
+        "Diagnostics, grids and loops are summed in float64 either way.")
     initial: Initial = Field(default_factory=Initial, description="Initial state.")
     time: Time = Field(default_factory=Time, description="Time stepping.")
     output: Output = Field(default_factory=Output, description="Output files.")

@@ -78,3 +78,31 @@ def test_unknown_kernel_and_bad_parameters_are_refused():
         core.make_kernel("wendland_c2", 0.0)
     with pytest.raises(ValueError, match="width"):
         core.make_kernel("gaussian", 1.0, width=-1.0)
+
+
+@pytest.mark.parametrize("precision, tol", [("float64", 1e-13), ("float32", 3e-5)])
+def test_the_vectorisable_exponential_and_reciprocal_are_accurate(precision, tol):
+    # exp_neg and reciprocal_1_2 replace library calls inside the pair loops; checked
+    # against 40-digit decimal arithmetic over their whole ranges
+    from decimal import Decimal, getcontext
+
+    import numba
+
+    from sphswe_cli.core.kernels import FLOAT_TYPES, exp_neg, reciprocal_1_2
+
+    F = FLOAT_TYPES[precision]
+
+    @numba.njit
+    def apply(fun, x):
+        out = np.empty(x.size, x.dtype)
+        for i in range(x.size):
+            out[i] = fun(x[i], F)
+        return out
+
+    getcontext().prec = 40
+    x = np.linspace(0.0, 64.0, 2001).astype(precision)
+    exact = np.array([float((-Decimal(float(v))).exp()) for v in x])
+    assert np.abs(apply(exp_neg, x) / exact - 1.0).max() < tol
+    u = np.linspace(1.0, 2.0, 2001).astype(precision)
+    rel = np.abs(apply(reciprocal_1_2, u).astype(np.float64) * u.astype(np.float64) - 1.0)
+    assert rel.max() < (4.5e-16 if precision == "float64" else 2.5e-7)

@@ -88,9 +88,11 @@ def test_counting_sort_is_a_stable_permutation():
     assert np.array_equal(cl.xs, x[cl.order])
 
 
+@pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize("momentum", ["3.6", "3.7"])
-@pytest.mark.parametrize("kernel_name", ["wendland_c2", "gaussian"])
-def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, kernel_name):
+@pytest.mark.parametrize("kernel_name", ["wendland_c2", "gaussian", "cubic_spline"])
+def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, kernel_name,
+                                                                    precision):
     # the gathers are compiled with fastmath but without nnan/ninf: a NaN injected into one
     # velocity must reach the run's non-finite check (and spreads to the neighbours' sums,
     # not optimised away as "impossible")
@@ -99,6 +101,7 @@ def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, ker
     model = core.Model(Lx=Lx, Ly=Ly, kernel=core.make_kernel(kernel_name, 3.0), c0=1.0,
                        momentum=momentum)
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(len(pos)), box=(Lx, Ly))
+    state = state.astype(precision, box=(Lx, Ly))
     stepper = core.Stepper(model, state, dt=0.05)
     stepper.step(2)
     assert core.all_finite(state.x, state.y, state.u, state.v)
