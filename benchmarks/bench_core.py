@@ -3,7 +3,10 @@
 Measures, for the issue-2 configuration (Wendland C2, support 2.5 mean spacings, about 19
 neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal lattice):
 
-* particle-steps per second for N = 1e4, 1e5, 1e6 with 1 and 2 threads (median of blocks);
+* particle-steps per second for N = 1e4, 1e5, 1e6 with 1 and 2 threads (median of blocks),
+  against the reference loop run alternately;
+* the pair throughput of every kernel, momentum form and rotation against Wendland C2;
+* ``precision: float32`` against float64 at N = 1e5 and 1e6, alternately;
 * the same step written with NumPy and SciPy's cKDTree, the baseline the core must beat;
 * peak memory per particle: the resident-set high-water mark of 20 steps and a diagnostic
   at N = 1e6, less the resident set before the scene was built, over N (the high-water mark
@@ -35,10 +38,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SUPPORT_SPACINGS = 2.5
 
 
-def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, support=None):
+def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, support=None,
+          precision="float64"):
     """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow;
     ``support`` in mean spacings (default: the benchmark's 2.5 for Wendland C2, else the
-    kernel's default)."""
+    kernel's default), the state in ``precision``."""
     from sphswe_cli import core
 
     nx = int(round(math.sqrt(n_target / (math.sqrt(3) / 2))))
@@ -57,6 +61,8 @@ def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, suppor
     model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=f0, momentum=momentum)
     mass = np.full(n, Lx * Ly / n) * (1.0 + 0.1 * rng.uniform(-1, 1, n))
     state = core.State.from_arrays(pos, vel, mass, box=(Lx, Ly))
+    if precision != "float64":
+        state = state.astype(precision, box=(Lx, Ly))
     return model, state
 
 
@@ -103,18 +109,59 @@ def reference_rate(script, n_target, threads, seconds=3.0):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def pysph_interpreter():
+    """The Python named by ``PYSPH_PY`` (one with PySPH installed), or ``None``."""
+    path = os.environ.get("PYSPH_PY")
+    return path if path else None
+
+
+def pysph_rate(python, n_target, threads, seconds=3.0, check=None):
+    """PySPH's median particle-steps per second for the same step (``pysph_rate.py``), in
+    a fresh process of ``python``; with ``check`` (a path) it also saves its first
+    accelerations there."""
+    cmd = [python, str(ROOT / "benchmarks" / "pysph_rate.py"), str(n_target), str(threads),
+           str(seconds)] + ([str(check)] if check else [])
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True,
+                         cwd=tempfile.gettempdir())
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def check_pysph_agrees(python, n_target=4000):
+    """Largest difference between PySPH's (3.6) accelerations and the core's on PySPH's own
+    positions and masses, relative to the largest acceleration."""
+    from sphswe_cli import core
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "check.npz"
+        pysph_rate(python, n_target, 1, 0.1, check=path)
+        data = np.load(path)
+        Lx, Ly = float(data["Lx"]), float(data["Ly"])
+        model = core.Model(Lx=Lx, Ly=Ly, kernel=core.make_kernel(
+            "wendland_c2", float(data["support"])), c0=1.0)
+        pos = np.column_stack([data["x"], data["y"]])
+        state = core.State.from_arrays(pos, np.zeros_like(pos), data["m"], box=(Lx, Ly))
+        ax, ay = core.acceleration(model=model, state=state)
+        scale = max(np.abs(ax).max(), np.abs(ay).max())
+        return float(max(np.abs(ax - data["au"]).max(), np.abs(ay - data["av"]).max())
+                     / scale)
+
+
 def versus_reference(sizes, seconds, rounds=2):
-    """Core and reference loop alternately (reference, core, reference, core, ...) at each
-    size and thread count: medians of each and their ratio."""
+    """Core, reference loop and (with ``PYSPH_PY``) PySPH alternately (reference, core,
+    PySPH, reference, core, ...) at each size and thread count: medians of each and the
+    ratios."""
     script = reference_script()
+    python = pysph_interpreter()
     out = []
     for n in sizes:
         for threads in (1, 2):
-            core_runs, ref_runs = [], []
+            core_runs, ref_runs, pysph_runs = [], [], []
             for _ in range(rounds):
                 if script is not None:
                     ref_runs.append(reference_rate(script, n, threads, seconds))
                 core_runs.append(core_rate(n, threads, seconds))
+                if python is not None:
+                    pysph_runs.append(pysph_rate(python, n, threads, seconds))
             c = core_runs[-1]
             row = {"n": c["n"], "threads": threads, "mean_neighbours": c["mean_neighbours"],
                    "core": float(np.median([r["particle_steps_per_s"] for r in core_runs]))}
@@ -122,9 +169,14 @@ def versus_reference(sizes, seconds, rounds=2):
                 row["reference"] = float(np.median([r["median"] for r in ref_runs]))
                 row["reference_n"] = ref_runs[-1]["n"]
                 row["ratio"] = row["core"] / row["reference"]
+            if pysph_runs:
+                row["pysph"] = float(np.median([r["median"] for r in pysph_runs]))
+                row["pysph_ratio"] = row["core"] / row["pysph"]
             print(f"N={row['n']} threads={threads}: core {row['core']:.3g}"
                   + (f", reference {row['reference']:.3g}, ratio {row['ratio']:.2f}"
-                     if ref_runs else " (no reference loop: ratio skipped)"), file=sys.stderr)
+                     if ref_runs else " (no reference loop: ratio skipped)")
+                  + (f", PySPH {row['pysph']:.3g}, core / PySPH {row['pysph_ratio']:.1f}"
+                     if pysph_runs else ""), file=sys.stderr)
             out.append(row)
     return out, script is not None
 
@@ -155,6 +207,26 @@ def pair_throughput(n_target, threads, seconds):
               f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
               file=sys.stderr)
     return rows
+
+
+def precision_ratio(sizes, seconds, rounds=2):
+    """float32 against float64, alternately, at each size and thread count (the benchmark's
+    scene): medians of each and their ratio."""
+    out = []
+    for n in sizes:
+        for threads in (1, 2):
+            runs = {"float64": [], "float32": []}
+            for _ in range(rounds):
+                for p in runs:
+                    runs[p].append(core_rate(n, threads, seconds, precision=p))
+            row = {"n": runs["float64"][-1]["n"], "threads": threads}
+            for p, rs in runs.items():
+                row[p] = float(np.median([r["particle_steps_per_s"] for r in rs]))
+            row["ratio"] = row["float32"] / row["float64"]
+            print(f"N={row['n']} threads={threads}: float64 {row['float64']:.3g}, float32 "
+                  f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
+            out.append(row)
+    return out
 
 
 def neighbour_count(model, state):
@@ -367,15 +439,21 @@ def run_overhead(n=100_000, steps=100, repeats=2):
 
 def readme_table(res):
     rows = ["| N | threads | sphswe core (particle-steps/s) | reference loop | core / reference "
-            "| NumPy/cKDTree baseline | core / baseline |",
-            "|---|---|---|---|---|---|---|"]
+            "| PySPH | core / PySPH | NumPy/cKDTree baseline | core / baseline |",
+            "|---|---|---|---|---|---|---|---|---|"]
     base = {b["n"]: b["particle_steps_per_s"] for b in res["baseline"]}
     for r in res["core"]:
         b = base.get(r["n"])
         ref = (f"{r['reference']:.3g} | {r['ratio']:.2f} |" if "ratio" in r
                else "skipped (no reference loop) | – |")
-        rows.append(f"| {r['n']:,} | {r['threads']} | {r['core']:.3g} | {ref} "
+        pysph = (f"{r['pysph']:.3g} | {r['pysph_ratio']:.1f}x |" if "pysph" in r
+                 else "skipped (no `PYSPH_PY`) | – |")
+        rows.append(f"| {r['n']:,} | {r['threads']} | {r['core']:.3g} | {ref} {pysph} "
                     + (f"{b:.3g} | {r['core'] / b:.0f}x |" if b else "– | – |"))
+    if res.get("pysph_max_rel_difference") is not None:
+        rows += ["", f"PySPH ({res['pysph_version']}, `benchmarks/pysph_rate.py`, "
+                 "OpenMP threads) computes the same accelerations: largest difference "
+                 f"{res['pysph_max_rel_difference']:.1e} of the largest."]
     rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
              f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
              "at its default support:", "",
@@ -387,6 +465,10 @@ def readme_table(res):
         rows.append(f"| {one[0]['kernel']} | {one[0]['mean_neighbours']:.0f} | "
                     + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
                     + " |")
+    rows += ["", "`precision: float32` against float64 (same scene, alternate runs):", "",
+             "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
+    rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
+             f"{r['ratio']:.2f} |" for r in res["precision"]]
     rows.append("")
     over = res["oversubscribed"]
     rows += ["With one of the two cores kept busy by another process, `sphswe run` (Wendland "
@@ -450,7 +532,14 @@ def main(argv=None):
     res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
     res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
                        for t in (1, 2)}
+    res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes,
+                                       args.seconds)
     res["baseline_max_velocity_difference"] = check_baseline_agrees()
+    python = pysph_interpreter()
+    res["pysph_max_rel_difference"] = check_pysph_agrees(python) if python else None
+    res["pysph_version"] = subprocess.run(
+        [python, "-c", "import pysph; print('PySPH', pysph.__version__)"],
+        capture_output=True, text=True).stdout.strip() if python else None
     res["baseline"] = []
     for n in sizes:
         r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
