@@ -44,19 +44,25 @@ from .stability import LatticeModes, StabilityEstimate
 
 
 def _compiled_functions(kernel_kind, momentum, rotating, precision):
-    """The numba functions a run of this kernel, momentum form and precision compiles."""
+    """The numba functions a run of this kernel, momentum form and precision compiles, each
+    with the float types its compiled signatures must name (the particles' precision; the
+    points' float64)."""
     from .diagnostics import _sums
     from .flows import drift, drift_rotating, kick
     from .forces import DEPTH, FORCE_36, FORCE_37, particle_gather
-    from .interpolate import _sums_at_points
-    from .loops import grad_depth_at_points
+    from .interpolate import FIELDS, GRAD, _point_cells, point_gather
     from .neighbours import _counting_sort, _permute_into
 
-    return (particle_gather(kernel_kind, FORCE_36 if momentum == "3.6" else FORCE_37,
-                            precision),
-            particle_gather(kernel_kind, DEPTH, precision), _sums_at_points(kernel_kind),
-            grad_depth_at_points(kernel_kind), drift_rotating if rotating else drift, kick,
-            _counting_sort, _permute_into, _sums)
+    form = FORCE_36 if momentum == "3.6" else FORCE_37
+    particles = (precision,)
+    return [(particle_gather(kernel_kind, form, precision), particles),
+            (particle_gather(kernel_kind, DEPTH, precision), particles),
+            (point_gather(kernel_kind, FIELDS), particles),
+            (point_gather(kernel_kind, GRAD), particles),
+            (drift_rotating if rotating else drift, particles), (kick, particles),
+            (_permute_into, particles), (_sums, particles),
+            (_counting_sort, (precision, "float64")),  # particles, and points
+            (_point_cells, ("float64",))]
 
 
 def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float64"):
@@ -65,13 +71,12 @@ def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float
     compiles nothing inside its timed steps); ``True`` when that cannot be told (the
     question is only for a notice and a warm-up)."""
     try:
-        for f in _compiled_functions(kernel_kind, momentum, rotating, precision):
+        for f, types in _compiled_functions(kernel_kind, momentum, rotating, precision):
             cache = f._cache
             ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
-            # a float32 run compiles every function for float32 arrays (in its signature)
-            if not any(key[2] == ours and (precision == "float64"
-                                           or "float32" in str(key[0]))
-                       for key in cache._cache_file._load_index()):
+            sigs = [str(key[0]) for key in cache._cache_file._load_index()
+                    if key[2] == ours]
+            if not all(any(t in sig for sig in sigs) for t in types):
                 return False
         return True
     except Exception:  # numba's cache internals moved: no notice rather than a wrong one

@@ -21,8 +21,7 @@ The sums (``docs/model.md``, section 2):
 import numpy as np
 
 from .forces import accelerations, depth_at_particles
-from .interpolate import fields_at_points
-from .loops import grad_depth_at_points
+from .interpolate import fields_at_points, grad_depth_at_points
 from .neighbours import CellList
 
 
@@ -108,12 +107,12 @@ class Sums:
     def grad_depth_at(self, x, y, *, out=None):
         """``grad h`` at points ``(x, y)`` (not necessarily folded into the box)."""
         x, y = _points(x, y)
-        gx, gy = (np.empty(x.size), np.empty(x.size)) if out is None else out
-        c = self.cells
-        k = self.model.kernel
-        grad_depth_at_points(k.kind)(x, y, c.xs, c.ys, c.ms, c.cell_start, c.ncx, c.ncy,
-                                     c.Lx, c.Ly, k.support, k.params, gx, gy)
-        return gx, gy
+        gx, gy = grad_depth_at_points(self.cells, self.model.kernel, x, y)
+        if out is None:
+            return gx, gy
+        out[0][:] = gx
+        out[1][:] = gy
+        return out
 
     def depth_at(self, x, y):
         """Depth (3.2) at points ``(x, y)``."""

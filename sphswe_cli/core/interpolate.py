@@ -23,69 +23,172 @@ import functools
 import numba as nb
 import numpy as np
 
+from .forces import BLOCKS, _force_sum, _largest_cell
 from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
-from .neighbours import block_cell, point_cell
+from .neighbours import _counting_sort, block_cell, point_cell
+
+#: what a point gather sums
+GRAD = 0  # grad h, the tracers' force
+FIELDS = 1  # the nine sums of :func:`fields_at_points`
+_FIELDS = 9
+
+
+def bin_points(px, py, ncx, ncy, Lx, Ly):
+    """Points folded into the box and sorted into the cells of an ``ncx`` x ``ncy`` grid:
+    ``(xs, ys, order, cell_start)`` as a :class:`~.neighbours.CellList` has them
+    (``order[k]`` the input index of sorted point ``k``)."""
+    xf = np.empty(px.size)
+    yf = np.empty(px.size)
+    cell_of = np.empty(px.size, np.int64)
+    _point_cells(px, py, Lx, Ly, ncx, ncy, xf, yf, cell_of)
+    ncell = ncx * ncy
+    hist = np.empty((max(1, min(8, px.size // max(1, ncell))), ncell), np.int64)
+    cell_start = np.empty(ncell + 1, np.int64)
+    order = np.empty(px.size, np.int64)
+    xs, ys, unused = np.empty(px.size), np.empty(px.size), np.empty(px.size)
+    _counting_sort(cell_of, cell_start, order, hist, xf, yf, yf, xs, ys, unused)
+    return xs, ys, order, cell_start
+
+
+@nb.njit(cache=True, parallel=True)
+def _point_cells(px, py, Lx, Ly, ncx, ncy, xf, yf, cell_of):
+    """Fold the points into the box (``xf, yf``) and find their cells (``cell_of``)."""
+    for i in nb.prange(px.size):
+        cx, xf[i] = point_cell(px[i], Lx, ncx)
+        cy, yf[i] = point_cell(py[i], Ly, ncy)
+        cell_of[i] = cy * ncx + cx
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, inv_s2, kind, kp):
+    """The nine sums of :func:`fields_at_points` over a buffer (float64), without the
+    powers of the support."""
+    h = 0.0
+    hu = 0.0
+    hv = 0.0
+    gx = 0.0
+    gy = 0.0
+    huy = 0.0
+    hvx = 0.0
+    hq = 0.0
+    one = 0.0
+    for k in range(n):
+        dx = xi - bx[k]
+        dy = yi - by[k]
+        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
+        w0 = kernel_w(kind, q2, kp, np.float64)
+        w = bm[k] * w0
+        g = bm[k] * kernel_f(kind, q2, kp, np.float64)
+        one += bw[k] * w0
+        h += w
+        hu += w * bu[k]
+        hv += w * bv[k]
+        hq += w * bq[k]
+        gx += g * dx
+        gy += g * dy
+        huy += g * dy * bu[k]
+        hvx += g * dx * bv[k]
+    return h, hu, hv, gx, gy, huy, hvx, hq, one
 
 
 @functools.cache
-def _sums_at_points(kind):
-    """The gather of the interpolated sums at points for kernel ``kind`` (specialised at
-    compile time like :func:`.forces.particle_gather`)."""
-
+def point_gather(kind, form):
+    """The gather at points for kernel ``kind`` and sum ``form`` (:data:`GRAD` or
+    :data:`FIELDS`), built like :func:`.forces.particle_gather`: parallel over blocks of
+    cells, each cell's 3x3 block of particles copied once into float64 buffers, and every
+    point of the cell (points binned by :func:`bin_points`) run over them in one branch-free
+    loop. Arguments: the binned points ``pxs, pys, porder, pstart``, the particles' cell
+    list ``xs, ys, ms, cell_start, ncx, ncy, Lx, Ly`` with ``us, vs, qs, vols`` in cell
+    order (unused for :data:`GRAD`), ``support, kp`` (float64), and ``out`` of shape
+    (2 or 9, points) in input order."""
     stamp = SOURCE_STAMP
+    fields = form == FIELDS
 
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
-    def sums(px, py, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy, Lx, Ly, support,
-             kp, out):
-        """out[:, i] = (h, hu, hv, d_x h, d_y h, d_y(hu), d_x(hv), hq, sum vol W) at i."""
+    def gather(pxs, pys, porder, pstart, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy,
+               Lx, Ly, support, kp, out):
         if stamp < 0:  # never: the stamp is in the closure for numba's cache key
             return
         inv_s2 = 1.0 / (support * support)
         inv_s4 = inv_s2 * inv_s2
-        for i in nb.prange(px.size):
-            cx, xi = point_cell(px[i], Lx, ncx)
-            cy, yi = point_cell(py[i], Ly, ncy)
-            h = 0.0
-            hu = 0.0
-            hv = 0.0
-            gx = 0.0
-            gy = 0.0
-            huy = 0.0
-            hvx = 0.0
-            hq = 0.0
-            one = 0.0
-            for oy in range(-1, 2):
-                jy, sy = block_cell(cy + oy, ncy, Ly)
-                for ox in range(-1, 2):
-                    jx, sx = block_cell(cx + ox, ncx, Lx)
-                    cc = jy * ncx + jx
-                    for k in range(cell_start[cc], cell_start[cc + 1]):
-                        dx = xi - (xs[k] + sx)
-                        dy = yi - (ys[k] + sy)
-                        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
-                        w0 = kernel_w(kind, q2, kp, np.float64) * inv_s2
-                        w = ms[k] * w0
-                        g = ms[k] * kernel_f(kind, q2, kp, np.float64) * inv_s4
-                        one += vols[k] * w0
-                        h += w
-                        hu += w * us[k]
-                        hv += w * vs[k]
-                        hq += w * qs[k]
-                        gx += g * dx
-                        gy += g * dy
-                        huy += g * dy * us[k]
-                        hvx += g * dx * vs[k]
-            out[0, i] = h
-            out[1, i] = hu
-            out[2, i] = hv
-            out[3, i] = gx
-            out[4, i] = gy
-            out[5, i] = huy
-            out[6, i] = hvx
-            out[7, i] = hq
-            out[8, i] = one
+        ncell = ncx * ncy
+        cap = 9 * _largest_cell(cell_start)
+        extra = cap if fields else 0
+        nblk = min(ncell, BLOCKS)
+        per = (ncell + nblk - 1) // nblk
+        for blk in nb.prange(nblk):
+            bx = np.empty(cap)
+            by = np.empty(cap)
+            bm = np.empty(cap)
+            bu = np.empty(extra)
+            bv = np.empty(extra)
+            bq = np.empty(extra)
+            bw = np.empty(extra)
+            for c in range(blk * per, min(ncell, (blk + 1) * per)):
+                first = pstart[c]
+                last = pstart[c + 1]
+                if first == last:
+                    continue
+                cy = c // ncx
+                cx = c - cy * ncx
+                n = 0
+                for oy in range(-1, 2):
+                    jy, sy = block_cell(cy + oy, ncy, Ly)
+                    for ox in range(-1, 2):
+                        jx, sx = block_cell(cx + ox, ncx, Lx)
+                        cc = jy * ncx + jx
+                        for q in range(cell_start[cc], cell_start[cc + 1]):
+                            bx[n] = np.float64(xs[q]) + sx
+                            by[n] = np.float64(ys[q]) + sy
+                            bm[n] = ms[q]
+                            if fields:
+                                bu[n] = us[q]
+                                bv[n] = vs[q]
+                                bq[n] = qs[q]
+                                bw[n] = vols[q]
+                            n += 1
+                for p in range(first, last):
+                    i = porder[p]
+                    if fields:
+                        r = _field_sums(bx, by, bm, bu, bv, bq, bw, n, pxs[p], pys[p],
+                                        inv_s2, kind, kp)
+                        out[0, i] = r[0] * inv_s2
+                        out[1, i] = r[1] * inv_s2
+                        out[2, i] = r[2] * inv_s2
+                        out[3, i] = r[3] * inv_s4
+                        out[4, i] = r[4] * inv_s4
+                        out[5, i] = r[5] * inv_s4
+                        out[6, i] = r[6] * inv_s4
+                        out[7, i] = r[7] * inv_s2
+                        out[8, i] = r[8] * inv_s2
+                    else:
+                        gx, gy = _force_sum(bx, by, bm, n, pxs[p], pys[p], 0.0, inv_s2,
+                                            kind, kp, np.float64)
+                        out[0, i] = gx * inv_s4
+                        out[1, i] = gy * inv_s4
 
-    return sums
+    return gather
+
+
+def _gather_at_points(form, cells, kernel, px, py, us, vs, qs, vols, rows):
+    out = np.empty((rows, px.size))
+    if px.size == 0:
+        return out
+    pxs, pys, porder, pstart = bin_points(px, py, cells.ncx, cells.ncy, cells.Lx, cells.Ly)
+    point_gather(kernel.kind, form)(pxs, pys, porder, pstart, cells.xs, cells.ys, cells.ms,
+                                    us, vs, qs, vols, cells.cell_start, cells.ncx, cells.ncy,
+                                    cells.Lx, cells.Ly, kernel.support, kernel.params, out)
+    return out
+
+
+def grad_depth_at_points(cells, kernel, px, py):
+    """``(d_x h, d_y h)`` of the SPH depth (3.2) at points ``px, py`` (float64, anywhere:
+    folded into the box here), from the built cell list ``cells``."""
+    px = np.ascontiguousarray(px, dtype=np.float64).ravel()
+    py = np.ascontiguousarray(py, dtype=np.float64).ravel()
+    g = _gather_at_points(GRAD, cells, kernel, px, py, cells.ms, cells.ms, cells.ms,
+                          cells.ms, 2)
+    return g[0], g[1]
 
 
 def fields_at_points(cells, state, px, py, kernel, volumes=None):
@@ -101,10 +204,7 @@ def fields_at_points(cells, state, px, py, kernel, volumes=None):
     order = cells.order
     us, vs, qs = state.u[order], state.v[order], state.pv[order]
     vols = volumes[order] if volumes is not None else cells.ms
-    out = np.empty((9, px.size))
-    _sums_at_points(kernel.kind)(px, py, cells.xs, cells.ys, cells.ms, us, vs, qs, vols,
-                                 cells.cell_start, cells.ncx, cells.ncy, cells.Lx, cells.Ly,
-                                 kernel.support, kernel.params, out)
+    out = _gather_at_points(FIELDS, cells, kernel, px, py, us, vs, qs, vols, _FIELDS)
     h, hu, hv, hx, hy, huy, hvx, hq, one = out
     with np.errstate(divide="ignore", invalid="ignore"):
         u = hu / h

@@ -21,51 +21,12 @@ spacing. ``f0/2 oint Xperp . dX = f0 * area``: the relative circulation ``sum Ub
 changes by ``-f0`` times the change of the enclosed area.
 """
 
-import functools
 import math
 
 import numba as nb
 import numpy as np
 
 from .flows import rotation_coefficients
-from .kernels import FAST, SOURCE_STAMP, kernel_f
-from .neighbours import block_cell, point_cell
-
-
-@functools.cache
-def grad_depth_at_points(kind):
-    """The gather of ``grad h`` of the SPH depth (3.2) at arbitrary (unfolded) points, for
-    kernel ``kind`` (specialised at compile time like :func:`.forces.particle_gather`)."""
-
-    stamp = SOURCE_STAMP
-
-    @nb.njit(cache=True, parallel=True, fastmath=FAST)
-    def gather(px, py, xs, ys, ms, cell_start, ncx, ncy, Lx, Ly, support, kp, gx, gy):
-        if stamp < 0:  # never: the stamp is in the closure for numba's cache key
-            return
-        inv_s2 = 1.0 / (support * support)
-        inv_s4 = inv_s2 * inv_s2
-        for i in nb.prange(px.size):
-            cx, xi = point_cell(px[i], Lx, ncx)
-            cy, yi = point_cell(py[i], Ly, ncy)
-            sx = 0.0
-            sy = 0.0
-            for oy in range(-1, 2):
-                jy, shy = block_cell(cy + oy, ncy, Ly)
-                for ox in range(-1, 2):
-                    jx, shx = block_cell(cx + ox, ncx, Lx)
-                    cc = jy * ncx + jx
-                    for k in range(cell_start[cc], cell_start[cc + 1]):
-                        dx = xi - (xs[k] + shx)
-                        dy = yi - (ys[k] + shy)
-                        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
-                        w = ms[k] * kernel_f(kind, q2, kp, np.float64)
-                        sx += w * dx
-                        sy += w * dy
-            gx[i] = sx * inv_s4
-            gy[i] = sy * inv_s4
-
-    return gather
 
 
 def circulation(x, y, u, v, f0):
