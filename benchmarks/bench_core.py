@@ -6,6 +6,7 @@ neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal latti
 * particle-steps per second for N = 1e4, 1e5, 1e6 with 1 and 2 threads (median of blocks),
   against the reference loop run alternately;
 * the pair throughput of every kernel, momentum form and rotation against Wendland C2;
+* the gathers at points (grad h, the grid's fields) beside the particle gather;
 * ``precision: float32`` against float64 at N = 1e5 and 1e6, alternately;
 * the same step written with NumPy and SciPy's cKDTree, the baseline the core must beat;
 * peak memory per particle: the resident-set high-water mark of 20 steps and a diagnostic
@@ -227,6 +228,52 @@ def precision_ratio(sizes, seconds, rounds=2):
                   f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
             out.append(row)
     return out
+
+
+def point_rates(n_target, threads, seconds=3.0, rounds=3):
+    """Points per second of the gathers at points, on a regular grid of as many points as
+    particles in row-major order (as the grid file has them): grad h (the tracers' force,
+    the same two sums per point as a particle's (3.6) force) and the nine sums of the grid
+    fields; beside the core's (3.6) force at the particles, timed alternately."""
+    import numba
+
+    from sphswe_cli import core
+
+    numba.set_num_threads(threads)
+    model, state = scene(n_target)
+    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
+                                                                    model.Ly))
+    stepper.step(16)  # into cell order, as a run is
+    sums = stepper.sums
+    nx = int(round(math.sqrt(state.n * model.Lx / model.Ly)))
+    ny = int(round(state.n / nx))
+    gx, gy = np.meshgrid((np.arange(nx) + 0.5) * model.Lx / nx,
+                         (np.arange(ny) + 0.5) * model.Ly / ny)
+    px, py = gx.ravel(), gy.ravel()
+    out = (np.empty(state.n), np.empty(state.n))
+    jobs = {"force": (state.n, lambda: sums.acceleration(out=out)),
+            "grad_at_points": (px.size, lambda: sums.grad_depth_at(px, py)),
+            "fields_at_points": (px.size, lambda: sums.fields_at(px, py, shepard=True))}
+    times = {k: [] for k in jobs}
+    for f in jobs.values():
+        f[1]()
+    per_job = seconds / (rounds * len(jobs))
+    for _ in range(rounds):
+        for k, (_, f) in jobs.items():
+            t_end = time.perf_counter() + per_job
+            while True:
+                t0 = time.perf_counter()
+                f()
+                times[k].append(time.perf_counter() - t0)
+                if time.perf_counter() > t_end:
+                    break
+    row = {"n": state.n, "points": px.size, "threads": threads}
+    for k, (count, _) in jobs.items():
+        row[k] = count / float(np.median(times[k]))
+    print(f"N={state.n} threads={threads}: force {row['force']:.3g}/s, grad at points "
+          f"{row['grad_at_points']:.3g}/s, fields at points {row['fields_at_points']:.3g}/s",
+          file=sys.stderr)
+    return row
 
 
 def neighbour_count(model, state):
@@ -465,6 +512,20 @@ def readme_table(res):
         rows.append(f"| {one[0]['kernel']} | {one[0]['mean_neighbours']:.0f} | "
                     + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
                     + " |")
+    refs = {(r["n"], r["threads"]): r.get("reference") for r in res["core"]}
+    rows += ["", "Gathers at points (a regular grid of as many points as particles, row-major "
+             "as the grid file has them; points per second, the particle gather's (3.6) force "
+             "timed alternately with them; the reference loop's particle-steps/s from the "
+             "first table):", "",
+             "| N | threads | (3.6) force at the particles | grad h at points (tracers) | "
+             "grad h / reference loop | fields at points (9 sums, grid) |",
+             "|---|---|---|---|---|---|"]
+    for r in res["points"]:
+        ref = refs.get((r["n"], r["threads"]))
+        rows.append(f"| {r['n']:,} | {r['threads']} | {r['force']:.3g} | "
+                    f"{r['grad_at_points']:.3g} | "
+                    + (f"{r['grad_at_points'] / ref:.2f}" if ref else "–")
+                    + f" | {r['fields_at_points']:.3g} |")
     rows += ["", "`precision: float32` against float64 (same scene, alternate runs):", "",
              "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
@@ -532,6 +593,8 @@ def main(argv=None):
     res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
     res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
                        for t in (1, 2)}
+    res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
+                     for t in (1, 2)]
     res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes,
                                        args.seconds)
     res["baseline_max_velocity_difference"] = check_baseline_agrees()

@@ -21,7 +21,7 @@ The sums (``docs/model.md``, section 2):
 import numpy as np
 
 from .forces import accelerations, depth_at_particles
-from .interpolate import fields_at_points, grad_depth_at_points
+from .interpolate import PointBins, fields_at_points, grad_depth_at_points
 from .neighbours import CellList
 
 
@@ -51,6 +51,8 @@ class Sums:
                                state.precision)
         self._valid = False
         self._ids_ready = False
+        c = self._cells
+        self._bins = PointBins(c.ncx, c.ncy, c.Lx, c.Ly)  # for the sums at points
 
     def invalidate(self, ids_ready=False):
         """The particles moved (or were permuted): rebuild the cell list before the next sum.
@@ -107,7 +109,7 @@ class Sums:
     def grad_depth_at(self, x, y, *, out=None):
         """``grad h`` at points ``(x, y)`` (not necessarily folded into the box)."""
         x, y = _points(x, y)
-        gx, gy = grad_depth_at_points(self.cells, self.model.kernel, x, y)
+        gx, gy = grad_depth_at_points(self.cells, self._bins, self.model.kernel, x, y)
         if out is None:
             return gx, gy
         out[0][:] = gx
@@ -131,7 +133,7 @@ class Sums:
         if shepard and ndens is None:
             ndens = self.number_density()
         volumes = 1.0 / ndens if shepard else None
-        return fields_at_points(self.cells, self.state, x, y, self.model.kernel,
+        return fields_at_points(self.cells, self._bins, self.state, x, y, self.model.kernel,
                                 volumes=volumes)
 
 

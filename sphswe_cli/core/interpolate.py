@@ -33,21 +33,34 @@ FIELDS = 1  # the nine sums of :func:`fields_at_points`
 _FIELDS = 9
 
 
-def bin_points(px, py, ncx, ncy, Lx, Ly):
-    """Points folded into the box and sorted into the cells of an ``ncx`` x ``ncy`` grid:
-    ``(xs, ys, order, cell_start)`` as a :class:`~.neighbours.CellList` has them
+class PointBins:
+    """Points folded into the box and sorted into the cells of an ``ncx`` x ``ncy`` grid,
+    in buffers kept from one call to the next (fresh pages cost more than the sort: a point
+    set of 1e5 binned into new arrays took 1.75 ms, into these 0.7 ms). After :meth:`bin`,
+    ``xs, ys, order, cell_start`` are as a :class:`~.neighbours.CellList` has them
     (``order[k]`` the input index of sorted point ``k``)."""
-    xf = np.empty(px.size)
-    yf = np.empty(px.size)
-    cell_of = np.empty(px.size, np.int64)
-    _point_cells(px, py, Lx, Ly, ncx, ncy, xf, yf, cell_of)
-    ncell = ncx * ncy
-    hist = np.empty((max(1, min(8, px.size // max(1, ncell))), ncell), np.int64)
-    cell_start = np.empty(ncell + 1, np.int64)
-    order = np.empty(px.size, np.int64)
-    xs, ys, unused = np.empty(px.size), np.empty(px.size), np.empty(px.size)
-    _counting_sort(cell_of, cell_start, order, hist, xf, yf, yf, xs, ys, unused)
-    return xs, ys, order, cell_start
+
+    def __init__(self, ncx, ncy, Lx, Ly):
+        self.ncx, self.ncy, self.Lx, self.Ly = ncx, ncy, Lx, Ly
+        self.cell_start = np.empty(ncx * ncy + 1, np.int64)
+        self._size = -1
+
+    def bin(self, px, py):
+        n = px.size
+        if n > self._size or n < self._size // 4:
+            self._size = n
+            self._xf, self._yf, self._xs, self._ys, self._spare = (np.empty(n)
+                                                                   for _ in range(5))
+            self._cell_of, self._order = np.empty(n, np.int64), np.empty(n, np.int64)
+            ncell = self.ncx * self.ncy
+            self._hist = np.empty((max(1, min(8, n // max(1, ncell))), ncell), np.int64)
+        xf, yf, cell_of = self._xf[:n], self._yf[:n], self._cell_of[:n]
+        self.xs, self.ys, self.order = self._xs[:n], self._ys[:n], self._order[:n]
+        _point_cells(px, py, self.Lx, self.Ly, self.ncx, self.ncy, xf, yf, cell_of)
+        # the sort copies three arrays; the third (y again, into a spare) is not read
+        _counting_sort(cell_of, self.cell_start, self.order, self._hist, xf, yf, yf,
+                       self.xs, self.ys, self._spare[:n])
+        return self
 
 
 @nb.njit(cache=True, parallel=True)
@@ -170,33 +183,36 @@ def point_gather(kind, form):
     return gather
 
 
-def _gather_at_points(form, cells, kernel, px, py, us, vs, qs, vols, rows):
+def _gather_at_points(form, cells, bins, kernel, px, py, us, vs, qs, vols, rows):
     out = np.empty((rows, px.size))
     if px.size == 0:
         return out
-    pxs, pys, porder, pstart = bin_points(px, py, cells.ncx, cells.ncy, cells.Lx, cells.Ly)
-    point_gather(kernel.kind, form)(pxs, pys, porder, pstart, cells.xs, cells.ys, cells.ms,
-                                    us, vs, qs, vols, cells.cell_start, cells.ncx, cells.ncy,
-                                    cells.Lx, cells.Ly, kernel.support, kernel.params, out)
+    b = bins.bin(px, py)
+    point_gather(kernel.kind, form)(b.xs, b.ys, b.order, b.cell_start, cells.xs, cells.ys,
+                                    cells.ms, us, vs, qs, vols, cells.cell_start, cells.ncx,
+                                    cells.ncy, cells.Lx, cells.Ly, kernel.support,
+                                    kernel.params, out)
     return out
 
 
-def grad_depth_at_points(cells, kernel, px, py):
+def grad_depth_at_points(cells, bins, kernel, px, py):
     """``(d_x h, d_y h)`` of the SPH depth (3.2) at points ``px, py`` (float64, anywhere:
-    folded into the box here), from the built cell list ``cells``."""
+    folded into the box here), from the built cell list ``cells``; ``bins`` a
+    :class:`PointBins` of its grid."""
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()
-    g = _gather_at_points(GRAD, cells, kernel, px, py, cells.ms, cells.ms, cells.ms,
+    g = _gather_at_points(GRAD, cells, bins, kernel, px, py, cells.ms, cells.ms, cells.ms,
                           cells.ms, 2)
     return g[0], g[1]
 
 
-def fields_at_points(cells, state, px, py, kernel, volumes=None):
+def fields_at_points(cells, bins, state, px, py, kernel, volumes=None):
     """Depth, u, v, relative vorticity and hq of the SPH interpolants at points; with
     ``volumes`` (the particle volumes ``V_j``, storage order) also the Shepard-normalised
     depth ``depth_shepard``.
 
-    ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``.
+    ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``, ``bins``
+    a :class:`PointBins` of its grid.
     Returns a dict of flat arrays.
     """
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
@@ -204,7 +220,7 @@ def fields_at_points(cells, state, px, py, kernel, volumes=None):
     order = cells.order
     us, vs, qs = state.u[order], state.v[order], state.pv[order]
     vols = volumes[order] if volumes is not None else cells.ms
-    out = _gather_at_points(FIELDS, cells, kernel, px, py, us, vs, qs, vols, _FIELDS)
+    out = _gather_at_points(FIELDS, cells, bins, kernel, px, py, us, vs, qs, vols, _FIELDS)
     h, hu, hv, hx, hy, huy, hvx, hq, one = out
     with np.errstate(divide="ignore", invalid="ignore"):
         u = hu / h
