@@ -31,8 +31,10 @@ def _scene(kernel_name, momentum, precision, n=900, seed=3, f0=0.0):
     return model, state.astype(precision, box=(LX, LY))
 
 
-@pytest.mark.parametrize("momentum", ["3.6", "3.7"])
-@pytest.mark.parametrize("kernel_name", sorted(core.KERNELS))
+# every kernel under (3.6); (3.7), whose loop differs only by the mass it adds, with two
+@pytest.mark.parametrize("kernel_name, momentum",
+                         [(k, "3.6") for k in sorted(core.KERNELS)]
+                         + [("wendland_c2", "3.7"), ("cubic_spline", "3.7")])
 def test_float32_sums_equal_the_all_pairs_sums_to_float32_rounding(kernel_name, momentum):
     model, state = _scene(kernel_name, momentum, "float32")
     depth = np.empty(state.n, np.float32)
