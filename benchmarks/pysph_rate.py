@@ -5,7 +5,10 @@ Run by an interpreter that has PySPH (1.0b2 was measured):
 particle-steps per second. The same work as the core's step: Wendland C2 (PySPH's
 ``WendlandQuintic``, support 2 h) at a support of 2.5 mean spacings on the benchmark's
 jittered hexagonal lattice, the (3.6) acceleration ``-c0 sum_j m_j grad W`` as one equation,
-PySPH's linked-list neighbour search with its periodic domain manager rebuilt every step, and
+PySPH's linked-list neighbour search (cached, fixed h: the fastest of its searches here,
+1.6e6 particle-steps/s at 1e5 on one thread against 0.66e6 to 1.2e6 for the box-sort,
+spatial-hash, cell-indexing, Z-order and octree ones) with its periodic domain manager
+rebuilt every step, and
 a kick-drift-kick step in NumPy; OpenMP threads: ``THREADS``. With ``CHECK.npz`` it also saves
 the positions, masses and first accelerations, which ``bench_core`` compares with the core's
 (3.6) sum. It imports nothing of sphswe, so it runs in PySPH's own environment.
@@ -84,7 +87,7 @@ def main():
     domain = DomainManager(xmin=0.0, xmax=Lx, ymin=0.0, ymax=Ly, periodic_in_x=True,
                            periodic_in_y=True)
     nnps = LinkedListNNPS(dim=2, particles=[pa], radius_scale=kernel.radius_scale,
-                          domain=domain, cache=True)
+                          domain=domain, cache=True, fixed_h=True)
     a_eval.set_nnps(nnps)
     dt = 0.1 * spacing
 
