@@ -188,19 +188,26 @@ VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
             for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
 
 
-def pair_throughput(n_target, threads, seconds):
+def pair_throughput(n_target, threads, seconds, rounds=2):
     """Particle-steps/s times mean neighbours of every variant, relative to Wendland C2
-    under (3.6) without rotation (measured first and last; their mean is the yardstick)."""
+    under (3.6) without rotation. The list is timed ``rounds`` times over, the yardstick
+    first and last in each round, and each variant keeps its fastest round (other work on
+    a shared machine only ever slows a run down: one round alone once put Wendland C2's
+    own (3.7) at 0.77 of its (3.6), against 1.01 on one thread)."""
     base = dict(kernel="wendland_c2", momentum="3.6", f0=0.0)
-    first = core_rate(n_target, threads, seconds, **base)
-    rows = []
-    for v in VARIANTS:
-        r = core_rate(n_target, threads, seconds, **v)
-        r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
-        rows.append(r)
-    last = core_rate(n_target, threads, seconds, **base)
-    yard = 0.5 * (first["particle_steps_per_s"] * first["mean_neighbours"]
-                  + last["particle_steps_per_s"] * last["mean_neighbours"])
+    best = {}
+    yard = 0.0
+    for _ in range(rounds):
+        for v in [base] + VARIANTS + [base]:
+            r = core_rate(n_target, threads, seconds, **v)
+            r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
+            if v is base:
+                yard = max(yard, r["pairs_per_s"])
+                continue
+            key = (v["kernel"], v["momentum"], v["f0"])
+            if key not in best or r["pairs_per_s"] > best[key]["pairs_per_s"]:
+                best[key] = r
+    rows = [best[(v["kernel"], v["momentum"], v["f0"])] for v in VARIANTS]
     for r in rows:
         r["relative_pair_throughput"] = r["pairs_per_s"] / yard
         print(f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
@@ -503,7 +510,7 @@ def readme_table(res):
                  f"{res['pysph_max_rel_difference']:.1e} of the largest."]
     rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
              f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
-             "at its default support:", "",
+             "at its default support (the fastest of two rounds of the whole list):", "",
              "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
              "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
              "|---|---|---|---|---|---|---|---|"]
