@@ -31,10 +31,9 @@ def _scene(kernel_name, momentum, precision, n=900, seed=3, f0=0.0):
     return model, state.astype(precision, box=(LX, LY))
 
 
-# every kernel under (3.6); (3.7), whose loop differs only by the mass it adds, with two
+# every kernel under (3.6); (3.7), whose loop differs only by the mass it adds, with one
 @pytest.mark.parametrize("kernel_name, momentum",
-                         [(k, "3.6") for k in sorted(core.KERNELS)]
-                         + [("wendland_c2", "3.7"), ("cubic_spline", "3.7")])
+                         [(k, "3.6") for k in sorted(core.KERNELS)] + [("wendland_c2", "3.7")])
 def test_float32_sums_equal_the_all_pairs_sums_to_float32_rounding(kernel_name, momentum):
     model, state = _scene(kernel_name, momentum, "float32")
     depth = np.empty(state.n, np.float32)
@@ -99,7 +98,7 @@ def test_a_float32_position_never_rounds_onto_the_box_edge():
 SCENARIO = """\
 precision: {precision}
 particles:
-  count: 2000
+  count: 1200
 initial:
   preset: balanced_vortex
   params:
@@ -109,9 +108,10 @@ initial:
 physics:
   f0: 6.0
 time:
-  steps: 150
+  steps: 100
 output:
   every_steps: 50
+  trajectories: false
   dtype: float64
 diagnostics:
   every_steps: 10

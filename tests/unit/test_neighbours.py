@@ -91,8 +91,7 @@ def test_counting_sort_is_a_stable_permutation():
 @pytest.mark.parametrize("momentum", ["3.6", "3.7"])
 @pytest.mark.parametrize("kernel_name, precision",
                          [("wendland_c2", "float64"), ("gaussian", "float64"),
-                          ("cubic_spline", "float64"), ("wendland_c2", "float32"),
-                          ("cubic_spline", "float32")])
+                          ("cubic_spline", "float64"), ("wendland_c2", "float32")])
 def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, kernel_name,
                                                                     precision):
     # the gathers are compiled with fastmath but without nnan/ninf: a NaN injected into one

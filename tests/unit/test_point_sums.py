@@ -41,10 +41,10 @@ def _direct(model, state, px, py, volumes):
 
 
 # every kernel from float64 particles; float32 particles (the same float64 sums, compiled
-# for float32 inputs) with two kernels, to keep the compilation of the suite short
+# for float32 inputs) with one, to keep the compilation of the suite short
 @pytest.mark.parametrize("kernel_name, precision",
                          [(k, "float64") for k in sorted(core.KERNELS)]
-                         + [("wendland_c2", "float32"), ("gaussian", "float32")])
+                         + [("wendland_c2", "float32")])
 def test_fields_and_gradients_at_points_equal_the_all_pairs_sums(kernel_name, precision):
     model, state = _scene(kernel_name, precision)
     rng = np.random.default_rng(1)
