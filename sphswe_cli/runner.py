@@ -146,9 +146,9 @@ def check_space(run_dir, plan):
     return plan
 
 
-#: what a cold start takes on the 2-core machine of the README (measured: the demo compiled
-#: in 8.0 and 8.3 s with an empty cache, in two tries)
-COMPILE_SECONDS = 10
+#: what a cold start takes on the 2-core machine of the README (measured: the demo's first
+#: run with an empty cache took 27 s against 3.8 s warm; its warm-up alone 9.2 s)
+COMPILE_SECONDS = 20
 
 
 def _announce_compilation(progress, model, precision):
