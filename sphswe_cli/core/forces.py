@@ -59,6 +59,46 @@ def _largest_cell(cell_start):
     return big
 
 
+@nb.njit(cache=True, inline="always")
+def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, F):
+    """Copy the particles of the 3x3 block of cells around cell ``c`` into the buffers
+    ``bx, by, bm`` (float type ``F``), each position shifted to the image next to ``c``;
+    returns how many were copied. Block order, then cell-list order: the same every time."""
+    cy = c // ncx
+    cx = c - cy * ncx
+    n = 0
+    for oy in range(-1, 2):
+        jy, sy = block_cell(cy + oy, ncy, Ly)
+        for ox in range(-1, 2):
+            jx, sx = block_cell(cx + ox, ncx, Lx)
+            cc = jy * ncx + jx
+            for q in range(cell_start[cc], cell_start[cc + 1]):
+                bx[n] = F(xs[q]) + F(sx)
+                by[n] = F(ys[q]) + F(sy)
+                bm[n] = ms[q]
+                n += 1
+    return n
+
+
+@nb.njit(cache=True, inline="always")
+def copy_block_values(c, ncx, ncy, cell_start, u, v, w, z, bu, bv, bw, bz):
+    """Copy four more arrays (cell-list order) of the block of cell ``c`` into buffers, in
+    the order of :func:`copy_block`."""
+    cy = c // ncx
+    cx = c - cy * ncx
+    n = 0
+    for oy in range(-1, 2):
+        jy = block_cell(cy + oy, ncy, 0.0)[0]
+        for ox in range(-1, 2):
+            cc = jy * ncx + block_cell(cx + ox, ncx, 0.0)[0]
+            for q in range(cell_start[cc], cell_start[cc + 1]):
+                bu[n] = u[q]
+                bv[n] = v[q]
+                bw[n] = w[q]
+                bz[n] = z[q]
+                n += 1
+
+
 # One loop per sum, each its own function: a sum then comes out bit for bit the same
 # whichever others are computed with it (the vectoriser would lay a fused loop out
 # differently), so a force computed with the depth equals one computed without, and a run
@@ -134,19 +174,7 @@ def particle_gather(kind, form, precision="float64"):
                 last = cell_start[c + 1]
                 if first == last:
                     continue
-                cy = c // ncx
-                cx = c - cy * ncx
-                n = 0
-                for oy in range(-1, 2):
-                    jy, sy = block_cell(cy + oy, ncy, Ly)
-                    for ox in range(-1, 2):
-                        jx, sx = block_cell(cx + ox, ncx, Lx)
-                        cc = jy * ncx + jx
-                        for q in range(cell_start[cc], cell_start[cc + 1]):
-                            bx[n] = xs[q] + F(sx)
-                            by[n] = ys[q] + F(sy)
-                            bm[n] = ms[q]
-                            n += 1
+                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, F)
                 # pad to whole vectors with candidates far from every particle (mass 0,
                 # beyond the support: each adds an exact zero), so that no particle's loop
                 # ends in a long scalar remainder (:data:`PAD`)

@@ -23,9 +23,9 @@ import functools
 import numba as nb
 import numpy as np
 
-from .forces import BLOCKS, _force_sum, _largest_cell
+from .forces import BLOCKS, _force_sum, _largest_cell, copy_block, copy_block_values
 from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
-from .neighbours import _counting_sort, block_cell, point_cell
+from .neighbours import _counting_sort, point_cell
 
 #: what a point gather sums
 GRAD = 0  # grad h, the tracers' force
@@ -142,24 +142,11 @@ def point_gather(kind, form):
                 last = pstart[c + 1]
                 if first == last:
                     continue
-                cy = c // ncx
-                cx = c - cy * ncx
-                n = 0
-                for oy in range(-1, 2):
-                    jy, sy = block_cell(cy + oy, ncy, Ly)
-                    for ox in range(-1, 2):
-                        jx, sx = block_cell(cx + ox, ncx, Lx)
-                        cc = jy * ncx + jx
-                        for q in range(cell_start[cc], cell_start[cc + 1]):
-                            bx[n] = np.float64(xs[q]) + sx
-                            by[n] = np.float64(ys[q]) + sy
-                            bm[n] = ms[q]
-                            if fields:
-                                bu[n] = us[q]
-                                bv[n] = vs[q]
-                                bq[n] = qs[q]
-                                bw[n] = vols[q]
-                            n += 1
+                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm,
+                               np.float64)
+                if fields:
+                    copy_block_values(c, ncx, ncy, cell_start, us, vs, qs, vols, bu, bv, bq,
+                                      bw)
                 for p in range(first, last):
                     i = porder[p]
                     if fields:
