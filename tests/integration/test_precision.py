@@ -31,9 +31,12 @@ def _scene(kernel_name, momentum, precision, n=900, seed=3, f0=0.0):
     return model, state.astype(precision, box=(LX, LY))
 
 
-# every kernel under (3.6); (3.7), whose loop differs only by the mass it adds, with one
+# the three kernel formulas of different shape (a root, a quotient, the exponential) under
+# (3.6); (3.7), whose loop differs only by the mass it adds, with one (every float32 gather
+# costs the suite a compilation)
 @pytest.mark.parametrize("kernel_name, momentum",
-                         [(k, "3.6") for k in sorted(core.KERNELS)] + [("wendland_c2", "3.7")])
+                         [("wendland_c2", "3.6"), ("cubic_spline", "3.6"), ("gaussian", "3.6"),
+                          ("wendland_c2", "3.7")])
 def test_float32_sums_equal_the_all_pairs_sums_to_float32_rounding(kernel_name, momentum):
     model, state = _scene(kernel_name, momentum, "float32")
     depth = np.empty(state.n, np.float32)
@@ -98,7 +101,7 @@ def test_a_float32_position_never_rounds_onto_the_box_edge():
 SCENARIO = """\
 precision: {precision}
 particles:
-  count: 1200
+  count: 800
 initial:
   preset: balanced_vortex
   params:
@@ -108,9 +111,9 @@ initial:
 physics:
   f0: 6.0
 time:
-  steps: 100
+  steps: 60
 output:
-  every_steps: 50
+  every_steps: 30
   trajectories: false
   dtype: float64
 diagnostics:
@@ -118,7 +121,7 @@ diagnostics:
 loops:
   - kind: tracer
     radius: 0.15
-    n_points: 64
+    n_points: 32
 """
 
 

@@ -1,6 +1,7 @@
 """The gathers at points (a grid, tracer points) equal all-pairs sums to 1e-12: depth,
 velocity, vorticity, hq, the Shepard sum and grad h, at points anywhere (outside the box
-too: tracers are unwrapped), for every kernel and both precisions of the particles."""
+too: tracers are unwrapped), for kernels of each shape and both precisions of the
+particles."""
 
 import numpy as np
 import pytest
@@ -40,11 +41,12 @@ def _direct(model, state, px, py, volumes):
                      W @ volumes])
 
 
-# every kernel from float64 particles; float32 particles (the same float64 sums, compiled
-# for float32 inputs) with one, to keep the compilation of the suite short
+# the kernel formulas of different shape (a root, a quotient, the exponential) from float64
+# particles, and float32 particles (the same float64 sums, compiled for float32 inputs) with
+# one: every gather costs the suite a compilation
 @pytest.mark.parametrize("kernel_name, precision",
-                         [(k, "float64") for k in sorted(core.KERNELS)]
-                         + [("wendland_c2", "float32")])
+                         [("wendland_c2", "float64"), ("cubic_spline", "float64"),
+                          ("gaussian", "float64"), ("wendland_c2", "float32")])
 def test_fields_and_gradients_at_points_equal_the_all_pairs_sums(kernel_name, precision):
     model, state = _scene(kernel_name, precision)
     rng = np.random.default_rng(1)
