@@ -13,11 +13,12 @@ into a contiguous buffer, and every particle of the cell runs one branch-free lo
 (far candidates add an exact zero), which LLVM vectorises under the fastmath flags of
 :data:`.kernels.FAST` (no ``nnan``/``ninf``: a NaN still propagates to the run's checks).
 
-The loop is specialised at compile time on the kernel and on what it sums (depth, (3.6),
-(3.7)): :func:`particle_gather` makes one numba function per pair from a single source, the
-two integers frozen in as closure constants, so the kernel's formula is inlined without a
-switch and each specialisation has its own entry in numba's cache (the cache key hashes
-the closure's values).
+The loop is specialised at compile time on the kernel, on what it sums (depth, (3.6),
+(3.7)) and on the precision (float64 or float32): :func:`particle_gather` makes one numba
+function per choice from a single source, the choices frozen in as closure constants, so the
+kernel's formula is inlined without a switch and each specialisation has its own entry in
+numba's cache (the cache key hashes the closure's values). The gathers at points
+(:mod:`.interpolate`) copy their blocks with the same :func:`copy_block`.
 
 Each particle's sum runs over its cell's buffer in a fixed order, whatever the number of
 threads, and each thread writes only the particles of its own cells, so the result does not
