@@ -32,7 +32,7 @@ fuzz: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
 
-# What precision: float32 costs in accuracy and gains in speed (about a minute and a half):
+# What precision: float32 costs in accuracy and gains in speed (about 70 s):
 # the table in experiments/precision/results.md and the README's "Precision" section.
 precision: $(STAMP)
 	$(PY) experiments/precision/measure.py --readme README.md

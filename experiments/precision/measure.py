@@ -14,7 +14,7 @@ stops them: the eighth step shows where that floor lies for each precision.
 
 Writes a Markdown table to ``experiments/precision/results.md`` and, with ``--readme``,
 between the ``<!-- precision:begin -->`` and ``<!-- precision:end -->`` markers of the
-README. About four minutes on two cores.
+README. About 70 s on two cores.
 """
 
 import argparse
