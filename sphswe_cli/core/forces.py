@@ -41,11 +41,13 @@ DEPTH = 0  # the depth (3.2) only (or any weights in place of the masses)
 FORCE_36 = 1  # the (3.6) acceleration, and optionally the depth and number density
 FORCE_37 = 2  # the (3.7) acceleration, likewise
 
-#: a cell's buffer is padded to a multiple of this many candidates: float32 loops run 32
-#: lanes an iteration (8-wide vectors, unrolled 4 times), and a particle's ~57 candidates
-#: would leave a long scalar remainder (measured at 1e5 particles, one thread: the float32
-#: gather 5.3 ms unpadded, 4.5 ms padded to 32); float64 gains nothing from it
-PAD = {"float64": 1, "float32": 32}
+#: a cell's buffer is padded to a multiple of this many candidates, so that no particle's
+#: loop ends in a long scalar remainder: float32 loops run 32 lanes an iteration (8-wide
+#: vectors, unrolled 4 times; measured at 1e5 particles, one thread: the float32 gather
+#: 5.3 ms unpadded, 4.5 ms padded to 32); float64 ones 8 (4-wide, unrolled twice where the
+#: kernel is costly: the cubic spline's (3.6) gather 10.6-10.9 ms unpadded, 9.7-10.0 ms
+#: padded to 8, Wendland C2's unchanged at 7.2-7.5 ms)
+PAD = {"float64": 8, "float32": 32}
 
 #: parallel tasks of a gather (each a run of consecutive cells): enough to balance the
 #: threads of a large machine, few enough that a task's buffers are reused many times
