@@ -104,7 +104,7 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
     """
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(pos.shape[0]),
                                    box=(model.Lx, model.Ly))
-    sums = core.Sums(model=model, state=state)
+    sums = core.make_sums(model=model, state=state)
     out = np.empty(state.n)
 
     def A(weights):
@@ -213,7 +213,7 @@ def build_particles(plan, scenario, depth, velocity):
     if not np.all(np.isfinite(vel)):
         raise InitialStateError("initial velocity is not finite everywhere")
     state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
-    h_sph = core.Sums(model=model, state=state).depth_at_particles()
+    h_sph = core.make_sums(model=model, state=state).depth_at_particles()
     zeta = curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
     state.pv = (zeta + sc.physics.f0) / h_sph
     if sc.precision != "float64":  # built in float64, rounded once
@@ -223,9 +223,9 @@ def build_particles(plan, scenario, depth, velocity):
                         zeta0=zeta, **info)
 
 
-def _perfect_lattice(kernel, lattice, spacing, n=24):
+def _perfect_lattice(kernel, lattice, spacing, n=24, evaluation="direct", tolerance=None):
     """A perfect lattice of mean spacing ``spacing`` at rest with depth 1, big enough for
-    ``kernel``: ``(model, state)``."""
+    ``kernel`` (summed as ``evaluation`` says, to ``tolerance``): ``(model, state)``."""
     side = max(n * spacing, 2.5 * kernel.support)
     nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
     Lx, Ly = side, side
@@ -233,36 +233,37 @@ def _perfect_lattice(kernel, lattice, spacing, n=24):
         Lx, Ly = core.hex_box(nx, ny, side / nx)
     pos = lattice_points(lattice, nx, ny, Lx, Ly)
     area = Lx * Ly / pos.shape[0]
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, evaluation=evaluation,
+                       tolerance=tolerance)
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], area),
                                    box=(Lx, Ly))
     return model, state
 
 
-def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0):
+def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0, **evaluation):
     """``max |grad h| * spacing / H`` between the sites of a perfect lattice: the depth
     gradient a tracer feels where the fluid is at rest and uniform (0 for an ideal kernel).
 
     ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
-    ``spacing``.
+    ``spacing``; ``evaluation`` and ``tolerance`` (keywords) as the run's.
     """
-    model, state = _perfect_lattice(kernel, lattice, spacing, n)
+    model, state = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
     rng = np.random.default_rng(seed)
     px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     gx, gy = core.grad_depth_at(px, py, model=model, state=state)
     return float(np.max(np.hypot(gx, gy)) * core.mean_spacing(state.n, model.Lx, model.Ly))
 
 
-def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0):
+def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0, **evaluation):
     """``(ripple, bias)`` of the SPH depth (3.2) of a perfect lattice at uniform depth 1:
     ``(max h - min h) / mean h`` between its sites (at random points; the ripple a depth
     anomaly must stand above) and ``|h(X_k) - 1|`` at its particles (the lattice sum's
     error of the depth itself)."""
-    model, state = _perfect_lattice(kernel, lattice, spacing, n)
+    model, state = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
     rng = np.random.default_rng(seed)
     px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     d = core.depth_at(px, py, model=model, state=state)
-    at = core.Sums(model=model, state=state).depth_at_particles()
+    at = core.make_sums(model=model, state=state).depth_at_particles()
     return float(np.ptp(d) / np.mean(d)), float(np.max(np.abs(at - 1.0)))
 
 

@@ -123,6 +123,12 @@ class RunPlan:
     #: estimated peak memory and bytes written (files and checkpoints) by the whole run
     memory_bytes: int = 0
     output_bytes: int = 0
+    #: how the sums are evaluated; for spectral sums the accuracy target, the Fourier modes
+    #: and the NUFFTs' tolerance that follow from it
+    evaluation: str = "direct"
+    tolerance: float | None = None
+    modes: tuple | None = None
+    nufft_tolerance: float | None = None
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -153,7 +159,8 @@ class RunPlan:
         kernel = core.make_kernel(self.kernel, self.support, **self.kernel_params)
         return core.Model(Lx=scenario.domain.Lx, Ly=scenario.domain.Ly, kernel=kernel,
                           c0=scenario.physics.c0, f0=scenario.physics.f0,
-                          momentum=scenario.momentum)
+                          momentum=scenario.momentum, evaluation=self.evaluation,
+                          tolerance=self.tolerance)
 
     def lines(self):
         """The plan as ``key: value`` lines, for people."""
@@ -195,7 +202,7 @@ def _kernel(sc, spacing, support):
         params["width"] = k.width * spacing
     if k.R is not None:
         params["R"] = k.R * spacing
-    if k.type == "imq":
+    if "c" in core.KERNEL_PARAMETERS[k.type]:
         params["c"] = k.c
     try:
         return core.make_kernel(k.type, support, **params), params
@@ -375,7 +382,8 @@ def _make_plan(scenario, params, force=False):
     support_spacings = sc.kernel.support if sc.kernel.support is not None else \
         core.DEFAULT_SUPPORT[sc.kernel.type]
     support = support_spacings * spacing
-    if not support < 0.5 * min(Lx, Ly):
+    evaluation = sc.kernel.resolved_evaluation
+    if evaluation == "direct" and not support < 0.5 * min(Lx, Ly):
         raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
                          f"{support:.4g} long, not below half the shorter box side "
                          f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles")
@@ -393,6 +401,12 @@ def _make_plan(scenario, params, force=False):
                          f"rows, and this {p.lattice} lattice has {ny}; change "
                          "particles.count or particles.spacing")
     kernel, kernel_params = _kernel(sc, spacing, support)
+    spectral = None
+    if evaluation == "spectral":
+        try:
+            spectral = core.spectral.Modes(kernel, Lx, Ly, sc.kernel.tolerance, n)
+        except ValueError as exc:
+            raise InputError(f"kernel.tolerance={sc.kernel.tolerance:g}: {exc}") from None
     depth_min, depth_max, speed, variation = _sample_fields(sc, params)
     loops, loop_lengths = _loops(sc)
 
@@ -436,8 +450,11 @@ def _make_plan(scenario, params, force=False):
     memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
                                         int(out_every), loop_lengths)
 
-    ripple = initial.lattice_ripple(kernel, p.lattice, spacing)
-    depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing)
+    tolerance = sc.kernel.tolerance if evaluation == "spectral" else None
+    summing = dict(evaluation=evaluation, tolerance=tolerance)
+    ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
+    depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
+                                                            **summing)
     efoldings = lattice_rate * int(steps) * dt
     warnings = forced
     if efoldings > LATTICE_EFOLDINGS_WARNING:
@@ -468,6 +485,12 @@ def _make_plan(scenario, params, force=False):
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
             f"{sc.kernel.type} at {support_spacings:g} spacings; the tracers will be "
             "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
+    if spectral is not None and spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
+        warnings.append(
+            f"kernel {sc.kernel.type} is narrow for kernel.tolerance={sc.kernel.tolerance:g}: "
+            f"its transform needs {spectral.shape[0]} x {spectral.shape[1]} Fourier modes, "
+            f"{spectral.count / n:.3g} per particle, so the spectral sums cost more than "
+            "the direct ones would; widen the kernel or loosen the tolerance")
     ck = sc.checkpoint
     return RunPlan(
         lattice=p.lattice, masses=masses, lattice_shape=(nx, ny), particles=n, spacing=spacing,
@@ -486,4 +509,6 @@ def _make_plan(scenario, params, force=False):
                           depth_bias=depth_bias, depth_variation=variation,
                           truncation=float(kernel.truncation)),
         loops=loops, warnings=tuple(warnings), memory_bytes=memory_bytes,
-        output_bytes=output_bytes)
+        output_bytes=output_bytes, evaluation=evaluation, tolerance=tolerance,
+        modes=None if spectral is None else tuple(spectral.shape),
+        nufft_tolerance=None if spectral is None else spectral.eps)

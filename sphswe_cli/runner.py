@@ -154,7 +154,7 @@ COMPILE_SECONDS = 20
 def _announce_compilation(progress, model, precision):
     """A notice before the core is compiled (numba's cache is empty); returns whether."""
     if core.compiled_cache_found(model.kernel.kind, model.momentum, model.rotating,
-                                 precision):
+                                 precision, model.evaluation):
         return False
     progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; numba "
                   "caches it for every later run)")
@@ -178,13 +178,29 @@ def _threads():
     return int(numba.get_num_threads())
 
 
-def _library_versions():
+def _library_versions(spectral=False):
     import netCDF4
     import numba
 
-    return (f"python {platform.python_version()}, numpy {np.__version__}, "
-            f"numba {numba.__version__}, netCDF4 {netCDF4.__version__}, "
-            f"netcdf-c {netCDF4.__netcdf4libversion__}")
+    out = (f"python {platform.python_version()}, numpy {np.__version__}, "
+           f"numba {numba.__version__}, netCDF4 {netCDF4.__version__}, "
+           f"netcdf-c {netCDF4.__netcdf4libversion__}")
+    if spectral:
+        import finufft
+        import scipy
+
+        out += f", finufft {finufft.__version__}, scipy {scipy.__version__}"
+    return out
+
+
+def _summing_attrs(plan):
+    """How the run's sums are evaluated, and for spectral ones what follows from the
+    tolerance."""
+    if plan.evaluation != "spectral":
+        return {"evaluation": "direct"}
+    return {"evaluation": "spectral", "spectral_tolerance": plan.tolerance,
+            "spectral_modes": f"{plan.modes[0]} x {plan.modes[1]}",
+            "nufft_tolerance": plan.nufft_tolerance}
 
 
 def _attrs(sc, plan, command_line, scenario_yaml):
@@ -204,11 +220,12 @@ def _attrs(sc, plan, command_line, scenario_yaml):
             if sc.output.time_coordinate == "calendar" else "."),
         "sphswe_version": __version__,
         "command_line": command_line,
-        "library_versions": _library_versions(),
+        "library_versions": _library_versions(plan.evaluation == "spectral"),
         "threads": _threads(),
         layout.SCENARIO_ATTR: scenario_yaml,
         layout.PLAN_ATTR: plan.to_json(),
         "precision": sc.precision,
+        **_summing_attrs(plan),
         "dt": plan.dt,
         "steps_planned": plan.steps,
         "particles": plan.particles,

@@ -22,7 +22,7 @@ points), :mod:`.loops` (circulation loops: tracers and particle chains), :mod:`.
 public keyword-only API over the gathers).
 """
 
-from . import loops
+from . import loops, spectral
 from .diagnostics import (
     all_finite,
     energy_E,
@@ -33,28 +33,32 @@ from .diagnostics import (
     quality,
     summary,
 )
-from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at
+from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at, make_sums
 from .integrators import SCHEMES, Stepper, get_scheme
-from .kernels import DEFAULT_SUPPORT, KERNELS, Kernel, make_kernel
+from .kernels import DEFAULT_SUPPORT, KERNEL_PARAMETERS, KERNELS, PERIODIC, Kernel, make_kernel
 from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square_lattice
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
-from .model import MOMENTUM_FORMS, PRECISIONS, Model, State
+from .model import EVALUATIONS, MOMENTUM_FORMS, PRECISIONS, Model, State
 from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate
 
 
-def _compiled_functions(kernel_kind, momentum, rotating, precision):
-    """The numba functions a run of this kernel, momentum form and precision compiles, each
-    with the float types its compiled signatures must name (the particles' precision; the
-    points' float64)."""
+def _compiled_functions(kernel_kind, momentum, rotating, precision, evaluation="direct"):
+    """The numba functions a run of this kernel, momentum form, precision and evaluation
+    compiles, each with the float types its compiled signatures must name (the particles'
+    precision; the points' float64)."""
     from .diagnostics import _sums
     from .flows import drift, drift_rotating, kick
     from .forces import DEPTH, FORCE_36, FORCE_37, particle_gather
     from .interpolate import FIELDS, GRAD, _point_cells, point_gather
     from .neighbours import _counting_sort, _permute_into
+    from .spectral import _chebyshev_panels
 
     form = FORCE_36 if momentum == "3.6" else FORCE_37
     particles = (precision,)
+    if evaluation == "spectral":  # the sums are finufft's; the flows and sums are ours
+        return [(drift_rotating if rotating else drift, particles), (kick, particles),
+                (_sums, particles), (_chebyshev_panels, ("float64",))]
     return [(particle_gather(kernel_kind, form, precision), particles),
             (particle_gather(kernel_kind, DEPTH, precision), particles),
             (point_gather(kernel_kind, FIELDS), particles),
@@ -65,13 +69,15 @@ def _compiled_functions(kernel_kind, momentum, rotating, precision):
             (_point_cells, ("float64",))]
 
 
-def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float64"):
+def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float64",
+                         evaluation="direct"):
     """Whether numba's on-disk cache already holds the compiled core for this kernel,
     momentum form and precision, its sums, flows and sorts (so a run starts at once, and
     compiles nothing inside its timed steps); ``True`` when that cannot be told (the
     question is only for a notice and a warm-up)."""
     try:
-        for f, types in _compiled_functions(kernel_kind, momentum, rotating, precision):
+        for f, types in _compiled_functions(kernel_kind, momentum, rotating, precision,
+                                            evaluation):
             cache = f._cache
             ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
             sigs = [str(key[0]) for key in cache._cache_file._load_index()
@@ -106,7 +112,8 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "DEFAULT_SUPPORT", "KERNELS", "LOOP_KINDS", "MOMENTUM_FORMS", "PRECISIONS", "SCHEMES",
+    "DEFAULT_SUPPORT", "EVALUATIONS", "KERNEL_PARAMETERS", "KERNELS", "LOOP_KINDS",
+    "MOMENTUM_FORMS", "PERIODIC", "PRECISIONS", "SCHEMES",
     "Kernel",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
@@ -114,6 +121,7 @@ __all__ = [
     "compiled_cache_found", "depth_at",
     "diagnostics",
     "energy_E", "energy_H", "enstrophy", "fields_at", "get_scheme", "grad_depth_at", "hex_box",
-    "hex_lattice", "lattice_vectors", "loops", "make_kernel", "mean_spacing", "momentum_mass",
-    "momentum_plain", "quality", "square_lattice", "summary", "warm_up",
+    "hex_lattice", "lattice_vectors", "loops", "make_kernel", "make_sums", "mean_spacing",
+    "momentum_mass", "momentum_plain", "quality", "spectral", "square_lattice", "summary",
+    "warm_up",
 ]

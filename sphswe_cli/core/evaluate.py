@@ -3,6 +3,9 @@
 The gathers of :mod:`.forces`, :mod:`.interpolate` and :mod:`.loops` take a dozen
 positional arrays of a cell list; nothing outside the core calls them. Callers use either
 
+* :func:`make_sums`, the sums over one particle state: a :class:`Sums` (neighbours in
+  cells) or, for a model whose ``evaluation`` is ``"spectral"``, a
+  :class:`~.spectral.SpectralSums` (Fourier series by NUFFT) with the same methods;
 * a :class:`Sums` over one particle state (the cell list built once, reused by every call
   until :meth:`Sums.invalidate`), which the :class:`~.integrators.Stepper` keeps for its
   state, or
@@ -33,6 +36,15 @@ def _points(x, y):
     return x, y
 
 
+def make_sums(*, model, state):
+    """The sums of ``state`` under ``model``: direct or spectral, as the model says."""
+    if model.evaluation == "spectral":
+        from .spectral import SpectralSums
+
+        return SpectralSums(model=model, state=state)
+    return Sums(model=model, state=state)
+
+
 class Sums:
     """SPH sums of one particle state.
 
@@ -43,6 +55,10 @@ class Sums:
     state : State
         The particles; read at every rebuild of the cell list, never modified.
     """
+
+    #: the particles' storage is permuted into cell order now and then (the gathers then
+    #: read memory in order)
+    cell_sorted = True
 
     def __init__(self, *, model, state):
         self.model = model
@@ -139,19 +155,19 @@ class Sums:
 
 def depth_at(x, y, *, model, state):
     """Depth (3.2) of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
-    return Sums(model=model, state=state).depth_at(x, y)
+    return make_sums(model=model, state=state).depth_at(x, y)
 
 
 def grad_depth_at(x, y, *, model, state):
     """``grad h`` of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
-    return Sums(model=model, state=state).grad_depth_at(x, y)
+    return make_sums(model=model, state=state).grad_depth_at(x, y)
 
 
 def fields_at(x, y, *, model, state):
     """Depth, u, v, vorticity and hq of ``state`` at points (one-off; see :class:`Sums`)."""
-    return Sums(model=model, state=state).fields_at(x, y)
+    return make_sums(model=model, state=state).fields_at(x, y)
 
 
 def acceleration(*, model, state):
     """The momentum form's acceleration of ``state`` (one-off; see :class:`Sums`)."""
-    return Sums(model=model, state=state).acceleration()
+    return make_sums(model=model, state=state).acceleration()

@@ -16,7 +16,7 @@ The time step is fixed for a run (adaptive steps destroy the long-time propertie
 
 import numpy as np
 
-from .evaluate import Sums
+from .evaluate import make_sums
 from .flows import drift, drift_rotating, kick, rotation_coefficients, wrap_array
 from .neighbours import reorder
 
@@ -137,7 +137,7 @@ class Stepper:
             raise ValueError(f"loops need a splitting scheme, not {scheme!r}")
         n = state.n
         #: SPH sums over the current particles (cell list rebuilt after every drift)
-        self.sums = Sums(model=model, state=state)
+        self.sums = make_sums(model=model, state=state)
         self.ax = np.zeros(n, state.precision)
         self.ay = np.zeros(n, state.precision)
         self._forces_valid = False
@@ -272,7 +272,8 @@ class Stepper:
         n = int(n)
         last_stage = len(self._stages) - 1 if self.scheme.splitting else -1
         for i in range(n):
-            if self.reorder_every and s.nstep % self.reorder_every == 0:
+            if self.reorder_every and self.sums.cell_sorted and \
+                    s.nstep % self.reorder_every == 0:
                 self._reorder()
             if self.scheme.splitting:
                 for j, (flow, t, rot) in enumerate(self._stages):

@@ -27,6 +27,7 @@ The truncated kernels (Gaussian, inverse multiquadric) use a shifted-force corre
 at the origin. The normalisation of the truncated kernel is then computed in closed form.
 """
 
+import inspect
 import math
 import os
 import zlib
@@ -39,6 +40,9 @@ WENDLAND_C4 = 1
 CUBIC_SPLINE = 2
 GAUSSIAN = 3
 IMQ = 4
+#: the global periodic kernels, defined by their Fourier series (:mod:`.spectral` only)
+PERIODIC_GAUSSIAN = 5
+PERIODIC_IMQ = 6
 
 _PI = math.pi
 PARAMS = 6  # length of every kernel's parameter tuple
@@ -221,6 +225,10 @@ class Kernel:
     functions take; ``kind`` the integer that selects the formula.
     """
 
+    #: a global kernel on the periodic box, defined by its Fourier series: it has no
+    #: real-space formula here and is summed by :mod:`.spectral` alone
+    periodic = False
+
     def __init__(self, name, kind, support, params, compact, description):
         if not support > 0.0:
             raise ValueError(f"kernel support must be positive, got {support!r}")
@@ -241,14 +249,21 @@ class Kernel:
         F = FLOAT_TYPES[precision]
         return tuple(F(v) for v in self.params)
 
+    def _real_space(self):
+        if self.periodic:
+            raise ValueError(f"kernel {self.name!r} is defined by its Fourier series on the "
+                             "periodic box: it has no value at a distance (see spectral)")
+
     def value(self, r):
         """``W(r)`` for an array of distances."""
+        self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
         return kernel_w_array(self.kind, r / s, self.params) / (s * s)
 
     def dvalue(self, r):
         """Radial derivative ``W'(r)``."""
+        self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
         q = r / s
@@ -256,6 +271,7 @@ class Kernel:
 
     def grad_factor(self, r):
         """``W'(r) / r``, so that ``grad W(x) = grad_factor(|x|) * x``."""
+        self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
         return kernel_f_array(self.kind, r / s, self.params) / s**4
@@ -335,13 +351,64 @@ def _imq(support, R=None, c=1.0):
     return Kernel("imq", IMQ, support, (1.0 / norm, 1.0 / rho2, c2, g1), False, _imq.__doc__)
 
 
+class PeriodicKernel(Kernel):
+    """A global kernel on the doubly periodic box, given by its 2-D Fourier transform
+    ``What(k)`` (:func:`.spectral.transform`); its ``support`` is nominal (it sets the time
+    step from a CFL number and the default width), not a cut-off."""
+
+    periodic = True
+
+    @property
+    def truncation(self):
+        return 0.0
+
+
+def _periodic_gaussian(support, width=None):
+    """Periodic Gaussian ``exp(-(r/l)^2) / (pi l^2)`` summed over all images: the
+    untruncated kernel, ``What(k) = exp(-(k l)^2 / 4)``.
+
+    ``width`` is ``l``; by default a quarter of the nominal ``support``.
+    """
+    if width is None:
+        width = support / 4.0
+    if not 0.0 < width:
+        raise ValueError(f"periodic_gaussian width must be positive, got {width!r}")
+    return PeriodicKernel("periodic_gaussian", PERIODIC_GAUSSIAN, support, (width,), False,
+                          _periodic_gaussian.__doc__)
+
+
+def _periodic_imq(support, R=None, c=1.0):
+    """The paper's inverse multiquadric ``((r/R)^2 + c^2)^(-1/2)`` on the periodic box, by
+    its Fourier series ``What(k) = 2 pi R exp(-c R k) / k``, the ``k = 0`` term (whose image
+    sum diverges) replaced by the mean depth. Unnormalised, as in the paper: long waves
+    have ``omega^2 ~ k``.
+
+    ``R`` by default ``support / 2.5`` (the nominal ``support`` cuts nothing).
+    """
+    if R is None:
+        R = support / 2.5
+    if not (R > 0.0 and c > 0.0):
+        raise ValueError(f"periodic_imq needs R > 0 and c > 0, got R={R!r}, c={c!r}")
+    return PeriodicKernel("periodic_imq", PERIODIC_IMQ, support, (R, c), False,
+                          _periodic_imq.__doc__)
+
+
 KERNELS = {
     "wendland_c2": _wendland_c2,
     "wendland_c4": _wendland_c4,
     "cubic_spline": _cubic_spline,
     "gaussian": _gaussian,
     "imq": _imq,
+    "periodic_gaussian": _periodic_gaussian,
+    "periodic_imq": _periodic_imq,
 }
+
+#: kernels that exist only as Fourier series (``kernel.evaluation: spectral``)
+PERIODIC = tuple(name for name, f in KERNELS.items() if f.__name__.startswith("_periodic"))
+
+#: the keyword parameters of each kernel (``make_kernel(name, support, **params)``)
+KERNEL_PARAMETERS = {name: tuple(p for p in inspect.signature(f).parameters if p != "support")
+                     for name, f in KERNELS.items()}
 
 
 #: the default support of each kernel, in mean particle spacings, chosen on the measured
@@ -350,13 +417,17 @@ KERNELS = {
 #: keeps 2.5 (a stable gap of the hexagonal lattice, the benchmark's setting), the cubic
 #: spline 2.4 (stable near h = 1.2 spacings), Wendland C4 5, and the truncated IMQ 5
 #: (lattice-stable on the hexagonal lattice with R = support/2.5 at 3, 4, 5 and 6 spacings,
-#: unstable at 2.5, 3.5, 4.5 and beyond 7)
+#: unstable at 2.5, 3.5, 4.5 and beyond 7). The periodic kernels' supports are nominal: the
+#: periodic Gaussian's width is a quarter of it (1.5 spacings, as the truncated default's),
+#: the periodic IMQ's R = support/2.5 (2 spacings)
 DEFAULT_SUPPORT = {
     "wendland_c2": 2.5,
     "wendland_c4": 5.0,
     "cubic_spline": 2.4,
     "gaussian": 6.0,
     "imq": 5.0,
+    "periodic_gaussian": 6.0,
+    "periodic_imq": 5.0,
 }
 
 
@@ -370,7 +441,8 @@ def make_kernel(name, support, **params):
     support : float
         Support radius (compact kernels) or cut-off radius (``gaussian``, ``imq``).
     **params
-        ``width`` for ``gaussian``; ``R`` and ``c`` for ``imq`` (lengths in box units).
+        ``width`` for ``gaussian`` and ``periodic_gaussian``; ``R`` and ``c`` for ``imq``
+        and ``periodic_imq`` (lengths in box units).
     """
     try:
         factory = KERNELS[name]

@@ -15,6 +15,11 @@ from .neighbours import check_support, reorder
 
 MOMENTUM_FORMS = ("3.6", "3.7")
 PRECISIONS = ("float64", "float32")
+#: how the sums over the particles are evaluated: over the neighbours in cells, or by the
+#: periodic kernel's Fourier series (:mod:`.spectral`)
+EVALUATIONS = ("direct", "spectral")
+#: the spectral sums' default accuracy target
+DEFAULT_TOLERANCE = 1e-8
 
 
 class Model:
@@ -32,9 +37,16 @@ class Model:
         Coriolis parameter; 0 means not rotating.
     momentum : {"3.6", "3.7"}
         The paper's momentum equation.
+    evaluation : {"direct", "spectral"}
+        Sums over the neighbours (compact or truncated kernels) or by the periodic kernel's
+        Fourier series (any kernel; the periodic ones need it).
+    tolerance : float
+        The spectral sums' accuracy target (:class:`~.spectral.Modes`): the Fourier modes
+        kept and the NUFFTs' tolerance follow from it. Default :data:`DEFAULT_TOLERANCE`.
     """
 
-    def __init__(self, *, Lx, Ly, kernel, c0, f0=0.0, momentum="3.6"):
+    def __init__(self, *, Lx, Ly, kernel, c0, f0=0.0, momentum="3.6", evaluation="direct",
+                 tolerance=None):
         if not (Lx > 0 and Ly > 0):
             raise ValueError(f"box sides must be positive, got Lx={Lx!r}, Ly={Ly!r}")
         if not c0 > 0:
@@ -45,13 +57,34 @@ class Model:
             raise ValueError(f"momentum must be one of {MOMENTUM_FORMS}, got {momentum!r}")
         if not isinstance(kernel, Kernel):
             raise TypeError("kernel must be a Kernel (see make_kernel)")
-        check_support(kernel.support, Lx, Ly)
+        if evaluation not in EVALUATIONS:
+            raise ValueError(f"evaluation must be one of {EVALUATIONS}, got {evaluation!r}")
+        if kernel.periodic and evaluation != "spectral":
+            raise ValueError(f"kernel {kernel.name} is a Fourier series: it needs "
+                             "evaluation 'spectral'")
+        if evaluation == "direct":
+            check_support(kernel.support, Lx, Ly)
         self.Lx = float(Lx)
         self.Ly = float(Ly)
         self.kernel = kernel
         self.c0 = float(c0)
         self.f0 = float(f0)
         self.momentum = momentum
+        self.evaluation = evaluation
+        self.tolerance = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
+        self._modes = {}
+
+    def spectral_modes(self, particles):
+        """The Fourier modes of the spectral sums over ``particles`` particles
+        (:class:`~.spectral.Modes`, computed once per count)."""
+        if self.evaluation != "spectral":
+            raise ValueError("direct sums have no Fourier modes")
+        if particles not in self._modes:
+            from .spectral import Modes
+
+            self._modes[particles] = Modes(self.kernel, self.Lx, self.Ly, self.tolerance,
+                                           particles)
+        return self._modes[particles]
 
     @property
     def rotating(self):
@@ -63,8 +96,11 @@ class Model:
 
     def with_f0(self, f0):
         """A copy with another Coriolis parameter (time reversal flips ``f0``)."""
-        return Model(Lx=self.Lx, Ly=self.Ly, kernel=self.kernel, c0=self.c0, f0=f0,
-                     momentum=self.momentum)
+        out = Model(Lx=self.Lx, Ly=self.Ly, kernel=self.kernel, c0=self.c0, f0=f0,
+                    momentum=self.momentum, evaluation=self.evaluation,
+                    tolerance=self.tolerance)
+        out._modes = self._modes  # the same modes: they depend on neither f0 nor time
+        return out
 
 
 class State:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .flows import rotation_coefficients
 from .integrators import get_scheme
-from .kernels import kernel_f_array
+from .kernels import PERIODIC_GAUSSIAN, kernel_f_array
 
 # Spectral radii below 1 + this count as neutral (a zero-stiffness direction is a Jordan
 # block whose computed eigenvalues split by ~sqrt(eps)).
@@ -74,11 +74,47 @@ def kernel_hessian(kernel, r):
 
 
 def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
-    """``D(k)`` for wave vectors ``kvecs`` (K, 2), shape (K, 2, 2); ``c0m = c0 * m``."""
+    """``D(k)`` for wave vectors ``kvecs`` (K, 2), shape (K, 2, 2); ``c0m = c0 * m``.
+
+    A periodic kernel (a Fourier series, :mod:`.spectral`) has no lattice vectors to sum
+    over: its ``D`` is the same sum by Poisson's formula over the reciprocal lattice,
+    ``D(k) = (c0 m / a) sum_G [(k+G)(k+G)^T What(k+G) - G G^T What(G)]`` (``a`` the
+    lattice's cell area; the ``G = 0`` term is the continuum's ``c0 H k k^T What(k)``,
+    the others the lattice's aliasing)."""
+    if kernel.periodic:
+        return _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m)
     r = lattice_points(a1, a2, kernel.support)
     hess = kernel_hessian(kernel, r)
     phase = 1.0 - np.cos(np.asarray(kvecs, float) @ r.T)  # (K, M)
     return c0m * np.einsum("km,mij->kij", phase, hess)
+
+
+def _fourier_reach(kernel):
+    """A wave number beyond which a periodic kernel's transform is below 1e-17 of its peak."""
+    if kernel.kind == PERIODIC_GAUSSIAN:
+        return 2.0 * math.sqrt(17.0 * math.log(10.0)) / kernel.params[0]
+    return 17.0 * math.log(10.0) / (kernel.params[0] * kernel.params[1])  # the IMQ's c R
+
+
+def _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m):
+    from .spectral import transform
+
+    a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
+    A = np.array([a1, a2])
+    cell = abs(float(np.linalg.det(A)))
+    B = 2.0 * math.pi * np.linalg.inv(A).T
+    kvecs = np.atleast_2d(np.asarray(kvecs, float))
+    reach = _fourier_reach(kernel) + float(np.max(np.hypot(kvecs[:, 0], kvecs[:, 1])))
+    G = lattice_points(B[0], B[1], reach)
+    G = np.vstack([np.zeros((1, 2)), G])
+    gg = G[:, :, None] * G[:, None, :]
+    base = np.einsum("g,gij->ij", transform(kernel, np.hypot(G[:, 0], G[:, 1])), gg)
+    out = np.empty((kvecs.shape[0], 2, 2))
+    for i, k in enumerate(kvecs):
+        q = k[None, :] + G
+        w = transform(kernel, np.hypot(q[:, 0], q[:, 1]))
+        out[i] = np.einsum("g,gi,gj->ij", w, q, q) - base
+    return (c0m / cell) * out
 
 
 def brillouin_samples(a1, a2, n=24):
@@ -104,6 +140,10 @@ def kernel_transform(kernel, k):
     for ``J0(x) = (1/pi) int_0^pi cos(x cos phi) dphi``, exponentially accurate there.
     """
     k = np.atleast_1d(np.asarray(k, float))
+    if kernel.periodic:
+        from .spectral import transform
+
+        return transform(kernel, k)
     s = kernel.support
     xg, wg = np.polynomial.legendre.leggauss(48)
     edges = np.linspace(0.0, s, 9)

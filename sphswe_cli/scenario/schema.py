@@ -12,9 +12,18 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from ..core import DEFAULT_SUPPORT, LOOP_KINDS, MOMENTUM_FORMS, PRECISIONS
+from ..core import (
+    DEFAULT_SUPPORT,
+    EVALUATIONS,
+    KERNEL_PARAMETERS,
+    LOOP_KINDS,
+    MOMENTUM_FORMS,
+    PERIODIC,
+    PRECISIONS,
+)
 from ..core import KERNELS as _KERNEL_REGISTRY
 from ..core import SCHEMES as _SCHEME_REGISTRY
+from ..core import spectral as _spectral
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
 from ..section import Section
 
@@ -144,22 +153,48 @@ class Kernel(Section):
                                   "imq) in mean spacings; below half the shorter box side. "
                                   "Default per kernel: " + ", ".join(
                                       f"{k} {v:g}" for k, v in DEFAULT_SUPPORT.items()) + ".")
-    width: float | None = Field(None, gt=0, description="gaussian only: width l of "
-                                "exp(-(r/l)^2) in mean spacings (default support/4, a cut "
-                                "at four widths).")
-    R: float | None = Field(None, gt=0, description="imq only: length R of "
+    width: float | None = Field(None, gt=0, description="gaussian and periodic_gaussian "
+                                "only: width l of exp(-(r/l)^2) in mean spacings (default "
+                                "support/4, a cut at four widths).")
+    R: float | None = Field(None, gt=0, description="imq and periodic_imq only: length R of "
                             "((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).")
-    c: float = Field(1.0, gt=0, description="imq only: the dimensionless c.")
+    c: float = Field(1.0, gt=0, description="imq and periodic_imq only: the dimensionless c.")
+    evaluation: Literal[EVALUATIONS] | None = Field(
+        None, description="How the sums are evaluated: 'direct' over the neighbours in "
+        "cells, or 'spectral', the kernel's Fourier series on the periodic box by "
+        "non-uniform FFTs (docs/spectral.md). Default: spectral for periodic_gaussian and "
+        "periodic_imq (which have no other), direct for the rest.")
+    tolerance: float = Field(1e-8, gt=0, description="spectral only: the accuracy target "
+                             "of the sums (depth within tolerance * mean depth, "
+                             "acceleration within tolerance * c0 * mean depth * max_k "
+                             "k What(k)), from 1e-14 to 1e-2; the Fourier modes and the "
+                             "NUFFT tolerance follow from it.")
     min_neighbours: float = Field(6.0, ge=0, description="Refuse a support that holds "
                                   "fewer neighbours than this (pi support^2 - 1).")
 
     @model_validator(mode="after")
     def _params_match(self):
-        if self.width is not None and self.type != "gaussian":
-            raise ValueError("kernel.width applies to the gaussian kernel only")
-        if (self.R is not None) and self.type != "imq":
-            raise ValueError("kernel.R applies to the imq kernel only")
+        for key in ("width", "R"):
+            if getattr(self, key) is not None and key not in KERNEL_PARAMETERS[self.type]:
+                owners = [k for k, p in KERNEL_PARAMETERS.items() if key in p]
+                raise ValueError(f"kernel.{key} applies to {' and '.join(owners)} only")
+        if self.type in PERIODIC and self.evaluation == "direct":
+            raise ValueError(f"kernel.type {self.type} is a Fourier series on the periodic "
+                             "box: it needs kernel.evaluation 'spectral'")
+        if "tolerance" in self.model_fields_set and self.resolved_evaluation != "spectral":
+            raise ValueError("kernel.tolerance applies to kernel.evaluation 'spectral' only")
+        lo, hi = _spectral.TOLERANCE_RANGE
+        if not lo <= self.tolerance <= hi:
+            raise ValueError(f"kernel.tolerance={self.tolerance:g} is outside "
+                             f"[{lo:g}, {hi:g}]")
         return self
+
+    @property
+    def resolved_evaluation(self):
+        """``evaluation``, or the kernel's default."""
+        if self.evaluation is not None:
+            return self.evaluation
+        return "spectral" if self.type in PERIODIC else "direct"
 
 
 class Time(Section):

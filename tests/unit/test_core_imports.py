@@ -1,4 +1,7 @@
-"""The core knows nothing of YAML, netCDF, xarray or click (STYLE.md)."""
+"""The core knows nothing of YAML, netCDF, xarray or click (STYLE.md). The spectral module
+alone may import finufft and scipy (its NUFFTs and the Bessel function of its Hankel
+transforms), inside the functions that need them, so that importing the core loads
+neither."""
 
 import ast
 import json
@@ -18,7 +21,9 @@ def test_core_sources_import_only_numpy_numba_and_math():
                 names = [] if node.level else [node.module.split(".")[0]]
             else:
                 continue
-            allowed = {"numpy", "numba", "math", "functools", "os", "zlib"}
+            allowed = {"numpy", "numba", "math", "functools", "inspect", "os", "zlib"}
+            if path.name == "spectral.py":
+                allowed |= {"finufft", "scipy"}
             assert set(names) <= allowed, (path.name, names)
 
 
@@ -33,5 +38,5 @@ def test_importing_core_loads_nothing_beyond_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     added = set(json.loads(out.stdout))
     assert added <= {"sphswe_cli"}, added
-    for heavy in ("click", "netCDF4", "xarray"):
+    for heavy in ("click", "netCDF4", "xarray", "finufft"):
         assert heavy not in added

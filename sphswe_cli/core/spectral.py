@@ -1,0 +1,459 @@
+"""Spectral evaluation of the SPH sums: the periodic kernel's Fourier series, summed at all
+particles by non-uniform FFTs in O(N log N) whatever the kernel's width (docs/spectral.md).
+
+On the box ``[0,Lx) x [0,Ly)`` a kernel ``W`` summed over all its images is the Fourier
+series ``W_per(x) = (1/A) sum_kappa What(kappa) e^{i kappa.x}``, ``kappa = 2 pi (k1/Lx,
+k2/Ly)``, ``A = Lx Ly``, with ``What`` the kernel's 2-D transform (a function of
+``|kappa|``: :func:`transform`). Then, with ``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` (one
+type-1 NUFFT of the weights ``w_j``, the masses for the depth),
+
+* ``h(x) = (1/A) sum_kappa What c e^{i kappa.x}`` and
+* ``grad h(x) = (1/A) sum_kappa i kappa What c e^{i kappa.x}``
+
+at any set of points by one type-2 NUFFT of several coefficient arrays. (3.6) is
+``-c0 grad h(X_k)``; (3.7) is ``-(c0/2) (m_k grad n(X_k) + grad h(X_k))`` with the number
+density ``n`` the same sum with unit weights (a second strength vector of the same type-1).
+
+The series is cut to the modes ``|k1| <= n1, |k2| <= n2`` (odd counts, so every mode has its
+mirror and the sums stay real) beyond which ``What`` and ``|kappa| What`` are below the
+tolerance relative to their peaks (:class:`Modes`); the NUFFTs run at that tolerance too.
+The cut kernel ``(1/A) sum What e^{i kappa.x}`` over the kept modes is itself a smooth
+periodic kernel with exactly the kept transform, so the lattice theory of :mod:`.stability`
+applies to it unchanged.
+
+finufft does the transforms; it is imported here alone, when a scene asks for spectral sums.
+The sums are in float64 whatever the particles' precision. finufft's multithreaded
+spreading adds in an order that may vary, so a spectral run reproduces itself to rounding
+(far below its tolerance), not bit for bit.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
+
+#: the tolerances a scene may ask for
+TOLERANCE_RANGE = (1e-14, 1e-2)
+#: the largest mode grid (M1 * M2) a run may use: its NUFFT's upsampled grid holds four
+#: times as many complex numbers (2**26 modes: 4.3 GB)
+MAX_MODES = 2**26
+#: more modes than this many per particle make the spectral sums cost more than the direct
+#: ones would (the kernel is narrow for its tolerance): the accuracy report warns
+MODES_PER_PARTICLE_WARNING = 4.0
+
+#: how many particle masses' worth of the cut kernel's largest error the tolerance covers
+#: (:func:`_cutoff`)
+NEAR_FACTOR = 6.0
+
+_CHEB_NODES = 16  # Chebyshev nodes per panel of the tabulated transforms
+
+
+# -- transforms ----------------------------------------------------------------------------
+
+
+def transform(kernel, k):
+    """``What(k)`` at wave numbers ``k >= 0`` (any shape): the 2-D Fourier transform
+    ``int W(x) e^{-i kappa.x} dx`` as a function of ``k = |kappa|``.
+
+    In closed form for the periodic kernels (the IMQ's ``k = 0`` value is 1: its divergent
+    mean is replaced by the mean depth); for the others (compact, or truncated with a
+    cut-off) by the Hankel transform ``2 pi int_0^s W(r) J0(k r) r dr`` (:func:`hankel`)."""
+    k = np.asarray(k, dtype=np.float64)
+    if kernel.kind == PERIODIC_GAUSSIAN:
+        width = kernel.params[0]
+        return np.exp(-0.25 * (k * width) ** 2)
+    if kernel.kind == PERIODIC_IMQ:
+        R, c = kernel.params[0], kernel.params[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = 2.0 * math.pi * R * np.exp(-c * R * k) / k
+        return np.where(k > 0.0, out, 1.0)
+    return HankelTable(kernel, float(np.max(k, initial=0.0))).evaluate(k)
+
+
+#: the Hankel quadrature's absolute rounding floor (``What(0) = 1``): a tabulated transform
+#: below it is rounding, not the kernel, and counts as zero where the tail is measured
+HANKEL_FLOOR = 1e-15
+
+
+def _sampled(kernel, k):
+    """:func:`transform` at a few wave numbers (the quadrature itself, no table), values
+    below the quadrature's rounding floor set to zero (weighted by ``k^2`` in the tail
+    tests, rounding would otherwise grow without end)."""
+    if kernel.periodic:
+        return transform(kernel, k)
+    w = hankel(kernel, k)
+    w[np.abs(w) < HANKEL_FLOOR] = 0.0
+    return w
+
+
+def hankel(kernel, k):
+    """``2 pi int_0^s W(r) J0(k r) r dr`` at the wave numbers ``k`` (1-D), by Gauss–Legendre
+    panels in ``r`` (an even number, so that one edge falls on ``s/2``, the cubic spline's
+    kink) fine enough for the fastest oscillation of ``J0(k r)``; about 1e-15 absolute."""
+    from scipy.special import j0
+
+    k = np.atleast_1d(np.asarray(k, dtype=np.float64))
+    s = kernel.support
+    panels = 2 * max(4, int(math.ceil(float(np.max(k, initial=0.0)) * s / 60.0)))
+    xg, wg = np.polynomial.legendre.leggauss(32)
+    edges = np.linspace(0.0, s, panels + 1)
+    half = 0.5 * (edges[1:] - edges[:-1])
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    r = (mid[:, None] + half[:, None] * xg[None, :]).ravel()
+    weight = 2.0 * math.pi * kernel.value(r) * r * (half[:, None] * wg[None, :]).ravel()
+    out = np.empty(k.size)
+    chunk = max(1, 2**22 // r.size)
+    for i in range(0, k.size, chunk):
+        out[i:i + chunk] = j0(np.outer(k[i:i + chunk], r)) @ weight
+    return out
+
+
+class HankelTable:
+    """:func:`hankel` on ``[0, kmax]`` as a piecewise Chebyshev interpolant (panels of width
+    ``2/s``, 16 nodes each): the transform of a kernel of support ``s`` is an entire function
+    of exponential type ``s``, which such panels resolve to rounding, and a mode grid of
+    millions of wave numbers then costs a few thousand quadratures."""
+
+    def __init__(self, kernel, kmax):
+        s = kernel.support
+        self.dk = 2.0 / s
+        self.panels = int(math.floor(kmax / self.dk)) + 1
+        n = _CHEB_NODES
+        theta = math.pi * (np.arange(n) + 0.5) / n
+        t = np.cos(theta)  # nodes of the first kind on [-1, 1]
+        lo = np.arange(self.panels) * self.dk
+        nodes = (lo[:, None] + 0.5 * self.dk * (t[None, :] + 1.0)).ravel()
+        values = hankel(kernel, nodes).reshape(self.panels, n)
+        # coefficients c_j = (2 - delta_j0)/n sum_m f(t_m) cos(j theta_m)
+        basis = np.cos(np.outer(np.arange(n), theta))
+        self.coef = (values @ basis.T) * (2.0 / n)
+        self.coef[:, 0] *= 0.5
+
+    def evaluate(self, k):
+        k = np.asarray(k, dtype=np.float64)
+        out = np.empty(k.size)
+        _chebyshev_panels(self.coef, self.dk, np.ascontiguousarray(k).ravel(), out)
+        return out.reshape(k.shape)
+
+
+@nb.njit(cache=True, parallel=True)
+def _chebyshev_panels(coef, dk, k, out):
+    """Clenshaw's sum of each ``k``'s panel (``k`` beyond the table: its last panel)."""
+    last = coef.shape[0] - 1
+    n = coef.shape[1]
+    for i in nb.prange(k.size):
+        p = min(int(k[i] / dk), last)
+        t = 2.0 * (k[i] - p * dk) / dk - 1.0
+        b1 = 0.0
+        b2 = 0.0
+        for j in range(n - 1, 0, -1):
+            b1, b2 = 2.0 * t * b1 - b2 + coef[p, j], b1
+        out[i] = t * b1 - b2 + coef[p, 0]
+
+
+# -- modes ---------------------------------------------------------------------------------
+
+
+def _cutoff(kernel, tolerance, kmin, area_per_particle):
+    """The wave number ``K`` beyond which the series may be cut, and ``G = max |k What|``.
+
+    Two tests, each for the depth (``What``, relative to ``What_ref = max(What(0),
+    What(kmin))``) and for its gradient (``k What``, relative to ``G``):
+
+    * coherent: every single mode beyond ``K`` is below the tolerance (a lattice's
+      reciprocal vectors put a whole mass ``sum m`` into one mode);
+    * incoherent: the modes beyond ``K`` of particles placed at random, whose ``|c|^2 ~
+      sum m^2``, add up to 4 standard deviations below the tolerance:
+      ``4 sqrt(a / 2 pi int_K^inf k^p What^2 dk)`` with ``p = 1`` (depth) or 3 (gradient),
+      ``a`` the area per particle;
+    * near pairs: the cut kernel's error at a distance is at most ``1/2 pi int_K^inf k^p
+      |What| dk`` (``p = 1`` for the value, 2 for the gradient), largest where the kernel
+      is least smooth (a compact kernel's edge), and the few neighbours there add it up
+      coherently: :data:`NEAR_FACTOR` particle masses' worth of it stays below the
+      tolerance. (Measured on 1500 random particles, the largest error was 0.06 to 0.66
+      of one mass's worth for the gradient and 0.2 to 3.5 for the depth, over Wendland C2,
+      C4, the cubic spline and the truncated Gaussian at tolerances 1e-5 to 1e-10.)
+
+    Sampled at ``1/(2 w)``, ``w`` the kernel's length (support, width, or ``c R``; a compact
+    kernel's transform oscillates with period ``2 pi / s``), out to twice the cut at
+    least."""
+    if kernel.kind == PERIODIC_GAUSSIAN:
+        length = kernel.params[0]
+    elif kernel.kind == PERIODIC_IMQ:
+        length = kernel.params[0] * kernel.params[1]
+    else:
+        length = kernel.support
+    kmax = 64.0 / length
+    ref_w = max(1.0, float(np.abs(_sampled(kernel, np.array([kmin])))[0]))
+    while True:
+        k = np.linspace(0.0, kmax, int(2 * kmax * length) + 2)[1:]
+        w = np.abs(_sampled(kernel, k))
+        g = k * w
+        ref_g = float(np.max(g[k >= kmin])) if np.any(k >= kmin) else float(np.max(g))
+        dk = k[1] - k[0]
+
+        def tail(f, dk=dk):  # int_k^kmax f by the trapezoidal rule, from the top down
+            return np.concatenate([np.cumsum((0.5 * (f[1:] + f[:-1]) * dk)[::-1])[::-1],
+                                   [0.0]])
+
+        a = area_per_particle / (2.0 * math.pi)
+        noise_w = 4.0 * np.sqrt(a * tail(k * w * w))
+        noise_g = 4.0 * np.sqrt(a * tail(k**3 * w * w))
+        near_w = NEAR_FACTOR * a * tail(k * w)
+        near_g = NEAR_FACTOR * a * tail(k * k * w)
+        bad = np.nonzero((np.maximum.reduce([w, noise_w, near_w]) > tolerance * ref_w)
+                         | (np.maximum.reduce([g, noise_g, near_g]) > tolerance * ref_g))[0]
+        if not bad.size:
+            return float(k[0]), ref_g
+        if bad[-1] < k.size // 2:
+            return float(k[bad[-1] + 1]), ref_g
+        if kmax * length > 2**16:
+            raise ValueError(
+                f"the transform of kernel {kernel.name} has not fallen to the tolerance "
+                f"{tolerance:g} by k = {kmax:.3g}: a tolerance it cannot reach")
+        kmax *= 2.0
+
+
+class Modes:
+    """The Fourier modes a kernel needs on the box for a tolerance, with ``particles``
+    particles.
+
+    The tolerance is the contract of the spectral sums against the exact periodic ones: the
+    depth within ``tolerance * h_mean`` and the acceleration within ``tolerance * c0 h_mean
+    G`` (``G = grad_scale = max_k k What(k)``, the steepest gradient of one Fourier mode of
+    relative amplitude one: about the largest acceleration of a random state).
+
+    ``n1, n2``: the largest ``|k1|, |k2|`` kept (``shape = (2 n1 + 1, 2 n2 + 1)``), the
+    smallest that hold every wave number up to the cut-off of :func:`_cutoff`; ``eps`` the
+    NUFFTs' tolerance; ``weights`` the array ``What(kappa) / A`` on the grid (float64),
+    ``kx, ky`` the wave vectors' components (broadcastable to it)."""
+
+    def __init__(self, kernel, Lx, Ly, tolerance, particles):
+        lo, hi = TOLERANCE_RANGE
+        if not lo <= tolerance <= hi:
+            raise ValueError(f"spectral tolerance must lie in [{lo:g}, {hi:g}], got "
+                             f"{tolerance!r}")
+        self.tolerance = float(tolerance)
+        kmin = 2.0 * math.pi / max(Lx, Ly)
+        self.particles = int(particles)
+        self.cutoff, self.grad_scale = _cutoff(kernel, tolerance, kmin,
+                                               Lx * Ly / max(1, self.particles))
+        self.n1 = max(1, int(math.ceil(self.cutoff * Lx / (2.0 * math.pi))))
+        self.n2 = max(1, int(math.ceil(self.cutoff * Ly / (2.0 * math.pi))))
+        self.shape = (2 * self.n1 + 1, 2 * self.n2 + 1)
+        if self.count > MAX_MODES:
+            raise ValueError(
+                f"kernel {kernel.name} needs {self.shape[0]} x {self.shape[1]} Fourier modes "
+                f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
+                "widen the kernel, loosen the tolerance, or sum it directly")
+        # the NUFFTs' own relative error, at the same target
+        self.eps = max(0.1 * self.tolerance, 1e-14)
+        self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
+        self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
+        kk = np.sqrt(self.kx**2 + self.ky**2)
+        self.weights = transform(kernel, kk) / (Lx * Ly)
+
+    @property
+    def count(self):
+        return self.shape[0] * self.shape[1]
+
+    def as_dict(self):
+        """What a run records of its modes."""
+        return {"modes": list(self.shape), "nufft_tolerance": self.eps,
+                "cutoff_wavenumber": self.cutoff}
+
+
+# -- the sums ------------------------------------------------------------------------------
+
+
+class SpectralSums:
+    """The SPH sums of one particle state by non-uniform FFTs: the interface of
+    :class:`~.evaluate.Sums` (which the :class:`~.integrators.Stepper` keeps), for a model
+    whose ``evaluation`` is ``"spectral"``.
+
+    The type-1 transform of the masses is kept until the particles move
+    (:meth:`invalidate`), so the tracers' forces after a kick cost one type-2 transform at
+    the tracers alone.
+    """
+
+    #: the particles are not kept in cell order (the NUFFT sorts its points itself)
+    cell_sorted = False
+
+    def __init__(self, *, model, state):
+        import finufft  # noqa: F401  (here alone: a scene without spectral sums never needs it)
+
+        self.model = model
+        self.state = state
+        self.modes = model.spectral_modes(state.n)
+        self._plans = {}
+        self._cell_of = np.zeros(state.n, np.int64)
+        self._mass_coef = None
+
+    # -- the Sums interface --------------------------------------------------------------
+
+    def invalidate(self, ids_ready=False):
+        self._mass_coef = None
+
+    def cell_ids(self):
+        """One cell for the whole box: a drift that writes cells writes zeros here."""
+        return self._cell_of, 1, 1
+
+    @property
+    def cell_order(self):
+        return np.arange(self.state.n)
+
+    def depth_at_particles(self, *, out=None, weights=None):
+        s = self.state
+        out = np.empty(s.n, s.precision) if out is None else out
+        if weights is None:
+            coef = self._masses()
+        else:
+            coef = self._type1([np.asarray(weights, dtype=np.float64)])[0]
+        out[:] = self._type2(self._points(), [self._times(coef)])[0]
+        return out
+
+    def acceleration(self, *, out=None, depth=None, ndens=None):
+        s, m = self.state, self.model
+        ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
+        symmetric = m.momentum == "3.7"
+        need_n = symmetric or ndens is not None
+        if need_n:
+            cm, cn = self._type1([s.mass, np.ones(s.n)])
+            self._mass_coef = cm
+        else:
+            cm = self._masses()
+        fields = [self._times(cm, "x"), self._times(cm, "y")]
+        if symmetric:
+            fields += [self._times(cn, "x"), self._times(cn, "y")]
+        if depth is not None:
+            fields.append(self._times(cm))
+            if ndens is not None:
+                fields.append(self._times(cn))
+        res = self._type2(self._points(), fields)
+        if symmetric:
+            mk = np.asarray(s.mass, dtype=np.float64)
+            ax[:] = -0.5 * m.c0 * (mk * res[2] + res[0])
+            ay[:] = -0.5 * m.c0 * (mk * res[3] + res[1])
+            rest = res[4:]
+        else:
+            ax[:] = -m.c0 * res[0]
+            ay[:] = -m.c0 * res[1]
+            rest = res[2:]
+        if depth is not None:
+            depth[:] = rest[0]
+            if ndens is not None:
+                ndens[:] = rest[1]
+        return ax, ay
+
+    def grad_depth_at(self, x, y, *, out=None):
+        cm = self._masses()
+        gx, gy = self._type2(self._folded(x, y), [self._times(cm, "x"), self._times(cm, "y")])
+        if out is None:
+            return gx, gy
+        out[0][:] = gx
+        out[1][:] = gy
+        return out
+
+    def depth_at(self, x, y):
+        return self._type2(self._folded(x, y), [self._times(self._masses())])[0]
+
+    def number_density(self):
+        return self.depth_at_particles(weights=np.ones(self.state.n))
+
+    def fields_at(self, x, y, *, shepard=False, ndens=None):
+        """Depth, u, v, vorticity (the exact curl of the interpolant) and hq at points, as
+        :meth:`~.evaluate.Sums.fields_at` defines them."""
+        s = self.state
+        m = np.asarray(s.mass, dtype=np.float64)
+        strengths = [m, m * s.u, m * s.v, m * s.pv]
+        if shepard:
+            if ndens is None:
+                ndens = self.number_density()
+            strengths.append(1.0 / np.asarray(ndens, dtype=np.float64))
+        c = self._type1(strengths)
+        fields = [self._times(c[0]), self._times(c[1]), self._times(c[2]), self._times(c[3]),
+                  self._times(c[0], "x"), self._times(c[0], "y"), self._times(c[1], "y"),
+                  self._times(c[2], "x")]
+        if shepard:
+            fields.append(self._times(c[4]))
+        res = self._type2(self._folded(x, y), fields)
+        h, hu, hv, hq, hx, hy, huy, hvx = res[:8]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = hu / h
+            v = hv / h
+            zeta = ((hvx - v * hx) - (huy - u * hy)) / h
+            out = {"depth": h, "u": u, "v": v, "vorticity": zeta, "hq": hq}
+            if shepard:
+                out["depth_shepard"] = h / res[8]
+        return out
+
+    # -- transforms ----------------------------------------------------------------------
+
+    def _masses(self):
+        if self._mass_coef is None:
+            self._mass_coef = self._type1([self.state.mass])[0]
+        return self._mass_coef
+
+    def _times(self, coef, derivative=None):
+        """``coef`` times ``What / A``, and by ``i kappa_x`` or ``i kappa_y``."""
+        md = self.modes
+        if derivative is None:
+            return coef * md.weights
+        k = md.kx if derivative == "x" else md.ky
+        return coef * (1j * k * md.weights)
+
+    def _points(self):
+        s, m = self.state, self.model
+        return (np.asarray(s.x, dtype=np.float64) * (2.0 * math.pi / m.Lx),
+                np.asarray(s.y, dtype=np.float64) * (2.0 * math.pi / m.Ly))
+
+    def _folded(self, x, y):
+        m = self.model
+        x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+        y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+        if x.shape != y.shape:
+            raise ValueError(f"x and y must have the same size, got {x.size} and {y.size}")
+        return (np.mod(x, m.Lx) * (2.0 * math.pi / m.Lx),
+                np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
+
+    def _plan(self, kind, count):
+        import finufft
+        import numba
+
+        threads = numba.get_num_threads()
+        key = (kind, count, threads)
+        if key not in self._plans:
+            self._plans[key] = finufft.Plan(kind, self.modes.shape, n_trans=count,
+                                            eps=self.modes.eps, isign=-1 if kind == 1 else 1,
+                                            nthreads=threads)
+        return self._plans[key]
+
+    def _type1(self, strengths):
+        """``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` for each strength vector, on the modes."""
+        x, y = self._points()
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            return [np.full(self.modes.shape, np.nan + 0j) for _ in strengths]
+        plan = self._plan(1, len(strengths))
+        plan.setpts(x, y)
+        c = np.stack([np.asarray(w, dtype=np.complex128) for w in strengths])
+        out = plan.execute(c if len(strengths) > 1 else c[0])
+        return list(out) if len(strengths) > 1 else [out]
+
+    def _type2(self, points, fields):
+        """The real part of ``sum_kappa f(kappa) e^{i kappa.x}`` at the points, per field."""
+        x, y = points
+        n = x.size
+        if n == 0:
+            return [np.empty(0) for _ in fields]
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            return [np.full(n, np.nan) for _ in fields]
+        if any(not np.all(np.isfinite(f)) for f in fields):
+            return [np.full(n, np.nan) for _ in fields]
+        plan = self._plan(2, len(fields))
+        plan.setpts(x, y)
+        f = np.stack(fields) if len(fields) > 1 else fields[0]
+        out = plan.execute(f)
+        out = out.real if len(fields) > 1 else out.real[None]
+        return [np.ascontiguousarray(o) for o in out]

@@ -1,0 +1,244 @@
+"""Spectral sums (``kernel.evaluation: spectral``): the kernel's Fourier series by NUFFT.
+
+Checked against sums we did not write through the same code: the all-pairs O(N^2) sums of
+a compact kernel (``forces.accel_direct``, ``depth_direct``), the direct gathers at points,
+and for the periodic Gaussian its image sum in plain numpy. Errors are measured against
+the tolerance's contract (:class:`~sphswe_cli.core.spectral.Modes`): the depth within
+``tolerance * h_mean``, the acceleration within ``tolerance * c0 h_mean G``.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sphswe_cli import core
+from sphswe_cli.core import forces, spectral
+
+from ..cli.conftest import cli
+
+
+def _random_state(n, L, seed=1):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, L, (n, 2))
+    vel = rng.standard_normal((n, 2))
+    return core.State.from_arrays(pos, vel, rng.uniform(0.5, 1.5, n), box=(L, L))
+
+
+def _lattice_state(L, spacing=1.0, seed=2):
+    nx = int(round(L / spacing))
+    ny = 2 * int(round(L / (spacing * math.sqrt(3.0))))
+    Lx, Ly = core.hex_box(nx, ny, L / nx)
+    pos = core.hex_lattice(nx, ny, Lx, Ly)
+    pos = pos + 0.02 * np.random.default_rng(seed).standard_normal(pos.shape)
+    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], 1.0),
+                                   box=(Lx, Ly))
+    return state, Lx, Ly
+
+
+def _errors(kernel, state, Lx, Ly, tolerance, momentum):
+    """Largest spectral-minus-direct errors of the acceleration and the depth, in units of
+    the contract's scales."""
+    n = state.n
+    ax0, ay0, h0 = np.empty(n), np.empty(n), np.empty(n)
+    forces.accel_direct(state.x, state.y, state.mass, Lx, Ly, kernel.support, kernel.kind,
+                        kernel.params, 1.0, momentum == "3.7", ax0, ay0)
+    forces.depth_direct(state.x, state.y, state.mass, Lx, Ly, kernel.support, kernel.kind,
+                        kernel.params, h0)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, momentum=momentum,
+                       evaluation="spectral", tolerance=tolerance)
+    sums = core.make_sums(model=model, state=state)
+    h = np.empty(n)
+    ax, ay = sums.acceleration(depth=h, ndens=np.empty(n))
+    hbar = state.mass.sum() / (Lx * Ly)
+    G = model.spectral_modes(n).grad_scale
+    acc = max(np.abs(ax - ax0).max(), np.abs(ay - ay0).max()) / (hbar * G)
+    return acc, np.abs(h - h0).max() / hbar, model, sums
+
+
+@pytest.mark.parametrize("momentum", ["3.6", "3.7"])
+def test_spectral_equals_direct_for_a_compact_kernel_on_random_and_lattice_states(momentum):
+    kernel = core.make_kernel("wendland_c4", 6.0)
+    state = _random_state(1200, 36.0)
+    acc, depth, _, _ = _errors(kernel, state, 36.0, 36.0, 1e-6, momentum)
+    assert acc < 1e-6 and depth < 1e-6
+    assert acc > 1e-10  # the check has teeth: the cut series is not the exact sum
+    lattice, Lx, Ly = _lattice_state(30.0)
+    acc, depth, _, _ = _errors(kernel, lattice, Lx, Ly, 1e-6, momentum)
+    assert acc < 1e-6 and depth < 1e-6
+
+
+def test_spectral_equals_direct_to_1e_10():
+    kernel = core.make_kernel("wendland_c4", 6.0)
+    state = _random_state(300, 16.0)
+    acc, depth, _, _ = _errors(kernel, state, 16.0, 16.0, 1e-10, "3.7")
+    assert acc < 1e-10 and depth < 1e-10
+    lattice, Lx, Ly = _lattice_state(16.0)
+    acc, depth, _, _ = _errors(kernel, lattice, Lx, Ly, 1e-10, "3.6")
+    assert acc < 1e-10 and depth < 1e-10
+
+
+def test_spectral_sums_at_points_equal_the_direct_gathers():
+    # the truncated Gaussian, the default kernel (whose direct gathers the suite compiles)
+    kernel = core.make_kernel("gaussian", 8.0)
+    L = 36.0
+    state = _random_state(1200, L, seed=5)
+    direct = core.Sums(model=core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0), state=state)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
+                       tolerance=1e-6)
+    sums = core.make_sums(model=model, state=state)
+    rng = np.random.default_rng(9)
+    px, py = rng.uniform(-L, 2 * L, 500), rng.uniform(-L, 2 * L, 500)  # folded into the box
+    hbar = state.mass.sum() / L**2
+    G = model.spectral_modes(state.n).grad_scale
+    for a, b in zip(sums.grad_depth_at(px, py), direct.grad_depth_at(px, py)):
+        assert np.abs(a - b).max() < 1e-6 * hbar * G
+    fs = sums.fields_at(px, py, shepard=True)
+    fd = direct.fields_at(px, py, shepard=True)
+    assert np.abs(fs["depth"] - fd["depth"]).max() < 1e-6 * hbar
+    assert np.abs(fs["depth_shepard"] - fd["depth_shepard"]).max() < 1e-5
+    for key in ("u", "v", "vorticity"):
+        assert np.abs(fs[key] - fd[key]).max() < 1e-4 * np.abs(fd[key]).max(), key
+    assert np.allclose(sums.number_density(), direct.number_density(), rtol=1e-5, atol=0)
+
+
+def _gaussian_images(state, L, width, images=2):
+    """The periodic Gaussian's depth and gradient at the particles by its image sum."""
+    x, y, m = state.x, state.y, state.mass
+    h = np.zeros(state.n)
+    gx = np.zeros(state.n)
+    gy = np.zeros(state.n)
+    for i in range(-images, images + 1):
+        for j in range(-images, images + 1):
+            dx = x[:, None] - x[None, :] + i * L
+            dy = y[:, None] - y[None, :] + j * L
+            w = m[None, :] * np.exp(-(dx * dx + dy * dy) / width**2) / (math.pi * width**2)
+            h += w.sum(axis=1)
+            gx += (-2.0 * dx / width**2 * w).sum(axis=1)
+            gy += (-2.0 * dy / width**2 * w).sum(axis=1)
+    return h, gx, gy
+
+
+def test_the_periodic_gaussian_equals_its_converged_image_sum_to_1e_10():
+    L, width = 10.0, 1.3
+    state = _random_state(300, L, seed=4)
+    h0, gx0, gy0 = _gaussian_images(state, L, width)
+    h1 = _gaussian_images(state, L, width, images=3)[0]
+    assert np.abs(h1 - h0).max() < 1e-14  # the image sum has converged
+    kernel = core.make_kernel("periodic_gaussian", 4 * width)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
+                       tolerance=1e-10)
+    h = np.empty(state.n)
+    ax, ay = core.make_sums(model=model, state=state).acceleration(depth=h)
+    hbar = state.mass.sum() / L**2
+    G = model.spectral_modes(state.n).grad_scale
+    assert np.abs(h - h0).max() < 1e-10 * hbar
+    assert max(np.abs(ax + gx0).max(), np.abs(ay + gy0).max()) < 1e-10 * hbar * G
+
+
+def test_transforms_of_the_kernels():
+    # the tabulated Hankel transform equals its quadrature, and both are 1 at k = 0
+    kernel = core.make_kernel("cubic_spline", 2.0)
+    k = np.linspace(0.0, 60.0, 777)
+    table = spectral.transform(kernel, k)
+    assert np.abs(table - spectral.hankel(kernel, k)).max() < 1e-13
+    assert abs(table[0] - 1.0) < 1e-13
+    # the stability module's own transform (an independent quadrature) agrees
+    from sphswe_cli.core.stability import kernel_transform
+
+    assert np.abs(table[:50] - kernel_transform(kernel, k[:50])).max() < 1e-10
+    # the periodic IMQ: 2 pi R exp(-c R k) / k, the mean replaced by 1
+    imq = core.make_kernel("periodic_imq", 5.0, R=2.0, c=0.5)
+    w = spectral.transform(imq, np.array([0.0, 1.0]))
+    assert w[0] == 1.0 and abs(w[1] - 2 * math.pi * 2.0 * math.exp(-1.0)) < 1e-14
+
+
+def test_modes_follow_the_tolerance_and_the_width():
+    L = 40.0
+    narrow = core.make_kernel("periodic_gaussian", 6.0)
+    wide = core.make_kernel("periodic_gaussian", 12.0)
+    m6 = spectral.Modes(narrow, L, L, 1e-6, 1600)
+    m10 = spectral.Modes(narrow, L, L, 1e-10, 1600)
+    assert m10.count > m6.count > spectral.Modes(wide, L, L, 1e-6, 1600).count
+    assert m6.shape[0] % 2 == 1 and m6.eps <= 1e-6
+    with pytest.raises(ValueError, match="tolerance"):
+        spectral.Modes(narrow, L, L, 1.0, 1600)
+
+
+def test_a_periodic_kernel_needs_spectral_evaluation():
+    kernel = core.make_kernel("periodic_imq", 5.0)
+    with pytest.raises(ValueError, match="spectral"):
+        core.Model(Lx=10.0, Ly=10.0, kernel=kernel, c0=1.0)
+    with pytest.raises(ValueError, match="Fourier series"):
+        kernel.value(np.array([1.0]))
+
+
+def test_a_nan_position_gives_nan_sums_not_a_crash():
+    L = 20.0
+    state = _random_state(400, L)
+    kernel = core.make_kernel("periodic_gaussian", 6.0)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
+                       tolerance=1e-6)
+    state.x[7] = np.nan
+    ax, ay = core.make_sums(model=model, state=state).acceleration()
+    assert np.isnan(ax).all() and np.isnan(ay).all()
+
+
+def test_spectral_sums_conserve_momentum_and_energy_over_a_short_run():
+    L = 20.0
+    state = _random_state(400, L)
+    state.u *= 0.05
+    state.v *= 0.05
+    kernel = core.make_kernel("periodic_gaussian", 6.0)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
+                       tolerance=1e-10, momentum="3.6")
+    stepper = core.Stepper(model, state, dt=0.05)
+    e0 = core.diagnostics(stepper)["E"]
+    p0 = core.momentum_mass(state)
+    es = []
+    for _ in range(10):
+        stepper.step(10, depth_at_end=True)
+        es.append(core.diagnostics(stepper)["E"])
+    # Verlet's energy error is bounded by dt^2 (no drift), momentum exact to the tolerance
+    assert np.abs(np.array(es) - e0).max() < 1e-3 * abs(e0)
+    assert np.abs(core.momentum_mass(state) - p0).max() < 1e-9 * state.mass.sum()
+
+
+SPECTRAL_YAML = """\
+name: spectral test
+particles:
+  count: 600
+kernel:
+  type: periodic_imq
+  tolerance: 1.0e-7
+time:
+  steps: 10
+output:
+  every_steps: 5
+diagnostics:
+  every_steps: 5
+"""
+
+
+def test_a_spectral_run_records_its_modes_and_tolerance(tmp_path):
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(SPECTRAL_YAML)
+    res = cli("run", scenario, "-o", tmp_path / "run")
+    assert res.exit_code == 0, res.output
+    ds = xr.open_dataset(tmp_path / "run" / "diagnostics.nc")
+    assert ds.attrs["evaluation"] == "spectral"
+    assert ds.attrs["spectral_tolerance"] == 1e-7
+    assert " x " in ds.attrs["spectral_modes"]
+    assert "finufft" in ds.attrs["library_versions"]
+    assert np.all(np.isfinite(ds["E"].values))
+
+
+def test_tolerance_without_spectral_evaluation_is_refused(tmp_path):
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(SPECTRAL_YAML.replace("periodic_imq", "wendland_c2"))
+    res = cli("run", scenario, "-o", tmp_path / "run")
+    assert res.exit_code != 0
+    assert "kernel.tolerance" in res.output + res.stderr
+    assert "Traceback" not in res.output + res.stderr
+    assert not (tmp_path / "run").exists()
