@@ -12,14 +12,13 @@ import numpy as np
 
 from .kernels import Kernel
 from .neighbours import check_support, reorder
+from .spectral import DEFAULT_TOLERANCE
 
 MOMENTUM_FORMS = ("3.6", "3.7")
 PRECISIONS = ("float64", "float32")
 #: how the sums over the particles are evaluated: over the neighbours in cells, or by the
 #: periodic kernel's Fourier series (:mod:`.spectral`)
 EVALUATIONS = ("direct", "spectral")
-#: the spectral sums' default accuracy target
-DEFAULT_TOLERANCE = 1e-8
 
 
 class Model:

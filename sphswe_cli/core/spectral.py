@@ -34,8 +34,9 @@ import numpy as np
 
 from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
 
-#: the tolerances a scene may ask for
+#: the tolerances a scene may ask for, and the default
 TOLERANCE_RANGE = (1e-14, 1e-2)
+DEFAULT_TOLERANCE = 1e-8
 #: the largest mode grid (M1 * M2) a run may use: its NUFFT's upsampled grid holds four
 #: times as many complex numbers (2**26 modes: 4.3 GB)
 MAX_MODES = 2**26

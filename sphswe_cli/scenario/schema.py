@@ -164,11 +164,12 @@ class Kernel(Section):
         "cells, or 'spectral', the kernel's Fourier series on the periodic box by "
         "non-uniform FFTs (docs/spectral.md). Default: spectral for periodic_gaussian and "
         "periodic_imq (which have no other), direct for the rest.")
-    tolerance: float = Field(1e-8, gt=0, description="spectral only: the accuracy target "
-                             "of the sums (depth within tolerance * mean depth, "
-                             "acceleration within tolerance * c0 * mean depth * max_k "
-                             "k What(k)), from 1e-14 to 1e-2; the Fourier modes and the "
-                             "NUFFT tolerance follow from it.")
+    tolerance: float | None = Field(None, gt=0, description="spectral only: the accuracy "
+                                    "target of the sums (depth within tolerance * mean "
+                                    "depth, acceleration within tolerance * c0 * mean depth "
+                                    "* max_k k What(k)), from 1e-14 to 1e-2 (default "
+                                    f"{_spectral.DEFAULT_TOLERANCE:g}); the Fourier modes "
+                                    "and the NUFFT tolerance follow from it.")
     min_neighbours: float = Field(6.0, ge=0, description="Refuse a support that holds "
                                   "fewer neighbours than this (pi support^2 - 1).")
 
@@ -181,13 +182,22 @@ class Kernel(Section):
         if self.type in PERIODIC and self.evaluation == "direct":
             raise ValueError(f"kernel.type {self.type} is a Fourier series on the periodic "
                              "box: it needs kernel.evaluation 'spectral'")
-        if "tolerance" in self.model_fields_set and self.resolved_evaluation != "spectral":
-            raise ValueError("kernel.tolerance applies to kernel.evaluation 'spectral' only")
-        lo, hi = _spectral.TOLERANCE_RANGE
-        if not lo <= self.tolerance <= hi:
-            raise ValueError(f"kernel.tolerance={self.tolerance:g} is outside "
-                             f"[{lo:g}, {hi:g}]")
+        if self.tolerance is not None:
+            if self.resolved_evaluation != "spectral":
+                raise ValueError("kernel.tolerance applies to kernel.evaluation 'spectral' "
+                                 "only")
+            lo, hi = _spectral.TOLERANCE_RANGE
+            if not lo <= self.tolerance <= hi:
+                raise ValueError(f"kernel.tolerance={self.tolerance:g} is outside "
+                                 f"[{lo:g}, {hi:g}]")
         return self
+
+    @property
+    def resolved_tolerance(self):
+        """``tolerance``, or the default; None for direct sums."""
+        if self.resolved_evaluation != "spectral":
+            return None
+        return self.tolerance if self.tolerance is not None else _spectral.DEFAULT_TOLERANCE
 
     @property
     def resolved_evaluation(self):

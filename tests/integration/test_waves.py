@@ -22,13 +22,16 @@ from ..conftest import periodic_diff
 NX, NY, MODE = 48, 56, 2
 
 
-def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6):
+def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6, mode=MODE,
+                       **summing):
+    """``(measured, continuum, lattice)`` frequencies of a travelling wave of ``mode``
+    wavelengths along x; ``summing``: the model's ``evaluation`` and ``tolerance``."""
     Lx, Ly = core.hex_box(NX, NY, 1.0)
     pos0 = core.hex_lattice(NX, NY, Lx, Ly)
     n = pos0.shape[0]
     cell = Lx * Ly / n
     kernel = core.make_kernel(kernel_name, support * core.mean_spacing(n, Lx, Ly))
-    k = 2 * math.pi * MODE / Lx
+    k = 2 * math.pi * mode / Lx
     omega = float(stability.omega_continuum(kernel, k, c0, depth, f0)[0])
     a1, a2 = core.lattice_vectors("hex", Lx, Ly, NX, NY)
     omega_lat = float(stability.omega_lattice(kernel, a1, a2, [[k, 0.0]], c0 * depth * cell,
@@ -37,7 +40,7 @@ def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6):
     phase = k * pos0[:, 0]
     pos = pos0 + eps * np.column_stack([np.cos(phase), f0 / omega * np.sin(phase)])
     vel = eps * np.column_stack([omega * np.sin(phase), -f0 * np.cos(phase)])
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=c0, f0=f0)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=c0, f0=f0, **summing)
     state = core.State.from_arrays(pos, vel, np.full(n, cell * depth), box=(Lx, Ly))
     stepper = core.Stepper(model, state, dt=2 * math.pi / omega / 200)
     times, amps = [], []
@@ -65,6 +68,21 @@ def test_frequency_matches_the_continuum_relation_of_the_kernel(kernel, support,
 def test_frequency_matches_the_lattice_relation(kernel, f0):
     measured, _, omega_lat = measured_frequency(kernel, 2.5, f0)
     assert measured == pytest.approx(omega_lat, rel=1e-3)
+
+
+@pytest.mark.parametrize("f0", [0.0, 0.3])
+@pytest.mark.parametrize("mode", [1, 3, 8])
+def test_periodic_imq_waves_follow_its_dispersion_relation(mode, f0):
+    # the paper's kernel, summed spectrally: omega^2 = f0^2 + c0 H k^2 What(k) with What =
+    # 2 pi R exp(-c R k) / k, so omega^2 grows like k at long waves, not like k^2; the
+    # lattice relation adds the aliasing of the reciprocal lattice
+    measured, omega, omega_lat = measured_frequency("periodic_imq", 5.0, f0, mode=mode,
+                                                    evaluation="spectral", tolerance=1e-6)
+    assert measured == pytest.approx(omega_lat, rel=0.01)
+    assert omega_lat == pytest.approx(omega, rel=0.01)
+    # not the truncated kernel's local relation c0 H k^2: a different physics
+    k = 2 * math.pi * mode / core.hex_box(NX, NY, 1.0)[0]
+    assert abs(measured / math.sqrt(f0 * f0 + k * k) - 1.0) > 0.05
 
 
 def test_kernel_transform_is_one_at_zero_and_decays():
