@@ -269,6 +269,21 @@ class Modes:
 # -- the sums ------------------------------------------------------------------------------
 
 
+def _import_finufft():
+    """finufft, imported here alone (a scene without spectral sums never needs it). Its
+    wheel brings an OpenMP runtime of its own beside numba's, whose threads would spin
+    after every transform while numba's run the flows: with ``OMP_WAIT_POLICY=PASSIVE``
+    for it (read when it loads, unless the user set a policy) they sleep instead. Measured
+    on 2 cores, 2,688 particles, the periodic IMQ at tolerance 1e-4: 76 ms a step spinning,
+    8.3 ms passive."""
+    import os
+
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    import finufft
+
+    return finufft
+
+
 class SpectralSums:
     """The SPH sums of one particle state by non-uniform FFTs: the interface of
     :class:`~.evaluate.Sums` (which the :class:`~.integrators.Stepper` keeps), for a model
@@ -283,7 +298,7 @@ class SpectralSums:
     cell_sorted = False
 
     def __init__(self, *, model, state):
-        import finufft  # noqa: F401  (here alone: a scene without spectral sums never needs it)
+        _import_finufft()
 
         self.model = model
         self.state = state
@@ -420,9 +435,9 @@ class SpectralSums:
                 np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
 
     def _plan(self, kind, count):
-        import finufft
         import numba
 
+        finufft = _import_finufft()
         threads = numba.get_num_threads()
         key = (kind, count, threads)
         if key not in self._plans:
