@@ -75,11 +75,13 @@ def test_frequency_matches_the_lattice_relation(kernel, f0):
 def test_periodic_imq_waves_follow_its_dispersion_relation(mode, f0):
     # the paper's kernel, summed spectrally: omega^2 = f0^2 + c0 H k^2 What(k) with What =
     # 2 pi R exp(-c R k) / k, so omega^2 grows like k at long waves, not like k^2; the
-    # lattice relation adds the aliasing of the reciprocal lattice
+    # lattice relation adds the aliasing of the reciprocal lattice. Measured: within 3.3e-5
+    # to 4.1e-5 of the lattice relation (Verlet's own phase error at 200 steps a period,
+    # (omega dt)^2 / 24 = 4.1e-5), 3.6e-5 to 1.6e-4 of the continuum one
     measured, omega, omega_lat = measured_frequency("periodic_imq", 5.0, f0, mode=mode,
                                                     evaluation="spectral", tolerance=1e-6)
-    assert measured == pytest.approx(omega_lat, rel=0.01)
-    assert omega_lat == pytest.approx(omega, rel=0.01)
+    assert measured == pytest.approx(omega_lat, rel=1e-4)
+    assert measured == pytest.approx(omega, rel=0.01)
     # not the truncated kernel's local relation c0 H k^2: a different physics
     k = 2 * math.pi * mode / core.hex_box(NX, NY, 1.0)[0]
     assert abs(measured / math.sqrt(f0 * f0 + k * k) - 1.0) > 0.05
