@@ -274,8 +274,8 @@ def _import_finufft():
     wheel brings an OpenMP runtime of its own beside numba's, whose threads would spin
     after every transform while numba's run the flows: with ``OMP_WAIT_POLICY=PASSIVE``
     for it (read when it loads, unless the user set a policy) they sleep instead. Measured
-    on 2 cores, 2,688 particles, the periodic IMQ at tolerance 1e-4: 76 ms a step spinning,
-    8.3 ms passive."""
+    on 2 cores, 2,688 particles, the periodic IMQ at tolerance 1e-4 (93 x 93 modes): 42 ms a
+    step with ``OMP_WAIT_POLICY=ACTIVE``, 2.8 ms passive."""
     import os
 
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
