@@ -51,14 +51,18 @@ def _compiled_functions(kernel_kind, momentum, rotating, precision, evaluation="
     from .flows import drift, drift_rotating, kick
     from .forces import DEPTH, FORCE_36, FORCE_37, particle_gather
     from .interpolate import FIELDS, GRAD, _point_cells, point_gather
+    from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
     from .neighbours import _counting_sort, _permute_into
     from .spectral import _chebyshev_panels
 
     form = FORCE_36 if momentum == "3.6" else FORCE_37
     particles = (precision,)
     if evaluation == "spectral":  # the sums are finufft's; the flows and sums are ours
-        return [(drift_rotating if rotating else drift, particles), (kick, particles),
-                (_sums, particles), (_chebyshev_panels, ("float64",))]
+        ours = [(drift_rotating if rotating else drift, particles), (kick, particles),
+                (_sums, particles)]
+        if kernel_kind not in (PERIODIC_GAUSSIAN, PERIODIC_IMQ):  # a tabulated transform
+            ours.append((_chebyshev_panels, ("float64",)))
+        return ours
     return [(particle_gather(kernel_kind, form, precision), particles),
             (particle_gather(kernel_kind, DEPTH, precision), particles),
             (point_gather(kernel_kind, FIELDS), particles),
