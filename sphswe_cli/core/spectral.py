@@ -160,8 +160,9 @@ def _chebyshev_panels(coef, dk, k, out):
 def _cutoff(kernel, tolerance, kmin, area_per_particle):
     """The wave number ``K`` beyond which the series may be cut, and ``G = max |k What|``.
 
-    Two tests, each for the depth (``What``, relative to ``What_ref = max(What(0),
-    What(kmin))``) and for its gradient (``k What``, relative to ``G``):
+    Three tests, each for the depth (``What``, relative to ``What_ref = max(What(0),
+    What(kmin))``: 1 for a normalised kernel, the longest wave's weight for the
+    unnormalised IMQ) and for its gradient (``k What``, relative to ``G``):
 
     * coherent: every single mode beyond ``K`` is below the tolerance (a lattice's
       reciprocal vectors put a whole mass ``sum m`` into one mode);
@@ -222,7 +223,8 @@ class Modes:
     particles.
 
     The tolerance is the contract of the spectral sums against the exact periodic ones: the
-    depth within ``tolerance * h_mean`` and the acceleration within ``tolerance * c0 h_mean
+    depth within ``tolerance * h_mean`` (times ``What(2 pi / L)``, the longest wave's
+    weight, for the unnormalised IMQ) and the acceleration within ``tolerance * c0 h_mean
     G`` (``G = grad_scale = max_k k What(k)``, the steepest gradient of one Fourier mode of
     relative amplitude one: about the largest acceleration of a random state).
 
@@ -249,7 +251,7 @@ class Modes:
                 f"kernel {kernel.name} needs {self.shape[0]} x {self.shape[1]} Fourier modes "
                 f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
                 "widen the kernel, loosen the tolerance, or sum it directly")
-        # the NUFFTs' own relative error, at the same target
+        # the NUFFTs' own relative error: a tenth of the target
         self.eps = max(0.1 * self.tolerance, 1e-14)
         self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
         self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
