@@ -36,6 +36,16 @@ def _points(x, y):
     return x, y
 
 
+def pair_into(out, a, b):
+    """``(a, b)``, or copied into the pair of arrays ``out`` when given (and ``out``
+    returned): the ``out=`` convention of the sums' methods."""
+    if out is None:
+        return a, b
+    out[0][:] = a
+    out[1][:] = b
+    return out
+
+
 def make_sums(*, model, state):
     """The sums of ``state`` under ``model``: direct or spectral, as the model says."""
     if model.evaluation == "spectral":
@@ -125,12 +135,8 @@ class Sums:
     def grad_depth_at(self, x, y, *, out=None):
         """``grad h`` at points ``(x, y)`` (not necessarily folded into the box)."""
         x, y = _points(x, y)
-        gx, gy = grad_depth_at_points(self.cells, self._bins, self.model.kernel, x, y)
-        if out is None:
-            return gx, gy
-        out[0][:] = gx
-        out[1][:] = gy
-        return out
+        return pair_into(out, *grad_depth_at_points(self.cells, self._bins,
+                                                    self.model.kernel, x, y))
 
     def depth_at(self, x, y):
         """Depth (3.2) at points ``(x, y)``."""

@@ -366,13 +366,11 @@ class SpectralSums:
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
+        from .evaluate import pair_into
+
         cm = self._masses()
-        gx, gy = self._type2(self._folded(x, y), [self._times(cm, "x"), self._times(cm, "y")])
-        if out is None:
-            return gx, gy
-        out[0][:] = gx
-        out[1][:] = gy
-        return out
+        return pair_into(out, *self._type2(self._folded(x, y),
+                                           [self._times(cm, "x"), self._times(cm, "y")]))
 
     def depth_at(self, x, y):
         return self._type2(self._folded(x, y), [self._times(self._masses())])[0]
