@@ -336,7 +336,7 @@ def _imq(support, R=None, c=1.0):
     in the plane it cannot be normalised and on a periodic box its image sum diverges. Here it
     is cut off at ``support`` with a shifted-force correction (W and W' continuous) and the
     truncated kernel normalised to 1. The faithful periodic IMQ is its Fourier series
-    (``docs/model.md``, section 8); that form is future work.
+    (``docs/model.md``, section 8): the kernel ``periodic_imq``.
     """
     if R is None:
         R = support / 2.5

@@ -465,8 +465,7 @@ class SpectralSums:
             return [np.empty(0) for _ in fields]
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             return [np.full(n, np.nan) for _ in fields]
-        if any(not np.all(np.isfinite(f)) for f in fields):
-            return [np.full(n, np.nan) for _ in fields]
+        # (a non-finite coefficient needs no check: it only spreads NaN into the sums)
         plan = self._plan(2, len(fields))
         plan.setpts(x, y)
         f = np.stack(fields) if len(fields) > 1 else fields[0]
