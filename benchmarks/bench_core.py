@@ -40,10 +40,11 @@ SUPPORT_SPACINGS = 2.5
 
 
 def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, support=None,
-          precision="float64"):
+          precision="float64", evaluation=None, tolerance=None):
     """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow;
     ``support`` in mean spacings (default: the benchmark's 2.5 for Wendland C2, else the
-    kernel's default), the state in ``precision``."""
+    kernel's default), the state in ``precision``; ``evaluation`` (default: spectral for a
+    periodic kernel, else direct) and the spectral ``tolerance`` as in a scenario."""
     from sphswe_cli import core
 
     nx = int(round(math.sqrt(n_target / (math.sqrt(3) / 2))))
@@ -59,7 +60,10 @@ def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, suppor
     if support is None:
         support = SUPPORT_SPACINGS if kernel == "wendland_c2" else core.DEFAULT_SUPPORT[kernel]
     k = core.make_kernel(kernel, support * core.mean_spacing(n, Lx, Ly))
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=f0, momentum=momentum)
+    if evaluation is None:
+        evaluation = "spectral" if k.periodic else "direct"
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=f0, momentum=momentum,
+                       evaluation=evaluation, tolerance=tolerance)
     mass = np.full(n, Lx * Ly / n) * (1.0 + 0.1 * rng.uniform(-1, 1, n))
     state = core.State.from_arrays(pos, vel, mass, box=(Lx, Ly))
     if precision != "float64":

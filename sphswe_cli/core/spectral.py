@@ -40,6 +40,7 @@ DEFAULT_TOLERANCE = 1e-8
 #: the largest mode grid (M1 * M2) a run may use: its NUFFT's upsampled grid holds four
 #: times as many complex numbers (2**26 modes: 4.3 GB)
 MAX_MODES = 2**26
+
 #: more modes than this many per particle make the spectral sums cost more than the direct
 #: ones would (the kernel is narrow for its tolerance): the accuracy report warns
 MODES_PER_PARTICLE_WARNING = 4.0
@@ -308,11 +309,17 @@ class SpectralSums:
         self._plans = {}
         self._cell_of = np.zeros(state.n, np.int64)
         self._mass_coef = None
+        self._scaled = None  # the particles' positions as the NUFFTs take them
+        self._factors = None  # What / A and its i kappa multiples, made on first use
+        self._scaled_finite = True
+        self._complex_mass = None
+        self._points_of = {}  # the positions each plan holds (setpts is skipped if unmoved)
 
     # -- the Sums interface --------------------------------------------------------------
 
     def invalidate(self, ids_ready=False):
         self._mass_coef = None
+        self._scaled = None
 
     def cell_ids(self):
         """One cell for the whole box: a drift that writes cells writes zeros here."""
@@ -329,7 +336,7 @@ class SpectralSums:
             coef = self._masses()
         else:
             coef = self._type1([np.asarray(weights, dtype=np.float64)])[0]
-        out[:] = self._type2(self._points(), [self._times(coef)])[0]
+        out[:] = self._type2(self._particles(), [(coef, None)])[0]
         return out
 
     def acceleration(self, *, out=None, depth=None, ndens=None):
@@ -342,14 +349,14 @@ class SpectralSums:
             self._mass_coef = cm
         else:
             cm = self._masses()
-        fields = [self._times(cm, "x"), self._times(cm, "y")]
+        fields = [(cm, "x"), (cm, "y")]
         if symmetric:
-            fields += [self._times(cn, "x"), self._times(cn, "y")]
+            fields += [(cn, "x"), (cn, "y")]
         if depth is not None:
-            fields.append(self._times(cm))
+            fields.append((cm, None))
             if ndens is not None:
-                fields.append(self._times(cn))
-        res = self._type2(self._points(), fields)
+                fields.append((cn, None))
+        res = self._type2(self._particles(), fields)
         if symmetric:
             mk = np.asarray(s.mass, dtype=np.float64)
             ax[:] = -0.5 * m.c0 * (mk * res[2] + res[0])
@@ -369,11 +376,10 @@ class SpectralSums:
         from .evaluate import pair_into
 
         cm = self._masses()
-        return pair_into(out, *self._type2(self._folded(x, y),
-                                           [self._times(cm, "x"), self._times(cm, "y")]))
+        return pair_into(out, *self._type2(self._folded(x, y), [(cm, "x"), (cm, "y")]))
 
     def depth_at(self, x, y):
-        return self._type2(self._folded(x, y), [self._times(self._masses())])[0]
+        return self._type2(self._folded(x, y), [(self._masses(), None)])[0]
 
     def number_density(self):
         return self.depth_at_particles(weights=np.ones(self.state.n))
@@ -389,11 +395,10 @@ class SpectralSums:
                 ndens = self.number_density()
             strengths.append(1.0 / np.asarray(ndens, dtype=np.float64))
         c = self._type1(strengths)
-        fields = [self._times(c[0]), self._times(c[1]), self._times(c[2]), self._times(c[3]),
-                  self._times(c[0], "x"), self._times(c[0], "y"), self._times(c[1], "y"),
-                  self._times(c[2], "x")]
+        fields = [(c[0], None), (c[1], None), (c[2], None), (c[3], None), (c[0], "x"),
+                  (c[0], "y"), (c[1], "y"), (c[2], "x")]
         if shepard:
-            fields.append(self._times(c[4]))
+            fields.append((c[4], None))
         res = self._type2(self._folded(x, y), fields)
         h, hu, hv, hq, hx, hy, huy, hvx = res[:8]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -409,21 +414,30 @@ class SpectralSums:
 
     def _masses(self):
         if self._mass_coef is None:
-            self._mass_coef = self._type1([self.state.mass])[0]
+            if self._complex_mass is None:  # (the masses never change)
+                self._complex_mass = np.asarray(self.state.mass, dtype=np.complex128)
+            self._mass_coef = self._type1([self._complex_mass])[0]
         return self._mass_coef
 
-    def _times(self, coef, derivative=None):
-        """``coef`` times ``What / A``, and by ``i kappa_x`` or ``i kappa_y``."""
-        md = self.modes
-        if derivative is None:
-            return coef * md.weights
-        k = md.kx if derivative == "x" else md.ky
-        return coef * (1j * k * md.weights)
+    def _factor(self, derivative):
+        """``What / A``, times ``i kappa_x`` (``"x"``) or ``i kappa_y`` (``"y"``), or the
+        pair ``"xy"``, ``What / A (i kappa_x - kappa_y)``, that packs the two derivatives
+        of one field into one complex transform (``f_x + i f_y``)."""
+        if self._factors is None:
+            md = self.modes
+            self._factors = {None: md.weights, "x": 1j * md.kx * md.weights,
+                             "y": 1j * md.ky * md.weights,
+                             "xy": (1j * md.kx - md.ky) * md.weights}
+        return self._factors[derivative]
 
-    def _points(self):
-        s, m = self.state, self.model
-        return (np.asarray(s.x, dtype=np.float64) * (2.0 * math.pi / m.Lx),
-                np.asarray(s.y, dtype=np.float64) * (2.0 * math.pi / m.Ly))
+    def _particles(self):
+        """The particles' positions scaled to ``[0, 2 pi)``, kept until they move."""
+        if self._scaled is None:
+            s, m = self.state, self.model
+            self._scaled = (np.multiply(s.x, 2.0 * math.pi / m.Lx, dtype=np.float64),
+                            np.multiply(s.y, 2.0 * math.pi / m.Ly, dtype=np.float64))
+            self._scaled_finite = _finite(self._scaled)
+        return self._scaled
 
     def _folded(self, x, y):
         m = self.model
@@ -434,7 +448,8 @@ class SpectralSums:
         return (np.mod(x, m.Lx) * (2.0 * math.pi / m.Lx),
                 np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
 
-    def _plan(self, kind, count):
+    def _plan(self, kind, count, points):
+        """finufft's plan of this type for ``count`` transforms, holding ``points``."""
         import numba
 
         finufft = _import_finufft()
@@ -444,31 +459,68 @@ class SpectralSums:
             self._plans[key] = finufft.Plan(kind, self.modes.shape, n_trans=count,
                                             eps=self.modes.eps, isign=-1 if kind == 1 else 1,
                                             nthreads=threads)
-        return self._plans[key]
+        plan = self._plans[key]
+        if self._points_of.get(key) is not points:
+            plan.setpts(*points)
+            self._points_of[key] = points
+        return plan
 
     def _type1(self, strengths):
-        """``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` for each strength vector, on the modes."""
-        x, y = self._points()
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        """``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` for each strength vector, on the modes.
+
+        The strengths are real, so each ``c`` is Hermitian (``c(-kappa) = conj c(kappa)``, on
+        the grid's symmetric modes): two of them go through one complex transform as
+        ``w_1 + i w_2`` and are parted by that symmetry, which halves the transforms."""
+        points = self._particles()
+        if not self._scaled_finite:
             return [np.full(self.modes.shape, np.nan + 0j) for _ in strengths]
-        plan = self._plan(1, len(strengths))
-        plan.setpts(x, y)
-        c = np.stack([np.asarray(w, dtype=np.complex128) for w in strengths])
-        out = plan.execute(c if len(strengths) > 1 else c[0])
-        return list(out) if len(strengths) > 1 else [out]
+        pairs = [np.asarray(strengths[i], dtype=np.float64) + 1j * strengths[i + 1]
+                 for i in range(0, len(strengths) - 1, 2)]
+        if len(strengths) % 2:
+            pairs.append(np.asarray(strengths[-1], dtype=np.complex128))
+        plan = self._plan(1, len(pairs), points)
+        out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0])
+        out = out if len(pairs) > 1 else out[None]
+        coef = []
+        for c in out[:len(strengths) // 2]:
+            flipped = np.conj(c[::-1, ::-1])  # conj c(-kappa)
+            coef += [0.5 * (c + flipped), -0.5j * (c - flipped)]
+        if len(strengths) % 2:
+            coef.append(out[-1])
+        return coef
 
     def _type2(self, points, fields):
-        """The real part of ``sum_kappa f(kappa) e^{i kappa.x}`` at the points, per field."""
-        x, y = points
-        n = x.size
+        """``sum_kappa c(kappa) F(kappa) e^{i kappa.x}`` at the points for each field
+        ``(c, derivative)``, ``F`` its :meth:`_factor`.
+
+        Every field is the transform of a real function (Hermitian coefficients), so its sum
+        is real: two fields go through one complex transform as ``f_1 + i f_2``, the
+        first's sum the real part and the second's the imaginary part (each within the
+        NUFFT's tolerance of the other's imaginary residue)."""
+        n = points[0].size
         if n == 0:
             return [np.empty(0) for _ in fields]
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        if not (self._scaled_finite if points is self._scaled else _finite(points)):
             return [np.full(n, np.nan) for _ in fields]
         # (a non-finite coefficient needs no check: it only spreads NaN into the sums)
-        plan = self._plan(2, len(fields))
-        plan.setpts(x, y)
-        f = np.stack(fields) if len(fields) > 1 else fields[0]
-        out = plan.execute(f)
-        out = out.real if len(fields) > 1 else out.real[None]
-        return [np.ascontiguousarray(o) for o in out]
+        pairs = []
+        for (c1, d1), (c2, d2) in zip(fields[0:-1:2], fields[1::2]):
+            if c1 is c2 and (d1, d2) == ("x", "y"):
+                pairs.append(c1 * self._factor("xy"))
+            else:
+                pairs.append(c1 * self._factor(d1) + 1j * (c2 * self._factor(d2)))
+        if len(fields) % 2:
+            c, d = fields[-1]
+            pairs.append(c * self._factor(d))
+        plan = self._plan(2, len(pairs), points)
+        out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0])
+        out = out if len(pairs) > 1 else out[None]
+        sums = []
+        for o in out:
+            sums += [np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)]
+        return sums[:len(fields)]
+
+
+def _finite(points):
+    x, y = points
+    return bool(np.isfinite(x).all() and np.isfinite(y).all())
