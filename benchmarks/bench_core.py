@@ -92,9 +92,13 @@ def core_rate(n_target, threads, seconds=3.0, **config):
         t0 = time.perf_counter()
         stepper.step(block)
         rates.append(block * state.n / (time.perf_counter() - t0))
-    neighbours = neighbour_count(model, state)
-    return {"n": state.n, "threads": threads, "particle_steps_per_s": float(np.median(rates)),
-            "blocks": len(rates), "steps_per_block": block, "mean_neighbours": neighbours}
+    out = {"n": state.n, "threads": threads, "particle_steps_per_s": float(np.median(rates)),
+           "blocks": len(rates), "steps_per_block": block}
+    if model.evaluation == "spectral":
+        out["modes"] = list(model.spectral_modes(state.n).shape)
+    else:
+        out["mean_neighbours"] = neighbour_count(model, state)
+    return out
 
 
 def reference_script():
@@ -239,6 +243,69 @@ def precision_ratio(sizes, seconds, rounds=2):
                   f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
             out.append(row)
     return out
+
+
+#: the spectral engine's tolerances, and its kernel's widths (mean spacings) in the sweep
+SPECTRAL_TOLERANCES = (1e-4, 1e-6, 1e-10)
+SPECTRAL_WIDTH = 3.0
+SPECTRAL_WIDTHS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
+
+
+def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
+    """The spectral engine (periodic Gaussian, (3.6)): particle-steps/s at each size, thread
+    count and tolerance at width :data:`SPECTRAL_WIDTH` mean spacings, the direct Wendland C2
+    step timed alternately with it (each keeps its fastest round); then, at ``sweep_n``
+    particles and tolerance 1e-6, against the width, beside the direct sum of the same
+    Gaussian truncated at four widths (the ``gaussian`` kernel's default cut)."""
+    table = []
+    for n in sizes:
+        for threads in (1, 2):
+            best = {}
+            for _ in range(rounds):
+                for tol in (None,) + SPECTRAL_TOLERANCES:
+                    cfg = ({} if tol is None else
+                           dict(kernel="periodic_gaussian", support=4 * SPECTRAL_WIDTH,
+                                tolerance=tol))
+                    r = core_rate(n, threads, seconds, **cfg)
+                    if tol not in best or (r["particle_steps_per_s"]
+                                           > best[tol]["particle_steps_per_s"]):
+                        best[tol] = r
+            direct = best.pop(None)["particle_steps_per_s"]
+            for tol, r in best.items():
+                row = {"n": r["n"], "threads": threads, "tolerance": tol, "modes": r["modes"],
+                       "spectral": r["particle_steps_per_s"], "direct_wendland_c2": direct,
+                       "cost_in_direct_steps": direct / r["particle_steps_per_s"]}
+                print(f"spectral N={row['n']} threads={threads} tol={tol:g} modes "
+                      f"{row['modes'][0]} x {row['modes'][1]}: {row['spectral']:.3g} "
+                      f"particle-steps/s, {row['cost_in_direct_steps']:.2f} direct Wendland "
+                      "C2 steps", file=sys.stderr)
+                table.append(row)
+    widths = []
+    for threads in (1, 2):
+        best = {}
+        for _ in range(rounds):
+            for w in SPECTRAL_WIDTHS:
+                for engine in ("spectral", "direct"):
+                    cfg = (dict(kernel="periodic_gaussian", tolerance=1e-6)
+                           if engine == "spectral" else dict(kernel="gaussian"))
+                    r = core_rate(sweep_n, threads, seconds, support=4 * w, **cfg)
+                    key = (w, engine)
+                    if key not in best or (r["particle_steps_per_s"]
+                                           > best[key]["particle_steps_per_s"]):
+                        best[key] = r
+        for w in SPECTRAL_WIDTHS:
+            sp, di = best[(w, "spectral")], best[(w, "direct")]
+            row = {"n": sp["n"], "threads": threads, "width_spacings": w,
+                   "modes": sp["modes"], "modes_per_particle": math.prod(sp["modes"]) / sp["n"],
+                   "spectral": sp["particle_steps_per_s"], "direct": di["particle_steps_per_s"],
+                   "direct_neighbours": di["mean_neighbours"]}
+            print(f"width {w:g} spacings, threads={threads}: spectral {row['spectral']:.3g} "
+                  f"({row['modes_per_particle']:.2f} modes a particle), direct "
+                  f"{row['direct']:.3g} ({row['direct_neighbours']:.0f} neighbours)",
+                  file=sys.stderr)
+            widths.append(row)
+    return {"kernel": "periodic_gaussian", "width_spacings": SPECTRAL_WIDTH,
+            "momentum": "3.6", "by_tolerance": table, "by_width": widths}
 
 
 def point_rates(n_target, threads, seconds=3.0, rounds=3):
@@ -541,6 +608,8 @@ def readme_table(res):
              "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
              f"{r['ratio']:.2f} |" for r in res["precision"]]
+    if "spectral" in res:
+        rows += [""] + spectral_table(res["spectral"])
     rows.append("")
     over = res["oversubscribed"]
     rows += ["With one of the two cores kept busy by another process, `sphswe run` (Wendland "
@@ -577,6 +646,34 @@ def readme_table(res):
     return "\n".join(rows)
 
 
+def spectral_table(sp):
+    """The README's rows of :func:`spectral_rates`."""
+    rows = [f"The spectral engine (`kernel.evaluation: spectral`, a `periodic_gaussian` of width "
+            f"{sp['width_spacings']:g} mean spacings, (3.6), finufft's OpenMP threads as many "
+            "as numba's) against the direct Wendland C2 step above, timed alternately "
+            "(cost: how many direct steps one spectral step takes):", "",
+            "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "
+            "C2 | cost in direct steps |", "|---|---|---|---|---|---|---|"]
+    rows += [f"| {r['n']:,} | {r['threads']} | {r['tolerance']:g} | {r['modes'][0]} x "
+             f"{r['modes'][1]} | {r['spectral']:.3g} | {r['direct_wendland_c2']:.3g} | "
+             f"{r['cost_in_direct_steps']:.2f} |" for r in sp["by_tolerance"]]
+    n = sp["by_width"][0]["n"]
+    rows += ["", f"Against the kernel's width (N = {n:,}, tolerance 1e-6): the spectral "
+             "periodic Gaussian beside the direct Gaussian cut at four widths (support = 4 x "
+             "width), particle-steps/s:", "",
+             "| width (spacings) | threads | modes per particle | spectral | direct | direct "
+             "neighbours | spectral / direct |", "|---|---|---|---|---|---|---|"]
+    rows += [f"| {r['width_spacings']:g} | {r['threads']} | {r['modes_per_particle']:.2f} | "
+             f"{r['spectral']:.3g} | {r['direct']:.3g} | {r['direct_neighbours']:.0f} | "
+             f"{r['spectral'] / r['direct']:.2f} |" for r in sp["by_width"]]
+    return rows
+
+
+#: the parts of the benchmark ``--only`` can name (the others keep their last results)
+SECTIONS = ("start", "core", "variants", "points", "precision", "baseline", "spectral",
+            "oversubscribed", "run", "memory")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--output", default=str(ROOT / "benchmarks" / "results.json"))
@@ -585,12 +682,19 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=3.0, help="timing per configuration")
     ap.add_argument("--variants-n", type=float, default=1e5,
                     help="particles of the kernel / momentum / rotation comparison")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated parts to measure again (" + ", ".join(SECTIONS)
+                    + "), the others kept from --output")
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",")]
+    only = set(SECTIONS if args.only is None else args.only.split(","))
+    if only - set(SECTIONS):
+        ap.error(f"--only: unknown part(s) {', '.join(sorted(only - set(SECTIONS)))}")
 
     import numba
 
-    res = {
+    res = json.loads(Path(args.output).read_text()) if args.only else {}
+    res.update({
         "date": time.strftime("%Y-%m-%d"),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or
                     platform.machine(), "python": platform.python_version(),
@@ -598,33 +702,46 @@ def main(argv=None):
         "config": {"kernel": "wendland_c2", "support_mean_spacings": SUPPORT_SPACINGS,
                    "momentum": "3.6", "scheme": "verlet", "dtype": "float64",
                    "lattice": "hex, jitter 0.05 spacing"},
-    }
-    print("start-up times (fresh processes) ...", file=sys.stderr)
-    res["start"] = start_times()
-    res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
-    res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
-                       for t in (1, 2)}
-    res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
-                     for t in (1, 2)]
-    res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes,
-                                       args.seconds)
-    res["baseline_max_velocity_difference"] = check_baseline_agrees()
-    python = pysph_interpreter()
-    res["pysph_max_rel_difference"] = check_pysph_agrees(python) if python else None
-    res["pysph_version"] = subprocess.run(
-        [python, "-c", "import pysph; print('PySPH', pysph.__version__)"],
-        capture_output=True, text=True).stdout.strip() if python else None
-    res["baseline"] = []
-    for n in sizes:
-        r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
-        print(f"baseline N={r['n']}: {r['particle_steps_per_s']:.3g}", file=sys.stderr)
-        res["baseline"].append(r)
-    print("oversubscribed ...", file=sys.stderr)
-    res["oversubscribed"] = oversubscribed()
-    print("run overhead ...", file=sys.stderr)
-    res["run"] = run_overhead()
-    print("memory ...", file=sys.stderr)
-    res["memory"] = memory_per_particle(max(sizes))
+    })
+    res.setdefault("measured_on", {}).update({part: res["date"] for part in only})
+    if "start" in only:
+        print("start-up times (fresh processes) ...", file=sys.stderr)
+        res["start"] = start_times()
+    if "core" in only:
+        res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
+    if "variants" in only:
+        res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
+                           for t in (1, 2)}
+    if "points" in only:
+        res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
+                         for t in (1, 2)]
+    if "precision" in only:
+        res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes,
+                                           args.seconds)
+    if "baseline" in only:
+        res["baseline_max_velocity_difference"] = check_baseline_agrees()
+        python = pysph_interpreter()
+        res["pysph_max_rel_difference"] = check_pysph_agrees(python) if python else None
+        res["pysph_version"] = subprocess.run(
+            [python, "-c", "import pysph; print('PySPH', pysph.__version__)"],
+            capture_output=True, text=True).stdout.strip() if python else None
+        res["baseline"] = []
+        for n in sizes:
+            r = baseline_rate(n, steps=5 if n <= 100_000 else 2)
+            print(f"baseline N={r['n']}: {r['particle_steps_per_s']:.3g}", file=sys.stderr)
+            res["baseline"].append(r)
+    if "spectral" in only:
+        print("spectral engine ...", file=sys.stderr)
+        res["spectral"] = spectral_rates(sizes, args.seconds)
+    if "oversubscribed" in only:
+        print("oversubscribed ...", file=sys.stderr)
+        res["oversubscribed"] = oversubscribed()
+    if "run" in only:
+        print("run overhead ...", file=sys.stderr)
+        res["run"] = run_overhead()
+    if "memory" in only:
+        print("memory ...", file=sys.stderr)
+        res["memory"] = memory_per_particle(max(sizes))
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     Path(args.output).write_text(json.dumps(res, indent=2) + "\n")
     table = readme_table(res)

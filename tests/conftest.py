@@ -10,11 +10,12 @@ from sphswe_cli import core
 
 def make_scene(nx=16, ny=16, *, kernel="wendland_c2", support=2.5, c0=1.0, f0=0.0,
                momentum="3.6", lattice="hex", mass=None, vel=None, jitter=0.0, seed=0,
-               **kernel_params):
+               tolerance=None, **kernel_params):
     """A scene on a lattice of unit nearest spacing.
 
     ``support`` is in mean spacings; ``mass(x, y, Lx, Ly)`` gives each particle's depth
     factor (the mass is that times the cell area); ``vel(x, y, Lx, Ly)`` returns (u, v).
+    A periodic kernel is summed spectrally, to ``tolerance``; any other directly.
     """
     if lattice == "hex":
         Lx, Ly = core.hex_box(nx, ny, 1.0)
@@ -30,7 +31,8 @@ def make_scene(nx=16, ny=16, *, kernel="wendland_c2", support=2.5, c0=1.0, f0=0.
     m = np.full(n, cell) if mass is None else cell * mass(pos[:, 0], pos[:, 1], Lx, Ly)
     v = np.zeros((n, 2)) if vel is None else np.column_stack(vel(pos[:, 0], pos[:, 1], Lx, Ly))
     k = core.make_kernel(kernel, support * spacing, **kernel_params)
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=c0, f0=f0, momentum=momentum)
+    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=c0, f0=f0, momentum=momentum,
+                       evaluation="spectral" if k.periodic else "direct", tolerance=tolerance)
     state = core.State.from_arrays(pos, v, m, box=(Lx, Ly))
     return model, state
 

@@ -41,6 +41,11 @@ DEFAULT_TOLERANCE = 1e-8
 #: times as many complex numbers (2**26 modes: 4.3 GB)
 MAX_MODES = 2**26
 
+#: the NUFFTs take a thread (up to numba's count) per this many points: below it a second
+#: OpenMP thread costs more than it gains (measured on 2 cores, a periodic Gaussian of 3
+#: spacings at 1e-6, particle-steps/s with one / two: 150 particles 1.0e6 / 5.2e5, 3e4
+#: 4.0e6 / 3.5e6, 1e5 3.8e6 / 4.6e6, 1e6 3.4e6 / 5.0e6)
+POINTS_PER_THREAD = 50_000
 #: more modes than this many per particle make the spectral sums cost more than the direct
 #: ones would (the kernel is narrow for its tolerance): the accuracy report warns
 MODES_PER_PARTICLE_WARNING = 4.0
@@ -273,15 +278,15 @@ class Modes:
 
 
 def _import_finufft():
-    """finufft, imported here alone (a scene without spectral sums never needs it). Its
-    wheel brings an OpenMP runtime of its own beside numba's, whose threads would spin
-    after every transform while numba's run the flows: with ``OMP_WAIT_POLICY=PASSIVE``
-    for it (read when it loads, unless the user set a policy) they sleep instead. Measured
-    on 2 cores, 2,688 particles, the periodic IMQ at tolerance 1e-4 (93 x 93 modes): 42 ms a
-    step with ``OMP_WAIT_POLICY=ACTIVE``, 2.8 ms passive."""
-    import os
+    """finufft, imported here alone (a scene without spectral sums never needs it).
 
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    Its wheel brings an OpenMP runtime of its own beside numba's; the OpenMP wait policy is
+    left alone, since it is read by both: ``OMP_WAIT_POLICY=PASSIVE`` puts numba's threads
+    to sleep between its parallel loops too, which doubles the time of a small run (144
+    particles, the periodic IMQ, 1e4 steps: 6.6 s against 3.2 s with no policy set), and
+    ``ACTIVE`` lets each runtime's idle threads spin on the cores the other needs. What
+    keeps finufft's threads from crowding numba's out of a small problem is
+    :data:`POINTS_PER_THREAD`."""
     import finufft
 
     return finufft
@@ -453,7 +458,7 @@ class SpectralSums:
         import numba
 
         finufft = _import_finufft()
-        threads = numba.get_num_threads()
+        threads = max(1, min(numba.get_num_threads(), points[0].size // POINTS_PER_THREAD))
         key = (kind, count, threads)
         if key not in self._plans:
             self._plans[key] = finufft.Plan(kind, self.modes.shape, n_trans=count,

@@ -36,3 +36,34 @@ def test_no_energy_drift_over_1e5_steps(momentum, key):
     assert abs(slope * span) < 0.05 * size  # no drift over the 1e5 steps
     quarters = np.array_split(err, 4)
     assert np.max(np.abs(quarters[-1])) <= 1.5 * np.max(np.abs(quarters[0]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("momentum,key", [("3.6", "E"), ("3.7", "H")])
+def test_the_paper_kernel_summed_spectrally_keeps_its_energy_over_1e4_steps(momentum, key):
+    """The periodic inverse multiquadric (R = 2 spacings), summed by NUFFTs to the default
+    tolerance: the energy its forces conserve has a bounded O(dt^2) error with no trend.
+
+    Measured (dt = 0.05, to t = 500; ``docs/spectral.md``): max |E/E0 - 1| 1.55e-4 under
+    (3.6), max |H/H0 - 1| 4.2e-5 under (3.7), both four times smaller at dt = 0.025 (the
+    truncated ``imq`` at support 5: 3.5e-6 and 8.4e-7, a softer kernel). The error settles
+    in the first quarter of the run (the swirl's adjustment); over the other three its
+    linear trend is 0.001 (E) and 0.026 (H) of its size, and over 4e4 steps 0.006 and
+    0.007."""
+    model, state = make_scene(12, 12, momentum=momentum, kernel="periodic_imq", support=5.0,
+                              mass=bumpy_mass(2.0), vel=swirl(0.05), f0=0.3)
+    stepper = core.Stepper(model, state, dt=0.05)
+    e0 = core.diagnostics(stepper)[key]
+    values, times = [], []
+    for _ in range(100):
+        stepper.step(100)
+        values.append(core.diagnostics(stepper)[key])
+        times.append(state.t)
+    err = np.array(values) / e0 - 1.0
+    size = np.max(np.abs(err))
+    assert size < (4e-4 if key == "E" else 1e-4)  # bounded, O(dt^2)
+    settled, t = err[25:], np.array(times[25:])
+    slope = np.polyfit(t, settled, 1)[0]
+    assert abs(slope * (t[-1] - t[0])) < 0.05 * size  # no trend once settled
+    means = [part.mean() for part in np.array_split(settled, 3)]
+    assert np.ptp(means) < 0.1 * size
