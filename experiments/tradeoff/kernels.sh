@@ -23,13 +23,23 @@ settings=(
   "c4-s6|--set kernel.type=wendland_c4 --set kernel.support=6"
   "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5"
   "imq-s5|--set kernel.type=imq --set kernel.support=5"
+  # summed spectrally (no cut): the periodic Gaussian at its default width 1.5 and three
+  # tolerances, two other widths, and the paper's periodic IMQ (its global, unnormalised
+  # kernel smooths too much for 'interpolate' masses: lattice masses)
+  "spec-gauss-w1.5-t1e-8|--set kernel.type=periodic_gaussian"
+  "spec-gauss-w1.5-t1e-6|--set kernel.type=periodic_gaussian --set kernel.tolerance=1e-6"
+  "spec-gauss-w1.5-t1e-4|--set kernel.type=periodic_gaussian --set kernel.tolerance=1e-4"
+  "spec-gauss-w1.25-t1e-6|--set kernel.type=periodic_gaussian --set kernel.support=5 --set kernel.tolerance=1e-6"
+  "spec-gauss-w2-t1e-6|--set kernel.type=periodic_gaussian --set kernel.support=8 --set kernel.tolerance=1e-6"
+  "spec-imq-lattice|--set kernel.type=periodic_imq --set particles.masses=lattice --set kernel.tolerance=1e-6"
 )
 for n in ${COUNTS:-4096 16384 65536}; do
   for s in "${settings[@]}"; do
     name=${s%%|*}
     read -r -a extra <<< "${s#*|}"
-    # the wide settings at 65536 particles cost minutes each: the default and two others
-    if [ "$n" -gt 20000 ] && [[ ! "$name" =~ ^(gauss-w1.5-s6|gauss-w1.5-s4.5|c4-s5)$ ]]; then
+    # the wide settings at 65536 particles cost minutes each: the default, two others and
+    # the spectral Gaussian at two tolerances
+    if [ "$n" -gt 20000 ] && [[ ! "$name" =~ ^(gauss-w1.5-s6|gauss-w1.5-s4.5|c4-s5|spec-gauss-w1.5-t1e-(6|4))$ ]]; then
       continue
     fi
     echo "kernels: N=$n $name" >&2

@@ -80,7 +80,8 @@ def kernels(out, figures):
     series = []
     for i, s in enumerate(settings):
         pts = sorted((r["wall_s"], r["depth_err"]) for r in data if r["setting"] == s)
-        series.append((s, [p[0] for p in pts], [p[1] for p in pts], styles[i % 12] + "-"))
+        line = "--" if s.startswith("spec-") else "-"  # spectral sums dashed
+        series.append((s, [p[0] for p in pts], [p[1] for p in pts], styles[i % 12] + line))
     pts = [(r["wall_s"], r["depth_err"]) for r in data]
     front = pareto(pts)
     _fig(figures / "kernels.png", "balanced vortex, t = 10/f0: kernels x particles",
@@ -211,8 +212,8 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
         lines.append(
             f"* The truncated inverse multiquadric at its default (support 5, R = support/2.5, "
             f"cut at 0.37 of its peak) scores {_g(imq['depth_err'])} at 16,384 particles: the "
-            f"cut changes the physics, as the truncation warning says; the paper's global "
-            f"kernel needs the spectral evaluation of issue 12.")
+            f"cut changes the physics, as the truncation warning says.")
+    lines += _spectral_lines(by, fronts, d16)
     lat = by.get(("gauss-w1.5-s6-lattice", 16384))
     if lat and d16:
         lines.append(
@@ -245,6 +246,62 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
             "trade (float32 against float64) is measured by `make precision`: see "
             "\"Precision\" below.")
     return "\n".join(lines)
+
+
+def _spectral_lines(by, fronts, d16):
+    """What the spectral settings (``spec-...``, docs/spectral.md) say, beside the direct
+    default."""
+    lines = []
+    sp = [by.get(("spec-gauss-w1.5-t1e-6", n)) for n in (4096, 16384, 65536)]
+    if all(sp) and d16:
+        on = [n for n in (4096, 16384, 65536) if ("spec-gauss-w1.5-t1e-6", n) in fronts]
+        lines.append(
+            f"* The same Gaussian summed spectrally, with no cut (`periodic_gaussian`, width "
+            f"1.5, `kernel.tolerance` 1e-6): {_g(sp[1]['depth_err'])} at 16,384 particles in "
+            f"{sp[1]['wall_s']:.2g} s against the direct default's {_g(d16['depth_err'])} in "
+            f"{d16['wall_s']:.2g} s, and {_g(sp[2]['depth_err'])} at 65,536 in "
+            f"{sp[2]['wall_s']:.2g} s. "
+            + (f"It is on the front at N = {', '.join(f'{n:,}' for n in on)}." if on
+               else "It is not on the front."))
+    d65, s65 = by.get(("gauss-w1.5-s6", 65536)), by.get(("spec-gauss-w1.5-t1e-4", 65536))
+    if d65 and s65:
+        lines.append(
+            f"* At 65,536 particles the spectral sums at tolerance 1e-4 take "
+            f"{s65['wall_s']:.2g} s against the direct default's {d65['wall_s']:.2g} s, for "
+            f"the same depth error ({_g(s65['depth_err'])} and {_g(d65['depth_err'])}) and a "
+            f"velocity error of {_g(s65['velocity_err'])} against {_g(d65['velocity_err'])}: "
+            "the cut at 4 widths, below the error at fewer particles, starts to show in the "
+            "velocity here.")
+    tol = {t: by.get((f"spec-gauss-w1.5-t{t}", 16384)) for t in ("1e-4", "1e-6", "1e-8")}
+    if all(tol.values()):
+        errs = ", ".join(_g(r["depth_err"]) for r in tol.values())
+        walls = ", ".join(f"{r['wall_s']:.2g}" for r in tol.values())
+        spread = max(r["depth_err"] for r in tol.values()) / min(
+            r["depth_err"] for r in tol.values()) - 1.0
+        lines.append(
+            f"* Its tolerance, 1e-4, 1e-6 or 1e-8, gives {errs} at 16,384 particles in "
+            f"{walls} s: the errors differ by {100 * spread:.2g}%, since even 1e-4 of the "
+            "mean depth is far below the particles' own error; a tighter tolerance only "
+            "costs modes.")
+    widths = {w: by.get((f"spec-gauss-w{w}-t1e-6", 16384)) for w in ("1.25", "1.5", "2")}
+    if all(widths.values()):
+        lines.append(
+            "* Widths 1.25, 1.5 and 2 spacings, spectrally: "
+            f"{', '.join(_g(r['depth_err']) for r in widths.values())} at 16,384 particles "
+            "(directly, cut at 4 widths: "
+            + ", ".join(_g(by[(f"gauss-w{w}-s{4 * float(w):g}", 16384)]["depth_err"])
+                        if (f"gauss-w{w}-s{4 * float(w):g}", 16384) in by else "?"
+                        for w in ("1.25", "1.5", "2")) + ").")
+    imq = by.get(("spec-imq-lattice", 16384))
+    if imq:
+        lines.append(
+            f"* The paper's kernel itself (`periodic_imq`, summed spectrally, masses "
+            f"`lattice`) scores {_g(imq['depth_err'])} at 16,384 particles: its global, "
+            "unnormalised weight makes the SPH depth a smoothed field with dispersion "
+            "`omega^2 ~ k`, another model than the shallow water equations this case is "
+            "measured against (`interpolate` masses fail: the depth cannot be deconvolved "
+            "through it).")
+    return lines
 
 
 def _convergence(by, setting):
