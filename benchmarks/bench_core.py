@@ -9,6 +9,9 @@ neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal latti
 * the gathers at points (grad h, the grid's fields) beside the particle gather;
 * ``precision: float32`` against float64 at N = 1e5 and 1e6, alternately;
 * the same step written with NumPy and SciPy's cKDTree, the baseline the core must beat;
+* the spectral engine (a periodic Gaussian by NUFFTs) at each size and tolerances 1e-4, 1e-6
+  and 1e-10, against the direct Wendland C2 step, and against the kernel's width beside the
+  direct Gaussian of the same width;
 * peak memory per particle: the resident-set high-water mark of 20 steps and a diagnostic
   at N = 1e6, less the resident set before the scene was built, over N (the high-water mark
   is reset after building, so the temporaries of the set-up do not count);
@@ -18,7 +21,9 @@ neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal latti
   diagnostic cadences, its wall time split into core, diagnostics, output and the rest.
 
 Results go to ``benchmarks/results.json``; ``--readme`` rewrites the table between the
-``<!-- bench:begin -->`` and ``<!-- bench:end -->`` markers of the README.
+``<!-- bench:begin -->`` and ``<!-- bench:end -->`` markers of the README. ``--only spectral``
+(or any comma-separated parts of :data:`SECTIONS`) measures those parts again and keeps the
+others from the results file.
 """
 
 import argparse
@@ -649,9 +654,10 @@ def readme_table(res):
 def spectral_table(sp):
     """The README's rows of :func:`spectral_rates`."""
     rows = [f"The spectral engine (`kernel.evaluation: spectral`, a `periodic_gaussian` of width "
-            f"{sp['width_spacings']:g} mean spacings, (3.6), finufft's OpenMP threads as many "
-            "as numba's) against the direct Wendland C2 step above, timed alternately "
-            "(cost: how many direct steps one spectral step takes):", "",
+            f"{sp['width_spacings']:g} mean spacings, (3.6); finufft's OpenMP threads one "
+            "per 50,000 particles, up to the thread count) against the direct Wendland C2 "
+            "step of the first table's scene, timed alternately with it (cost: how many "
+            "direct steps one spectral step takes):", "",
             "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "
             "C2 | cost in direct steps |", "|---|---|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['tolerance']:g} | {r['modes'][0]} x "
@@ -684,16 +690,17 @@ def main(argv=None):
                     help="particles of the kernel / momentum / rotation comparison")
     ap.add_argument("--only", default=None,
                     help="comma-separated parts to measure again (" + ", ".join(SECTIONS)
-                    + "), the others kept from --output")
+                    + "), the others kept from --output ('' measures nothing: the README "
+                    "table is rewritten from the results file)")
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",")]
-    only = set(SECTIONS if args.only is None else args.only.split(","))
+    only = set(SECTIONS if args.only is None else filter(None, args.only.split(",")))
     if only - set(SECTIONS):
         ap.error(f"--only: unknown part(s) {', '.join(sorted(only - set(SECTIONS)))}")
 
     import numba
 
-    res = json.loads(Path(args.output).read_text()) if args.only else {}
+    res = json.loads(Path(args.output).read_text()) if args.only is not None else {}
     res.update({
         "date": time.strftime("%Y-%m-%d"),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or

@@ -361,15 +361,15 @@ class SpectralSums:
             fields.append((cm, None))
             if ndens is not None:
                 fields.append((cn, None))
-        res = self._type2(self._particles(), fields)
+        res = self._type2(self._particles(), fields, copy=False)
         if symmetric:
             mk = np.asarray(s.mass, dtype=np.float64)
             ax[:] = -0.5 * m.c0 * (mk * res[2] + res[0])
             ay[:] = -0.5 * m.c0 * (mk * res[3] + res[1])
             rest = res[4:]
         else:
-            ax[:] = -m.c0 * res[0]
-            ay[:] = -m.c0 * res[1]
+            np.multiply(res[0], -m.c0, out=ax)
+            np.multiply(res[1], -m.c0, out=ay)
             rest = res[2:]
         if depth is not None:
             depth[:] = rest[0]
@@ -494,9 +494,11 @@ class SpectralSums:
             coef.append(out[-1])
         return coef
 
-    def _type2(self, points, fields):
+    def _type2(self, points, fields, copy=True):
         """``sum_kappa c(kappa) F(kappa) e^{i kappa.x}`` at the points for each field
-        ``(c, derivative)``, ``F`` its :meth:`_factor`.
+        ``(c, derivative)``, ``F`` its :meth:`_factor` (contiguous arrays, or with
+        ``copy=False`` strided views into the transform's output, for a caller that copies
+        them itself).
 
         Every field is the transform of a real function (Hermitian coefficients), so its sum
         is real: two fields go through one complex transform as ``f_1 + i f_2``, the
@@ -522,7 +524,8 @@ class SpectralSums:
         out = out if len(pairs) > 1 else out[None]
         sums = []
         for o in out:
-            sums += [np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)]
+            sums += ([np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)] if copy
+                     else [o.real, o.imag])
         return sums[:len(fields)]
 
 
