@@ -15,20 +15,25 @@ from sphswe_cli import core
 from ..conftest import bumpy_mass, make_scene, swirl
 
 
+def energy_error(kernel, support, momentum, key, records, steps_per_record, dt=0.05):
+    """``key`` (E or H) relative to its start, and the times, every ``steps_per_record``
+    steps of the swirling scene with masses varying 1 to 2 (12 x 12 hex lattice, f0 0.3)."""
+    model, state = make_scene(12, 12, momentum=momentum, kernel=kernel, support=support,
+                              mass=bumpy_mass(2.0), vel=swirl(0.05), f0=0.3)
+    stepper = core.Stepper(model, state, dt=dt)
+    e0 = core.diagnostics(stepper)[key]
+    values, times = [], []
+    for _ in range(records):
+        stepper.step(steps_per_record)
+        values.append(core.diagnostics(stepper)[key])
+        times.append(state.t)
+    return np.array(values) / e0 - 1.0, np.array(times)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("momentum,key", [("3.6", "E"), ("3.7", "H")])
 def test_no_energy_drift_over_1e5_steps(momentum, key):
-    model, state = make_scene(12, 12, momentum=momentum, kernel="wendland_c4", support=3.0,
-                              mass=bumpy_mass(2.0), vel=swirl(0.05), f0=0.3)
-    stepper = core.Stepper(model, state, dt=0.05)
-    e0 = core.diagnostics(stepper)[key]
-    values, times = [], []
-    for _ in range(200):
-        stepper.step(500)
-        d = core.diagnostics(stepper)
-        values.append(d[key])
-        times.append(state.t)
-    err = np.array(values) / e0 - 1.0
+    err, times = energy_error("wendland_c4", 3.0, momentum, key, 200, 500)
     size = np.max(np.abs(err))
     slope = np.polyfit(times, err, 1)[0]
     span = times[-1] - times[0]
@@ -50,19 +55,10 @@ def test_the_paper_kernel_summed_spectrally_keeps_its_energy_over_1e4_steps(mome
     in the first quarter of the run (the swirl's adjustment); over the other three its
     linear trend is 0.001 (E) and 0.026 (H) of its size, and over 4e4 steps 0.006 and
     0.007."""
-    model, state = make_scene(12, 12, momentum=momentum, kernel="periodic_imq", support=5.0,
-                              mass=bumpy_mass(2.0), vel=swirl(0.05), f0=0.3)
-    stepper = core.Stepper(model, state, dt=0.05)
-    e0 = core.diagnostics(stepper)[key]
-    values, times = [], []
-    for _ in range(100):
-        stepper.step(100)
-        values.append(core.diagnostics(stepper)[key])
-        times.append(state.t)
-    err = np.array(values) / e0 - 1.0
+    err, times = energy_error("periodic_imq", 5.0, momentum, key, 100, 100)
     size = np.max(np.abs(err))
     assert size < (4e-4 if key == "E" else 1e-4)  # bounded, O(dt^2)
-    settled, t = err[25:], np.array(times[25:])
+    settled, t = err[25:], times[25:]
     slope = np.polyfit(t, settled, 1)[0]
     assert abs(slope * (t[-1] - t[0])) < 0.05 * size  # no trend once settled
     means = [part.mean() for part in np.array_split(settled, 3)]
