@@ -47,7 +47,7 @@ demo: $(STAMP)
 	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --reference analytic --plot $(DEMO_RUN)-plots
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 
-# The speed-accuracy experiments (about 20 minutes on 2 cores): runs into runs/tradeoff/,
+# The speed-accuracy experiments (about 15 minutes on 2 cores; the kernels part about 10): runs into runs/tradeoff/,
 # CSV and figures into experiments/tradeoff/results/, the README section regenerated.
 TRADEOFF_OUT ?= runs/tradeoff
 tradeoff: $(STAMP)
