@@ -401,13 +401,13 @@ def _make_plan(scenario, params, force=False):
                          f"rows, and this {p.lattice} lattice has {ny}; change "
                          "particles.count or particles.spacing")
     kernel, kernel_params = _kernel(sc, spacing, support)
+    tolerance = sc.kernel.resolved_tolerance
     spectral = None
     if evaluation == "spectral":
         try:
-            spectral = core.spectral.Modes(kernel, Lx, Ly, sc.kernel.resolved_tolerance, n)
+            spectral = core.spectral.Modes(kernel, Lx, Ly, tolerance, n)
         except ValueError as exc:
-            raise InputError(f"kernel.tolerance={sc.kernel.resolved_tolerance:g}: {exc}") \
-                from None
+            raise InputError(f"kernel.tolerance={tolerance:g}: {exc}") from None
     depth_min, depth_max, speed, variation = _sample_fields(sc, params)
     loops, loop_lengths = _loops(sc)
 
@@ -451,7 +451,6 @@ def _make_plan(scenario, params, force=False):
     memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
                                         int(out_every), loop_lengths)
 
-    tolerance = sc.kernel.resolved_tolerance
     summing = dict(evaluation=evaluation, tolerance=tolerance)
     ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
     depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
@@ -488,8 +487,7 @@ def _make_plan(scenario, params, force=False):
             "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
     if spectral is not None and spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
         warnings.append(
-            f"kernel {sc.kernel.type} is narrow for kernel.tolerance="
-            f"{sc.kernel.resolved_tolerance:g}: "
+            f"kernel {sc.kernel.type} is narrow for kernel.tolerance={tolerance:g}: "
             f"its transform needs {spectral.shape[0]} x {spectral.shape[1]} Fourier modes, "
             f"{spectral.count / n:.3g} per particle, so the spectral sums cost more than "
             "the direct ones would; widen the kernel or loosen the tolerance")

@@ -27,6 +27,7 @@ spreading adds in an order that may vary, so a spectral run reproduces itself to
 (far below its tolerance), not bit for bit.
 """
 
+import functools
 import math
 
 import numba as nb
@@ -261,8 +262,14 @@ class Modes:
         self.eps = max(0.1 * self.tolerance, 1e-14)
         self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
         self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
-        kk = np.sqrt(self.kx**2 + self.ky**2)
-        self.weights = transform(kernel, kk) / (Lx * Ly)
+        self._kernel, self._area = kernel, Lx * Ly
+
+    @functools.cached_property
+    def weights(self):
+        """``What(kappa) / A`` on the grid, made when the sums first need it (a plan needs
+        only the shape: a compact kernel's tabulated transform on millions of modes takes
+        most of a second)."""
+        return transform(self._kernel, np.sqrt(self.kx**2 + self.ky**2)) / self._area
 
     @property
     def count(self):
