@@ -13,13 +13,13 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,dev]'
 	touch $(STAMP)
 
-# The full suite, slow checks included (CI runs this through .ci/run).
+# The full suite, slow checks included (CI runs this through .ci/run), one worker per core.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadfile
 
 # Everything but the long-time checks.
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
 slow: $(STAMP)
 	$(PY) -m pytest -q -m slow

@@ -1,11 +1,28 @@
 """Shared builders for the tests: small hexagonal-lattice scenes, built through the API."""
 
 import math
+import os
 
-import numpy as np
-import pytest
+# `make test` runs the suite in one process per core (pytest-xdist). Each worker steps on one
+# thread unless a test asks for more (the tests that compare thread counts set their own, and
+# the CLI reads OMP_NUM_THREADS), so that two workers' parallel loops do not oversubscribe
+# the cores: a parallel loop waits for its slowest thread.
+WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if WORKER:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from sphswe_cli import core
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from sphswe_cli import core  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _one_thread_per_worker():
+    if WORKER:
+        import numba
+
+        numba.set_num_threads(1)
 
 
 def make_scene(nx=16, ny=16, *, kernel="wendland_c2", support=2.5, c0=1.0, f0=0.0,
