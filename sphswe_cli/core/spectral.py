@@ -16,7 +16,8 @@ density ``n`` the same sum with unit weights (a second strength vector of the sa
 
 The series is cut to the modes ``|k1| <= n1, |k2| <= n2`` (odd counts, so every mode has its
 mirror and the sums stay real) beyond which ``What`` and ``|kappa| What`` are below the
-tolerance relative to their peaks (:class:`Modes`); the NUFFTs run at that tolerance too.
+tolerance relative to their peaks (:class:`Modes`); the NUFFTs run at that tolerance too
+(at a tenth of it below :data:`NUFFT_AT_TOLERANCE_DOWN_TO`).
 The cut kernel ``(1/A) sum What e^{i kappa.x}`` over the kept modes is itself a smooth
 periodic kernel with exactly the kept transform, so the lattice theory of :mod:`.stability`
 applies to it unchanged.
@@ -34,6 +35,8 @@ import numba as nb
 import numpy as np
 
 from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
+from .lattice import mean_spacing
+from .neighbours import CellList
 
 #: the tolerances a scene may ask for, and the default
 TOLERANCE_RANGE = (1e-14, 1e-2)
@@ -50,6 +53,18 @@ POINTS_PER_THREAD = 50_000
 #: more modes than this many per particle make the spectral sums cost more than the direct
 #: ones would (the kernel is narrow for its tolerance): the accuracy report warns
 MODES_PER_PARTICLE_WARNING = 4.0
+
+#: the NUFFTs run at the tolerance itself down to this one, and at a tenth of it below: the
+#: largest errors measured against the direct sums (Wendland C4, random and lattice states of
+#: 1200 to 5000 particles) were 0.32 of the contract at 1e-4, 0.11 at 1e-6 and 0.08 at 1e-8
+#: with the NUFFT at the tolerance, but 1.7 at 1e-10 (0.07 with it at a tenth)
+NUFFT_AT_TOLERANCE_DOWN_TO = 1e-8
+#: the particles are kept in the order of cells this many mean spacings wide (permuted every
+#: few steps, like the direct sums'), so that the NUFFTs read and write them in memory order.
+#: Measured with finufft alone on 1e6 points at 1e-7, one thread: a type-2 transform of
+#: points in random order took 234 ms, of points in cells of 16 x 16 spacings 125 ms (type 1:
+#: 165 and 142 ms); cells of 8 to 32 spacings stepped equally fast within the noise
+ORDER_CELL_SPACINGS = 16.0
 
 #: how many particle masses' worth of the cut kernel's largest error the tolerance covers
 #: (:func:`_cutoff`)
@@ -258,8 +273,9 @@ class Modes:
                 f"kernel {kernel.name} needs {self.shape[0]} x {self.shape[1]} Fourier modes "
                 f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
                 "widen the kernel, loosen the tolerance, or sum it directly")
-        # the NUFFTs' own relative error: a tenth of the target
-        self.eps = max(0.1 * self.tolerance, 1e-14)
+        # the NUFFTs' own relative error
+        self.eps = (self.tolerance if self.tolerance >= NUFFT_AT_TOLERANCE_DOWN_TO
+                    else max(0.1 * self.tolerance, 1e-14))
         self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
         self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
         self._kernel, self._area = kernel, Lx * Ly
@@ -309,8 +325,10 @@ class SpectralSums:
     the tracers alone.
     """
 
-    #: the particles are not kept in cell order (the NUFFT sorts its points itself)
-    cell_sorted = False
+    #: the particles' storage is permuted into the order of cells now and then
+    #: (:data:`ORDER_CELL_SPACINGS`): the type-2 transforms at the particles then take them in
+    #: storage order, unsorted, and every transform reads and writes memory in order
+    cell_sorted = True
 
     def __init__(self, *, model, state):
         _import_finufft()
@@ -319,7 +337,10 @@ class SpectralSums:
         self.state = state
         self.modes = model.spectral_modes(state.n)
         self._plans = {}
-        self._cell_of = np.zeros(state.n, np.int64)
+        width = min(ORDER_CELL_SPACINGS * mean_spacing(max(1, state.n), model.Lx, model.Ly),
+                    0.49 * min(model.Lx, model.Ly))
+        self._cells = CellList(state.n, width, model.Lx, model.Ly, state.precision)
+        self._ids_ready = False
         self._mass_coef = None
         self._scaled = None  # the particles' positions as the NUFFTs take them
         self._factors = None  # What / A and its i kappa multiples, made on first use
@@ -330,16 +351,24 @@ class SpectralSums:
     # -- the Sums interface --------------------------------------------------------------
 
     def invalidate(self, ids_ready=False):
+        """The particles moved, or (``ids_ready`` false) may have been permuted."""
         self._mass_coef = None
         self._scaled = None
+        self._ids_ready = ids_ready
+        if not ids_ready:
+            self._complex_mass = None
 
     def cell_ids(self):
-        """One cell for the whole box: a drift that writes cells writes zeros here."""
-        return self._cell_of, 1, 1
+        c = self._cells
+        return c.cell_of, c.ncx, c.ncy
 
     @property
     def cell_order(self):
-        return np.arange(self.state.n)
+        """``order[k]``: the storage slot of the ``k``-th particle in cell order."""
+        s = self.state
+        self._cells.build(s.x, s.y, s.mass, ids_ready=self._ids_ready)
+        self._ids_ready = False
+        return self._cells.order
 
     def depth_at_particles(self, *, out=None, weights=None):
         s = self.state
@@ -426,7 +455,7 @@ class SpectralSums:
 
     def _masses(self):
         if self._mass_coef is None:
-            if self._complex_mass is None:  # (the masses never change)
+            if self._complex_mass is None:  # (kept until the storage is permuted)
                 self._complex_mass = np.asarray(self.state.mass, dtype=np.complex128)
             self._mass_coef = self._type1([self._complex_mass])[0]
         return self._mass_coef
@@ -461,16 +490,23 @@ class SpectralSums:
                 np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
 
     def _plan(self, kind, count, points):
-        """finufft's plan of this type for ``count`` transforms, holding ``points``."""
+        """finufft's plan of this type for ``count`` transforms, holding ``points``.
+
+        A type-2 transform at the particles takes them unsorted, in their storage (cell)
+        order, where finufft's own sort costs more than it saves; a type-1 transform still
+        gains by it. (The benchmark's step of 1e6 particles, a periodic Gaussian of 3
+        spacings at 1e-6 on one thread: 250 ms, 280 ms with the type-2 sort, 298 ms
+        without the type-1 sort.)"""
         import numba
 
         finufft = _import_finufft()
         threads = max(1, min(numba.get_num_threads(), points[0].size // POINTS_PER_THREAD))
-        key = (kind, count, threads)
+        ordered = kind == 2 and points is self._scaled
+        key = (kind, count, threads, ordered)
         if key not in self._plans:
             self._plans[key] = finufft.Plan(kind, self.modes.shape, n_trans=count,
                                             eps=self.modes.eps, isign=-1 if kind == 1 else 1,
-                                            nthreads=threads)
+                                            nthreads=threads, spread_sort=0 if ordered else 2)
         plan = self._plans[key]
         if self._points_of.get(key) is not points:
             plan.setpts(*points)

@@ -205,6 +205,34 @@ def test_spectral_sums_conserve_momentum_and_energy_over_a_short_run():
     assert np.abs(core.momentum_mass(state) - p0).max() < 1e-9 * state.mass.sum()
 
 
+def test_the_particles_are_kept_in_cell_order_and_the_run_does_not_notice():
+    """The spectral sums permute the storage into cells every few steps (the NUFFTs then
+    read the particles in memory order): the trajectory is the unpermuted one's, particle
+    for particle, to the tolerance, and the storage really is in cell order."""
+    L = 40.0
+    runs = {}
+    for every in (0, 8):
+        state = _random_state(2500, L, seed=4)
+        state.mass[:] = np.linspace(0.5, 2.0, state.n)  # a misplaced mass would show
+        state.u *= 0.3
+        state.v *= 0.3
+        kernel = core.make_kernel("periodic_gaussian", 4.0)
+        model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, f0=0.5, evaluation="spectral",
+                           tolerance=1e-10, momentum="3.6")
+        stepper = core.Stepper(model, state, dt=0.05, reorder_every=every)
+        stepper.step(20)
+        runs[every] = state, stepper
+    plain, _ = runs[0]
+    sorted_state, stepper = runs[8]
+    assert not np.array_equal(sorted_state.ident, plain.ident)  # it was permuted
+    cells, ncx, ncy = stepper.sums.cell_ids()  # (of the last drift, 4 steps after a sort)
+    assert ncx * ncy >= 9 and np.mean(np.diff(cells) >= 0) > 0.9
+    back = np.argsort(sorted_state.ident)
+    for key in ("x", "y", "u", "v", "mass"):
+        a, b = getattr(plain, key)[np.argsort(plain.ident)], getattr(sorted_state, key)[back]
+        assert np.abs(a - b).max() < 1e-8, key
+
+
 SPECTRAL_YAML = """\
 name: spectral test
 particles:
