@@ -53,7 +53,7 @@ def test_the_paper_kernel_summed_spectrally_keeps_its_energy_over_1e4_steps(mome
     (3.6), max |H/H0 - 1| 4.2e-5 under (3.7), both four times smaller at dt = 0.025 (the
     truncated ``imq`` at support 5: 3.5e-6 and 8.4e-7, a softer kernel). The error settles
     in the first quarter of the run (the swirl's adjustment); over the other three its
-    linear trend is 0.001 (E) and 0.026 (H) of its size here, up to 0.009 and 0.046 with
+    linear trend is 0.018 (E) and 0.047 (H) of its size here, up to 0.02 and 0.05 with
     other tolerances or masses changed at rounding level (``experiments/energy/
     periodic_imq.py``: the flow is chaotic), and over 4e4 steps 0.006 and 0.007. A drift
     would grow steadily to the error's own size; the bounds allow three times the scatter."""
