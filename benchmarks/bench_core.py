@@ -201,6 +201,13 @@ VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
             for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
 
 
+def keep_fastest(best, key, r, rate="particle_steps_per_s"):
+    """Keep ``r`` as ``best[key]`` unless a faster round is there already (other work on a
+    shared machine only ever slows a run down)."""
+    if key not in best or r[rate] > best[key][rate]:
+        best[key] = r
+
+
 def pair_throughput(n_target, threads, seconds, rounds=2):
     """Particle-steps/s times mean neighbours of every variant, relative to Wendland C2
     under (3.6) without rotation. The list is timed ``rounds`` times over, the yardstick
@@ -218,8 +225,7 @@ def pair_throughput(n_target, threads, seconds, rounds=2):
                 yard = max(yard, r["pairs_per_s"])
                 continue
             key = (v["kernel"], v["momentum"], v["f0"])
-            if key not in best or r["pairs_per_s"] > best[key]["pairs_per_s"]:
-                best[key] = r
+            keep_fastest(best, key, r, "pairs_per_s")
     rows = [best[(v["kernel"], v["momentum"], v["f0"])] for v in VARIANTS]
     for r in rows:
         r["relative_pair_throughput"] = r["pairs_per_s"] / yard
@@ -272,9 +278,7 @@ def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
                            dict(kernel="periodic_gaussian", support=4 * SPECTRAL_WIDTH,
                                 tolerance=tol))
                     r = core_rate(n, threads, seconds, **cfg)
-                    if tol not in best or (r["particle_steps_per_s"]
-                                           > best[tol]["particle_steps_per_s"]):
-                        best[tol] = r
+                    keep_fastest(best, tol, r)
             direct = best.pop(None)["particle_steps_per_s"]
             for tol, r in best.items():
                 row = {"n": r["n"], "threads": threads, "tolerance": tol, "modes": r["modes"],
@@ -294,10 +298,7 @@ def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
                     cfg = (dict(kernel="periodic_gaussian", tolerance=1e-6)
                            if engine == "spectral" else dict(kernel="gaussian"))
                     r = core_rate(sweep_n, threads, seconds, support=4 * w, **cfg)
-                    key = (w, engine)
-                    if key not in best or (r["particle_steps_per_s"]
-                                           > best[key]["particle_steps_per_s"]):
-                        best[key] = r
+                    keep_fastest(best, (w, engine), r)
         for w in SPECTRAL_WIDTHS:
             sp, di = best[(w, "spectral")], best[(w, "direct")]
             row = {"n": sp["n"], "threads": threads, "width_spacings": w,
@@ -653,9 +654,12 @@ def readme_table(res):
 
 def spectral_table(sp):
     """The README's rows of :func:`spectral_rates`."""
+    from sphswe_cli.core.spectral import POINTS_PER_THREAD
+
     rows = [f"The spectral engine (`kernel.evaluation: spectral`, a `periodic_gaussian` of width "
             f"{sp['width_spacings']:g} mean spacings, (3.6); finufft's OpenMP threads one "
-            "per 50,000 particles, up to the thread count) against the direct Wendland C2 "
+            f"per {POINTS_PER_THREAD:,} particles, up to the thread count) against the direct "
+            "Wendland C2 "
             "step of the first table's scene, timed alternately with it (cost: how many "
             "direct steps one spectral step takes):", "",
             "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "

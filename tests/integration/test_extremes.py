@@ -250,9 +250,9 @@ def test_1e5_verlet_steps_of_a_balanced_vortex_keep_e_bounded_without_trend(tmp_
     -1.88e-5, -2.00e-5, -1.76e-5, -1.93e-5 (no trend)."""
     scen = tmp_path / "long.yaml"
     scen.write_text(LONG)
-    # the default threads (the governor backs off to one if a core is busy): 256 particles
-    # with the default Gaussian's ~110 neighbours ran 1e4 steps in 3.3 s on two threads
-    # against 4.6 s on one
+    # the default threads (one in make test's workers; the governor backs off to one if a
+    # core is busy): 256 particles with the default Gaussian's ~110 neighbours ran 1e4
+    # steps in 3.3 s on two threads against 4.6 s on one
     try:
         res = cli("run", scen, "-o", tmp_path / "RUN", "-q")
     finally:
