@@ -346,6 +346,7 @@ class SpectralSums:
         self._factors = None  # What / A and its i kappa multiples, made on first use
         self._scaled_finite = True
         self._complex_mass = None
+        self._buffers = {}  # complex work arrays kept between transforms (:meth:`_buffer`)
         self._points_of = {}  # the positions each plan holds (setpts is skipped if unmoved)
 
     # -- the Sums interface --------------------------------------------------------------
@@ -457,8 +458,18 @@ class SpectralSums:
         if self._mass_coef is None:
             if self._complex_mass is None:  # (kept until the storage is permuted)
                 self._complex_mass = np.asarray(self.state.mass, dtype=np.complex128)
-            self._mass_coef = self._type1([self._complex_mass])[0]
+            self._mass_coef = self._type1([self._complex_mass],
+                                          out=self._buffer("masses", self.modes.shape))[0]
         return self._mass_coef
+
+    def _buffer(self, key, shape):
+        """A complex work array of ``shape``, kept under ``key`` between transforms: fresh
+        memory costs its page faults on every step (about 3 ms for each transform's output
+        at 1e6 particles, as much again for its input)."""
+        buf = self._buffers.get(key)
+        if buf is None or buf.shape != shape:
+            buf = self._buffers[key] = np.empty(shape, np.complex128)
+        return buf
 
     def _factor(self, derivative):
         """``What / A``, times ``i kappa_x`` (``"x"``) or ``i kappa_y`` (``"y"``), or the
@@ -475,9 +486,11 @@ class SpectralSums:
         """The particles' positions scaled to ``[0, 2 pi)``, kept until they move."""
         if self._scaled is None:
             s, m = self.state, self.model
-            self._scaled = (np.multiply(s.x, 2.0 * math.pi / m.Lx, dtype=np.float64),
-                            np.multiply(s.y, 2.0 * math.pi / m.Ly, dtype=np.float64))
-            self._scaled_finite = _finite(self._scaled)
+            xs, ys = self._buffers.get("positions") or (np.empty(s.n), np.empty(s.n))
+            self._buffers["positions"] = xs, ys
+            self._scaled_finite = _scale_into(s.x, s.y, 2.0 * math.pi / m.Lx,
+                                              2.0 * math.pi / m.Ly, xs, ys)
+            self._scaled = (xs, ys)  # a new tuple: the plans set their points again
         return self._scaled
 
     def _folded(self, x, y):
@@ -513,12 +526,13 @@ class SpectralSums:
             self._points_of[key] = points
         return plan
 
-    def _type1(self, strengths):
+    def _type1(self, strengths, out=None):
         """``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` for each strength vector, on the modes.
 
         The strengths are real, so each ``c`` is Hermitian (``c(-kappa) = conj c(kappa)``, on
         the grid's symmetric modes): two of them go through one complex transform as
-        ``w_1 + i w_2`` and are parted by that symmetry, which halves the transforms."""
+        ``w_1 + i w_2`` and are parted by that symmetry, which halves the transforms. ``out``:
+        where a single strength's transform is written (it is returned as is)."""
         points = self._particles()
         if not self._scaled_finite:
             return [np.full(self.modes.shape, np.nan + 0j) for _ in strengths]
@@ -527,7 +541,7 @@ class SpectralSums:
         if len(strengths) % 2:
             pairs.append(np.asarray(strengths[-1], dtype=np.complex128))
         plan = self._plan(1, len(pairs), points)
-        out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0])
+        out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0], out=out)
         out = out if len(pairs) > 1 else out[None]
         coef = []
         for c in out[:len(strengths) // 2]:
@@ -553,23 +567,40 @@ class SpectralSums:
         if not (self._scaled_finite if points is self._scaled else _finite(points)):
             return [np.full(n, np.nan) for _ in fields]
         # (a non-finite coefficient needs no check: it only spreads NaN into the sums)
-        pairs = []
-        for (c1, d1), (c2, d2) in zip(fields[0:-1:2], fields[1::2]):
+        count = (len(fields) + 1) // 2
+        at_particles = points is self._scaled
+        data = self._buffer(("coefficients", count), (count, *self.modes.shape))
+        outs = self._buffer(("sums", count, at_particles), (count, n))
+        for i, (c1, d1) in enumerate(fields[0::2]):
+            c2, d2 = fields[2 * i + 1] if 2 * i + 1 < len(fields) else (None, None)
             if c1 is c2 and (d1, d2) == ("x", "y"):
-                pairs.append(c1 * self._factor("xy"))
+                np.multiply(c1, self._factor("xy"), out=data[i])
             else:
-                pairs.append(c1 * self._factor(d1) + 1j * (c2 * self._factor(d2)))
-        if len(fields) % 2:
-            c, d = fields[-1]
-            pairs.append(c * self._factor(d))
-        plan = self._plan(2, len(pairs), points)
-        out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0])
-        out = out if len(pairs) > 1 else out[None]
+                np.multiply(c1, self._factor(d1), out=data[i])
+                if c2 is not None:
+                    data[i] += 1j * (c2 * self._factor(d2))
+        plan = self._plan(2, count, points)
+        out = plan.execute(data if count > 1 else data[0], out=outs if count > 1 else outs[0])
+        out = out if count > 1 else out[None]
         sums = []
         for o in out:
             sums += ([np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)] if copy
                      else [o.real, o.imag])
         return sums[:len(fields)]
+
+
+@nb.njit(cache=True, parallel=True)
+def _scale_into(x, y, fx, fy, xs, ys):
+    """``xs = fx x``, ``ys = fy y`` (in float64); whether all of them are finite."""
+    bad = 0
+    for i in nb.prange(x.size):
+        a = np.float64(x[i]) * fx
+        b = np.float64(y[i]) * fy
+        xs[i] = a
+        ys[i] = b
+        if not (np.isfinite(a) and np.isfinite(b)):
+            bad += 1
+    return bad == 0
 
 
 def _finite(points):
