@@ -96,18 +96,58 @@ def transform(kernel, k):
 
 
 #: the Hankel quadrature's absolute rounding floor (``What(0) = 1``): a tabulated transform
-#: below it is rounding, not the kernel, and counts as zero where the tail is measured
+#: below it is rounding, not the kernel
 HANKEL_FLOOR = 1e-15
+#: the quadrature resolves a transform down to this many times its rounding floor; beyond,
+#: the tail tests of :func:`_cutoff` take the transform's power-law envelope instead
+RESOLVED_FACTOR = 1e3
 
 
 def _sampled(kernel, k):
-    """:func:`transform` at a few wave numbers (the quadrature itself, no table), values
-    below the quadrature's rounding floor set to zero (weighted by ``k^2`` in the tail
-    tests, rounding would otherwise grow without end)."""
+    """:func:`transform` at ascending wave numbers ``k`` (the quadrature itself, no table),
+    for the tail tests of :func:`_cutoff`.
+
+    A compact kernel's transform decays like a power of ``k``. The quadrature runs an octave
+    of ``k`` at a time until it no longer resolves the transform (:data:`RESOLVED_FACTOR`
+    times its rounding floor); beyond, the transform is continued by its envelope
+    ``C k^-p``, with ``p`` from the maxima of the last two resolved octaves and ``C`` the
+    largest ``|What| k^p`` of the upper one. Rounding would otherwise enter the tails
+    (weighted by ``k^2``, growing without end), and zero in its place would drop a tail that
+    matters at tight tolerances: at 1e-10 the cut fell where Wendland C4's transform was
+    2e-16, and the gradient's error reached 1.25 of the tolerance."""
     if kernel.periodic:
         return transform(kernel, k)
-    w = hankel(kernel, k)
-    w[np.abs(w) < HANKEL_FLOOR] = 0.0
+    k = np.asarray(k, dtype=np.float64)
+    w = np.zeros(k.size)
+    top = 0  # k[:top] is done by the quadrature
+    kr = None  # the last wave number it resolves
+    edge = 8.0 / kernel.support
+    while top < k.size:
+        nxt = int(np.searchsorted(k, edge, side="right"))
+        if nxt > top:
+            w[top:nxt] = hankel(kernel, k[top:nxt])
+            resolved = np.nonzero(np.abs(w[top:nxt]) > RESOLVED_FACTOR * HANKEL_FLOOR)[0]
+            if resolved.size:
+                kr = k[top + resolved[-1]]
+            top = nxt
+            if kr is not None and edge > 2.0 * kr:  # an octave with nothing resolved
+                break
+        edge *= 2.0
+    if top == k.size:
+        w[np.abs(w) < HANKEL_FLOOR] = 0.0
+        return w
+    aw = np.abs(w[:top])
+    kk = k[:top]
+    upper = (kk > 0.5 * kr) & (kk <= kr)
+    lower = (kk > 0.25 * kr) & (kk <= 0.5 * kr)
+    beyond = k > kr
+    if not (upper.any() and lower.any()):  # too few samples for an envelope
+        w[:top][aw < HANKEL_FLOOR] = 0.0
+        w[top:] = 0.0
+        return w
+    p = max(1.0, math.log2(aw[lower].max() / aw[upper].max()))
+    c = float(np.max(aw[upper] * kk[upper] ** p))
+    w[beyond] = c * k[beyond] ** -p
     return w
 
 

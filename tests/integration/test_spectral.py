@@ -70,9 +70,12 @@ def test_spectral_equals_direct_for_a_compact_kernel_on_random_and_lattice_state
 
 
 def test_spectral_equals_direct_to_1e_10():
+    """800 random particles: with the transform's tail below the quadrature's rounding
+    floor counted as zero, the cut fell short here and the gradient's error was 1.36 of the
+    tolerance (300 particles in a 16 x 16 box gave 0.37 and let it pass)."""
     kernel = core.make_kernel("wendland_c4", 6.0)
-    state = _random_state(300, 16.0)
-    acc, depth, _, _ = _errors(kernel, state, 16.0, 16.0, 1e-10, "3.7")
+    state = _random_state(800, 30.0)
+    acc, depth, _, _ = _errors(kernel, state, 30.0, 30.0, 1e-10, "3.7")
     assert acc < 1e-10 and depth < 1e-10
     lattice, Lx, Ly = _lattice_state(16.0)
     acc, depth, _, _ = _errors(kernel, lattice, Lx, Ly, 1e-10, "3.6")
