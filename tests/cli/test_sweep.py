@@ -120,9 +120,12 @@ def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
         deadline = time.time() + 120
         victim = None
         while victim is None and time.time() < deadline:
-            # a worker with a run going: the parent of a `sphswe_cli.cli run` process
+            # a worker with a run going: the parent of a `sphswe_cli.cli run` process of this
+            # sweep (its output under `out`: make test's other workers run the CLI too)
             for pid in [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()]:
-                if "sphswe_cli.cli run" in _cmdline(pid) and list(out.glob("*.partial")):
+                line = _cmdline(pid)
+                if ("sphswe_cli.cli run" in line and str(out) in line
+                        and list(out.glob("*.partial"))):
                     stat = (Path("/proc") / str(pid) / "stat").read_text()
                     victim = int(stat.rsplit(")", 1)[1].split()[1])
                     break
