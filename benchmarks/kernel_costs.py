@@ -4,13 +4,14 @@ benchmarks/kernel_costs.py``).
 The pair loop's inner loop, alone: one thread, one buffer of 57 candidates (a particle's
 3x3 block of cells at 19 neighbours), every particle of 200,000 run over it, the force sum
 ``sum m f(q) (dx, dy)`` with each kernel's ``kernel_f`` exactly as the gathers inline it
-(fastmath flags of the gathers, float64), for Wendland C2 and the cubic spline; besides
-them Wendland C2 with ``1 - q2`` in place of ``1 - sqrt(q2)`` (what the square root costs)
-and the cubic spline with a division in place of its Newton quotient. Prints nanoseconds per
-candidate, the fastest of seven repeats.
+(fastmath flags of the gathers, float64, positions in units of the support), for Wendland
+C2 and the cubic spline; besides them Wendland C2 with ``1 - q2`` in place of
+``1 - sqrt(q2)`` (what the square root costs) and the cubic spline with a division in place
+of its division-free reciprocal. Prints nanoseconds per candidate, the fastest of seven
+repeats.
 
 It explains the cubic spline's pair throughput in ``make bench``: its derivative has a
-``1/q`` term beyond ``q = 1/2``, so a candidate needs a square root *and* a quotient where
+``1/q`` term beyond ``q = 1/2``, so a candidate needs a square root *and* a reciprocal where
 Wendland C2 needs only the square root. (This isolated loop is only a guide for other
 kernels: the gathers' own figures are ``make bench``'s.)
 """
@@ -31,7 +32,7 @@ N_PARTICLES = 200_000
 
 def _loop(f):
     @nb.njit(fastmath=FAST)
-    def run(bx, by, bm, xs, ys, inv_s2, kp, out):
+    def run(bx, by, bm, xs, ys, kp, out):
         for p in range(xs.size):
             xi = xs[p]
             yi = ys[p]
@@ -40,7 +41,7 @@ def _loop(f):
             for k in range(bx.size):
                 dx = xi - bx[k]
                 dy = yi - by[k]
-                g = bm[k] * f(min((dx * dx + dy * dy) * inv_s2, 1.0), kp)
+                g = bm[k] * f(min(dx * dx + dy * dy, 1.0), kp)
                 fx += g * dx
                 fy += g * dy
             out[p] = fx + fy
@@ -65,10 +66,10 @@ def _wendland_c2_without_sqrt(q2, kp):
 
 @nb.njit(inline="always", fastmath=FAST)
 def _cubic_spline_dividing(q2, kp):
-    u = 2.0 * math.sqrt(q2)
-    t = 2.0 - u
-    f = -3.0 * kp[0] * ((4.0 - 3.0 * u) if u < 1.0 else t * t / max(u, 1.0))
-    return f if q2 < 1.0 else 0.0
+    q = math.sqrt(min(q2, 1.0))
+    t = kp[1] - kp[1] * q
+    inner = -12.0 * kp[0] + 18.0 * kp[0] * q
+    return inner if q < 0.5 else -t * t / max(q, 0.5)
 
 
 def main():
@@ -86,11 +87,11 @@ def main():
     for label, f, name in cases:
         kp = core.make_kernel(name, 1.0).params
         run = _loop(f)
-        run(bx, by, bm, xs, ys, 1.0, kp, out)
+        run(bx, by, bm, xs, ys, kp, out)
         best = math.inf
         for _ in range(7):
             t0 = time.perf_counter()
-            run(bx, by, bm, xs, ys, 1.0, kp, out)
+            run(bx, by, bm, xs, ys, kp, out)
             best = min(best, time.perf_counter() - t0)
         print(f"{label:42s} {1e9 * best / (N_PARTICLES * N_CANDIDATES):.2f} ns per candidate")
 

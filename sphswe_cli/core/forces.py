@@ -63,21 +63,36 @@ def _largest_cell(cell_start):
 
 
 @nb.njit(cache=True, inline="always")
-def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, F):
-    """Copy the particles of the 3x3 block of cells around cell ``c`` into the buffers
-    ``bx, by, bm`` (float type ``F``), each position shifted to the image next to ``c``;
-    returns how many were copied. Block order, then cell-list order: the same every time."""
+def cell_corner(c, ncx, ncy, Lx, Ly):
+    """The lower left corner of cell ``c``: the origin of the pair loops' coordinates."""
     cy = c // ncx
     cx = c - cy * ncx
+    return cx * (Lx / ncx), cy * (Ly / ncy)
+
+
+@nb.njit(cache=True, inline="always")
+def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F):
+    """Copy the particles of the 3x3 block of cells around cell ``c`` into the buffers
+    ``bx, by, bm`` (float type ``F``), each position shifted to the image next to ``c``,
+    taken from the cell's corner (:func:`cell_corner`) and multiplied by ``sigma``, the
+    inverse support: the pair loops work in units of the support (a multiplication a
+    candidate fewer) on small coordinates (a float32 difference loses nothing to the box's
+    size). Returns how many were copied. Block order, then cell-list order: the same every
+    time."""
+    cy = c // ncx
+    cx = c - cy * ncx
+    x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
     n = 0
     for oy in range(-1, 2):
         jy, sy = block_cell(cy + oy, ncy, Ly)
+        sy -= y0
         for ox in range(-1, 2):
             jx, sx = block_cell(cx + ox, ncx, Lx)
+            sx -= x0
             cc = jy * ncx + jx
             for q in range(cell_start[cc], cell_start[cc + 1]):
-                bx[n] = F(xs[q]) + F(sx)
-                by[n] = F(ys[q]) + F(sy)
+                bx[n] = F((xs[q] + sx) * sigma)
+                by[n] = F((ys[q] + sy) * sigma)
                 bm[n] = ms[q]
                 n += 1
     return n
@@ -108,30 +123,31 @@ def copy_block_values(c, ncx, ncy, cell_start, u, v, w, z, bu, bv, bw, bz):
 # resumed from a checkpoint repeats the uninterrupted one exactly.
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp, F):
+def _force_sum(bx, by, bm, n, xi, yi, mi, kind, kp, F):
     """``sum_k (bm_k + mi) f(q_k) (xi - bx_k, yi - by_k)`` over the buffer, in the float
-    type ``F``."""
+    type ``F``; positions in units of the support (:func:`copy_block`)."""
     fx = F(0.0)
     fy = F(0.0)
     one = F(1.0)
     for k in range(n):
         dx = xi - bx[k]
         dy = yi - by[k]
-        f = (bm[k] + mi) * kernel_f(kind, min((dx * dx + dy * dy) * inv_s2, one), kp, F)
+        f = (bm[k] + mi) * kernel_f(kind, min(dx * dx + dy * dy, one), kp, F)
         fx += f * dx
         fy += f * dy
     return fx, fy
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind, kp, F):
-    """``sum_k bm_k w(q_k)`` over the buffer, in the float type ``F``."""
+def _weight_sum(bx, by, bm, n, xi, yi, kind, kp, F):
+    """``sum_k bm_k w(q_k)`` over the buffer, in the float type ``F``; positions in units of
+    the support."""
     h = F(0.0)
     one = F(1.0)
     for k in range(n):
         dx = xi - bx[k]
         dy = yi - by[k]
-        h += bm[k] * kernel_w(kind, min((dx * dx + dy * dy) * inv_s2, one), kp, F)
+        h += bm[k] * kernel_w(kind, min(dx * dx + dy * dy, one), kp, F)
     return h
 
 
@@ -161,10 +177,12 @@ def particle_gather(kind, form, precision="float64"):
             return
         s2 = support * support
         inv_s2 = F(1.0 / s2)
-        scale = F((-0.5 if symmetric else -1.0) * c0 / (s2 * s2))
+        sigma = 1.0 / support
+        # the sums run over positions in units of the support: one power of it back here
+        scale = F((-0.5 if symmetric else -1.0) * c0 / (s2 * support))
         ncell = ncx * ncy
         cap = 9 * _largest_cell(cell_start) + lanes
-        far = F(4.0 * (Lx + Ly))
+        far = F(4.0 * (Lx + Ly) * sigma)
         nblk = min(ncell, BLOCKS)
         per = (ncell + nblk - 1) // nblk
         for blk in nb.prange(nblk):
@@ -177,7 +195,9 @@ def particle_gather(kind, form, precision="float64"):
                 last = cell_start[c + 1]
                 if first == last:
                     continue
-                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, F)
+                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma,
+                               F)
+                x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
                 # pad to whole vectors with candidates far from every particle (mass 0,
                 # beyond the support: each adds an exact zero), so that no particle's loop
                 # ends in a long scalar remainder (:data:`PAD`)
@@ -190,20 +210,20 @@ def particle_gather(kind, form, precision="float64"):
                     for k in range(n):
                         ones[k] = F(1.0)
                 for p in range(first, last):
-                    xi = xs[p]
-                    yi = ys[p]
+                    xi = F((xs[p] - x0) * sigma)
+                    yi = F((ys[p] - y0) * sigma)
                     i = order[p]
                     if force:
                         mi = mass[i] if symmetric else F(0.0)
-                        fx, fy = _force_sum(bx, by, bm, n, xi, yi, mi, inv_s2, kind, kp, F)
+                        fx, fy = _force_sum(bx, by, bm, n, xi, yi, mi, kind, kp, F)
                         ax[i] = scale * fx
                         ay[i] = scale * fy
                     if depth is not None:
-                        depth[i] = _weight_sum(bx, by, bm, n, xi, yi, inv_s2, kind,
-                                               kp, F) * inv_s2
+                        depth[i] = _weight_sum(bx, by, bm, n, xi, yi, kind, kp,
+                                               F) * inv_s2
                         if ndens is not None:  # the same loop, unit weights
-                            ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, inv_s2, kind,
-                                                   kp, F) * inv_s2
+                            ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, kind, kp,
+                                                   F) * inv_s2
 
     return gather
 

@@ -23,7 +23,7 @@ import functools
 import numba as nb
 import numpy as np
 
-from .forces import BLOCKS, _force_sum, _largest_cell, copy_block, copy_block_values
+from .forces import BLOCKS, _force_sum, _largest_cell, cell_corner, copy_block, copy_block_values
 from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
 from .neighbours import _counting_sort, point_cell
 
@@ -73,9 +73,9 @@ def _point_cells(px, py, Lx, Ly, ncx, ncy, xf, yf, cell_of):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, inv_s2, kind, kp):
-    """The nine sums of :func:`fields_at_points` over a buffer (float64), without the
-    powers of the support."""
+def _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, kind, kp):
+    """The nine sums of :func:`fields_at_points` over a buffer (float64, positions in units
+    of the support: :func:`.forces.copy_block`), without the powers of the support."""
     h = 0.0
     hu = 0.0
     hv = 0.0
@@ -88,7 +88,7 @@ def _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, inv_s2, kind, kp):
     for k in range(n):
         dx = xi - bx[k]
         dy = yi - by[k]
-        q2 = min((dx * dx + dy * dy) * inv_s2, 1.0)
+        q2 = min(dx * dx + dy * dy, 1.0)
         w0 = kernel_w(kind, q2, kp, np.float64)
         w = bm[k] * w0
         g = bm[k] * kernel_f(kind, q2, kp, np.float64)
@@ -122,8 +122,9 @@ def point_gather(kind, form):
                Lx, Ly, support, kp, out):
         if stamp < 0:  # never: the stamp is in the closure for numba's cache key
             return
-        inv_s2 = 1.0 / (support * support)
-        inv_s4 = inv_s2 * inv_s2
+        sigma = 1.0 / support
+        inv_s2 = sigma * sigma
+        inv_s3 = inv_s2 * sigma  # gradients: the sums' distances are in units of the support
         ncell = ncx * ncy
         cap = 9 * _largest_cell(cell_start)
         extra = cap if fields else 0
@@ -143,29 +144,31 @@ def point_gather(kind, form):
                 if first == last:
                     continue
                 n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm,
-                               np.float64)
+                               sigma, np.float64)
+                x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
                 if fields:
                     copy_block_values(c, ncx, ncy, cell_start, us, vs, qs, vols, bu, bv, bq,
                                       bw)
                 for p in range(first, last):
                     i = porder[p]
+                    xi = (pxs[p] - x0) * sigma
+                    yi = (pys[p] - y0) * sigma
                     if fields:
-                        r = _field_sums(bx, by, bm, bu, bv, bq, bw, n, pxs[p], pys[p],
-                                        inv_s2, kind, kp)
+                        r = _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, kind, kp)
                         out[0, i] = r[0] * inv_s2
                         out[1, i] = r[1] * inv_s2
                         out[2, i] = r[2] * inv_s2
-                        out[3, i] = r[3] * inv_s4
-                        out[4, i] = r[4] * inv_s4
-                        out[5, i] = r[5] * inv_s4
-                        out[6, i] = r[6] * inv_s4
+                        out[3, i] = r[3] * inv_s3
+                        out[4, i] = r[4] * inv_s3
+                        out[5, i] = r[5] * inv_s3
+                        out[6, i] = r[6] * inv_s3
                         out[7, i] = r[7] * inv_s2
                         out[8, i] = r[8] * inv_s2
                     else:
-                        gx, gy = _force_sum(bx, by, bm, n, pxs[p], pys[p], 0.0, inv_s2,
-                                            kind, kp, np.float64)
-                        out[0, i] = gx * inv_s4
-                        out[1, i] = gy * inv_s4
+                        gx, gy = _force_sum(bx, by, bm, n, xi, yi, 0.0, kind, kp,
+                                            np.float64)
+                        out[0, i] = gx * inv_s3
+                        out[1, i] = gy * inv_s3
 
     return gather
 

@@ -117,19 +117,24 @@ def exp_neg(x, F):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def reciprocal_1_2(u, F):
-    """``1/u`` for ``1 <= u <= 2`` without a division (a vector division shares the divider
-    with the square root, and a pair loop that needs both runs at the divider's pace):
-    the linear estimate ``24/17 - 8/17 u`` (relative error at most 1/17) refined by Newton's
-    ``y (2 - u y)``, which squares the error: four steps in float64 (2e-20), three in
-    float32 (1.4e-10), so the result is the rounded quotient to within an ulp or two."""
-    y = F(24.0 / 17.0) - F(8.0 / 17.0) * u
-    two = F(2.0)
-    y = y * (two - u * y)
-    y = y * (two - u * y)
-    y = y * (two - u * y)
+def reciprocal_half_1(s, F, sign):
+    """``sign / s`` for ``1/2 <= s <= 1`` and ``sign`` +1 or -1, without a division (a
+    vector division shares the divider with the square root, and a pair loop that needs both
+    runs at the divider's pace): the quadratic estimate ``y0`` with ``1 - s y0 =
+    T3(4s - 3) / 99`` (Chebyshev's T3, so the relative error is at most 1/99), refined by
+    steps of third order ``y (1 + e + e^2)``, ``e = 1 - s y``, which cube the error: two
+    in float64 (1e-18), one of fourth order ``y (1 + e + e^2 + e^3)`` in float32 (1e-8).
+    The result is the rounded quotient to within an ulp or two, in eight multiply-adds
+    (float64); the sign rides on the estimate's coefficients at no cost."""
+    one = F(1.0)
+    y = sign * F(420.0 / 99.0) - s * (sign * F(576.0 / 99.0) - s * (sign * F(256.0 / 99.0)))
+    e = one - sign * s * y
     if F(0.1) == 0.1:  # float64
-        y = y * (two - u * y)
+        y = y + y * (e + e * e)
+        e = one - sign * s * y
+        y = y + y * (e + e * e)
+    else:
+        y = y + y * (e + e * (e + e * e))
     return y
 
 
@@ -181,14 +186,16 @@ def kernel_f(kind, q2, p, F):
         t2 = t * t
         f = F(-56.0 / 3.0) * p[0] * t2 * t2 * t * (one + F(5.0) * q)
     elif kind == CUBIC_SPLINE:
-        # w'(q)/q = 4 N M'(u) / u with u = 2q: -3 N (4 - 3u) inside u < 1 (no division, so
-        # finite at the origin) and -3 N (2 - u)^2 / u beyond (u >= 1 there: the quotient
-        # by :func:`reciprocal_1_2`, no division)
-        u = F(2.0) * math.sqrt(q2)
-        t = F(2.0) - u
-        inner = F(4.0) - F(3.0) * u
-        outer = t * t * reciprocal_1_2(max(u, one), F)
-        f = F(-3.0) * p[0] * (inner if u < one else outer)
+        # p = (N, sqrt(6 N), 0, ...): w'(q)/q = 4 N M'(2q) / (2q) = -6 N (2 - 3q) inside
+        # q < 1/2 (no division, so finite at the origin) and -6 N (1 - q)^2 / q beyond, as
+        # (sqrt(6N) (1 - q))^2 times -1/q from :func:`reciprocal_half_1` (finite, and
+        # discarded, for q < 1/2); q2 clamped at 1 so the outer piece vanishes beyond the
+        # support. Every constant is in a multiply-add: 14 operations and the square root
+        q = math.sqrt(min(q2, one))
+        t = p[1] - p[1] * q
+        inner = F(-12.0) * p[0] + F(18.0) * p[0] * q
+        outer = t * t * reciprocal_half_1(q, F, F(-1.0))
+        return inner if q < F(0.5) else outer
     elif kind == GAUSSIAN:
         f = F(-2.0) * p[0] * p[1] * (exp_neg(q2 * p[1], F) - p[2])
     else:
@@ -305,8 +312,9 @@ def _wendland_c4(support):
 
 def _cubic_spline(support):
     """Cubic B-spline M4 with ``h = support/2``: ``w = 40/(7 pi) M4(2q)``. Pairs when wide."""
-    return Kernel("cubic_spline", CUBIC_SPLINE, support, (40.0 / (7.0 * _PI), 0, 0, 0), True,
-                  _cubic_spline.__doc__)
+    norm = 40.0 / (7.0 * _PI)
+    return Kernel("cubic_spline", CUBIC_SPLINE, support, (norm, math.sqrt(6.0 * norm), 0, 0),
+                  True, _cubic_spline.__doc__)
 
 
 def _gaussian(support, width=None):

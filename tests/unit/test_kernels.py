@@ -82,13 +82,13 @@ def test_unknown_kernel_and_bad_parameters_are_refused():
 
 @pytest.mark.parametrize("precision, tol", [("float64", 1e-13), ("float32", 3e-5)])
 def test_the_vectorisable_exponential_and_reciprocal_are_accurate(precision, tol):
-    # exp_neg and reciprocal_1_2 replace library calls inside the pair loops; checked
+    # exp_neg and reciprocal_half_1 replace library calls inside the pair loops; checked
     # against 40-digit decimal arithmetic over their whole ranges
     from decimal import Decimal, getcontext
 
     import numba
 
-    from sphswe_cli.core.kernels import FLOAT_TYPES, exp_neg, reciprocal_1_2
+    from sphswe_cli.core.kernels import FLOAT_TYPES, exp_neg, reciprocal_half_1
 
     F = FLOAT_TYPES[precision]
 
@@ -103,6 +103,15 @@ def test_the_vectorisable_exponential_and_reciprocal_are_accurate(precision, tol
     x = np.linspace(0.0, 64.0, 2001).astype(precision)
     exact = np.array([float((-Decimal(float(v))).exp()) for v in x])
     assert np.abs(apply(exp_neg, x) / exact - 1.0).max() < tol
-    u = np.linspace(1.0, 2.0, 2001).astype(precision)
-    rel = np.abs(apply(reciprocal_1_2, u).astype(np.float64) * u.astype(np.float64) - 1.0)
-    assert rel.max() < (4.5e-16 if precision == "float64" else 2.5e-7)
+    u = np.linspace(0.5, 1.0, 2001).astype(precision)
+    @numba.njit
+    def negative(s, F):
+        return reciprocal_half_1(s, F, F(-1.0))
+
+    @numba.njit
+    def positive(s, F):
+        return reciprocal_half_1(s, F, F(1.0))
+
+    for sign, fun in ((1.0, positive), (-1.0, negative)):
+        rel = np.abs(sign * apply(fun, u).astype(np.float64) * u.astype(np.float64) - 1.0)
+        assert rel.max() < (4.5e-16 if precision == "float64" else 2.5e-7)
