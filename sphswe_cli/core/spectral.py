@@ -438,20 +438,16 @@ class SpectralSums:
             fields.append((cm, None))
             if ndens is not None:
                 fields.append((cn, None))
-        res = self._type2(self._particles(), fields, copy=False)
+        sums = self._type2_packed(self._particles(), fields)
         if symmetric:
-            mk = np.asarray(s.mass, dtype=np.float64)
-            ax[:] = -0.5 * m.c0 * (mk * res[2] + res[0])
-            ay[:] = -0.5 * m.c0 * (mk * res[3] + res[1])
-            rest = res[4:]
+            _unpack_symmetric(sums[0], sums[1], s.mass, -0.5 * m.c0, ax, ay)
         else:
-            np.multiply(res[0], -m.c0, out=ax)
-            np.multiply(res[1], -m.c0, out=ay)
-            rest = res[2:]
+            _unpack(sums[0], -m.c0, ax, ay)
         if depth is not None:
-            depth[:] = rest[0]
+            rest = sums[2 if symmetric else 1]
+            depth[:] = rest.real
             if ndens is not None:
-                ndens[:] = rest[1]
+                ndens[:] = rest.imag
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
@@ -591,42 +587,81 @@ class SpectralSums:
             coef.append(out[-1])
         return coef
 
-    def _type2(self, points, fields, copy=True):
+    def _type2(self, points, fields):
         """``sum_kappa c(kappa) F(kappa) e^{i kappa.x}`` at the points for each field
-        ``(c, derivative)``, ``F`` its :meth:`_factor` (contiguous arrays, or with
-        ``copy=False`` strided views into the transform's output, for a caller that copies
-        them itself).
+        ``(c, derivative)``, ``F`` its :meth:`_factor`, as contiguous arrays.
 
         Every field is the transform of a real function (Hermitian coefficients), so its sum
         is real: two fields go through one complex transform as ``f_1 + i f_2``, the
         first's sum the real part and the second's the imaginary part (each within the
-        NUFFT's tolerance of the other's imaginary residue)."""
+        NUFFT's tolerance of the other's imaginary residue); :meth:`_type2_packed` returns
+        them so."""
+        sums = []
+        for o in self._type2_packed(points, fields):
+            sums += [np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)]
+        return sums[:len(fields)]
+
+    def _type2_packed(self, points, fields):
+        """The sums of :meth:`_type2`, two fields to a complex row (the first the real part),
+        in an array kept between steps."""
         n = points[0].size
-        if n == 0:
-            return [np.empty(0) for _ in fields]
-        if not (self._scaled_finite if points is self._scaled else _finite(points)):
-            return [np.full(n, np.nan) for _ in fields]
-        # (a non-finite coefficient needs no check: it only spreads NaN into the sums)
         count = (len(fields) + 1) // 2
+        if n == 0:
+            return np.empty((count, 0), np.complex128)
+        if not (self._scaled_finite if points is self._scaled else _finite(points)):
+            return np.full((count, n), np.nan + 1j * np.nan)
+        # (a non-finite coefficient needs no check: it only spreads NaN into the sums)
         at_particles = points is self._scaled
         data = self._buffer(("coefficients", count), (count, *self.modes.shape))
         outs = self._buffer(("sums", count, at_particles), (count, n))
         for i, (c1, d1) in enumerate(fields[0::2]):
             c2, d2 = fields[2 * i + 1] if 2 * i + 1 < len(fields) else (None, None)
             if c1 is c2 and (d1, d2) == ("x", "y"):
-                np.multiply(c1, self._factor("xy"), out=data[i])
+                _product(c1.ravel(), self._factor("xy").ravel(), data[i].ravel())
+            elif c2 is None:
+                _product(c1.ravel(), self._factor(d1).ravel(), data[i].ravel())
             else:
-                np.multiply(c1, self._factor(d1), out=data[i])
-                if c2 is not None:
-                    data[i] += 1j * (c2 * self._factor(d2))
+                _pair_product(c1.ravel(), self._factor(d1).ravel(), c2.ravel(),
+                              self._factor(d2).ravel(), data[i].ravel())
         plan = self._plan(2, count, points)
         out = plan.execute(data if count > 1 else data[0], out=outs if count > 1 else outs[0])
-        out = out if count > 1 else out[None]
-        sums = []
-        for o in out:
-            sums += ([np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)] if copy
-                     else [o.real, o.imag])
-        return sums[:len(fields)]
+        return out if count > 1 else out[None]
+
+
+# The passes over the modes and the particles beside the transforms, parallel like them
+# (numpy's are serial: at 1e6 particles on two threads they were 8 ms of a 165 ms step)
+
+@nb.njit(cache=True, parallel=True)
+def _product(c, f, out):
+    """``out = c f`` (flat complex arrays)."""
+    for i in nb.prange(c.size):
+        out[i] = c[i] * f[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def _pair_product(c1, f1, c2, f2, out):
+    """``out = c1 f1 + i c2 f2``: two real fields' coefficients in one transform."""
+    for i in nb.prange(c1.size):
+        out[i] = c1[i] * f1[i] + 1j * (c2[i] * f2[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def _unpack(o, scale, ax, ay):
+    """``ax, ay = scale (Re o, Im o)``: the (3.6) acceleration from ``grad h`` packed as
+    ``h_x + i h_y``."""
+    for i in nb.prange(o.size):
+        ax[i] = scale * o[i].real
+        ay[i] = scale * o[i].imag
+
+
+@nb.njit(cache=True, parallel=True)
+def _unpack_symmetric(o, on, mass, scale, ax, ay):
+    """The (3.7) acceleration ``scale (m_k grad n + grad h)`` from ``grad h`` and
+    ``grad n`` packed as ``o`` and ``on``."""
+    for i in nb.prange(o.size):
+        mk = np.float64(mass[i])
+        ax[i] = scale * (mk * on[i].real + o[i].real)
+        ay[i] = scale * (mk * on[i].imag + o[i].imag)
 
 
 @nb.njit(cache=True, parallel=True)
