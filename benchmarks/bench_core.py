@@ -160,7 +160,7 @@ def check_pysph_agrees(python, n_target=4000):
                      / scale)
 
 
-def versus_reference(sizes, seconds, rounds=2):
+def versus_reference(sizes, seconds, rounds=None):
     """Core, reference loop and (with ``PYSPH_PY``) PySPH alternately (reference, core,
     PySPH, reference, core, ...) at each size and thread count: medians of each and the
     ratios."""
@@ -170,7 +170,7 @@ def versus_reference(sizes, seconds, rounds=2):
     for n in sizes:
         for threads in (1, 2):
             core_runs, ref_runs, pysph_runs = [], [], []
-            for _ in range(rounds):
+            for _ in range(rounds or ROUNDS):
                 if script is not None:
                     ref_runs.append(reference_rate(script, n, threads, seconds))
                 core_runs.append(core_rate(n, threads, seconds))
@@ -201,6 +201,12 @@ VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
             for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
 
 
+#: how many times over the comparisons are timed, alternately, each configuration keeping its
+#: fastest round: two left the cubic spline's and the spectral step's ratios to Wendland C2
+#: scattering by 0.1 to 0.4 from one make bench to the next on two threads
+ROUNDS = 3
+
+
 def keep_fastest(best, key, r, rate="particle_steps_per_s"):
     """Keep ``r`` as ``best[key]`` unless a faster round is there already (other work on a
     shared machine only ever slows a run down)."""
@@ -208,7 +214,7 @@ def keep_fastest(best, key, r, rate="particle_steps_per_s"):
         best[key] = r
 
 
-def pair_throughput(n_target, threads, seconds, rounds=2):
+def pair_throughput(n_target, threads, seconds, rounds=None):
     """Particle-steps/s times mean neighbours of every variant, relative to Wendland C2
     under (3.6) without rotation. The list is timed ``rounds`` times over, the yardstick
     first and last in each round, and each variant keeps its fastest round (other work on
@@ -217,7 +223,7 @@ def pair_throughput(n_target, threads, seconds, rounds=2):
     base = dict(kernel="wendland_c2", momentum="3.6", f0=0.0)
     best = {}
     yard = 0.0
-    for _ in range(rounds):
+    for _ in range(rounds or ROUNDS):
         for v in [base] + VARIANTS + [base]:
             r = core_rate(n_target, threads, seconds, **v)
             r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
@@ -229,6 +235,7 @@ def pair_throughput(n_target, threads, seconds, rounds=2):
     rows = [best[(v["kernel"], v["momentum"], v["f0"])] for v in VARIANTS]
     for r in rows:
         r["relative_pair_throughput"] = r["pairs_per_s"] / yard
+        r["rounds"] = rounds or ROUNDS
         print(f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
               f"{r['particle_steps_per_s']:.3g} particle-steps/s x {r['mean_neighbours']:.0f} "
               f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
@@ -236,14 +243,14 @@ def pair_throughput(n_target, threads, seconds, rounds=2):
     return rows
 
 
-def precision_ratio(sizes, seconds, rounds=2):
+def precision_ratio(sizes, seconds, rounds=None):
     """float32 against float64, alternately, at each size and thread count (the benchmark's
     scene): medians of each and their ratio."""
     out = []
     for n in sizes:
         for threads in (1, 2):
             runs = {"float64": [], "float32": []}
-            for _ in range(rounds):
+            for _ in range(rounds or ROUNDS):
                 for p in runs:
                     runs[p].append(core_rate(n, threads, seconds, precision=p))
             row = {"n": runs["float64"][-1]["n"], "threads": threads}
@@ -262,7 +269,7 @@ SPECTRAL_WIDTH = 3.0
 SPECTRAL_WIDTHS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
 
 
-def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
+def spectral_rates(sizes, seconds, rounds=None, sweep_n=100_000):
     """The spectral engine (periodic Gaussian, (3.6)): particle-steps/s at each size, thread
     count and tolerance at width :data:`SPECTRAL_WIDTH` mean spacings, the direct Wendland C2
     step timed alternately with it (each keeps its fastest round); then, at ``sweep_n``
@@ -272,7 +279,7 @@ def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
     for n in sizes:
         for threads in (1, 2):
             best = {}
-            for _ in range(rounds):
+            for _ in range(rounds or ROUNDS):
                 for tol in (None,) + SPECTRAL_TOLERANCES:
                     cfg = ({} if tol is None else
                            dict(kernel="periodic_gaussian", support=4 * SPECTRAL_WIDTH,
@@ -292,7 +299,7 @@ def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
     widths = []
     for threads in (1, 2):
         best = {}
-        for _ in range(rounds):
+        for _ in range(rounds or ROUNDS):
             for w in SPECTRAL_WIDTHS:
                 for engine in ("spectral", "direct"):
                     cfg = (dict(kernel="periodic_gaussian", tolerance=1e-6)
@@ -311,7 +318,8 @@ def spectral_rates(sizes, seconds, rounds=2, sweep_n=100_000):
                   file=sys.stderr)
             widths.append(row)
     return {"kernel": "periodic_gaussian", "width_spacings": SPECTRAL_WIDTH,
-            "momentum": "3.6", "by_tolerance": table, "by_width": widths}
+            "momentum": "3.6", "rounds": rounds or ROUNDS, "by_tolerance": table,
+            "by_width": widths}
 
 
 def point_rates(n_target, threads, seconds=3.0, rounds=3):
@@ -587,7 +595,9 @@ def readme_table(res):
                  f"{res['pysph_max_rel_difference']:.1e} of the largest."]
     rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
              f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
-             "at its default support (the fastest of two rounds of the whole list):", "",
+             f"at its default support (the fastest of {res['variants']['1'][0].get('rounds', 2)} "
+             "rounds of the whole "
+             "list):", "",
              "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
              "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
              "|---|---|---|---|---|---|---|---|"]
@@ -660,8 +670,9 @@ def spectral_table(sp):
             f"{sp['width_spacings']:g} mean spacings, (3.6); finufft's OpenMP threads one "
             f"per {POINTS_PER_THREAD:,} particles, up to the thread count) against the direct "
             "Wendland C2 "
-            "step of the first table's scene, timed alternately with it (cost: how many "
-            "direct steps one spectral step takes):", "",
+            "step of the first table's scene, timed alternately with it, each the fastest of "
+            f"{sp.get('rounds', 2)} rounds (cost: how many direct steps one spectral step "
+            "takes):", "",
             "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "
             "C2 | cost in direct steps |", "|---|---|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['tolerance']:g} | {r['modes'][0]} x "
