@@ -82,17 +82,22 @@ def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F
     cy = c // ncx
     cx = c - cy * ncx
     x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
+    sig = F(sigma)
     n = 0
     for oy in range(-1, 2):
         jy, sy = block_cell(cy + oy, ncy, Ly)
-        sy -= y0
+        ty = F(sy - y0)
         for ox in range(-1, 2):
             jx, sx = block_cell(cx + ox, ncx, Lx)
-            sx -= x0
+            tx = F(sx - x0)
             cc = jy * ncx + jx
             for q in range(cell_start[cc], cell_start[cc + 1]):
-                bx[n] = F((xs[q] + sx) * sigma)
-                by[n] = F((ys[q] + sy) * sigma)
+                # in the type F (a float32 copy in float64 made float32 runs 15 % slower);
+                # the sum is of nearly opposite numbers (exact by Sterbenz's lemma but near
+                # the origin, where the numbers are small), and a particle's own image gets
+                # exactly the position the gather gives the particle
+                bx[n] = (F(xs[q]) + tx) * sig
+                by[n] = (F(ys[q]) + ty) * sig
                 bm[n] = ms[q]
                 n += 1
     return n
@@ -210,8 +215,8 @@ def particle_gather(kind, form, precision="float64"):
                     for k in range(n):
                         ones[k] = F(1.0)
                 for p in range(first, last):
-                    xi = F((xs[p] - x0) * sigma)
-                    yi = F((ys[p] - y0) * sigma)
+                    xi = (F(xs[p]) + F(0.0 - x0)) * F(sigma)  # as copy_block has it
+                    yi = (F(ys[p]) + F(0.0 - y0)) * F(sigma)
                     i = order[p]
                     if force:
                         mi = mass[i] if symmetric else F(0.0)

@@ -151,8 +151,8 @@ def point_gather(kind, form):
                                       bw)
                 for p in range(first, last):
                     i = porder[p]
-                    xi = (pxs[p] - x0) * sigma
-                    yi = (pys[p] - y0) * sigma
+                    xi = (pxs[p] + (0.0 - x0)) * sigma  # as copy_block has it
+                    yi = (pys[p] + (0.0 - y0)) * sigma
                     if fields:
                         r = _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, kind, kp)
                         out[0, i] = r[0] * inv_s2

@@ -190,12 +190,15 @@ def kernel_f(kind, q2, p, F):
         # q < 1/2 (no division, so finite at the origin) and -6 N (1 - q)^2 / q beyond, as
         # (sqrt(6N) (1 - q))^2 times -1/q from :func:`reciprocal_half_1` (finite, and
         # discarded, for q < 1/2); q2 clamped at 1 so the outer piece vanishes beyond the
-        # support. Every constant is in a multiply-add: 14 operations and the square root
+        # support. Every constant is in a multiply-add, and the choice is written as "outer
+        # where q >= 1/2" so that it folds into outer's last product (one masked multiply
+        # with AVX-512; written the other way round it was a compare, the product and a
+        # masked move, and the loop 6 % slower): 13 operations and the square root
         q = math.sqrt(min(q2, one))
         t = p[1] - p[1] * q
         inner = F(-12.0) * p[0] + F(18.0) * p[0] * q
         outer = t * t * reciprocal_half_1(q, F, F(-1.0))
-        return inner if q < F(0.5) else outer
+        return outer if q >= F(0.5) else inner
     elif kind == GAUSSIAN:
         f = F(-2.0) * p[0] * p[1] * (exp_neg(q2 * p[1], F) - p[2])
     else:
