@@ -214,28 +214,55 @@ def keep_fastest(best, key, r, rate="particle_steps_per_s"):
         best[key] = r
 
 
-def pair_throughput(n_target, threads, seconds, rounds=None):
+def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25):
+    """Particle-steps/s of several configurations (each a :func:`scene`), timed in turn a
+    block of about ``block_seconds`` each, ``passes`` times over: each keeps its fastest
+    block. On a shared machine, whose other work comes and goes over seconds and only ever
+    slows a run down, neighbours in time see the same machine, and the fastest of many
+    short blocks is what each configuration does undisturbed."""
+    import numba
+
+    from sphswe_cli import core
+
+    numba.set_num_threads(threads)
+    runs = []
+    for config in configs:
+        model, state = scene(n_target, **config)
+        stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
+                                                                        model.Ly))
+        stepper.step(2)
+        t0 = time.perf_counter()
+        stepper.step(2)
+        block = max(1, int(block_seconds * 2 / (time.perf_counter() - t0)))
+        runs.append({"stepper": stepper, "block": block, "n": state.n, "best": 0.0,
+                     "model": model, "state": state})
+    for _ in range(passes):
+        for r in runs:
+            t0 = time.perf_counter()
+            r["stepper"].step(r["block"])
+            r["best"] = max(r["best"], r["block"] * r["n"] / (time.perf_counter() - t0))
+    # (counted at the end, as core_rate counts them: the jittered lattice's count drifts by
+    # a neighbour or so in the first steps)
+    return [{"n": r["n"], "threads": threads, "particle_steps_per_s": r["best"],
+             "blocks": passes, "steps_per_block": r["block"],
+             "mean_neighbours": neighbour_count(r["model"], r["state"])} for r in runs]
+
+
+def pair_throughput(n_target, threads, passes=16):
     """Particle-steps/s times mean neighbours of every variant, relative to Wendland C2
-    under (3.6) without rotation. The list is timed ``rounds`` times over, the yardstick
-    first and last in each round, and each variant keeps its fastest round (other work on
-    a shared machine only ever slows a run down: one round alone once put Wendland C2's
-    own (3.7) at 0.77 of its (3.6), against 1.01 on one thread)."""
-    base = dict(kernel="wendland_c2", momentum="3.6", f0=0.0)
+    under (3.6) without rotation (the first variant), by :func:`interleaved_rates`. (Timed
+    a whole configuration of 3 s at a time, the fastest of two or three rounds, Wendland
+    C2's own (3.7) and rotation came out anywhere from 0.86 to 1.0 of its (3.6) on two
+    threads, and the cubic spline from 0.74 to 0.88.)"""
     best = {}
-    yard = 0.0
-    for _ in range(rounds or ROUNDS):
-        for v in [base] + VARIANTS + [base]:
-            r = core_rate(n_target, threads, seconds, **v)
-            r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
-            if v is base:
-                yard = max(yard, r["pairs_per_s"])
-                continue
-            key = (v["kernel"], v["momentum"], v["f0"])
-            keep_fastest(best, key, r, "pairs_per_s")
+    for v, r in zip(VARIANTS, interleaved_rates(n_target, threads, VARIANTS, passes)):
+        r.update(v, pairs_per_s=r["particle_steps_per_s"] * r["mean_neighbours"])
+        best[(v["kernel"], v["momentum"], v["f0"])] = r
+    base = VARIANTS[0]
+    yard = best[(base["kernel"], base["momentum"], base["f0"])]["pairs_per_s"]
     rows = [best[(v["kernel"], v["momentum"], v["f0"])] for v in VARIANTS]
     for r in rows:
         r["relative_pair_throughput"] = r["pairs_per_s"] / yard
-        r["rounds"] = rounds or ROUNDS
         print(f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
               f"{r['particle_steps_per_s']:.3g} particle-steps/s x {r['mean_neighbours']:.0f} "
               f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
@@ -245,7 +272,8 @@ def pair_throughput(n_target, threads, seconds, rounds=None):
 
 def precision_ratio(sizes, seconds, rounds=None):
     """float32 against float64, alternately, at each size and thread count (the benchmark's
-    scene): medians of each and their ratio."""
+    scene): the fastest round of each and their ratio (medians of two or three rounds let
+    one slowed round of float32 put the ratio at 1.10 where the fastest rounds gave 1.28)."""
     out = []
     for n in sizes:
         for threads in (1, 2):
@@ -255,7 +283,7 @@ def precision_ratio(sizes, seconds, rounds=None):
                     runs[p].append(core_rate(n, threads, seconds, precision=p))
             row = {"n": runs["float64"][-1]["n"], "threads": threads}
             for p, rs in runs.items():
-                row[p] = float(np.median([r["particle_steps_per_s"] for r in rs]))
+                row[p] = float(max(r["particle_steps_per_s"] for r in rs))
             row["ratio"] = row["float32"] / row["float64"]
             print(f"N={row['n']} threads={threads}: float64 {row['float64']:.3g}, float32 "
                   f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
@@ -595,9 +623,9 @@ def readme_table(res):
                  f"{res['pysph_max_rel_difference']:.1e} of the largest."]
     rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
              f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
-             f"at its default support (the fastest of {res['variants']['1'][0].get('rounds', 2)} "
-             "rounds of the whole "
-             "list):", "",
+             "at its default support (all built at once and timed in turn, a quarter-second "
+             f"block each, {res['variants']['1'][0]['blocks']} times over; each keeps its "
+             "fastest block):", "",
              "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
              "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
              "|---|---|---|---|---|---|---|---|"]
@@ -620,7 +648,8 @@ def readme_table(res):
                     f"{r['grad_at_points']:.3g} | "
                     + (f"{r['grad_at_points'] / ref:.2f}" if ref else "–")
                     + f" | {r['fields_at_points']:.3g} |")
-    rows += ["", "`precision: float32` against float64 (same scene, alternate runs):", "",
+    rows += ["", "`precision: float32` against float64 (same scene, alternate runs, the fastest "
+             "of each):", "",
              "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
              f"{r['ratio']:.2f} |" for r in res["precision"]]
@@ -732,7 +761,7 @@ def main(argv=None):
     if "core" in only:
         res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
     if "variants" in only:
-        res["variants"] = {str(t): pair_throughput(args.variants_n, t, args.seconds)
+        res["variants"] = {str(t): pair_throughput(args.variants_n, t)
                            for t in (1, 2)}
     if "points" in only:
         res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
