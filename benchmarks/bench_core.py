@@ -76,20 +76,27 @@ def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, suppor
     return model, state
 
 
-def core_rate(n_target, threads, seconds=3.0, **config):
-    """Median particle-steps per second of the numba core (a scene of :func:`scene`)."""
-    import numba
-
+def warm_stepper(n_target, **config):
+    """A stepper on :func:`scene` after two steps (compiled, caches warm) and the seconds a
+    step took after that: ``model, state, stepper, per_step``."""
     from sphswe_cli import core
 
-    numba.set_num_threads(threads)
     model, state = scene(n_target, **config)
     stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
                                                                     model.Ly))
     stepper.step(2)
     t0 = time.perf_counter()
     stepper.step(2)
-    per_step = (time.perf_counter() - t0) / 2
+    return model, state, stepper, (time.perf_counter() - t0) / 2
+
+
+def core_rate(n_target, threads, seconds=3.0, **config):
+    """Median particle-steps per second of the numba core (a scene of :func:`scene`)."""
+    import numba
+
+
+    numba.set_num_threads(threads)
+    model, state, stepper, per_step = warm_stepper(n_target, **config)
     block = max(1, int(0.3 / per_step))
     rates = []
     t_end = time.perf_counter() + seconds
@@ -222,18 +229,12 @@ def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25)
     short blocks is what each configuration does undisturbed."""
     import numba
 
-    from sphswe_cli import core
 
     numba.set_num_threads(threads)
     runs = []
     for config in configs:
-        model, state = scene(n_target, **config)
-        stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
-                                                                        model.Ly))
-        stepper.step(2)
-        t0 = time.perf_counter()
-        stepper.step(2)
-        block = max(1, int(block_seconds * 2 / (time.perf_counter() - t0)))
+        model, state, stepper, per_step = warm_stepper(n_target, **config)
+        block = max(1, int(block_seconds / per_step))
         runs.append({"stepper": stepper, "block": block, "n": state.n, "best": 0.0,
                      "model": model, "state": state})
     for _ in range(passes):
