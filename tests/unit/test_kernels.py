@@ -2,6 +2,7 @@
 
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -115,3 +116,39 @@ def test_the_vectorisable_exponential_and_reciprocal_are_accurate(precision, tol
     for sign, fun in ((1.0, positive), (-1.0, negative)):
         rel = np.abs(sign * apply(fun, u).astype(np.float64) * u.astype(np.float64) - 1.0)
         assert rel.max() < (4.5e-16 if precision == "float64" else 2.5e-7)
+
+
+def test_the_cubic_splines_derivative_is_the_quotient_to_rounding():
+    # the pair loops' w'(q)/q (reciprocal without a division, constants folded, the choice
+    # of piece as a masked product) against the textbook formula with a true division, in
+    # 40-digit decimal arithmetic at the same q^2 (the loops' input): within a few ulp, plus
+    # near the support's edge what rounding q itself moves the value by (an ulp of q times
+    # the slope, 48 N (1 - q) at most; (1 - q)^2 is tiny there)
+    from decimal import Decimal, getcontext
+
+    from sphswe_cli.core.kernels import kernel_f
+
+    getcontext().prec = 40
+    k = core.make_kernel("cubic_spline", 1.0)
+    q = np.concatenate([np.linspace(0.0, 1.0, 4001), [0.5 - 1e-12, 0.5, 0.5 + 1e-12],
+                        np.nextafter(1.0, 0.0) - np.arange(5) * 1e-9])
+    q2 = q * q
+
+    @numba.njit
+    def apply(kind, q2, p):
+        out = np.empty(q2.size)
+        for i in range(q2.size):
+            out[i] = kernel_f(kind, q2[i], p, np.float64)
+        return out
+
+    n = Decimal(40) / (Decimal(7) * Decimal(np.pi))
+    exact = []
+    for v in q2:
+        d = Decimal(float(v)).sqrt()
+        exact.append(float(-6 * n * (2 - 3 * d) if d < Decimal("0.5")
+                           else -6 * n * (1 - d) ** 2 / d))
+    exact = np.array(exact)
+    got = apply(k.kind, q2, k.params)
+    slack = 2 * np.spacing(1.0) * 48 * float(n) * (1.0 - q)
+    assert np.all(np.abs(got - exact) <= 8 * np.spacing(np.abs(exact)) + slack)
+    assert apply(k.kind, np.array([1.0, 2.25]), k.params).tolist() == [0.0, 0.0]
