@@ -223,10 +223,10 @@ def keep_fastest(best, key, r, rate="particle_steps_per_s"):
 
 def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25):
     """Particle-steps/s of several configurations (each a :func:`scene`), timed in turn a
-    block of about ``block_seconds`` each, ``passes`` times over: each keeps its fastest
-    block. On a shared machine, whose other work comes and goes over seconds and only ever
-    slows a run down, neighbours in time see the same machine, and the fastest of many
-    short blocks is what each configuration does undisturbed."""
+    block of about ``block_seconds`` (8 steps at least) each, ``passes`` times over: each
+    keeps its fastest block. On a shared machine, whose other work comes and goes over
+    seconds and only ever slows a run down, neighbours in time see the same machine, and the
+    fastest of many short blocks is what each configuration does undisturbed."""
     import numba
 
 
@@ -234,7 +234,10 @@ def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25)
     runs = []
     for config in configs:
         model, state, stepper, per_step = warm_stepper(n_target, **config)
-        block = max(1, int(block_seconds / per_step))
+        # (at least 8 steps: a block's first step after another configuration's pays for
+        # caches that the other one emptied, which at 1e6 particles and two threads, 4 or
+        # 5 steps a block, cost float32 / float64 from 1.37 down to 1.0-1.29)
+        block = max(8, int(block_seconds / per_step))
         runs.append({"stepper": stepper, "block": block, "n": state.n, "best": 0.0,
                      "model": model, "state": state})
     for _ in range(passes):
@@ -271,20 +274,19 @@ def pair_throughput(n_target, threads, passes=16):
     return rows
 
 
-def precision_ratio(sizes, seconds, rounds=None):
-    """float32 against float64, alternately, at each size and thread count (the benchmark's
-    scene): the fastest round of each and their ratio (medians of two or three rounds let
-    one slowed round of float32 put the ratio at 1.10 where the fastest rounds gave 1.28)."""
+def precision_ratio(sizes, passes=16):
+    """float32 against float64 at each size and thread count (the benchmark's scene), by
+    :func:`interleaved_rates`: the fastest block of each and their ratio (medians of two or
+    three rounds of 3 s had let one slowed float32 round put the ratio at 1.10 where the
+    fastest rounds gave 1.28)."""
     out = []
     for n in sizes:
         for threads in (1, 2):
-            runs = {"float64": [], "float32": []}
-            for _ in range(rounds or ROUNDS):
-                for p in runs:
-                    runs[p].append(core_rate(n, threads, seconds, precision=p))
-            row = {"n": runs["float64"][-1]["n"], "threads": threads}
-            for p, rs in runs.items():
-                row[p] = float(max(r["particle_steps_per_s"] for r in rs))
+            r64, r32 = interleaved_rates(n, threads, [dict(precision="float64"),
+                                                      dict(precision="float32")], passes)
+            row = {"n": r64["n"], "threads": threads, "blocks": passes,
+                   "float64": r64["particle_steps_per_s"],
+                   "float32": r32["particle_steps_per_s"]}
             row["ratio"] = row["float32"] / row["float64"]
             print(f"N={row['n']} threads={threads}: float64 {row['float64']:.3g}, float32 "
                   f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
@@ -649,8 +651,10 @@ def readme_table(res):
                     f"{r['grad_at_points']:.3g} | "
                     + (f"{r['grad_at_points'] / ref:.2f}" if ref else "–")
                     + f" | {r['fields_at_points']:.3g} |")
-    rows += ["", "`precision: float32` against float64 (same scene, alternate runs, the fastest "
-             "of each):", "",
+    rows += ["", "`precision: float32` against float64 (same scene, timed in turn, a "
+             "quarter-second block (8 steps at least) each, "
+             f"{res['precision'][0].get('blocks', 2)} times over; each keeps its fastest "
+             "block):", "",
              "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
     rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
              f"{r['ratio']:.2f} |" for r in res["precision"]]
@@ -768,8 +772,7 @@ def main(argv=None):
         res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
                          for t in (1, 2)]
     if "precision" in only:
-        res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes,
-                                           args.seconds)
+        res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes)
     if "baseline" in only:
         res["baseline_max_velocity_difference"] = check_baseline_agrees()
         python = pysph_interpreter()
