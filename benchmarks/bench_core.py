@@ -208,9 +208,10 @@ VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
             for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
 
 
-#: how many times over the comparisons are timed, alternately, each configuration keeping its
-#: fastest round: two left the cubic spline's and the spectral step's ratios to Wendland C2
-#: scattering by 0.1 to 0.4 from one make bench to the next on two threads
+#: how many times over the comparisons that run whole configurations (the reference loop,
+#: the spectral engine) are timed, alternately, each configuration keeping its fastest round
+#: (or the median, against the reference loop): two left the spectral step's ratio to
+#: Wendland C2 scattering by up to 0.4 from one make bench to the next on two threads
 ROUNDS = 3
 
 

@@ -63,25 +63,30 @@ def _largest_cell(cell_start):
 
 
 @nb.njit(cache=True, inline="always")
-def cell_corner(c, ncx, ncy, Lx, Ly):
-    """The lower left corner of cell ``c``: the origin of the pair loops' coordinates."""
-    cy = c // ncx
-    cx = c - cy * ncx
-    return cx * (Lx / ncx), cy * (Ly / ncy)
+def block_coordinate(x, offset, sigma):
+    """``(x + offset) sigma``: a coordinate as the pair loops take it, from :func:`copy_block`'s
+    ``offset`` (in the buffers' float type, like ``x`` and ``sigma``). The sum is of nearly
+    opposite numbers (exact by Sterbenz's lemma but near the origin, where the numbers are
+    small), and a particle's own image in the buffer gets exactly the coordinate this gives
+    the particle."""
+    return (x + offset) * sigma
 
 
 @nb.njit(cache=True, inline="always")
 def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F):
     """Copy the particles of the 3x3 block of cells around cell ``c`` into the buffers
     ``bx, by, bm`` (float type ``F``), each position shifted to the image next to ``c``,
-    taken from the cell's corner (:func:`cell_corner`) and multiplied by ``sigma``, the
-    inverse support: the pair loops work in units of the support (a multiplication a
-    candidate fewer) on small coordinates (a float32 difference loses nothing to the box's
-    size). Returns how many were copied. Block order, then cell-list order: the same every
-    time."""
+    taken from the cell's lower left corner and multiplied by ``sigma``, the inverse
+    support: the pair loops work in units of the support (a multiplication a candidate
+    fewer) on small coordinates (a float32 difference loses nothing to the box's size).
+    Returns how many were copied and the offsets ``ox, oy`` that bring the cell's own points
+    to that frame (:func:`block_coordinate`). Block order, then cell-list order: the same
+    every time. (In the type ``F`` throughout: a float32 copy done in float64 made float32
+    runs 15 % slower.)"""
     cy = c // ncx
     cx = c - cy * ncx
-    x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
+    x0 = cx * (Lx / ncx)
+    y0 = cy * (Ly / ncy)
     sig = F(sigma)
     n = 0
     for oy in range(-1, 2):
@@ -92,15 +97,11 @@ def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F
             tx = F(sx - x0)
             cc = jy * ncx + jx
             for q in range(cell_start[cc], cell_start[cc + 1]):
-                # in the type F (a float32 copy in float64 made float32 runs 15 % slower);
-                # the sum is of nearly opposite numbers (exact by Sterbenz's lemma but near
-                # the origin, where the numbers are small), and a particle's own image gets
-                # exactly the position the gather gives the particle
-                bx[n] = (F(xs[q]) + tx) * sig
-                by[n] = (F(ys[q]) + ty) * sig
+                bx[n] = block_coordinate(F(xs[q]), tx, sig)
+                by[n] = block_coordinate(F(ys[q]), ty, sig)
                 bm[n] = ms[q]
                 n += 1
-    return n
+    return n, F(0.0 - x0), F(0.0 - y0)
 
 
 @nb.njit(cache=True, inline="always")
@@ -200,9 +201,8 @@ def particle_gather(kind, form, precision="float64"):
                 last = cell_start[c + 1]
                 if first == last:
                     continue
-                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma,
-                               F)
-                x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
+                n, ox, oy = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by,
+                                       bm, sigma, F)
                 # pad to whole vectors with candidates far from every particle (mass 0,
                 # beyond the support: each adds an exact zero), so that no particle's loop
                 # ends in a long scalar remainder (:data:`PAD`)
@@ -215,8 +215,8 @@ def particle_gather(kind, form, precision="float64"):
                     for k in range(n):
                         ones[k] = F(1.0)
                 for p in range(first, last):
-                    xi = (F(xs[p]) + F(0.0 - x0)) * F(sigma)  # as copy_block has it
-                    yi = (F(ys[p]) + F(0.0 - y0)) * F(sigma)
+                    xi = block_coordinate(F(xs[p]), ox, F(sigma))
+                    yi = block_coordinate(F(ys[p]), oy, F(sigma))
                     i = order[p]
                     if force:
                         mi = mass[i] if symmetric else F(0.0)

@@ -23,7 +23,14 @@ import functools
 import numba as nb
 import numpy as np
 
-from .forces import BLOCKS, _force_sum, _largest_cell, cell_corner, copy_block, copy_block_values
+from .forces import (
+    BLOCKS,
+    _force_sum,
+    _largest_cell,
+    block_coordinate,
+    copy_block,
+    copy_block_values,
+)
 from .kernels import FAST, SOURCE_STAMP, kernel_f, kernel_w
 from .neighbours import _counting_sort, point_cell
 
@@ -143,16 +150,15 @@ def point_gather(kind, form):
                 last = pstart[c + 1]
                 if first == last:
                     continue
-                n = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm,
-                               sigma, np.float64)
-                x0, y0 = cell_corner(c, ncx, ncy, Lx, Ly)
+                n, ox, oy = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by,
+                                       bm, sigma, np.float64)
                 if fields:
                     copy_block_values(c, ncx, ncy, cell_start, us, vs, qs, vols, bu, bv, bq,
                                       bw)
                 for p in range(first, last):
                     i = porder[p]
-                    xi = (pxs[p] + (0.0 - x0)) * sigma  # as copy_block has it
-                    yi = (pys[p] + (0.0 - y0)) * sigma
+                    xi = block_coordinate(pxs[p], ox, sigma)
+                    yi = block_coordinate(pys[p], oy, sigma)
                     if fields:
                         r = _field_sums(bx, by, bm, bu, bv, bq, bw, n, xi, yi, kind, kp)
                         out[0, i] = r[0] * inv_s2
