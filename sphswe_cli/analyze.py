@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import layout
+from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
 from .scenario import yaml12
@@ -62,25 +62,15 @@ def _open(path):
 
 
 def find_run(path):
-    """The directory holding a run's files: RUN/, or RUN.partial/ if only that exists."""
-    p = Path(path)
-    if (p / layout.DIAGNOSTICS).exists():
-        return p
-    partial = p.with_name(p.name + layout.PARTIAL_SUFFIX)
-    if (partial / layout.DIAGNOSTICS).exists():
-        return partial
-    suffix = "" if p.name.endswith(layout.PARTIAL_SUFFIX) else f" or in {partial}"
-    raise InputError(f"{path} is not a sphswe run (no {layout.DIAGNOSTICS} in it{suffix})")
+    """The directory holding a run's files (RUN/, or RUN.partial/ if only that exists),
+    after :func:`.rundir.verify` has checked them: a damaged file is an
+    :class:`InputError` naming it, never read."""
+    files = rundir.find_run(path)
+    rundir.verify_once(files)
+    return files
 
 
-def is_run(path):
-    """Whether ``path`` is a run directory (``RUN/`` or ``RUN.partial/``, or ``RUN`` of
-    which only the partial directory exists)."""
-    try:
-        find_run(path)
-        return True
-    except InputError:
-        return False
+is_run = rundir.is_run
 
 
 def expand_runs(args, strict=False):

@@ -1,4 +1,5 @@
-"""Checkpoints: the full float64 state of a run, written atomically, the last few kept.
+"""Checkpoints: the full state of a run (in its precision), written atomically, the last
+few kept, each verified before it is trusted.
 
 A checkpoint is one ``.npz`` file (numpy arrays only, no pickles) in ``RUN/checkpoints/``,
 named by its step. It holds what the next step depends on, so that a run resumed from it
@@ -10,7 +11,14 @@ continues bit for bit as the uninterrupted run (same thread count):
   and unwrapped positions; the loops' order in the scenario;
 * the reference energies of the relative changes, each file's record count, the time spent
   so far;
-* the resolved scenario (YAML) and the run plan (JSON) it belongs to.
+* the resolved scenario (YAML) and the run plan (JSON) it belongs to, and the run's
+  identity (``run_id``, as in the run directory's marker);
+* for each output file, the SHA-256 of the last record written (``last_record_FILE``);
+* a SHA-256 of all of the above (``digest``).
+
+:func:`choose` picks the newest checkpoint that passes every check (its digest, finite
+state, the run's identity and scenario, each file holding the records it counted, the last
+one unchanged) and names each one it passes over and why.
 
 No random numbers are drawn while a run steps (the seed acts on the initial state only), so
 there is no generator state to save; the seed is in the stored scenario.
@@ -20,14 +28,22 @@ the final name and the directory fsynced; a crash at any moment leaves the previ
 checkpoints intact.
 """
 
+import hashlib
 import os
 import re
 import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 from . import layout
+from .errors import InputError
+
+DIGEST = "digest"
+#: float entries that may hold NaN by design (a sentinel for "none")
+_NAN_ALLOWED = ("refine_length",)
 
 _NAME = re.compile(r"^step-(\d{10})\.npz$")
 
@@ -55,6 +71,157 @@ def load(path):
     """A checkpoint as a dict of arrays."""
     with np.load(path, allow_pickle=False) as f:
         return {k: f[k] for k in f.files}
+
+
+class BadCheckpoint(Exception):
+    """A checkpoint that cannot be trusted; the message says why."""
+
+
+def digest(data):
+    """SHA-256 (hex) of a checkpoint's arrays (all but the digest itself), by name."""
+    h = hashlib.sha256()
+    for key in sorted(data):
+        if key == DIGEST:
+            continue
+        a = np.asarray(data[key])
+        if a.dtype.kind in "US":
+            a = np.asarray(str(a[()]).encode("utf-8", "surrogatepass"))
+        elif a.dtype.byteorder not in ("=", "|"):
+            a = a.astype(a.dtype.newbyteorder("="))
+        h.update(f"{key}:{a.dtype.str}:{a.shape};".encode("utf-8", "surrogatepass"))
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def load_verified(path):
+    """A checkpoint as a dict of arrays, after checking that it reads whole, that its
+    digest matches its contents and that its state is finite; :class:`BadCheckpoint`
+    saying what is wrong."""
+    try:
+        data = load(path)
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
+            RuntimeError, UnicodeDecodeError) as exc:
+        raise BadCheckpoint(f"it cannot be read ({type(exc).__name__}: {exc})") from None
+    if DIGEST not in data:
+        raise BadCheckpoint("it has no digest (written by an older sphswe, or not a "
+                            "checkpoint)")
+    if text(data, DIGEST) != digest(data):
+        raise BadCheckpoint("its contents do not match its digest (changed or damaged since "
+                            "it was written)")
+    for key, a in data.items():
+        if a.dtype.kind in "fc" and not key.endswith(_NAN_ALLOWED) and \
+                not np.all(np.isfinite(a)):
+            raise BadCheckpoint(f"its {key} holds non-finite values")
+    if "state_nstep" not in data or "plan" not in data or "scenario" not in data:
+        raise BadCheckpoint("it lacks the state, the scenario or the plan")
+    return data
+
+
+def _comparable_scenario(scenario_text):
+    """The scenario as a flat mapping, without the keys a resume may change."""
+    from .scenario import yaml12
+
+    try:
+        data = yaml12.load(scenario_text) or {}
+    except Exception:  # noqa: BLE001 - any unreadable text simply differs
+        return {"<unreadable>": scenario_text}
+    flat = {}
+
+    def walk(d, prefix):
+        for k, v in (d.items() if isinstance(d, dict) else ()):
+            key = f"{prefix}{k}"
+            if isinstance(v, dict):
+                walk(v, key + ".")
+            else:
+                flat[key] = v
+
+    walk(data, "")
+    return {k: v for k, v in flat.items()
+            if k not in ("time.t_end", "time.steps") and not k.startswith("checkpoint.")}
+
+
+def _check_run(data, run_id, scenario_text):
+    if run_id is not None:
+        mine = text(data, "run_id") if "run_id" in data else None
+        if mine != run_id:
+            raise BadCheckpoint(f"it belongs to another run (run_id {mine}, where this run "
+                                f"is {run_id})")
+    if scenario_text is not None:
+        a, b = _comparable_scenario(text(data, "scenario")), _comparable_scenario(scenario_text)
+        if a != b:
+            key = next(k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+            raise BadCheckpoint(f"its scenario differs from the run's files at {key} "
+                                f"({a.get(key)!r} against {b.get(key)!r})")
+
+
+def _check_records(data, files, cache):
+    """Each output file holds the records the checkpoint counted, whole, the last one as
+    it was when the checkpoint was written."""
+    import netCDF4
+
+    from .io import netcdf
+
+    for key in sorted(data):
+        if not key.startswith("records_"):
+            continue
+        name = key[len("records_"):]
+        n = int(data[key])
+        path = Path(files) / name
+        if n == 0:
+            continue
+        if not path.is_file():
+            raise BadCheckpoint(f"{path} is missing (the checkpoint counted {n} records)")
+        short = netcdf.classic_shortfall(path, n)
+        if short:
+            raise BadCheckpoint(f"{path} is damaged: {short}")
+        want = text(data, f"last_record_{name}") if f"last_record_{name}" in data else None
+        if (name, n) not in cache:
+            try:
+                with netCDF4.Dataset(path) as ds:
+                    tdim = netcdf._record_dimension(ds)
+                    have = len(ds.dimensions[tdim])
+                    if have < n:
+                        cache[name, n] = f"it holds {have} records where {n} were written"
+                    else:
+                        tv = ds[tdim]
+                        tv.set_auto_mask(False)
+                        t = np.asarray(tv[:n], float)
+                        if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+                            cache[name, n] = "its time axis is not increasing"
+                        else:
+                            cache[name, n] = ("digest", netcdf.record_digest(ds, n - 1))
+            except (OSError, RuntimeError, ValueError, KeyError, IndexError,
+                    StopIteration) as exc:
+                cache[name, n] = f"it cannot be read ({exc})"
+        got = cache[name, n]
+        if isinstance(got, str):
+            raise BadCheckpoint(f"{path} is damaged: {got}")
+        if want is not None and got[1] != want:
+            raise BadCheckpoint(f"record {n - 1} of {path} differs from the one the "
+                                "checkpoint saw written")
+
+
+def choose(files, *, run_id=None, scenario_text=None):
+    """``(path, data, passed_over)``: the newest checkpoint of the run in ``files`` that can
+    be trusted (:func:`load_verified`, the run's ``run_id`` and scenario, and the records
+    of every file, see the module docstring); ``passed_over`` lists ``"file: why"`` for
+    each newer one rejected. :class:`InputError` naming each checkpoint and why, where none
+    can be trusted."""
+    rejected, cache = [], {}
+    for path in reversed(list_checkpoints(files)):
+        try:
+            data = load_verified(path)
+            _check_run(data, run_id, scenario_text)
+            _check_records(data, files, cache)
+        except BadCheckpoint as exc:
+            rejected.append(f"{path}: {exc}")
+            continue
+        return path, data, rejected
+    if not rejected:
+        raise InputError(f"{files} has no checkpoint to resume from (it stopped before its "
+                         "first one); start it again")
+    raise InputError("no checkpoint of the run can be trusted, so it is not resumed: " +
+                     "; ".join(rejected))
 
 
 def text(data, key):
@@ -129,6 +296,7 @@ class Checkpointer:
         data["timers_wall_s"] = np.float64(self.wall_offset + time.perf_counter() - self.started)
         for key, value in self.extra.items():
             data[key] = np.array(value)
+        data[DIGEST] = np.array(digest(data))
         self.directory.mkdir(exist_ok=True)
         path = self.directory / f"step-{step:010d}.npz"
         write_atomic(path, data)

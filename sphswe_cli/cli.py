@@ -7,6 +7,7 @@ that ``sphswe --help`` stays instant. Library exceptions map to exit codes here 
 """
 
 import functools
+import math
 import os
 import shlex
 import sys
@@ -150,8 +151,10 @@ def main() -> None:
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=SET_HELP)
 @click.option("--overwrite", is_flag=True, help="Replace an existing run directory.")
 @click.option("--skip-existing", is_flag=True, help="Do nothing (exit 0) when RUN exists "
-              "and is complete: for shell sweeps that are run again.")
-@click.option("--max-wall", "max_wall", type=click.FloatRange(min=0, min_open=True),
+              "and is complete, resume it when it stopped before its end: for shell sweeps "
+              "that are run again.")
+@click.option("--max-wall", "max_wall", type=click.FloatRange(min=0, min_open=True,
+                                                                max=1e12),
               default=None, metavar="MINUTES",
               help="Pause (checkpoint, exit 0, run_status paused) after this much wall time.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress output (warnings still).")
@@ -170,6 +173,8 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
     from sphswe_cli.progress import Progress, QuietProgress
 
     progress = QuietProgress() if quiet else Progress()
+    if max_wall is not None and not math.isfinite(max_wall):
+        raise InputError(f"--max-wall {max_wall}: give a finite, positive number of minutes")
     if resume_dir is not None:
         if scenario is not None or run_dir is not None or overwrite:
             raise InputError("--resume RUN continues RUN in place: give no SCENARIO, -o or "
@@ -181,20 +186,30 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
         if scenario is None or run_dir is None:
             raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run "
                              "--help")
+        from sphswe_cli import rundir
+
+        rundir.check_path(run_dir, protect=(scenario,))
         sc, params, _ = _load(scenario, overrides)
-        if skip_existing and runner.completed(run_dir):
+        if skip_existing and rundir.completed(run_dir):
             click.echo(f"sphswe: {run_dir} exists and is complete; skipped", err=True)
             click.echo(str(run_dir))
             return
-        runner.check_destination(run_dir, overwrite)
-        adaptive = _set_threads(threads)
-        from sphswe_cli.plan import make_plan
+        if skip_existing and runner.resumable(run_dir):
+            click.echo(f"sphswe: {run_dir} exists and stopped before its end; resuming it",
+                       err=True)
+            adaptive = _set_threads(threads)
+            result = runner.resume(run_dir, command_line=_command_line(), progress=progress,
+                                   max_wall=max_wall, adaptive_threads=adaptive)
+        else:
+            runner.check_destination(run_dir, overwrite, protect=(scenario,))
+            adaptive = _set_threads(threads)
+            from sphswe_cli.plan import make_plan
 
-        plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
-        _warn(plan, strict)
-        result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
-                              command_line=_command_line(), max_wall=max_wall, plan=plan,
-                              adaptive_threads=adaptive)
+            plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
+            _warn(plan, strict)
+            result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
+                                  command_line=_command_line(), max_wall=max_wall, plan=plan,
+                                  adaptive_threads=adaptive, protect=(scenario,))
     b = result.breakdown
     if result.status == "paused":
         click.echo(f"sphswe: {result.message}; resume with: sphswe run --resume "
@@ -332,13 +347,17 @@ def analyze(runs, fmt, wanted, plot_dir, plot_formats, movie_field, reference, s
             raise InputError(f"--plot-format {plot_formats!r}: choose among "
                              f"{', '.join(an.FIGURE_FORMATS)}")
         stems = an.figure_stems(runs)
-        for r in runs:
-            written += an.plot(r, plot_dir, stem=stems[str(r)], formats=formats)
-            if movie_field is not None:
-                target, note = an.movie(r, plot_dir, movie_field, stem=stems[str(r)])
-                written.append(target)
-                if note != "ffmpeg":
-                    click.echo(f"sphswe: note: {note}", err=True)
+        try:
+            for r in runs:
+                written += an.plot(r, plot_dir, stem=stems[str(r)], formats=formats)
+                if movie_field is not None:
+                    target, note = an.movie(r, plot_dir, movie_field, stem=stems[str(r)])
+                    written.append(target)
+                    if note != "ffmpeg":
+                        click.echo(f"sphswe: note: {note}", err=True)
+        except OSError as exc:
+            raise InputError(f"--plot {plot_dir}: cannot write the figures there "
+                             f"({exc.strerror or exc})") from None
     elif movie_field is not None or plot_formats != "png":
         raise InputError("--movie and --plot-format need --plot DIR")
     if wanted is not None and fmt == "json":

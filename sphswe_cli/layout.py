@@ -11,7 +11,9 @@ A run directory ``RUN/`` (``RUN.partial/`` while it runs) holds:
 * :data:`GRID` — SPH fields on a regular grid per output frame;
 * :data:`LOOPS` — loop points per output frame (scenes with loops);
 * :data:`CHECKPOINTS` — the last checkpoints (``step-NNNNNNNNNN.npz``), from which
-  ``sphswe run --resume`` continues.
+  ``sphswe run --resume`` continues;
+* :data:`MARKER` — the run's identity, and once its files are closed their sizes and
+  SHA-256 digests (:mod:`.rundir`): what shows that sphswe wrote the directory.
 """
 
 import json
@@ -23,6 +25,7 @@ LOOPS = "loops.nc"
 #: every netCDF file a run may hold, the one every run has first
 RUN_FILES = (DIAGNOSTICS, TRAJECTORIES, GRID, LOOPS)
 CHECKPOINTS = "checkpoints"
+MARKER = "sphswe-run.json"
 PARTIAL_SUFFIX = ".partial"
 
 #: per-particle fields of the trajectories file (positions are always written)
@@ -109,6 +112,7 @@ LOOP_NAMES_ATTR = "loop_names"
 SCENARIO_ATTR = "scenario"
 PLAN_ATTR = "plan"
 STATUS_ATTR = "run_status"
+RUN_ID_ATTR = "run_id"
 
 
 def encode_loop_names(names):

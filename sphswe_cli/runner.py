@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, checkpoint, core, layout
+from . import __version__, checkpoint, core, layout, rundir
 from .build import build
 from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
 from .io import netcdf
@@ -64,47 +64,9 @@ class RunResult:
     force_evaluations: int
 
 
-def partial_of(run_dir):
-    run_dir = Path(run_dir)
-    return run_dir.with_name(run_dir.name + layout.PARTIAL_SUFFIX)
-
-
-def check_destination(run_dir, overwrite):
-    """Refuse to touch an existing run without ``overwrite``; the parent must be writable."""
-    run_dir = Path(run_dir)
-    partial = partial_of(run_dir)
-    if run_dir.exists() and not overwrite:
-        raise InputError(f"output {run_dir} already exists; pass --overwrite to replace it "
-                         "(or --resume to continue it)")
-    if run_dir.exists() and not run_dir.is_dir():
-        raise InputError(f"output {run_dir} exists and is not a directory")
-    if partial.exists() and not overwrite:
-        raise InputError(f"{partial} exists (an interrupted or running run); pass "
-                         f"--resume {run_dir} to continue it or --overwrite to replace it")
-    parent = run_dir.resolve().parent
-    existing = next(p for p in (parent, *parent.parents) if p.exists())
-    if not existing.is_dir():
-        raise InputError(f"cannot write {run_dir}: {existing} is not a directory")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write {run_dir}: the directory {existing} is not writable")
-    return run_dir, partial
-
-
-def completed(run_dir):
-    """Whether ``run_dir`` holds a run that ran to its end (``complete`` or
-    ``complete_with_warnings``)."""
-    path = Path(run_dir) / layout.DIAGNOSTICS
-    if not path.is_file():
-        return False
-    import netCDF4
-
-    try:
-        with netCDF4.Dataset(path) as ds:
-            status = ds.getncattr(layout.STATUS_ATTR) \
-                if layout.STATUS_ATTR in ds.ncattrs() else ""
-    except OSError:
-        return False
-    return status in ("complete", layout.COMPLETE_WITH_WARNINGS)
+partial_of = rundir.partial_of
+check_destination = rundir.check_destination
+completed = rundir.completed
 
 
 @contextlib.contextmanager
@@ -203,7 +165,7 @@ def _summing_attrs(plan):
             "nufft_tolerance": plan.nufft_tolerance}
 
 
-def _attrs(sc, plan, command_line, scenario_yaml):
+def _attrs(sc, plan, command_line, scenario_yaml, run_id):
     return {
         "Conventions": "CF-1.11",
         "title": sc.name or f"sphswe run ({sc.initial.preset or 'expressions'})",
@@ -231,11 +193,12 @@ def _attrs(sc, plan, command_line, scenario_yaml):
         "particles": plan.particles,
         "warnings": "\n".join(plan.warnings) or "none",
         layout.STATUS_ATTR: "running",
+        layout.RUN_ID_ATTR: run_id,
     }
 
 
 def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, command_line,
-                adaptive_threads=False):
+                run_id, adaptive_threads=False):
     """The simulation of a plan: writers, callbacks, checkpointer (nothing opened yet)."""
     st = stepper.state
     out_dtype = "f4" if sc.output.dtype == "float32" else "f8"
@@ -270,17 +233,21 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     scenario_yaml = to_yaml(sc)
     checkpointer = checkpoint.Checkpointer(
         run_dir, every_steps=ck.every_steps, every_minutes=ck.every_minutes, keep=ck.keep,
-        extra={"scenario": scenario_yaml, "plan": plan.to_json(),
+        extra={"scenario": scenario_yaml, "plan": plan.to_json(), "run_id": run_id,
                "loop_specs_kind": [k for k, _ in (loops.specs if loops else [])],
                "loop_specs_index": [j for _, j in (loops.specs if loops else [])]})
     sim = Simulation(stepper, stop_step=plan.steps, diagnostics=diagnostics, writers=writers,
                      callbacks=callbacks, checkpointer=checkpointer)
     sim.units = netcdf.units(sc.domain.length_unit, sc.domain.time_unit,
                              calendar=sc.output.time_coordinate == "calendar")
-    sim.attrs = _attrs(sc, plan, command_line, scenario_yaml)
+    sim.attrs = _attrs(sc, plan, command_line, scenario_yaml, run_id)
+    sim.run_id = run_id
     sim.out_dtype = out_dtype
     sim.compress = sc.output.compress
     return sim
+
+
+_LOCK_TEXT = "sphswe process "
 
 
 @contextlib.contextmanager
@@ -289,14 +256,21 @@ def run_lock(run_dir):
     would write the same run is refused with :class:`InputError` naming the holder. The lock
     is an ``flock`` on ``.RUN.lock`` beside the run, so the kernel drops it when its holder
     dies, however it dies; the file goes when the run ends."""
-    p = Path(run_dir)
-    if p.name.endswith(layout.PARTIAL_SUFFIX):
-        p = p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+    p = rundir.strip_partial(run_dir)
     path = p.parent / f".{p.name}.lock"
+    if path.is_symlink() or (path.exists() and not path.is_file()):
+        raise InputError(f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is "
+                         "left alone")
     try:
         f = open(path, "a+")
     except OSError as exc:
         raise InputError(f"cannot write {p}: {exc}") from None
+    f.seek(0)
+    held = f.read(200)
+    if held and not held.startswith(_LOCK_TEXT):  # a file of the user's by that name
+        f.close()
+        raise InputError(f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is "
+                         "left alone (rename it, or write the run elsewhere)")
     try:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -308,7 +282,7 @@ def run_lock(run_dir):
                 from None
         f.seek(0)
         f.truncate()
-        f.write(f"sphswe process {os.getpid()} on {platform.node()}")
+        f.write(f"{_LOCK_TEXT}{os.getpid()} on {platform.node()}")
         f.flush()
         try:
             yield
@@ -331,14 +305,15 @@ def start(scenario, params, run_dir, **options):
     :class:`UnstableRunError` (files kept up to the last good frame) or
     :class:`InterruptedRun` (checkpointed, resumable).
     """
-    check_destination(run_dir, options.get("overwrite", False))  # the plain errors first
+    check_destination(run_dir, options.get("overwrite", False),
+                      options.get("protect", ()))  # the plain errors first
     with _parents(run_dir), run_lock(run_dir):
         return _start(scenario, params, run_dir, **options)
 
 
 def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progress=None,
-           max_wall=None, plan=None, adaptive_threads=False):
-    run_dir, partial = check_destination(run_dir, overwrite)
+           max_wall=None, plan=None, adaptive_threads=False, protect=()):
+    run_dir, partial = check_destination(run_dir, overwrite, protect)
     plan = plan or check_space(run_dir, make_plan(scenario, params))
     progress = progress or NullProgress()
     cold = _announce_compilation(progress, plan.model(scenario), scenario.precision)
@@ -348,11 +323,13 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
                            chains=scene.loops.chains if scene.loops else None)
     _warm_up(stepper, scenario.time.scheme, progress, cold)
     if partial.exists():
-        shutil.rmtree(partial)
+        rundir.remove_run(partial)
     started = time.perf_counter()
     partial.mkdir(parents=True)
+    run_id = rundir.new_run_id()
+    rundir.write_marker(partial, run_id=run_id)
     sim = _simulation(scenario, plan, stepper, scene.loops, run_dir=partial, progress=progress,
-                      max_wall=max_wall, command_line=command_line,
+                      max_wall=max_wall, command_line=command_line, run_id=run_id,
                       adaptive_threads=adaptive_threads)
     progress.start(sim.stop_step, sim.stepper.dt, sim.stepper.state.n)
     try:
@@ -363,7 +340,8 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
         raise _write_failed(sim, partial, run_dir, exc) from None
     except KeyboardInterrupt:  # before the first record: nothing to keep
         _close(sim, None)
-        shutil.rmtree(partial, ignore_errors=True)
+        with contextlib.suppress(InputError, OSError):
+            rundir.remove_run(partial)
         raise
     return _drive(sim, partial, run_dir, progress, previous_wall=0.0, started=started,
                   record_first=True)
@@ -371,10 +349,14 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
 
 def _find_resumable(path):
     """``(run_dir, directory holding the files)`` for ``RUN`` or ``RUN.partial``."""
-    p = Path(path)
-    if p.name.endswith(layout.PARTIAL_SUFFIX):
-        p = p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+    if not str(path).strip():
+        raise InputError("--resume '': give the run directory to continue")
+    p = rundir.strip_partial(path)
     partial = partial_of(p)
+    for q in (p, partial):
+        if q.is_symlink():
+            raise InputError(f"--resume {path}: {q} is a symbolic link; give the run "
+                             "directory it points to")
     if partial.is_dir() and p.exists():
         raise InputError(f"both {p} and {partial} exist; remove the one you do not want to "
                          "resume")
@@ -383,6 +365,17 @@ def _find_resumable(path):
     if p.is_dir():
         return p, p
     raise InputError(f"--resume {path}: no run there (neither {p} nor {partial} exists)")
+
+
+def resumable(run_dir):
+    """Whether ``RUN`` (or ``RUN.partial``) is a run that sphswe wrote, stopped before its
+    end, with a checkpoint to continue from."""
+    try:
+        _, files = _find_resumable(run_dir)
+    except InputError:
+        return False
+    return (files / layout.MARKER).is_file() and checkpoint.latest(files) is not None \
+        and not rundir.completed(files)
 
 
 def _resumed_scenario(data, overrides, where):
@@ -417,18 +410,51 @@ def resume(path, overrides=(), **options):
         return _resume(path, overrides, **options)
 
 
+def _files_attr(files, name):
+    """A global attribute of the run's diagnostics file (``None`` where unreadable)."""
+    return rundir.run_attribute(Path(files) / layout.DIAGNOSTICS, name)
+
+
+def _trusted_checkpoint(path, files, progress):
+    """The checkpoint to resume ``files`` from, after the checks of
+    :func:`checkpoint.choose` (a sealed run's files first checked against its marker);
+    each newer checkpoint passed over is named in a warning."""
+    marker = rundir.read_marker(files)
+    if marker is not None and marker["sealed"]:
+        rundir.verify(files)
+    scenario_text = _files_attr(files, layout.SCENARIO_ATTR)
+    if scenario_text is None:
+        raise InputError(f"--resume {path}: {Path(files) / layout.DIAGNOSTICS} cannot be read "
+                         "(missing or damaged), so the run cannot be continued")
+    ck_path, data, passed_over = checkpoint.choose(
+        files, run_id=marker["run_id"] if marker else None, scenario_text=scenario_text)
+    for why in passed_over:
+        progress.warn(f"checkpoint {why}; it is passed over")
+    if passed_over:
+        progress.warn(f"resuming from the older checkpoint {ck_path}")
+    return marker, ck_path, data
+
+
+def _finish_renamed(run_dir, files, step, plan, marker):
+    """A run that completed but was stopped before its directory was renamed: check its
+    files, seal them and rename; the result of the run."""
+    rundir.verify(files)
+    run_id = marker["run_id"] if marker else rundir.new_run_id()
+    rundir.write_marker(files, run_id=run_id, sealed=True)
+    files.rename(run_dir)
+    status = _files_attr(run_dir, layout.STATUS_ATTR)
+    return RunResult(run_dir=run_dir, status=status, message=None, steps=step,
+                     particles=int(plan.particles), dt=plan.dt,
+                     breakdown={k: 0.0 for k in ("total_s", "core_s", "diagnostics_s",
+                                                 "output_s", "other_s")},
+                     force_evaluations=0)
+
+
 def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None,
             adaptive_threads=False):
     run_dir, files = _find_resumable(path)
-    ck_path = checkpoint.latest(files)
-    if ck_path is None:
-        raise InputError(f"--resume {path}: {files} has no checkpoint to resume from (it "
-                         "stopped before its first one); start it again")
-    try:
-        data = checkpoint.load(ck_path)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"--resume {path}: cannot read the checkpoint {ck_path}: {exc}") \
-            from None
+    progress = progress or NullProgress()
+    marker, ck_path, data = _trusted_checkpoint(path, files, progress)
     sc, _ = _resumed_scenario(data, overrides, f"{ck_path} (stored scenario)")
     plan = RunPlan.from_json(checkpoint.text(data, "plan"))
     step = int(data["state_nstep"])
@@ -438,11 +464,14 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
         steps = int(math.ceil(sc.time.t_end / plan.dt - WHOLE_STEP_TOL))
     if steps != plan.steps:
         plan = plan.with_steps(steps)
-    if plan.steps <= step:
+    status = _files_attr(files, layout.STATUS_ATTR)
+    if plan.steps <= step and status in ("complete", layout.COMPLETE_WITH_WARNINGS):
+        if files == partial_of(run_dir):  # stopped between its end and the rename
+            return _finish_renamed(run_dir, files, step, plan, marker)
         raise InputError(f"--resume {path}: the run is already at step {step} of {plan.steps}"
                          f" (t = {step * plan.dt:.6g}); extend it with --set time.t_end=... "
                          "or --set time.steps=...")
-    progress = progress or NullProgress()
+    # (a run stopped at its last step, before it was closed as complete, is closed now)
     model = plan.model(sc)
     cold = _announce_compilation(progress, model, sc.precision)
     stepper = core.Stepper.restore(model, data, scheme=sc.time.scheme)
@@ -453,12 +482,13 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
         loops = core.LoopSet(stepper.tracers, stepper.chains,
                              zip(data["loop_specs_kind"].tolist(),
                                  data["loop_specs_index"].tolist()))
+    run_id = marker["run_id"] if marker else rundir.new_run_id()
+    rundir.write_marker(files, run_id=run_id)  # unsealed: the files change from here on
     if files != partial_of(run_dir):
         files.rename(partial_of(run_dir))
         files = partial_of(run_dir)
-    progress = progress or NullProgress()
     sim = _simulation(sc, plan, stepper, loops, run_dir=files, progress=progress,
-                      max_wall=max_wall, command_line=command_line,
+                      max_wall=max_wall, command_line=command_line, run_id=run_id,
                       adaptive_threads=adaptive_threads)
     sim.diagnostics.restore(data)
     sim.checkpointer.last_step = step
@@ -467,6 +497,7 @@ def _resume(path, overrides=(), *, command_line="", progress=None, max_wall=None
             w.reopen(files, int(data[f"records_{w.filename}"]))
             w.set_attrs({layout.STATUS_ATTR: "running", layout.PLAN_ATTR: plan.to_json(),
                          layout.SCENARIO_ATTR: to_yaml(sc), "steps_planned": plan.steps,
+                         layout.RUN_ID_ATTR: run_id,
                          "history": w.file.ds.getncattr("history") + "\n" +
                          f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())} "
                          f"{command_line}"})
@@ -519,12 +550,28 @@ def _close(sim, status, extra=None):
             w.close()
 
 
+def _seal(sim, directory, progress):
+    """Record the closed files' sizes and digests in the run's marker (a run whose marker
+    cannot be written stays readable, its files checked by their structure only)."""
+    try:
+        rundir.write_marker(directory, run_id=sim.run_id, sealed=True)
+    except OSError as exc:
+        progress.warn(f"{directory / layout.MARKER} could not be sealed ({exc.strerror}): "
+                      "its files will be checked by their structure only")
+
+
 def _write_failed(sim, partial, run_dir, exc):
     """The error for a run whose files could not be written (a full disk, a file-size
     limit, a file system gone read-only): every file is closed with exactly the frames
     written before the failure, and nothing more is attempted there."""
     for w in sim.writers:
         w.abandon({layout.STATUS_ATTR: "failed", "error": str(exc), "steps": sim.step})
+        if w.file is not None and rundir.run_attribute(partial / w.filename,
+                                                         layout.STATUS_ATTR) != "failed":
+            # no room to rewrite the header: the status is patched in place
+            netcdf.patch_text_attribute(partial / w.filename, layout.STATUS_ATTR, "failed")
+    with contextlib.suppress(OSError):
+        rundir.write_marker(partial, run_id=sim.run_id, sealed=True)
     frames = ", ".join(f"{w.filename} {w.file.n}" for w in sim.writers if w.file is not None)
     last = sim.checkpointer.last_step
     how = (f"free some space, then continue from its checkpoint at step {last} with: sphswe "
@@ -584,8 +631,13 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first
                 netcdf.compress(partial / w.filename)
             except (OSError, RuntimeError) as exc:  # the netCDF-3 file stays, complete
                 progress.warn(f"{w.filename} was not compressed: {exc}")
+    _seal(sim, partial, progress)
     if run_dir.exists():
-        shutil.rmtree(run_dir)
+        try:
+            rundir.remove_run(run_dir)
+        except InputError as exc:
+            raise SphsweError(f"the run ended ({status}) and its files are in {partial}, but "
+                              f"{run_dir} cannot be replaced: {exc}") from None
     partial.rename(run_dir)
     result = RunResult(run_dir=run_dir, status=status, message=message, steps=sim.step,
                        particles=n, dt=sim.stepper.dt, breakdown=b,

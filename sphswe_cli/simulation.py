@@ -419,6 +419,7 @@ class Simulation:
         data.update(self.diagnostics.checkpoint())
         for w in self.writers:
             data[f"records_{w.filename}"] = np.int64(w.records)
+            data[f"last_record_{w.filename}"] = np.array(w.last_record_digest())
         for key, v in self.timers.items():
             data[f"timers_{key}"] = np.float64(v)
         return data

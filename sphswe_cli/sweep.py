@@ -75,8 +75,8 @@ class SweepFile(Section):
     @field_validator("name")
     @classmethod
     def _template(cls, v):
-        if v is not None and ("/" in v or v.strip() in ("", ".", "..")):
-            raise ValueError(f"name {v!r} must be a plain folder name (no '/')")
+        if v is not None and not v.strip():
+            raise ValueError(f"name {v!r} is empty")
         return v
 
 
@@ -91,8 +91,37 @@ def _value_text(v):
     return str(v)
 
 
-def _folder(text):
-    return re.sub(r"[^A-Za-z0-9._=+-]+", "_", text).strip("_") or "run"
+#: the characters a run name keeps as they are; every other one is percent-encoded
+_PLAIN = re.compile(r"[A-Za-z0-9._=+,-]")
+#: the longest run name written out in full (a file system allows 255 bytes)
+MAX_NAME = 200
+SWEEP_MARKER = "sphswe-sweep.json"
+#: the names of what the sweep writes in its directory (no run may take one)
+RESERVED = ("base.yaml", "summary.json", "summary.csv", SWEEP_MARKER)
+
+
+def folder_name(text):
+    """The run folder for a run name: injective, and never a path separator, ``.``,
+    ``..``, a hidden name or an empty one.
+
+    Letters, digits and ``. _ = + , -`` stay; every other character, ``%`` itself among
+    them, becomes ``%XX`` for each byte of its UTF-8 form; a leading ``.`` becomes ``%2E``;
+    an empty name becomes ``%``. A result longer than :data:`MAX_NAME` keeps its first 180
+    characters, then ``~`` (which is always encoded elsewhere) and 16 hex digits of the
+    SHA-256 of the whole name."""
+    import hashlib
+
+    out = "".join(c if _PLAIN.fullmatch(c) else
+                  "".join(f"%{b:02X}" for b in c.encode("utf-8", "surrogatepass"))
+                  for c in text)
+    if out.startswith("."):
+        out = "%2E" + out[1:]
+    if not out:
+        out = "%"
+    if len(out) > MAX_NAME:
+        digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:16]
+        out = out[:180] + "~" + digest
+    return out
 
 
 def load(path):
@@ -142,8 +171,12 @@ def load(path):
             else:
                 name = "_".join(f"{k.split('.')[-1]}={_value_text(v)}"
                                 for k, v in values.items())
-            runs.append((_folder(name), overrides, values))
+            runs.append((folder_name(name), overrides, values))
     names = [n for n, _, _ in runs]
+    taken = next((n for n in names if n in RESERVED), None)
+    if taken is not None:
+        raise InputError(f"sweep file {path}: a run would be named {taken!r}, which the sweep "
+                         "writes itself; change the name template")
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup is not None:
         raise InputError(f"sweep file {path}: two runs are both named {dup!r}; put every "
@@ -182,17 +215,15 @@ def run_one(scenario_path, run_dir, overrides, threads):
     """One run of the sweep (on a worker): skip it if complete, resume it if stopped (from
     its last checkpoint), else start it afresh. Returns ``{"run", "status", "message",
     "seconds"}``."""
-    from . import checkpoint, runner
+    from . import rundir, runner
 
     t0 = time.perf_counter()
     run_dir = Path(run_dir)
-    partial = Path(str(run_dir) + ".partial")
-    if runner.completed(run_dir):
+    if rundir.completed(run_dir):
         return {"run": str(run_dir), "status": "skipped", "message": "complete already",
                 "seconds": 0.0}
     cmd = [sys.executable, "-m", "sphswe_cli.cli", "run"]
-    held = partial if partial.is_dir() else run_dir
-    if held.is_dir() and checkpoint.latest(held) is not None:
+    if runner.resumable(run_dir):
         cmd += ["--resume", str(run_dir)]
     else:  # nothing, or files without a checkpoint (stopped before its first): start again
         cmd += [str(scenario_path), "-o", str(run_dir), "--overwrite"]
@@ -237,12 +268,40 @@ def summarize(out, outcomes):
     return reports, failures
 
 
+def _sweep_directory(out):
+    """The sweep's directory, created and marked; an existing one must be empty or a
+    sweep's (its :data:`SWEEP_MARKER`): sphswe writes its base scenario and summaries there,
+    and replaces only what it wrote."""
+    text = str(out)
+    if not text.strip():
+        raise InputError("-o '': give the name of a folder for the sweep")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"-o {text}: exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()) and not (out / SWEEP_MARKER).is_file():
+        raise InputError(f"-o {text}: the folder exists and is not a sphswe sweep (no "
+                         f"{SWEEP_MARKER} in it), so its files are left alone; give a new or "
+                         "empty folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if not (out / SWEEP_MARKER).is_file():
+            from . import __version__
+
+            (out / SWEEP_MARKER).write_text(json.dumps({"written_by": f"sphswe {__version__}"})
+                                            + "\n")
+    except OSError as exc:
+        raise InputError(f"-o {text}: cannot write there ({exc.strerror})") from None
+    return out
+
+
 def sweep(path, out, *, workers=None, scheduler=None, threads_per_run=1, echo=print):
     """Run the sweep file ``path`` into ``out``; returns ``(reports, failures)``."""
     base_text, where, runs = load(path)
     check(base_text, where, runs)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _sweep_directory(out)
+    for name, _, _ in runs:  # the naming rule makes this so; checked all the same
+        if (out / name).resolve().parent != out.resolve() or (out / name).is_symlink():
+            raise InputError(f"sweep run {name!r} would not be a folder inside {out}")
     scenario_path = out / "base.yaml"
     if not scenario_path.exists() or scenario_path.read_text() != base_text:
         scenario_path.write_text(base_text)

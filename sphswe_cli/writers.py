@@ -46,6 +46,13 @@ class Writer:
         self.file.append(frame.state.t, self.record(frame), step=frame.state.nstep)
         self.seconds += time.perf_counter() - t0 - (frame.diagnostics_s - before)
 
+    def last_record_digest(self):
+        """The SHA-256 of the last record in the file ("" before the first), as read back:
+        a checkpoint keeps it, and a resume checks the file against it."""
+        if self.file is None or self.file.n == 0:
+            return ""
+        return netcdf.record_digest(self.file.ds, self.file.n - 1)
+
     def set_attrs(self, attrs, sync=True):
         if self.file is not None:
             self.file.set_attrs(attrs, sync=sync)

@@ -478,3 +478,214 @@ def compress(path, level=4):
         if os.path.exists(tmp):
             os.remove(tmp)
     return before, os.path.getsize(path)
+
+
+# -- the classic (netCDF-3) header, read directly ---------------------------------------------
+
+_NC_TYPE_SIZE = {1: 1, 2: 1, 3: 2, 4: 4, 5: 4, 6: 8, 7: 1, 8: 2, 9: 4, 10: 8, 11: 8}
+
+
+class _Header:
+    """What :func:`classic_header` reads of a netCDF-3 file: ``numrecs``, the byte offset
+    of every global attribute's element count (``gatt_offsets``: name -> (offset, type,
+    count)), where the fixed data end (``fixed_end``), and where the records begin and how
+    long each is (``rec_begin``, ``rec_size``)."""
+
+    def __init__(self):
+        self.numrecs = 0
+        self.gatt_offsets = {}
+        self.fixed_end = 0
+        self.rec_begin = None
+        self.rec_size = 0
+
+    def data_end(self, records=None):
+        """The bytes the file must hold for its first ``records`` records (all)."""
+        n = self.numrecs if records is None else records
+        if self.rec_begin is None or n <= 0:
+            return self.fixed_end
+        return max(self.fixed_end, self.rec_begin + n * self.rec_size)
+
+
+def classic_header(buf):
+    """Parse a netCDF-3 header (CDF-1, CDF-2 or CDF-5) from ``buf``; ``None`` for any other
+    format (netCDF-4 / HDF5). Raises ``ValueError`` where the header itself is malformed."""
+    if len(buf) < 4 or buf[:3] != b"CDF" or buf[3] not in (1, 2, 5):
+        return None
+    version = buf[3]
+    wide = version == 5  # 64-bit counts
+    pos = 4
+
+    def take(n):
+        nonlocal pos
+        if pos + n > len(buf):
+            raise ValueError("the header is cut short")
+        out = buf[pos:pos + n]
+        pos += n
+        return out
+
+    def count():
+        return struct.unpack(">q" if wide else ">i", take(8 if wide else 4))[0]
+
+    def tag():
+        return struct.unpack(">i", take(4))[0]
+
+    def name():
+        n = count()
+        if n < 0 or n > 1 << 16:
+            raise ValueError("a name of impossible length")
+        text = take(n)
+        take((-n) % 4)
+        return text.decode("utf-8", "replace")
+
+    def attrs(record=None):
+        t = tag()
+        n = count()
+        if t == 0 and n == 0:
+            return
+        if t != 0x0C or n < 0:
+            raise ValueError("an attribute list without its tag")
+        for _ in range(n):
+            key = name()
+            nc_type = tag()
+            if nc_type not in _NC_TYPE_SIZE:
+                raise ValueError(f"attribute {key!r} of unknown type {nc_type}")
+            at = pos
+            nelems = count()
+            size = nelems * _NC_TYPE_SIZE[nc_type]
+            if nelems < 0 or size > len(buf):
+                raise ValueError(f"attribute {key!r} of impossible size")
+            take(size + (-size) % 4)
+            if record is not None:
+                record[key] = (at, nc_type, nelems)
+
+    h = _Header()
+    numrecs = count()
+    streaming = numrecs == -1
+    h.numrecs = max(numrecs, 0)
+    t, n = tag(), count()
+    dims = []
+    if not (t == 0 and n == 0):
+        if t != 0x0A or n < 0:
+            raise ValueError("a dimension list without its tag")
+        for _ in range(n):
+            name()
+            dims.append(count())
+    attrs(h.gatt_offsets)
+    t, n = tag(), count()
+    fixed_end, rec_begin, rec_size, rec_vars = pos, None, 0, []
+    if not (t == 0 and n == 0):
+        if t != 0x0B or n < 0:
+            raise ValueError("a variable list without its tag")
+        for _ in range(n):
+            name()
+            ndims = count()
+            ids = [count() for _ in range(max(ndims, 0))]
+            attrs()
+            tag()  # type
+            vsize = count()
+            begin = struct.unpack(">q" if version in (2, 5) else ">i",
+                                  take(8 if version in (2, 5) else 4))[0]
+            if any(i < 0 or i >= len(dims) for i in ids):
+                raise ValueError("a variable over an unknown dimension")
+            if ids and dims[ids[0]] == 0:  # a record variable
+                rec_vars.append(vsize)
+                rec_begin = begin if rec_begin is None else min(rec_begin, begin)
+                rec_size += vsize
+            else:
+                fixed_end = max(fixed_end, begin + vsize)
+    h.fixed_end = max(fixed_end, pos)
+    if rec_vars and not streaming:
+        h.rec_begin, h.rec_size = rec_begin, rec_size
+    return h
+
+
+def _read_header(path, limit=1 << 24):
+    with open(path, "rb") as f:
+        head = f.read(4096)
+        h = None
+        while True:
+            try:
+                h = classic_header(head)
+                break
+            except ValueError as exc:
+                if "cut short" not in str(exc) or len(head) >= min(limit, os.path.getsize(path)):
+                    raise
+                head += f.read(len(head))
+    return h
+
+
+def classic_shortfall(path, records=None):
+    """``None`` where ``path`` holds all the data its header promises for its first
+    ``records`` records (all of them), or is not netCDF-3; else what is wrong, in words: a
+    header cut short or malformed, fewer records than asked for, or data that end before
+    the records the header counts."""
+    try:
+        h = _read_header(path)
+    except ValueError as exc:
+        return f"its netCDF header is malformed ({exc})"
+    except OSError as exc:
+        return f"it cannot be read ({exc.strerror})"
+    if h is None:
+        return None
+    if records is not None and h.numrecs < records:
+        return f"it holds {h.numrecs} records where {records} were written"
+    size = os.path.getsize(path)
+    need = h.data_end(records)
+    if size < need:
+        return (f"its header counts {h.numrecs} records, which need {need:,} bytes, "
+                f"and it holds {size:,} (truncated)")
+    return None
+
+
+def record_digest(ds, i):
+    """SHA-256 (hex) of record ``i`` of an open netCDF dataset ``ds``: every variable along
+    the record dimension, by name, values as stored (any byte order, netCDF-3 or -4 alike)."""
+    import hashlib
+
+    time = _record_dimension(ds)
+    h = hashlib.sha256()
+    for name in sorted(ds.variables):
+        var = ds.variables[name]
+        if var.dimensions[:1] != (time,):
+            continue
+        mask, scale = var.mask, var.scale
+        var.set_auto_maskandscale(False)
+        try:
+            a = np.asarray(var[i])
+        finally:
+            var.set_auto_mask(mask)
+            var.set_auto_scale(scale)
+        a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
+        h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def patch_text_attribute(path, key, value):
+    """Rewrite the global text attribute ``key`` of a closed netCDF-3 file in place, where
+    the new ``value`` fits in the bytes the old one takes (padded to 4): the run status of
+    a file that no room is left to rewrite. Returns whether it was written."""
+    try:
+        h = _read_header(path)
+    except (OSError, ValueError):
+        return False
+    if h is None or key not in h.gatt_offsets:
+        return False
+    at, nc_type, nelems = h.gatt_offsets[key]
+    raw = value.encode("utf-8")
+    wide = False
+    with open(path, "rb") as f:
+        wide = f.read(4)[3] == 5
+    width = 8 if wide else 4
+    room = nelems + (-nelems) % 4
+    if nc_type != 2 or len(raw) > room:
+        return False
+    try:
+        with open(path, "r+b") as f:
+            f.seek(at)
+            f.write(struct.pack(">q" if wide else ">i", len(raw)))
+            f.seek(at + width)
+            f.write(raw + b"\0" * (room - len(raw)))
+    except OSError:
+        return False
+    return True

@@ -30,16 +30,19 @@ def read_source(source):
     """The scenario text of a YAML file or of a run directory (its stored scenario)."""
     path = Path(source)
     if path.is_dir():
-        for name in layout.RUN_FILES:
-            f = path / name
-            if f.exists():
-                import netCDF4
+        from .. import rundir
 
-                with netCDF4.Dataset(f) as ds:
-                    if layout.SCENARIO_ATTR in ds.ncattrs():
-                        return ds.getncattr(layout.SCENARIO_ATTR), f"{path} (stored scenario)"
-        raise InputError(f"{source}: a directory, but not a sphswe run (no "
-                         f"{layout.RUN_FILES[0]} with a stored scenario)")
+        try:
+            files = rundir.find_run(path)
+        except InputError:
+            raise InputError(f"{source}: a directory, but not a sphswe run (no "
+                             f"{layout.RUN_FILES[0]} with a stored scenario)") from None
+        rundir.verify_once(files)  # a damaged file is named, never read
+        text = rundir.run_attribute(files / layout.DIAGNOSTICS, layout.SCENARIO_ATTR)
+        if text is None:
+            raise InputError(f"{source}: {files / layout.DIAGNOSTICS} holds no stored "
+                             "scenario")
+        return text, f"{path} (stored scenario)"
     try:
         return path.read_text(), str(path)
     except FileNotFoundError:

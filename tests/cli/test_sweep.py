@@ -105,7 +105,8 @@ def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
 
 def _cmdline(pid):
     try:
-        return (Path("/proc") / str(pid) / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        return (Path("/proc") / str(pid) / "cmdline").read_bytes().replace(b"\0", b" ").decode(
+            errors="replace")
     except OSError:
         return ""
 
