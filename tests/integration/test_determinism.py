@@ -33,7 +33,7 @@ loops:
 FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc", "loops.nc")
 # attributes that describe the run's session, not its result
 SESSION = {"wall_time_s", "core_time_s", "particle_steps_per_second", "history",
-           "command_line", "date_created"}
+           "command_line", "date_created", "run_id"}
 
 
 def _run(tmp_path, name, threads):
