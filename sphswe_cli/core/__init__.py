@@ -35,7 +35,16 @@ from .diagnostics import (
 )
 from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at, make_sums
 from .integrators import SCHEMES, Stepper, get_scheme
-from .kernels import DEFAULT_SUPPORT, KERNEL_PARAMETERS, KERNELS, PERIODIC, Kernel, make_kernel
+from .kernels import (
+    DEFAULT_SUPPORT,
+    GAUSSIAN_KINDS,
+    KERNEL_PARAMETERS,
+    KERNELS,
+    ORDERS,
+    PERIODIC,
+    Kernel,
+    make_kernel,
+)
 from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square_lattice
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
 from .model import EVALUATIONS, MOMENTUM_FORMS, PRECISIONS, Model, State
@@ -117,7 +126,7 @@ def diagnostics(stepper):
 
 __all__ = [
     "DEFAULT_SUPPORT", "EVALUATIONS", "KERNEL_PARAMETERS", "KERNELS", "LOOP_KINDS",
-    "MOMENTUM_FORMS", "PERIODIC", "PRECISIONS", "SCHEMES",
+    "GAUSSIAN_KINDS", "MOMENTUM_FORMS", "ORDERS", "PERIODIC", "PRECISIONS", "SCHEMES",
     "Kernel",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",

@@ -253,7 +253,9 @@ def depth_at_particles(cells, kernel, mass, out):
         None)
 
 
-@nb.njit(cache=True, parallel=True)
+# the all-pairs references are compiled afresh in each process (no cache): they inline the
+# kernels from kernels.py, whose edits numba's cache of this file would not notice
+@nb.njit(parallel=True)
 def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
     """All-pairs O(N^2) reference: (3.6) if ``symmetric`` is False, else (3.7)."""
     hx = 0.5 * Lx
@@ -276,7 +278,7 @@ def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
         ay[i] = -c0 * sy * inv_s2 * inv_s2
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(parallel=True)
 def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
     """All-pairs O(N^2) reference for the depth at the particles."""
     hx = 0.5 * Lx

@@ -43,9 +43,18 @@ IMQ = 4
 #: the global periodic kernels, defined by their Fourier series (:mod:`.spectral` only)
 PERIODIC_GAUSSIAN = 5
 PERIODIC_IMQ = 6
+#: the truncated Gaussians of order 4, 6 and 8 (``gaussian`` with ``order``): a Gaussian
+#: times a Laguerre polynomial, whose transform is ``exp(-a) sum_{n<m} a^n/n!``
+GAUSSIAN_4 = 7
+GAUSSIAN_6 = 8
+GAUSSIAN_8 = 9
+#: kind of the truncated Gaussian of each order
+GAUSSIAN_KINDS = {2: GAUSSIAN, 4: GAUSSIAN_4, 6: GAUSSIAN_6, 8: GAUSSIAN_8}
+#: the orders a Gaussian kernel may have (``kernel.order``)
+ORDERS = tuple(GAUSSIAN_KINDS)
 
 _PI = math.pi
-PARAMS = 6  # length of every kernel's parameter tuple
+PARAMS = 8  # length of every kernel's parameter tuple
 
 
 def _source_stamp():
@@ -139,6 +148,37 @@ def reciprocal_half_1(s, F, sign):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
+def laguerre(kind, t, F):
+    """``(P(t), P'(t) - P(t))`` of a high-order Gaussian ``g = exp(-t) P(t)``: ``P`` the
+    generalised Laguerre polynomial ``L^(1)_{m-1}``, and ``P' - P = -L^(2)_{m-1}`` (so that
+    ``dg/dt = exp(-t) (P' - P)``), for the order ``2m`` of ``kind`` (folds away at compile
+    time)."""
+    if kind == GAUSSIAN_4:
+        return F(2.0) - t, t - F(3.0)
+    if kind == GAUSSIAN_6:
+        return (F(3.0) + t * (F(-3.0) + F(0.5) * t),
+                F(-6.0) + t * (F(4.0) + F(-0.5) * t))
+    # GAUSSIAN_8
+    return (F(4.0) + t * (F(-6.0) + t * (F(2.0) + F(-1.0 / 6.0) * t)),
+            F(-10.0) + t * (F(10.0) + t * (F(-2.5) + F(1.0 / 6.0) * t)))
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def cut_polynomial(kind, u, p, F):
+    """``(C(u), C'(u))``: the polynomial in ``u = q**2`` that a high-order Gaussian's cut
+    subtracts, of degree ``m`` (order ``2m``), coefficients ``p[2:3+m]`` from the constant
+    up (:func:`_gaussian_high`)."""
+    if kind == GAUSSIAN_4:
+        return (p[2] + u * (p[3] + u * p[4]),
+                p[3] + u * (F(2.0) * p[4]))
+    if kind == GAUSSIAN_6:
+        return (p[2] + u * (p[3] + u * (p[4] + u * p[5])),
+                p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5])))
+    return (p[2] + u * (p[3] + u * (p[4] + u * (p[5] + u * p[6]))),
+            p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5] + u * (F(4.0) * p[6]))))
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
 def kernel_w(kind, q2, p, F):
     """Dimensionless kernel value ``w(q)`` at ``q2 = q**2`` (exactly 0 for ``q2 >= 1``), in
     the float type ``F`` (``np.float64`` or ``np.float32``: every constant is cast, so a
@@ -164,6 +204,12 @@ def kernel_w(kind, q2, p, F):
     elif kind == GAUSSIAN:
         # p = (1/N, 1/beta**2, g(1), 0, 0, 0)
         w = p[0] * (exp_neg(q2 * p[1], F) - p[2] + (q2 - one) * p[2] * p[1])
+    elif kind == GAUSSIAN_4 or kind == GAUSSIAN_6 or kind == GAUSSIAN_8:
+        # p = (1/N, 1/beta**2, the cut polynomial C's coefficients), g(u) = exp(-t) P(t)
+        t = q2 * p[1]
+        poly, _ = laguerre(kind, t, F)
+        cut, _ = cut_polynomial(kind, q2, p, F)
+        w = p[0] * (exp_neg(t, F) * poly - cut)
     else:
         # IMQ: p = (1/N, 1/rho**2, c**2, g(1), 0, 0), g(q) = (q**2/rho**2 + c**2)**-1/2
         g1 = p[3]
@@ -201,6 +247,12 @@ def kernel_f(kind, q2, p, F):
         return outer if q >= F(0.5) else inner
     elif kind == GAUSSIAN:
         f = F(-2.0) * p[0] * p[1] * (exp_neg(q2 * p[1], F) - p[2])
+    elif kind == GAUSSIAN_4 or kind == GAUSSIAN_6 or kind == GAUSSIAN_8:
+        # w'(q)/q = 2 dw/du, u = q**2
+        t = q2 * p[1]
+        _, dpoly = laguerre(kind, t, F)
+        _, dcut = cut_polynomial(kind, q2, p, F)
+        f = F(2.0) * p[0] * (p[1] * exp_neg(t, F) * dpoly - dcut)
     else:
         g1 = p[3]
         g = one / math.sqrt(q2 * p[1] + p[2])
@@ -238,6 +290,10 @@ class Kernel:
     #: a global kernel on the periodic box, defined by its Fourier series: it has no
     #: real-space formula here and is summed by :mod:`.spectral` alone
     periodic = False
+
+    #: the order of the kernel's smoothing bias: ``1 - What(k) = O(k^order)`` (a
+    #: high-order Gaussian's ``kernel.order``; 2 for every other kernel)
+    order = 2
 
     def __init__(self, name, kind, support, params, compact, description):
         if not support > 0.0:
@@ -293,6 +349,8 @@ class Kernel:
         for the inverse multiquadric. What the shifted-force cut-off removes."""
         if self.kind == GAUSSIAN:
             return self.params[2]
+        if self.kind in GAUSSIAN_KINDS.values():
+            return self.cut_size
         if self.kind == IMQ:
             return self.params[3] * math.sqrt(self.params[2])
         return 0.0
@@ -320,17 +378,49 @@ def _cubic_spline(support):
                   True, _cubic_spline.__doc__)
 
 
-def _gaussian(support, width=None):
-    """Truncated Gaussian ``exp(-(r/l)^2)``, shifted-force cut-off at ``support``.
+def _check_order(name, order):
+    if order not in ORDERS:
+        raise ValueError(f"{name} order must be one of {', '.join(map(str, ORDERS))}, got "
+                         f"{order!r}")
+    return int(order)
+
+
+def _laguerre_coefficients(m):
+    """The coefficients of ``L^(1)_{m-1}(t)``, constant first."""
+    return [(-1) ** i * math.comb(m, m - 1 - i) / math.factorial(i) for i in range(m)]
+
+
+def _upper_gamma(n, T):
+    """``int_T^inf t^n e^-t dt = n! e^-T sum_{j<=n} T^j / j!``."""
+    return math.factorial(n) * math.exp(-T) * sum(T**j / math.factorial(j)
+                                                  for j in range(n + 1))
+
+
+def _moment(m, j, T):
+    """``int_0^T t^j e^-t L^(1)_{m-1}(t) dt`` for ``j < m``: the whole integral (1 for
+    ``j = 0``, 0 for ``0 < j < m``: the vanishing moments) less the tail beyond ``T``."""
+    coef = _laguerre_coefficients(m)
+    return (1.0 if j == 0 else 0.0) - sum(c * _upper_gamma(n + j, T)
+                                          for n, c in enumerate(coef))
+
+
+def _gaussian(support, width=None, order=2):
+    """Truncated Gaussian ``exp(-(r/l)^2)``, shifted-force cut-off at ``support``; of
+    ``order`` 4, 6 or 8 the Gaussian times the Laguerre polynomial ``L^(1)_{m-1}(r^2/l^2)``
+    (``order = 2m``), whose transform ``exp(-a) sum_{n<m} a^n/n!`` (``a = (k l)^2/4``) is
+    positive and differs from 1 by ``O(a^m)`` (``docs/model.md`` §9).
 
     ``width`` is ``l``; by default a quarter of the cut-off (``exp(-16)`` at the cut-off).
     Cut at three widths the truncation (``exp(-9)``) leaves an error floor that no particle
     count removes (``docs/model.md`` §8).
     """
+    order = _check_order("gaussian", order)
     if width is None:
         width = support / 4.0
     if not 0.0 < width:
         raise ValueError(f"gaussian width must be positive, got {width!r}")
+    if order > 2:
+        return _gaussian_high(support, width, order)
     beta2 = (width / support) ** 2
     # g(1) by the same exponential as the gathers'
     g1 = float(exp_neg(1.0 / beta2, np.float64))
@@ -338,6 +428,39 @@ def _gaussian(support, width=None):
     norm = _PI * beta2 * (1.0 - g1) - _PI * g1 - _PI * g1 / (2.0 * beta2)
     return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1), False,
                   _gaussian.__doc__)
+
+
+def _gaussian_high(support, width, order):
+    """The truncated Gaussian of ``order`` 4, 6 or 8 (see :func:`_gaussian`), cut at the
+    support by subtracting the polynomial ``C(u)`` of degree ``m`` in ``u = q^2`` (order
+    ``2m``) that keeps the value and the force continuous there (``C(1) = g(1)``,
+    ``C'(1) = g'(1)``) and the moments ``int u^j w du`` of the cut kernel zero for
+    ``0 < j < m``, as the uncut kernel's are: the cut costs no order
+    (``docs/model.md`` §9)."""
+    m = order // 2
+    beta2 = (width / support) ** 2
+    T = 1.0 / beta2
+    kind = GAUSSIAN_KINDS[order]
+    poly, dpoly = laguerre(kind, T, np.float64)
+    e = math.exp(-T)
+    g1 = e * float(poly)  # g(u = 1)
+    dg1 = T * e * float(dpoly)  # dg/du at u = 1
+    # int_0^1 u^j g(u) du = beta^(2j+2) int_0^T t^j e^-t P(t) dt
+    gmom = [beta2 ** (j + 1) * _moment(m, j, T) for j in range(m)]
+    rows = [[1.0] * (m + 1), [float(i) for i in range(m + 1)]]
+    rhs = [g1, dg1]
+    for j in range(1, m):
+        rows.append([1.0 / (i + j + 1) for i in range(m + 1)])
+        rhs.append(gmom[j])
+    coef = np.linalg.solve(np.array(rows), np.array(rhs))
+    # N = pi int_0^1 (g - C) du
+    norm = _PI * (gmom[0] - sum(c / (i + 1) for i, c in enumerate(coef)))
+    out = Kernel("gaussian", kind, support, (1.0 / norm, T, *coef), False, _gaussian.__doc__)
+    out.order = order
+    # what the cut subtracts, relative to the peak: its largest value on the support
+    u = np.linspace(0.0, 1.0, 65)
+    out.cut_size = float(np.max(np.abs(np.polyval(coef[::-1], u)))) / m
+    return out
 
 
 def _imq(support, R=None, c=1.0):
@@ -374,18 +497,23 @@ class PeriodicKernel(Kernel):
         return 0.0
 
 
-def _periodic_gaussian(support, width=None):
+def _periodic_gaussian(support, width=None, order=2):
     """Periodic Gaussian ``exp(-(r/l)^2) / (pi l^2)`` summed over all images: the
-    untruncated kernel, ``What(k) = exp(-(k l)^2 / 4)``.
+    untruncated kernel, ``What(k) = exp(-(k l)^2 / 4)``; of ``order`` 4, 6 or 8 (``2m``)
+    ``What(k) = exp(-a) sum_{n<m} a^n/n!``, ``a = (k l)^2 / 4`` (the Gaussian times
+    ``L^(1)_{m-1}(r^2/l^2)`` in real space).
 
     ``width`` is ``l``; by default a quarter of the nominal ``support``.
     """
+    order = _check_order("periodic_gaussian", order)
     if width is None:
         width = support / 4.0
     if not 0.0 < width:
         raise ValueError(f"periodic_gaussian width must be positive, got {width!r}")
-    return PeriodicKernel("periodic_gaussian", PERIODIC_GAUSSIAN, support, (width,), False,
-                          _periodic_gaussian.__doc__)
+    out = PeriodicKernel("periodic_gaussian", PERIODIC_GAUSSIAN, support, (width, order),
+                         False, _periodic_gaussian.__doc__)
+    out.order = order
+    return out
 
 
 def _periodic_imq(support, R=None, c=1.0):
@@ -452,8 +580,16 @@ def make_kernel(name, support, **params):
     support : float
         Support radius (compact kernels) or cut-off radius (``gaussian``, ``imq``).
     **params
-        ``width`` for ``gaussian`` and ``periodic_gaussian``; ``R`` and ``c`` for ``imq``
-        and ``periodic_imq`` (lengths in box units).
+        ``width`` and ``order`` (2, 4, 6 or 8) for ``gaussian`` and
+        ``periodic_gaussian``; ``R`` and ``c`` for ``imq`` and ``periodic_imq`` (lengths in
+        box units).
+
+    Returns
+    -------
+    Kernel
+        The kernel: its ``kind``, ``params`` (what the numba sums take), ``support``,
+        ``order`` and real-space functions (``value``, ``dvalue``, ``grad_factor``; none
+        for a periodic kernel).
     """
     try:
         factory = KERNELS[name]

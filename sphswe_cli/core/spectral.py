@@ -85,8 +85,14 @@ def transform(kernel, k):
     cut-off) by the Hankel transform ``2 pi int_0^s W(r) J0(k r) r dr`` (:func:`hankel`)."""
     k = np.asarray(k, dtype=np.float64)
     if kernel.kind == PERIODIC_GAUSSIAN:
-        width = kernel.params[0]
-        return np.exp(-0.25 * (k * width) ** 2)
+        width, order = kernel.params[0], int(kernel.params[1] or 2)
+        a = 0.25 * (k * width) ** 2
+        series = np.ones_like(a)
+        term = np.ones_like(a)
+        for n in range(1, order // 2):  # sum_{n<m} a^n/n!, order = 2m
+            term = term * a / n
+            series = series + term
+        return np.exp(-a) * series
     if kernel.kind == PERIODIC_IMQ:
         R, c = kernel.params[0], kernel.params[1]
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -92,7 +92,10 @@ def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
 def _fourier_reach(kernel):
     """A wave number beyond which a periodic kernel's transform is below 1e-17 of its peak."""
     if kernel.kind == PERIODIC_GAUSSIAN:
-        return 2.0 * math.sqrt(17.0 * math.log(10.0)) / kernel.params[0]
+        # exp(-a) a^(m-1)/(m-1)! < 1e-17 of the peak: a = 17 ln 10 + 5 (m - 1) is enough
+        # for m <= 4 (order 8)
+        a = 17.0 * math.log(10.0) + 5.0 * (int(kernel.params[1] or 2) // 2 - 1)
+        return 2.0 * math.sqrt(a) / kernel.params[0]
     return 17.0 * math.log(10.0) / (kernel.params[0] * kernel.params[1])  # the IMQ's c R
 
 

@@ -65,3 +65,29 @@ def test_the_paper_kernel_summed_spectrally_keeps_its_energy_over_1e4_steps(mome
     assert abs(slope * (t[-1] - t[0])) < 0.15 * size  # no trend once settled
     means = [part.mean() for part in np.array_split(settled, 3)]
     assert np.ptp(means) < 0.15 * size
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("order", [4, 6, 8])
+def test_the_high_order_gaussians_keep_energy_and_momentum_over_1e4_steps(order):
+    """The Gaussians of order 4 to 8 (negative lobes, a positive transform) under (3.6):
+    E bounded with no trend over 1e4 steps, the mass-weighted momentum (turned back by the
+    rotation) at round-off."""
+    model, state = make_scene(12, 12, kernel="gaussian", support=5.0, order=order,
+                              mass=bumpy_mass(2.0), vel=swirl(0.05))
+    stepper = core.Stepper(model, state, dt=0.05)
+    d0 = core.diagnostics(stepper)
+    errs, times, moms = [], [], []
+    for _ in range(100):
+        stepper.step(100)
+        d = core.diagnostics(stepper)
+        errs.append(d["E"] / d0["E"] - 1.0)
+        times.append(state.t)
+        moms.append(float(np.abs(d["momentum_mass"] - d0["momentum_mass"]).max()))
+    err, times = np.array(errs), np.array(times)
+    size = np.max(np.abs(err))
+    assert size < 1e-3  # bounded, O(dt^2)
+    settled, t = err[25:], times[25:]
+    slope = np.polyfit(t, settled, 1)[0]
+    assert abs(slope * (t[-1] - t[0])) < 0.15 * size
+    assert max(moms) < 1e-12 * np.sum(state.mass)
