@@ -28,7 +28,13 @@ def build(plan, scenario, params):
     try:
         ini = initial.build_particles(plan, scenario, depth, velocity)
     except initial.InitialStateError as exc:
-        raise InputError(str(exc)) from None
+        msg = str(exc)
+        if "depth" in msg and not any(k in msg for k in ("initial.", "particles.")):
+            # name what made the depth
+            from .plan import _initial_keys
+
+            msg = f"{_initial_keys(scenario)}: {msg}"
+        raise InputError(msg) from None
     except ValueError as exc:
         raise InputError(f"cannot build the initial state: {exc}") from None
     loops = loopbuild.build(scenario, ini.state, plan.spacing, velocity)

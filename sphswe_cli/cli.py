@@ -127,7 +127,8 @@ def _command_line():
     return " ".join(shlex.quote(a) for a in sys.argv)
 
 
-SET_HELP = "Override a scenario value, e.g. --set kernel.support=3 (repeatable)."
+SET_HELP = ("Override a scenario value, e.g. --set kernel.support=3 (repeatable; for the "
+            "same key the last wins).")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})

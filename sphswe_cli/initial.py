@@ -23,11 +23,14 @@ import numpy as np
 from . import core
 from .errors import InputError
 from .presets._common import curl
-from .scenario import expressions
+from .scenario import culprits, expressions
 
 # Points per side of the fine grid that integrates h0 (periodic trapezoid: spectral for
 # smooth fields) and builds the transport map.
 QUADRATURE_POINTS = 512
+#: a mass solve that stalls below this relative residual has met float64 rounding, not a
+#: singular matrix: the tolerance asked for is what cannot be reached
+ROUNDING_FLOOR = 1e-12
 
 
 class InitialStateError(ValueError):
@@ -148,10 +151,19 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
     res = float(np.linalg.norm(target - A(m))) / norm
     if res <= 10.0 * tol:
         return m, it, res
+    if res <= ROUNDING_FLOOR:
+        reachable = 10.0 ** math.ceil(math.log10(res))
+        raise InitialStateError(
+            f"particles.interpolate_tolerance={tol:g}: the 'interpolate' mass solve (MINRES) "
+            f"stopped at the relative residual {res:.2e} after {it} iterations, the rounding "
+            f"floor of float64 arithmetic on {target.size:,} particles, and cannot reach "
+            f"{tol:g}; raise particles.interpolate_tolerance to {reachable:g} or more (the "
+            "default is 1e-10)")
     raise InitialStateError(
-        f"particles.masses 'interpolate': MINRES did not reach the relative residual {tol:g} "
-        f"in {it} iterations (reached {res:.2e}): the kernel matrix is nearly singular on "
-        "this lattice; use another kernel.support or masses 'lattice'")
+        f"particles.masses 'interpolate': MINRES did not reach the relative residual "
+        f"particles.interpolate_tolerance={tol:g} in {it} iterations (reached {res:.2e}): "
+        "the kernel matrix is nearly singular on this lattice; use another kernel.support or "
+        "masses 'lattice'")
 
 
 class InitialState:
@@ -275,9 +287,16 @@ def initial_fields(scenario, params):
     init = scenario.initial
     if init.preset is not None:
         try:
-            return PRESETS[init.preset].fields(params, scenario)
-        except ValueError as exc:
-            raise InputError(str(exc)) from None
+            with np.errstate(all="ignore"):
+                return PRESETS[init.preset].fields(params, scenario)
+        except (ValueError, ArithmeticError, MemoryError) as exc:
+            msg = str(exc) if not isinstance(exc, MemoryError) else \
+                "it needs more memory than there is"
+            if "initial." not in msg:  # name the parameter most likely at fault
+                keys = culprits.name(scenario, ("initial.params", "physics", "domain"),
+                                     fallback="initial.params")
+                msg = f"initial.preset {init.preset} with {keys}: {msg}"
+            raise InputError(msg) from None
     consts = {"Lx": scenario.domain.Lx, "Ly": scenario.domain.Ly,
               "c0": scenario.physics.c0, "f0": scenario.physics.f0}
     exprs = {}

@@ -12,6 +12,7 @@ The plan is stored in every file of a run (attribute ``plan``, JSON) and in ever
 checkpoint; ``sphswe validate`` prints it and ``sphswe analyze`` reads it back.
 """
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -22,6 +23,7 @@ import numpy as np
 
 from . import core, initial, loopbuild
 from .errors import InputError
+from .scenario import culprits
 
 WHOLE_STEP_TOL = 1e-9
 #: the fine grid on which the plan samples the initial fields (max depth, max speed, sign)
@@ -50,6 +52,16 @@ TRUNCATION_WARNING = 1e-5
 #: ripple above 1e-5 scored worse than doing nothing, every one below it better (README,
 #: "Choosing speed or accuracy")
 DEPTH_RIPPLE_WARNING = 1e-3
+#: refuse a kernel whose values would lose more than this fraction to rounding in the run's
+#: precision: a kernel so flat across its support (a Gaussian far wider than its cut-off,
+#: an IMQ with a huge c) that its values are differences of nearly equal numbers
+KERNEL_ROUNDING_LIMIT = 1e-3
+#: the most steps a run may have (its step counter, its files' indices are 64-bit)
+MAX_STEPS = 2**63 - 1
+#: with spectral sums (no cut-off at half the box), the longest support allowed, in box
+#: sides: beyond, the kernel smooths over the whole box (and its transform's tests, and
+#: the lattice that measures its ripple, grow without bound)
+SPECTRAL_SUPPORT_LIMIT = 1.0
 
 
 @dataclass(frozen=True)
@@ -195,6 +207,25 @@ def whole_steps(value, dt, key):
     return k
 
 
+def _kernel_keys(sc, support_spacings):
+    """The kernel keys that shape it, as ``key=value`` (defaults included: a default
+    width or R follows from the support)."""
+    k = sc.kernel
+    own = core.KERNEL_PARAMETERS[k.type]
+    out = [f"kernel.type={k.type}",
+           f"kernel.support={support_spacings:g}" + ("" if k.support is not None else
+                                                      " (default)")]
+    if "width" in own:
+        out.append(f"kernel.width={k.width:g}" if k.width is not None else
+                   f"kernel.width={support_spacings / 4:g} (default support/4)")
+    if "R" in own:
+        out.append(f"kernel.R={k.R:g}" if k.R is not None else
+                   f"kernel.R={support_spacings / 2.5:g} (default support/2.5)")
+    if "c" in own:
+        out.append(f"kernel.c={k.c:g}")
+    return ", ".join(out)
+
+
 def _kernel(sc, spacing, support):
     k = sc.kernel
     params = {}
@@ -204,10 +235,139 @@ def _kernel(sc, spacing, support):
         params["R"] = k.R * spacing
     if "c" in core.KERNEL_PARAMETERS[k.type]:
         params["c"] = k.c
+    support_spacings = support / spacing
     try:
-        return core.make_kernel(k.type, support, **params), params
+        with np.errstate(all="raise"):
+            kernel = core.make_kernel(k.type, support, **params)
     except ValueError as exc:
         raise InputError(f"kernel: {exc}") from None
+    except (ArithmeticError, FloatingPointError) as exc:
+        raise InputError(f"{_kernel_keys(sc, support_spacings)}: the {k.type} kernel cannot "
+                         f"be computed in floating point with these ({exc}); bring them to "
+                         "a moderate range") from None
+    _check_kernel(sc, kernel, spacing, support_spacings)
+    return kernel, params
+
+
+def _check_kernel(sc, kernel, spacing, support_spacings):
+    """Refuse a kernel that the run's arithmetic cannot represent: non-finite constants, a
+    kernel so flat across its support that rounding swamps its variation, or one so narrow
+    that a particle's nearest neighbours weigh less than its rounding."""
+    keys = _kernel_keys(sc, support_spacings)
+    if kernel.periodic:
+        _check_periodic_kernel(sc, kernel, keys)
+        return
+    eps = float(np.finfo(sc.precision).eps)
+    try:
+        with np.errstate(all="ignore"):
+            w0, w1 = (float(v) * kernel.support**2 for v in
+                      kernel.value(np.array([0.0, min(spacing, 0.999 * kernel.support)])))
+            truncation = float(kernel.truncation)
+            integral = _kernel_integral(kernel)
+    except ArithmeticError:  # numba's division by zero, an overflow
+        w0 = w1 = truncation = integral = math.nan
+    if not (all(math.isfinite(v) for v in kernel.params) and math.isfinite(w0) and
+            math.isfinite(w1) and math.isfinite(truncation)):
+        raise InputError(f"{keys}: the {kernel.name} kernel cannot be computed in floating "
+                         "point with these (its constants over- or underflow); bring them to "
+                         "a moderate range")
+    variation = 1.0 - truncation
+    flat = (f"the {kernel.name} kernel is flat across its support (it varies by "
+            f"{variation:.3g} of its value)")
+    flat_hint = {"gaussian": "a smaller kernel.width (or a larger kernel.support)",
+                 "imq": "a smaller kernel.c (or a smaller kernel.R)"}.get(
+                     kernel.name, "other kernel settings")
+    if variation < KERNEL_ROUNDING_LIMIT and eps / max(variation, 1e-300) > \
+            KERNEL_ROUNDING_LIMIT:
+        raise InputError(f"{keys}: {flat}, so {sc.precision} rounding ({eps:.2g}) would be "
+                         f"{eps / max(variation, 1e-300):.3g} of that variation and every SPH "
+                         f"sum noise; use {flat_hint}")
+    if variation > 0.5 and spacing < kernel.support and not w1 >= eps * abs(w0):
+        hint = {"gaussian": "a larger kernel.width", "imq": "a larger kernel.c"}.get(
+            kernel.name, "a larger kernel.support")
+        raise InputError(
+            f"{keys}: the {kernel.name} kernel is so narrow that a neighbour one mean "
+            f"spacing away weighs {max(w1 / w0, 0.0):.3g} of a particle's own weight, below "
+            f"{sc.precision} rounding ({eps:.2g}): the particles would not feel each other; "
+            f"use {hint}")
+    if not (kernel.params[0] > 0 and w0 > 0 and abs(integral - 1.0) <= KERNEL_ROUNDING_LIMIT):
+        why = (f"its normalisation constant comes out {kernel.params[0]:.3g}"
+               if not kernel.params[0] > 0 else
+               f"its value at the centre comes out {w0:.3g}" if not w0 > 0 else
+               f"its integral over the plane comes out {integral:.6g}, not 1"
+               if math.isfinite(integral) else "its integral is not finite")
+        if variation < 0.01:
+            raise InputError(f"{keys}: {flat}, so much that its normalisation is lost to "
+                             f"float64 rounding ({why}); use {flat_hint}")
+        raise InputError(f"{keys}: the {kernel.name} kernel cannot be normalised in floating "
+                         f"point with these ({why}); bring them to a moderate range")
+
+
+def _kernel_integral(kernel, panels=64, nodes=16):
+    """``int W 2 pi r dr`` of a real-space kernel by Gauss–Legendre panels (uniform, and
+    refined geometrically towards the centre, where a narrow kernel lives): 1 for a kernel
+    whose normalisation survived floating point."""
+    edges = np.unique(np.concatenate([np.linspace(0.0, 1.0, panels + 1),
+                                      np.geomspace(1e-6, 1.0 / panels, 24)]))
+    xg, wg = np.polynomial.legendre.leggauss(nodes)
+    half = 0.5 * np.diff(edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    q = (mid[:, None] + half[:, None] * xg[None, :]).ravel()
+    weight = (half[:, None] * wg[None, :]).ravel()
+    r = q * kernel.support
+    with np.errstate(all="ignore"):
+        return float(np.sum(2.0 * math.pi * kernel.value(r) * r * weight) * kernel.support)
+
+
+def _check_periodic_kernel(sc, kernel, keys):
+    """Refuse a periodic kernel whose Fourier series has fallen below rounding at the
+    box's longest wave: it is flat across the box, the sums are the mean depth alone and
+    the particles feel no force."""
+    eps = float(np.finfo(sc.precision).eps)
+    L = max(sc.domain.Lx, sc.domain.Ly)
+    with np.errstate(all="ignore"):
+        w = float(np.abs(core.spectral.transform(kernel, np.array([2.0 * math.pi / L])))[0])
+    if not (all(math.isfinite(v) for v in kernel.params) and math.isfinite(w) and w > eps):
+        raise InputError(f"{keys}: the {kernel.name} kernel is flat across the box: its "
+                         f"Fourier transform at the longest wave (2 pi/{L:g}) is {w:.3g}, "
+                         f"below {sc.precision} rounding ({eps:.2g}), so the sums would be "
+                         "the mean depth alone and the particles would feel no force; make "
+                         "it narrower")
+
+
+def _initial_keys(sc):
+    """What made the initial fields: the expressions' keys, or the preset and its most
+    suspect parameter (or a physical constant, or the box, that the preset uses)."""
+    init = sc.initial
+    if init.preset is None:
+        return ", ".join(f"initial.{k}" for k in ("depth", "u", "v")
+                         if getattr(init, k) is not None)
+    keys = culprits.name(sc, ("initial.params", "physics", "domain"), fallback="")
+    return f"initial.preset {init.preset}" + (f" with {keys}" if keys else "")
+
+
+#: the conserved energy, and each particle's share of it, must lie this far inside
+#: float64's range: the run divides by the initial energy, and a share that underflows
+#: makes it 0
+ENERGY_RANGE = (1e-290, 1e290)
+
+
+def _check_energy(sc, n, depth_min, depth_max, speed):
+    """Refuse initial fields whose energy ``sum m (c0 h + |U|^2) / 2`` over- or underflows
+    float64 (a depth of 1e-200: every particle's share rounds to 0)."""
+    area = sc.domain.Lx * sc.domain.Ly
+    c0 = sc.physics.c0
+    lo, hi = ENERGY_RANGE
+    with np.errstate(all="ignore"):
+        big = np.float64(0.5) * area * depth_max * (c0 * np.float64(depth_max) +
+                                                     np.float64(speed) ** 2)
+        small = np.float64(0.5) * area / n * depth_min * (c0 * np.float64(depth_min))
+    if not (np.isfinite(big) and big < hi and small > lo):
+        what = "overflows" if not (np.isfinite(big) and big < hi) else "underflows"
+        raise InputError(f"{_initial_keys(sc)}: the initial state's energy {what} float64 "
+                         f"(c0={c0:g}, depth from {depth_min:.3g} to {depth_max:.3g}, speed "
+                         f"up to {speed:.3g}, a box of area {area:.3g} shared by {n:,} "
+                         "particles); bring the depth, c0 or the box to a physical range")
 
 
 def _sample_fields(sc, params):
@@ -220,13 +380,15 @@ def _sample_fields(sc, params):
         u, v = velocity(X, Y)
         speed = np.hypot(u * np.ones_like(X), v * np.ones_like(X))
     if not np.all(np.isfinite(h)):
-        raise InputError("initial depth is not finite everywhere in the box")
+        raise InputError(f"{_initial_keys(sc)}: the initial depth is not finite everywhere in "
+                         "the box")
     if not np.all(np.isfinite(speed)):
-        raise InputError("initial velocity is not finite everywhere in the box")
+        raise InputError(f"{_initial_keys(sc)}: the initial velocity is not finite everywhere "
+                         "in the box")
     if not np.min(h) > 0:
         k = np.unravel_index(int(np.argmin(h)), h.shape)
-        raise InputError(f"initial depth must be positive; it is {h[k]:.3g} at (x, y) = "
-                         f"({X[k]:.4g}, {Y[k]:.4g})")
+        raise InputError(f"{_initial_keys(sc)}: initial depth must be positive; it is "
+                         f"{h[k]:.3g} at (x, y) = ({X[k]:.4g}, {Y[k]:.4g})")
     return (float(np.min(h)), float(np.max(h)), float(np.max(speed)),
             float(np.ptp(h) / np.mean(h)))
 
@@ -242,7 +404,9 @@ def _instability_message(sc, dt, est, modes):
                  f"below f0*dt = {n_pi}*pi)" if n_pi >= 1 and
                  abs(est.f0_dt - n_pi * math.pi) < 0.5 else
                  f" (f0*dt = {est.f0_dt:.4g}: rotation lowers the stable range there)")
-    return (f"time step dt={dt:.6g} is unstable for scheme {sc.time.scheme!r}: omega_max*dt "
+    source = "time.dt" if sc.time.dt is not None else f"from time.cfl={sc.time.cfl:g}"
+    return (f"time step dt={dt:.6g} ({source}) is unstable for scheme {sc.time.scheme!r}: "
+            f"omega_max*dt "
             f"= {est.omega_max_dt:.4g}, growth {est.growth:.6g} per step{where}; the largest "
             f"stable dt for this scene is {limit:.6g}"
             + (" (set time.dt or lower time.cfl)" if sc.time.dt is None else ""))
@@ -287,6 +451,11 @@ def _check_loop_extent(lp, where, Lx, Ly):
         length = float(np.sum(np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)))
     if not extent <= LOOP_EXTENT_LIMIT * box:
         size = f"{extent:.3g}" if math.isfinite(extent) else "beyond floating point"
+        key = {"circle": "radius", "ellipse": "semi_axes", "rectangle": "size",
+               "points": "points"}[lp.shape]
+        value = getattr(lp, key)
+        if value is not None:
+            where += f": {where.split(' ')[0]}.{key}={culprits.show(value)}"
         raise InputError(f"{where}: the curve spans {size}, more than "
                          f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
                          "a loop is a curve in the fluid: make it smaller")
@@ -354,31 +523,104 @@ def _sizes(sc, n, grid_shape, spacing, steps, out_every, loop_lengths):
     return int(memory), int(frames * per_frame + constant + checkpoints)
 
 
+_NUMERIC_FAILURES = (ArithmeticError, FloatingPointError, MemoryError, ValueError)
+
+
+def _failure(exc):
+    """What a failed computation's exception says, for a message."""
+    text = str(exc) or type(exc).__name__
+    return {"(34, 'Numerical result out of range')": "a result beyond floating point",
+            "math range error": "a result beyond floating point"}.get(text, text)
+
+
+@contextlib.contextmanager
+def _numbers(sc, what, prefixes=(), values=None):
+    """Turn an overflow, an underflow to a zero divisor, an array too large to allocate or
+    a non-finite matrix while ``what`` is computed into an :class:`InputError` that names
+    the key (under ``prefixes``) that most likely produced it (:mod:`.scenario.culprits`);
+    an :class:`InputError` raised inside passes unchanged."""
+    try:
+        yield
+    except _NUMERIC_FAILURES as exc:
+        keys = culprits.name(sc, prefixes, values)
+        them = "them" if ", " in keys else "it"
+        if isinstance(exc, MemoryError):
+            problem = f"{what} needs more memory than there is"
+        elif isinstance(exc, (ArithmeticError, FloatingPointError)):
+            problem = f"the scenario's numbers overflow while {what} ({_failure(exc)})"
+        else:  # a ValueError: inf/NaN in a matrix, an array too large, a math domain
+            problem = f"the scenario's numbers fail while {what} ({_failure(exc)})"
+        raise InputError(f"{keys}: {problem}; bring {them} to a physical range") from None
+
+
 def make_plan(scenario, params, force=False):
     """The :class:`RunPlan` of a validated scenario; raises :class:`InputError`.
 
     ``force``: plan a step the stability estimate says is unstable (a warning instead of
     the refusal), to see it fail (``sphswe run --force``)."""
-    try:
+    # each stage names its own keys; this is the net under them all
+    with _numbers(scenario, "the run is planned"):
         return _make_plan(scenario, params, force)
-    except (OverflowError, FloatingPointError, ZeroDivisionError) as exc:
-        sc = scenario
-        raise InputError(
-            f"the scenario's numbers overflow while the run is planned ({exc}): physics.f0="
-            f"{sc.physics.f0:g}, physics.c0={sc.physics.c0:g}, time.dt={sc.time.dt}, "
-            f"domain {sc.domain.Lx:g} x {sc.domain.Ly:g}; bring them to a physical range") \
-            from None
+
+
+def _lattice(sc):
+    """``(nx, ny, n, spacing)`` of the lattice fitted to the box, refusing a box and count
+    (or spacing) that make no lattice, or one too large for the memory."""
+    p = sc.particles
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    key = "particles.count" if p.count is not None else "particles.spacing"
+    with _numbers(sc, "the lattice is fitted to the box", ("domain", key)):
+        nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
+        n = nx * ny
+        spacing = core.mean_spacing(n, Lx, Ly)
+        if not (math.isfinite(spacing) and spacing > 0):
+            raise ZeroDivisionError(f"mean spacing {spacing!r}")
+    what = f"{n:,} particles" if n < 1e15 else f"{n:.3g} particles"
+    if p.count is not None and n > 2 * p.count:
+        # the lattice needs two rows and two columns: a thin box takes more than asked
+        what += (f" (not the {p.count:,} of particles.count: a lattice of at least 2 x 2 "
+                 f"fitted to the {Lx:g} x {Ly:g} box of domain.Lx and domain.Ly, whose sides "
+                 "are too unequal)")
+        key = "domain.Lx" if Lx > Ly else "domain.Ly"
+    elif p.count is None:
+        what += f" (particles.spacing={p.spacing:g} in the {Lx:g} x {Ly:g} box)"
+    _check_memory({key: (n * BYTES_PER_PARTICLE, what)})
+    return nx, ny, n, spacing
+
+
+def _time_step(sc, support, depth_max, speed):
+    """``(dt, dt_from)``: time.dt, or the CFL rule's; refused unless positive and finite."""
+    if sc.time.dt is not None:
+        return float(sc.time.dt), "time.dt"
+    with _numbers(sc, "the time step is derived from time.cfl",
+                  ("time.cfl", "kernel.support", "physics.c0", "initial")):
+        dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"time.cfl={sc.time.cfl:g}: gives the time step dt={dt!r} (cfl * "
+                         f"support {support:.4g} / (sqrt(c0 max h) + max|U|) = {sc.time.cfl:g} "
+                         f"* {support:.4g} / {math.sqrt(sc.physics.c0 * depth_max) + speed:.4g}"
+                         "), not a positive finite number; bring time.cfl to a physical range "
+                         "(or set time.dt)")
+    return dt, "time.cfl"
+
+
+def _steps(sc, dt, dt_from):
+    if sc.time.steps is not None:
+        return sc.time.steps
+    n = sc.time.t_end / dt - WHOLE_STEP_TOL
+    if not (math.isfinite(n) and n < MAX_STEPS):
+        value = sc.time.dt if dt_from == "time.dt" else sc.time.cfl
+        raise InputError(f"time.t_end={sc.time.t_end:g}: is {n:.3g} steps of dt={dt:.6g} "
+                         f"(from {dt_from}={value:g}), more than the {MAX_STEPS:,} a run may "
+                         "have; shorten time.t_end or lengthen the step")
+    return int(math.ceil(n))
 
 
 def _make_plan(scenario, params, force=False):
     sc = scenario
     p = sc.particles
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
-    nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
-    n = nx * ny
-    key = "particles.count" if p.count is not None else "particles.spacing"
-    _check_memory({key: (n * BYTES_PER_PARTICLE, f"{n:,} particles")})
-    spacing = core.mean_spacing(n, Lx, Ly)
+    nx, ny, n, spacing = _lattice(sc)
     support_spacings = sc.kernel.support if sc.kernel.support is not None else \
         core.DEFAULT_SUPPORT[sc.kernel.type]
     support = support_spacings * spacing
@@ -387,6 +629,11 @@ def _make_plan(scenario, params, force=False):
         raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
                          f"{support:.4g} long, not below half the shorter box side "
                          f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles")
+    if evaluation == "spectral" and not support <= SPECTRAL_SUPPORT_LIMIT * max(Lx, Ly):
+        raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
+                         f"{support:.4g} long, more than {SPECTRAL_SUPPORT_LIMIT:g} times the "
+                         f"box's longer side ({max(Lx, Ly):.4g}): the kernel would smooth over "
+                         "the whole box; use fewer spacings")
     neighbours = math.pi * support_spacings**2 - 1.0
     if neighbours < sc.kernel.min_neighbours:
         raise InputError(f"kernel.support={support_spacings:g} mean spacings holds about "
@@ -404,32 +651,30 @@ def _make_plan(scenario, params, force=False):
     tolerance = sc.kernel.resolved_tolerance
     spectral = None
     if evaluation == "spectral":
-        try:
-            spectral = core.spectral.Modes(kernel, Lx, Ly, tolerance, n)
-        except ValueError as exc:
-            raise InputError(f"kernel.tolerance={tolerance:g}: {exc}") from None
-    depth_min, depth_max, speed, variation = _sample_fields(sc, params)
+        with _numbers(sc, "the kernel's Fourier modes are chosen", ("kernel",)):
+            try:
+                spectral = core.spectral.Modes(kernel, Lx, Ly, tolerance, n)
+            except ValueError as exc:
+                raise InputError(f"kernel.tolerance={tolerance:g} with "
+                                 f"{_kernel_keys(sc, support_spacings)}: {exc}") from None
+    with _numbers(sc, "the initial fields are sampled", ("initial", "physics", "domain")):
+        depth_min, depth_max, speed, variation = _sample_fields(sc, params)
+    _check_energy(sc, n, depth_min, depth_max, speed)
     loops, loop_lengths = _loops(sc)
 
-    if sc.time.dt is not None:
-        dt, dt_from = float(sc.time.dt), "time.dt"
-    else:
-        dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
-        dt_from = "time.cfl"
-    if not (math.isfinite(dt) and dt > 0):
-        raise InputError(f"time step dt={dt!r} is not a positive finite number")
-    if sc.time.steps is not None:
-        steps = sc.time.steps
-    else:
-        steps = int(math.ceil(sc.time.t_end / dt - WHOLE_STEP_TOL))
+    dt, dt_from = _time_step(sc, support, depth_max, speed)
+    steps = _steps(sc, dt, dt_from)
     out_every = sc.output.every_steps if sc.output.every_steps is not None else \
         whole_steps(sc.output.every_time, dt, "output.every_time")
 
     a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
-    scale = (sc.physics.c0 * depth_max * dt**2 / spacing**2, sc.physics.f0 * dt)
-    if not all(math.isfinite(v) for v in scale):  # the step matrices would hold inf/NaN
-        raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = {scale[1]:g}")
-    try:
+    # inf/NaN in the step matrices (LinAlgError, a ValueError), a math domain error: named
+    with _numbers(sc, f"the stability of the step dt={dt:.6g} is estimated",
+                  (dt_from, "physics.c0", "physics.f0", "initial", "kernel")):
+        scale = (sc.physics.c0 * depth_max * dt**2 / spacing**2, sc.physics.f0 * dt)
+        if not all(math.isfinite(v) for v in scale):  # the step matrices would hold inf/NaN
+            raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = "
+                                f"{scale[1]:g}")
         modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
         est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
         forced = []
@@ -438,23 +683,24 @@ def _make_plan(scenario, params, force=False):
                 raise InputError(_instability_message(sc, dt, est, modes))
             forced.append("--force: " + _instability_message(sc, dt, est, modes))
         lattice_rate = float(modes.growth_rate(sc.physics.f0))
-    except (np.linalg.LinAlgError, ValueError) as exc:  # inf/NaN in the matrices, math domain
-        raise OverflowError(str(exc)) from None
 
-    if sc.output.grid_size is not None:
-        gnx, gny = sc.output.grid_size
-    else:
-        # one point per two particles: the grid spacing is 1.4 mean spacings, finer than the
-        # kernel (2.5 spacings by default), which is all the SPH fields resolve
-        gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
-        gny = max(2, int(round(0.5 * n / gnx)))
-    memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
-                                        int(out_every), loop_lengths)
+    with _numbers(sc, "the run's memory and output are estimated",
+                  ("output", "loops", "time", "particles", "diagnostics", "checkpoint")):
+        if sc.output.grid_size is not None:
+            gnx, gny = sc.output.grid_size
+        else:
+            # one point per two particles: the grid spacing is 1.4 mean spacings, finer than
+            # the kernel (2.5 spacings by default), which is all the SPH fields resolve
+            gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
+            gny = max(2, int(round(0.5 * n / gnx)))
+        memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
+                                            int(out_every), loop_lengths)
 
     summing = dict(evaluation=evaluation, tolerance=tolerance)
-    ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
-    depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
-                                                            **summing)
+    with _numbers(sc, "the kernel's ripple on the lattice is measured", ("kernel",)):
+        ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
+        depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
+                                                                **summing)
     efoldings = lattice_rate * int(steps) * dt
     warnings = forced
     if efoldings > LATTICE_EFOLDINGS_WARNING:

@@ -3,8 +3,11 @@
 An expression is parsed with :mod:`ast` and walked node by node; nothing is passed to
 ``eval``. Allowed: number literals, the names of :data:`NAMES` (plus the scene's constants),
 ``+ - * / ** %``, unary minus, comparisons inside ``where``, and calls of the functions in
-:data:`FUNCTIONS`. Attribute access, subscripts, keywords, lambdas, strings and every other
-name are refused with a message that says which. Size is bounded before anything is
+:data:`FUNCTIONS` with exactly their number of arguments (:data:`ARITY`: numpy's ufuncs take
+an output array as a further positional argument, or as ``out=``, so neither is allowed).
+Attribute access, subscripts, keywords, lambdas, strings and every other name are refused
+with a message that says which. ``x`` and ``y`` are passed read-only: nothing an expression
+does can change the coordinates it is evaluated at. Size is bounded before anything is
 parsed or evaluated: at most :data:`MAX_LENGTH` characters and :data:`MAX_DEPTH` levels of
 nesting (a sum of n terms nests n deep), so no expression can exhaust the stack or the
 memory.
@@ -25,6 +28,10 @@ FUNCTIONS = {
     "abs": np.abs, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum,
     "where": np.where, "floor": np.floor, "sign": np.sign,
 }
+#: how many arguments each function takes: a ufunc's inputs only (a further positional
+#: argument would be its ``out``, an array to write into: the coordinates themselves), and
+#: ``where(condition, a, b)``'s three
+ARITY = {name: getattr(f, "nin", 3) for name, f in FUNCTIONS.items()}
 NAMES = {"pi": math.pi, "e": math.e}
 VARIABLES = ("x", "y")
 MAX_LENGTH = 10_000
@@ -49,6 +56,14 @@ def _depth(root):
         deepest = max(deepest, d)
         stack.extend((child, d + 1) for child in ast.iter_child_nodes(node))
     return deepest
+
+
+def _read_only(a):
+    """``a`` as a float array that refuses writes (a view: the caller's array, often the
+    particles' own coordinates, keeps its flags and is never written)."""
+    view = np.asarray(a, float).view()
+    view.flags.writeable = False
+    return view
 
 
 class Expression:
@@ -121,9 +136,18 @@ class Expression:
                                       f"{self.shown}; allowed: "
                                       f"{', '.join(sorted(FUNCTIONS))}")
             if node.keywords:
-                raise ExpressionError(f"keyword arguments are not allowed in {self.shown}")
-            for a in node.args:
+                words = ", ".join(f"{k.arg}=" if k.arg else "**" for k in node.keywords)
+                raise ExpressionError(f"keyword arguments ({words}) are not allowed in "
+                                      f"{self.shown}")
+            for a in node.args:  # a starred argument is refused here, before it is counted
                 self._check(a)
+            want = ARITY[node.func.id]
+            if len(node.args) != want:
+                raise ExpressionError(
+                    f"{node.func.id}() takes {want} argument{'s' if want > 1 else ''}, "
+                    f"{len(node.args)} given in {self.shown}"
+                    + (" (a further argument would be an output array to write into)"
+                       if len(node.args) > want else ""))
         elif isinstance(node, ast.Attribute):
             raise ExpressionError(f"attribute access ('.{node.attr}') is not allowed in "
                                   f"{self.shown}")
@@ -148,7 +172,7 @@ class Expression:
 
     def __call__(self, x, y):
         env = {k: np.float64(v) for k, v in self.constants.items()}
-        env.update(x=np.asarray(x, float), y=np.asarray(y, float))
+        env.update(x=_read_only(x), y=_read_only(y))
         with np.errstate(all="ignore"):
             try:
                 out = self._eval(self._tree, env)

@@ -60,7 +60,10 @@ def render():
            "Generated from the schema (`sphswe reference`); do not edit by hand.", "",
            "A scenario is one YAML 1.2 file (`1e-3` is a float). Values are layered: built-in "
            "defaults, then the preset's defaults, then the file, then `--set KEY=VALUE` "
-           "(dotted keys, typed by this schema). Unknown keys are errors.", ""]
+           "(dotted keys, typed by this schema; repeated, the last one for a key wins). "
+           "Unknown keys are errors. A key given twice within one YAML mapping (in a file, "
+           "or in a `--set` value such as `{a: 1, a: 2}`) is an error naming both places: "
+           "YAML 1.2 requires unique keys.", ""]
     out += ["| key | type | default | meaning |", "|---|---|---|---|"]
     for key, tp, default, desc in _rows(Scenario):
         out.append(f"| `{key}` | {tp} | `{default}` | {desc} |")

@@ -54,6 +54,8 @@ def read_source(source):
 def parse_yaml(text, where):
     try:
         data = yaml12.load(text)
+    except yaml12.DuplicateKeyError as exc:
+        raise InputError(f"{where}: {exc}") from None
     except yaml12.DocumentError as exc:
         raise InputError(f"{where}: refused: {exc}") from None
     except Exception as exc:  # yaml.YAMLError and its marks
@@ -129,8 +131,12 @@ def apply_override(data, item, preset_params=None):
     else:
         try:
             value = yaml12.load(text) if text.strip() else None
+        except yaml12.DuplicateKeyError as exc:
+            raise InputError(f"--set {shorten(item)}: "
+                             + exc.describe((key,) + exc.path, text=text)) from None
         except yaml12.DocumentError as exc:
-            raise InputError(f"--set {key}: refused: {exc}") from None
+            raise InputError(f"--set {yaml12.dotted((key,) + exc.path)}: refused: "
+                             f"{exc.detail}") from None
         except Exception:
             raise InputError(f"--set {key}: cannot parse the value {shorten(text)}") from None
     node = data
@@ -199,6 +205,52 @@ def format_validation_error(exc, where, root=Scenario, prefix=()):
     return f"invalid scenario {where}: " + "; ".join(msgs)
 
 
+def _unwritable(text):
+    """``(index, why)`` of the first character of ``text`` that the run's files cannot hold,
+    or None: a lone surrogate (a ``"\\ud800"`` escape, or a byte of a command-line argument
+    that was not UTF-8), which UTF-8 cannot encode, or NUL, which ends a netCDF attribute
+    (the text would be cut there, or the character dropped, without a word)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        return exc.start, ("a lone surrogate (a \\ud800-style escape, or a byte that is not "
+                           "UTF-8) that UTF-8 cannot encode")
+    i = text.find("\0")
+    if i >= 0:
+        return i, "the NUL character, which ends a text in the netCDF files"
+    return None
+
+
+def check_text(data, where, path=()):
+    """Refuse any key or string value of the nested ``data`` that the run's files (their
+    attributes, the stored scenario) and the printed YAML cannot hold, naming its key."""
+    stack = [(data, tuple(path))]
+    while stack:
+        node, at = stack.pop()
+        if isinstance(node, dict):
+            for k, v in node.items():
+                sub = at + (k if isinstance(k, (str, int)) else "?",)
+                if isinstance(k, str):
+                    _check_string(k, sub, where, is_key=True)
+                stack.append((v, sub))
+        elif isinstance(node, (list, tuple)):
+            stack.extend((v, at + (i,)) for i, v in enumerate(node))
+        elif isinstance(node, str):
+            _check_string(node, at, where)
+
+
+def _check_string(text, path, where, is_key=False):
+    bad = _unwritable(text)
+    if bad is None:
+        return
+    i, why = bad
+    what = "the key" if is_key else "the text"
+    name = yaml12.dotted(path[:-1] if is_key else path) or "scenario"
+    raise InputError(f"{where}: {name}: {what} {shorten(text)} holds {text[i]!r} at "
+                     f"character {i + 1}, {why}, so it cannot be written to the run's files; "
+                     "remove it")
+
+
 def resolve(data, overrides=(), where="scenario"):
     """Validate ``data`` (a nested dict) with presets and overrides into a Scenario.
 
@@ -227,6 +279,7 @@ def resolve(data, overrides=(), where="scenario"):
         data["initial"]["preset"] = None  # expressions given: no implicit 'rest' preset
     for item in overrides:
         apply_override(data, item, module.Params if module else None)
+    check_text(data, where)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -32,6 +32,11 @@ KERNEL_TYPES = tuple(_KERNEL_REGISTRY)
 SCHEMES = tuple(_SCHEME_REGISTRY)
 
 
+#: the smallest particles.interpolate_tolerance: float64's machine epsilon (the solve's
+#: relative residual is computed in float64 and cannot be measured below it)
+INTERPOLATE_TOLERANCE_MIN = float(2.0**-52)
+
+
 def _finite(v, name):
     if v is not None and not math.isfinite(v):
         raise ValueError(f"{name} must be finite")
@@ -129,6 +134,16 @@ class Particles(Section):
                               "masses of odd and even lattice rows.")
     interpolate_tolerance: float = Field(1e-10, gt=0, lt=1, description="Relative "
                                          "residual at which the 'interpolate' solve stops.")
+
+    @field_validator("interpolate_tolerance")
+    @classmethod
+    def _reachable(cls, v):
+        # the residual is measured in float64: below its rounding, no solve can reach it
+        if v < INTERPOLATE_TOLERANCE_MIN:
+            raise ValueError(f"particles.interpolate_tolerance={v:g} is below float64's "
+                             f"rounding ({INTERPOLATE_TOLERANCE_MIN:.3g}), which no solve can "
+                             "reach; use 1e-15 or more (the default is 1e-10)")
+        return v
 
     @model_validator(mode="after")
     def _count_or_spacing(self):
