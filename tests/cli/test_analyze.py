@@ -23,8 +23,9 @@ ROOT = Path(__file__).resolve().parents[2]
 def sweep(tmp_path_factory):
     base = tmp_path_factory.mktemp("sweep")
     scen = base / "s.yaml"
-    scen.write_text(SMALL + "initial:\n  preset: random_balanced\ndiagnostics:\n"
-                    "  every_steps: 5\n  quality: true\nloops:\n  - kind: tracer\n"
+    # SMALL has its own diagnostics section (a second one would be a duplicate key)
+    scen.write_text(SMALL.replace("diagnostics:\n", "diagnostics:\n  quality: true\n")
+                    + "initial:\n  preset: random_balanced\nloops:\n  - kind: tracer\n"
                     "    radius: 0.2\n  - kind: particles\n    radius: 0.2\n")
     runs = []
     for support in (2.5, 3.0):
