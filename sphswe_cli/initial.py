@@ -9,9 +9,10 @@ docs/model.md §6. Given the initial depth ``h0(x, y)`` and velocity ``U0(x, y)`
   ``alternating`` (the lattice masses times ``2/(1+r)`` on even rows and ``2r/(1+r)`` on odd
   rows: masses in the ratio ``r`` whose pattern the kernel averages out, so the depth stays
   ``h0``; the paper's conflict needs unequal masses on an undisturbed flow), or
-  ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)`` by MINRES (the matrix is
-  symmetric, and indefinite for some kernels and supports; the matrix-vector product is the
-  core's depth sum); non-positive masses are refused;
+  ``interpolate``: solve ``sum_j m_j W(X_k - X_j) = h0(X_k)``: exactly by FFT on an
+  unjittered lattice (:func:`lattice_mass_solve`), by MINRES elsewhere and to polish (the
+  matrix is symmetric, and indefinite for some kernels and supports; the matrix-vector
+  product is the core's depth sum); non-positive masses are refused;
 * PV labels ``q_k = (zeta0(X_k) + f0) / h(X_k)`` with ``h`` the SPH depth (3.2) and ``zeta0``
   the curl of ``U0`` by central differences (relative error about 1e-10).
 """
@@ -166,6 +167,75 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
         "masses 'lattice'")
 
 
+def lattice_mass_solve(model, lattice, nx, ny, pos, target):
+    """Solve ``A m = target``, ``A_kj = W(X_k - X_j)``, exactly on an unjittered periodic
+    lattice (``pos`` as :func:`lattice_points` builds it), in O(N log N).
+
+    The lattice's translations map it onto itself, so ``A`` commutes with them. Split by
+    rows into the classes that pure index shifts preserve (one for the square lattice; even
+    and odd rows for the hexagonal one, whose rows are offset by half a spacing), each an
+    ``nx x (ny / classes)`` periodic grid: every block ``A_pq`` (targets of class ``p``,
+    sources of class ``q``) is a circulant, diagonalised by the grid's 2-D FFT, and ``A``
+    becomes one ``classes x classes`` system per wave vector. The blocks' entries are the
+    depth that a unit mass on the first site of each class gives at every site, by the
+    model's own sums (direct or spectral). Returns ``(m, conditioning)``: the smallest
+    over the largest ``|eigenvalue|`` of those systems (the lattice sums of ``What``)."""
+    classes = 2 if lattice == "hex" else 1
+    rows = ny // classes
+    a = np.empty((rows, nx, classes, classes), dtype=complex)
+    for q in range(classes):
+        if model.kernel.periodic:
+            for p in range(classes):
+                a[:, :, p, q] = _periodic_block(model, pos[p * nx] - pos[q * nx], nx, rows)
+            continue
+        src = core.State.from_arrays(pos[q * nx:q * nx + 1], np.zeros((1, 2)), np.ones(1),
+                                     box=(model.Lx, model.Ly))
+        col = core.make_sums(model=model, state=src).depth_at(pos[:, 0], pos[:, 1])
+        col = np.asarray(col, dtype=float).reshape(ny, nx)
+        for p in range(classes):
+            a[:, :, p, q] = np.fft.fft2(col[p::classes])
+    grid = np.asarray(target, dtype=float).reshape(ny, nx)
+    h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
+    eig = np.abs(np.linalg.eigvals(a))
+    conditioning = float(eig.min() / eig.max()) if eig.max() > 0 else 0.0
+    if not conditioning > 0.0:
+        raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
+                                "singular on this lattice (a lattice sum of the kernel's "
+                                "transform vanishes); use another kernel.support or width, "
+                                "or masses 'lattice'")
+    mhat = np.linalg.solve(a, h[..., None])[..., 0]
+    m = np.empty((ny, nx))
+    for p in range(classes):
+        m[p::classes] = np.real(np.fft.ifft2(mhat[..., p]))
+    return m.ravel(), conditioning
+
+
+def _periodic_block(model, offset, nx, rows):
+    """The 2-D FFT of a circulant block of a periodic kernel's matrix on a lattice class
+    (``rows x nx`` sites, spacings ``Lx/nx`` and ``Ly/rows``, targets ``offset`` from the
+    source), from the kernel's transform: ``(rows nx / (Lx Ly)) sum What(kappa) e^{i kappa
+    . offset}`` over the box's wave vectors ``kappa`` that alias onto each of the grid's,
+    out to where ``What`` is below 1e-17 of its peak. Exact to rounding, where the real
+    space values would carry the spectral sums' tolerance."""
+    from .core.stability import _fourier_reach
+
+    Lx, Ly = model.Lx, model.Ly
+    reach = _fourier_reach(model.kernel)
+    ax = int(math.ceil(reach * Lx / (2.0 * math.pi * nx))) + 1
+    ay = int(math.ceil(reach * Ly / (2.0 * math.pi * rows))) + 1
+    k1 = np.fft.fftfreq(nx, 1.0 / nx)
+    k2 = np.fft.fftfreq(rows, 1.0 / rows)
+    out = np.zeros((rows, nx), dtype=complex)
+    for i in range(-ax, ax + 1):
+        kx = 2.0 * math.pi * (k1 + i * nx) / Lx
+        for j in range(-ay, ay + 1):
+            ky = 2.0 * math.pi * (k2 + j * rows) / Ly
+            kk = np.hypot(kx[None, :], ky[:, None])
+            phase = np.exp(1j * (kx[None, :] * offset[0] + ky[:, None] * offset[1]))
+            out += core.spectral.transform(model.kernel, kk) * phase
+    return out * (rows * nx / (Lx * Ly))
+
+
 class InitialState:
     """What :func:`build_particles` produced: the model, the state and how it was made."""
 
@@ -202,7 +272,8 @@ def build_particles(plan, scenario, depth, velocity):
                                 f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})")
     model = plan.model(sc)
     total = box_integral(depth, Lx, Ly)
-    info = {"integral_h0": total, "solve_iterations": 0, "solve_residual": 0.0}
+    info = {"integral_h0": total, "solve_iterations": 0, "solve_residual": 0.0,
+            "solve_method": "minres", "solve_conditioning": None}
     if plan.masses == "lattice":
         m = h0 * (Lx * Ly / n)
     elif plan.masses == "alternating":
@@ -211,8 +282,17 @@ def build_particles(plan, scenario, depth, velocity):
     elif plan.masses == "equal":
         m = np.full(n, total / n)
     else:
-        m, it, res = interpolated_masses(model, pos, h0, h0 * (Lx * Ly / n),
-                                         p.interpolate_tolerance)
+        start = h0 * (Lx * Ly / n)
+        tol = p.interpolate_tolerance
+        if not p.jitter and p.placement == "lattice":  # the exact solve, then its residual
+            start, info["solve_conditioning"] = lattice_mass_solve(
+                model, plan.lattice, nx, ny, pos, h0)
+            info["solve_method"] = "fft"
+            if model.kernel.periodic:
+                # the solve used the exact transform; the spectral sums that measure its
+                # residual are accurate to their tolerance, and no closer
+                tol = max(tol, plan.tolerance)
+        m, it, res = interpolated_masses(model, pos, h0, start, tol)
         info.update(solve_iterations=it, solve_residual=res)
         if not np.all(m > 0):
             k = int(np.argmin(m))

@@ -223,6 +223,8 @@ def _kernel_keys(sc, support_spacings):
                    f"kernel.R={support_spacings / 2.5:g} (default support/2.5)")
     if "c" in own:
         out.append(f"kernel.c={k.c:g}")
+    if k.order is not None:
+        out.append(f"kernel.order={k.order}")
     return ", ".join(out)
 
 
@@ -235,6 +237,8 @@ def _kernel(sc, spacing, support):
         params["R"] = k.R * spacing
     if "c" in core.KERNEL_PARAMETERS[k.type]:
         params["c"] = k.c
+    if k.order is not None and k.order != 2:
+        params["order"] = k.order
     support_spacings = support / spacing
     try:
         with np.errstate(all="raise"):
@@ -724,6 +728,9 @@ def _make_plan(scenario, params, force=False):
             f"peak: the cut-off changes the physics and leaves an error floor that more "
             f"particles do not remove"
             + (" (cut the gaussian at 4 widths or more: kernel.width = support/4)"
+               if sc.kernel.type == "gaussian" and kernel.order == 2 else
+               f" (cut the gaussian of order {kernel.order} at 5 widths or more: kernel.width"
+               " = support/5, or use periodic_gaussian, which has no cut)"
                if sc.kernel.type == "gaussian" else ""))
     if any(kind == core.LOOP_KINDS[0] for kind, _ in loops) and ripple > RIPPLE_WARNING:
         warnings.append(

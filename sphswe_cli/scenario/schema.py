@@ -22,6 +22,7 @@ from ..core import (
     PRECISIONS,
 )
 from ..core import KERNELS as _KERNEL_REGISTRY
+from ..core import ORDERS as _ORDERS
 from ..core import SCHEMES as _SCHEME_REGISTRY
 from ..core import spectral as _spectral
 from ..layout import GRID_FIELDS, PARTICLE_FIELDS
@@ -30,6 +31,7 @@ from ..section import Section
 # the choices are the core's registries (the first entry of each is the default)
 KERNEL_TYPES = tuple(_KERNEL_REGISTRY)
 SCHEMES = tuple(_SCHEME_REGISTRY)
+ORDERS = tuple(_ORDERS)
 
 
 #: the smallest particles.interpolate_tolerance: float64's machine epsilon (the solve's
@@ -171,6 +173,11 @@ class Kernel(Section):
     width: float | None = Field(None, gt=0, description="gaussian and periodic_gaussian "
                                 "only: width l of exp(-(r/l)^2) in mean spacings (default "
                                 "support/4, a cut at four widths).")
+    order: Literal[ORDERS] | None = Field(
+        None, description="gaussian and periodic_gaussian only: the order of the kernel's "
+        "smoothing bias, 1 - What(k) = O((k l)^order): 2 (the Gaussian), 4, 6 or 8 (the "
+        "Gaussian times a Laguerre polynomial, What = exp(-a) sum_{n<order/2} a^n/n!, a = "
+        "(k l)^2/4: positive, with negative lobes in r; docs/model.md §9). Default 2.")
     R: float | None = Field(None, gt=0, description="imq and periodic_imq only: length R of "
                             "((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).")
     c: float = Field(1.0, gt=0, description="imq and periodic_imq only: the dimensionless c.")
@@ -190,7 +197,7 @@ class Kernel(Section):
 
     @model_validator(mode="after")
     def _params_match(self):
-        for key in ("width", "R"):
+        for key in ("width", "R", "order"):
             if getattr(self, key) is not None and key not in KERNEL_PARAMETERS[self.type]:
                 owners = [k for k, p in KERNEL_PARAMETERS.items() if key in p]
                 raise ValueError(f"kernel.{key} applies to {' and '.join(owners)} only")

@@ -127,3 +127,22 @@ def test_the_lattice_sees_the_order_in_real_and_fourier_space(order):
     d_real = dynamical_matrix(cut, a1, a2, k, 1.0)
     d_four = dynamical_matrix(pg, a1, a2, k, 1.0)
     assert np.abs(d_real - d_four).max() < 1e-7 * np.abs(d_four).max()
+
+
+def test_kernel_order_in_the_scenario():
+    """``kernel.order`` reaches the plan's kernel; another order, or another kernel, is
+    refused naming the key."""
+    from sphswe_cli.errors import InputError
+    from sphswe_cli.plan import make_plan
+    from sphswe_cli.scenario.resolve import resolve
+
+    for kind in ("gaussian", "periodic_gaussian"):
+        sc, params = resolve({"particles": {"count": 400},
+                              "kernel": {"type": kind, "order": 6, "support": 6.0},
+                              "time": {"cfl": 0.1}})
+        plan = make_plan(sc, params)
+        assert plan.kernel_params["order"] == 6 and plan.model(sc).kernel.order == 6
+    for bad, key in (({"order": 3}, "kernel.order"),
+                     ({"type": "wendland_c2", "order": 4}, "kernel.order")):
+        with pytest.raises(InputError, match=key):
+            resolve({"kernel": bad})
