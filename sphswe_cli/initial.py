@@ -183,11 +183,12 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
     classes = 2 if lattice == "hex" else 1
     rows = ny // classes
     a = np.empty((rows, nx, classes, classes), dtype=complex)
-    for q in range(classes):
-        if model.kernel.periodic:
-            for p in range(classes):
-                a[:, :, p, q] = _periodic_block(model, pos[p * nx] - pos[q * nx], nx, rows)
-            continue
+    if model.kernel.periodic:
+        offsets = [pos[p * nx] - pos[q * nx] for p in range(classes) for q in range(classes)]
+        blocks = _periodic_blocks(model, offsets, nx, rows)
+        for i, block in enumerate(blocks):
+            a[:, :, i // classes, i % classes] = block
+    for q in range(classes if not model.kernel.periodic else 0):
         src = core.State.from_arrays(pos[q * nx:q * nx + 1], np.zeros((1, 2)), np.ones(1),
                                      box=(model.Lx, model.Ly))
         col = core.make_sums(model=model, state=src).depth_at(pos[:, 0], pos[:, 1])
@@ -196,7 +197,7 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
             a[:, :, p, q] = np.fft.fft2(col[p::classes])
     grid = np.asarray(target, dtype=float).reshape(ny, nx)
     h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
-    eig = np.abs(np.linalg.eigvals(a))
+    eig = np.abs(np.linalg.eigvalsh(a))  # each system is Hermitian: A is real, symmetric
     conditioning = float(eig.min() / eig.max()) if eig.max() > 0 else 0.0
     if not conditioning > 0.0:
         raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
@@ -210,13 +211,13 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
     return m.ravel(), conditioning
 
 
-def _periodic_block(model, offset, nx, rows):
-    """The 2-D FFT of a circulant block of a periodic kernel's matrix on a lattice class
-    (``rows x nx`` sites, spacings ``Lx/nx`` and ``Ly/rows``, targets ``offset`` from the
-    source), from the kernel's transform: ``(rows nx / (Lx Ly)) sum What(kappa) e^{i kappa
-    . offset}`` over the box's wave vectors ``kappa`` that alias onto each of the grid's,
-    out to where ``What`` is below 1e-17 of its peak. Exact to rounding, where the real
-    space values would carry the spectral sums' tolerance."""
+def _periodic_blocks(model, offsets, nx, rows):
+    """The 2-D FFTs of the circulant blocks of a periodic kernel's matrix on a lattice
+    class (``rows x nx`` sites, spacings ``Lx/nx`` and ``Ly/rows``), one per target offset
+    from the source in ``offsets``, from the kernel's transform: ``(rows nx / (Lx Ly))
+    sum What(kappa) e^{i kappa . offset}`` over the box's wave vectors ``kappa`` that alias
+    onto each of the grid's, out to where ``What`` is below 1e-17 of its peak. Exact to
+    rounding, where real-space values would carry the spectral sums' tolerance."""
     from .core.stability import _fourier_reach
 
     Lx, Ly = model.Lx, model.Ly
@@ -225,15 +226,19 @@ def _periodic_block(model, offset, nx, rows):
     ay = int(math.ceil(reach * Ly / (2.0 * math.pi * rows))) + 1
     k1 = np.fft.fftfreq(nx, 1.0 / nx)
     k2 = np.fft.fftfreq(rows, 1.0 / rows)
-    out = np.zeros((rows, nx), dtype=complex)
+    out = [np.zeros((rows, nx), dtype=complex) for _ in offsets]
     for i in range(-ax, ax + 1):
         kx = 2.0 * math.pi * (k1 + i * nx) / Lx
         for j in range(-ay, ay + 1):
             ky = 2.0 * math.pi * (k2 + j * rows) / Ly
-            kk = np.hypot(kx[None, :], ky[:, None])
-            phase = np.exp(1j * (kx[None, :] * offset[0] + ky[:, None] * offset[1]))
-            out += core.spectral.transform(model.kernel, kk) * phase
-    return out * (rows * nx / (Lx * Ly))
+            w = core.spectral.transform(model.kernel, np.hypot(kx[None, :], ky[:, None]))
+            for block, (ox, oy) in zip(out, offsets):
+                if ox == 0.0 and oy == 0.0:
+                    block += w
+                else:  # a separable phase
+                    block += w * np.exp(1j * ky * oy)[:, None] * np.exp(1j * kx * ox)[None, :]
+    scale = rows * nx / (Lx * Ly)
+    return [block * scale for block in out]
 
 
 class InitialState:
