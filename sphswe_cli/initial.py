@@ -218,10 +218,8 @@ def _periodic_blocks(model, offsets, nx, rows):
     sum What(kappa) e^{i kappa . offset}`` over the box's wave vectors ``kappa`` that alias
     onto each of the grid's, out to where ``What`` is below 1e-17 of its peak. Exact to
     rounding, where real-space values would carry the spectral sums' tolerance."""
-    from .core.stability import _fourier_reach
-
     Lx, Ly = model.Lx, model.Ly
-    reach = _fourier_reach(model.kernel)
+    reach = core.fourier_reach(model.kernel)
     ax = int(math.ceil(reach * Lx / (2.0 * math.pi * nx))) + 1
     ay = int(math.ceil(reach * Ly / (2.0 * math.pi * rows))) + 1
     k1 = np.fft.fftfreq(nx, 1.0 / nx)

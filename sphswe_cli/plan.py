@@ -738,7 +738,9 @@ def _make_plan(scenario, params, force=False):
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
             f"{sc.kernel.type} at {support_spacings:g} spacings; the tracers will be "
             "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
-    if spectral is not None and spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
+    if spectral is not None and not kernel.periodic and \
+            spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
+        # (a periodic kernel has no direct sums to compare with)
         warnings.append(
             f"kernel {sc.kernel.type} is narrow for kernel.tolerance={tolerance:g}: "
             f"its transform needs {spectral.shape[0]} x {spectral.shape[1]} Fourier modes, "

@@ -49,7 +49,7 @@ from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
 from .model import EVALUATIONS, MOMENTUM_FORMS, PRECISIONS, Model, State
 from .neighbours import check_support
-from .stability import LatticeModes, StabilityEstimate
+from .stability import LatticeModes, StabilityEstimate, fourier_reach
 
 
 def _compiled_functions(kernel_kind, momentum, rotating, precision, evaluation="direct"):
@@ -133,7 +133,8 @@ __all__ = [
     "Tracers", "acceleration", "all_finite", "check_support", "circulation",
     "compiled_cache_found", "depth_at",
     "diagnostics",
-    "energy_E", "energy_H", "enstrophy", "fields_at", "get_scheme", "grad_depth_at", "hex_box",
+    "energy_E", "energy_H", "enstrophy", "fields_at", "fourier_reach", "get_scheme",
+    "grad_depth_at", "hex_box",
     "hex_lattice", "lattice_vectors", "loops", "make_kernel", "make_sums", "mean_spacing",
     "momentum_mass", "momentum_plain", "quality", "spectral", "square_lattice", "summary",
     "warm_up",

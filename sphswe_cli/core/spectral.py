@@ -16,8 +16,10 @@ density ``n`` the same sum with unit weights (a second strength vector of the sa
 
 The series is cut to the modes ``|k1| <= n1, |k2| <= n2`` (odd counts, so every mode has its
 mirror and the sums stay real) beyond which ``What`` and ``|kappa| What`` are below the
-tolerance relative to their peaks (:class:`Modes`); the NUFFTs run at that tolerance too
-(at a tenth of it below :data:`NUFFT_AT_TOLERANCE_DOWN_TO`).
+tolerance relative to their peaks (:class:`Modes`); the NUFFTs run tighter (a tenth of it
+up to :data:`NUFFT_AT_TOLERANCE_UP_TO`, more above: :func:`nufft_eps`); a tolerance whose
+NUFFTs would come within :data:`FLOOR_MARGIN` of finufft's rounding floor for the modes a
+side is refused, naming the tightest reachable.
 The cut kernel ``(1/A) sum What e^{i kappa.x}`` over the kept modes is itself a smooth
 periodic kernel with exactly the kept transform, so the lattice theory of :mod:`.stability`
 applies to it unchanged.
@@ -54,11 +56,13 @@ POINTS_PER_THREAD = 50_000
 #: ones would (the kernel is narrow for its tolerance): the accuracy report warns
 MODES_PER_PARTICLE_WARNING = 4.0
 
-#: the NUFFTs run at the tolerance itself down to this one, and at a tenth of it below: the
-#: largest errors measured against the direct sums (Wendland C4, random and lattice states of
-#: 1200 to 5000 particles) were 0.32 of the contract at 1e-4, 0.11 at 1e-6 and 0.08 at 1e-8
-#: with the NUFFT at the tolerance, but 1.7 at 1e-10 (0.07 with it at a tenth)
-NUFFT_AT_TOLERANCE_DOWN_TO = 1e-8
+#: the NUFFTs run at a tenth of the tolerance up to this one, and above it at
+#: ``eps(1e-4) (tolerance / 1e-4)^(1/3)`` (1/66 of 3e-3, 1/215 of 1e-2): finufft's error is
+#: relative to its output's norm, and at the tolerance itself the largest errors against
+#: exact sums (144 random particles in a 12 x 12 box, 5 seeds, every kernel;
+#: docs/spectral.md, "The tolerance") reached 0.45 of the contract at 1e-4 (Wendland C2),
+#: 1.8 (the Gaussian of order 6), 0.9 at 1e-6 (the periodic IMQ) and 3.96 at 3e-3
+NUFFT_AT_TOLERANCE_UP_TO = 1e-4
 #: the particles are kept in the order of cells this many mean spacings wide (permuted every
 #: few steps, like the direct sums'), so that the NUFFTs read and write them in memory order.
 #: Measured with finufft alone on 1e6 points at 1e-7, one thread: a type-2 transform of
@@ -224,6 +228,23 @@ def _chebyshev_panels(coef, dk, k, out):
 
 # -- modes ---------------------------------------------------------------------------------
 
+#: finufft (2.6) refuses a tolerance below about 2^-53 times the modes a side ("below
+#: cond#-limited achievable error": 2.3e-14 at 213 modes, 3.3e-13 at 3001, probed with
+#: finufft.Plan(2, (n, n), eps).setpts); this is that bound with a margin
+NUFFT_FLOOR_PER_MODE = 1.25 * 2.0**-53
+#: the NUFFTs' tolerance must lie this far above that floor: at 2.5 times it (Wendland C4
+#: at 1e-11 in a 12 x 12 box) the gradient erred by 2.1 times the contract
+FLOOR_MARGIN = 10.0
+
+
+def nufft_eps(tolerance):
+    """The NUFFTs' tolerance for a sums' tolerance (see :data:`NUFFT_AT_TOLERANCE_UP_TO`)."""
+    top = NUFFT_AT_TOLERANCE_UP_TO
+    if tolerance > top:
+        return 0.1 * top * (tolerance / top) ** (1.0 / 3.0)
+    return max(0.1 * tolerance, 1e-15)
+
+
 
 def _cutoff(kernel, tolerance, kmin, area_per_particle):
     """The wave number ``K`` beyond which the series may be cut, and ``G = max |k What|``.
@@ -319,9 +340,16 @@ class Modes:
                 f"kernel {kernel.name} needs {self.shape[0]} x {self.shape[1]} Fourier modes "
                 f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
                 "widen the kernel, loosen the tolerance, or sum it directly")
-        # the NUFFTs' own relative error
-        self.eps = (self.tolerance if self.tolerance >= NUFFT_AT_TOLERANCE_DOWN_TO
-                    else max(0.1 * self.tolerance, 1e-14))
+        self.eps = nufft_eps(self.tolerance)  # the NUFFTs' own relative error
+        self.floor = NUFFT_FLOOR_PER_MODE * max(self.shape)
+        if self.eps < FLOOR_MARGIN * self.floor:
+            need = FLOOR_MARGIN * self.floor / self.eps * self.tolerance  # scaled up
+            reachable = 10.0 ** math.ceil(math.log10(need))
+            raise ValueError(
+                f"the NUFFTs cannot reach it with {self.shape[0]} x {self.shape[1]} modes: "
+                f"finufft's rounding floor grows with the modes a side (about "
+                f"{self.floor:.2g} here, where {self.eps:.2g} is needed); the tightest "
+                f"tolerance this kernel and box allow is about {reachable:g}")
         self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
         self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
         self._kernel, self._area = kernel, Lx * Ly

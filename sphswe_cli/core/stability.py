@@ -89,8 +89,19 @@ def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
     return c0m * np.einsum("km,mij->kij", phase, hess)
 
 
-def _fourier_reach(kernel):
-    """A wave number beyond which a periodic kernel's transform is below 1e-17 of its peak."""
+def fourier_reach(kernel):
+    """A wave number beyond which a periodic kernel's transform is below 1e-17 of its peak.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        A periodic kernel (``periodic_gaussian`` of any order, or ``periodic_imq``).
+
+    Returns
+    -------
+    float
+        The wave number, in inverse box units.
+    """
     if kernel.kind == PERIODIC_GAUSSIAN:
         # exp(-a) a^(m-1)/(m-1)! < 1e-17 of the peak: a = 17 ln 10 + 5 (m - 1) is enough
         # for m <= 4 (order 8)
@@ -107,7 +118,7 @@ def _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m):
     cell = abs(float(np.linalg.det(A)))
     B = 2.0 * math.pi * np.linalg.inv(A).T
     kvecs = np.atleast_2d(np.asarray(kvecs, float))
-    reach = _fourier_reach(kernel) + float(np.max(np.hypot(kvecs[:, 0], kvecs[:, 1])))
+    reach = fourier_reach(kernel) + float(np.max(np.hypot(kvecs[:, 0], kvecs[:, 1])))
     G = lattice_points(B[0], B[1], reach)
     G = np.vstack([np.zeros((1, 2)), G])
     gg = G[:, :, None] * G[:, None, :]

@@ -203,10 +203,10 @@ def test_the_largest_particle_count_that_fits_in_memory_is_planned_and_one_beyon
 def test_support_just_inside_and_just_outside_half_the_box(tmp_path, support, ok):
     sets = [f"kernel.support={support}", "initial.preset=gaussian_bump", "time.steps=20"]
     if ok:
-        # a Gaussian 3 spacings wide makes the interpolation matrix nearly singular: the
-        # interpolate-mass solve is refused, saying so; lattice masses run
-        _refused(tmp_path, sets, ["MINRES did not reach", "nearly singular",
-                                  "masses 'lattice'"])
+        # a Gaussian 3 spacings wide makes the interpolation matrix nearly singular: its
+        # exact solve (FFT, on the lattice) needs a negative mass, which is refused, saying
+        # so; lattice masses run
+        _refused(tmp_path, sets, ["non-positive mass", "masses 'lattice'"])
         _runs_within(tmp_path, sets + ["particles.masses=lattice"], 1e-3)
     else:
         _refused(tmp_path, sets, [f"kernel.support={support:g}", "half the shorter box"])
