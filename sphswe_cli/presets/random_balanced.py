@@ -20,8 +20,12 @@ DEFAULTS = {"physics": {"f0": 1.0}, "time": {"steps": 400}}
 class Params(Section):
     H: float = Field(1.0, gt=0, description="Mean depth.")
     rms_speed: float = Field(0.05, ge=0, description="Root-mean-square speed of the flow.")
-    k_min: int = Field(1, gt=0, description="Smallest wave number (periods per box).")
-    k_max: int = Field(4, gt=0, description="Largest wave number (periods per box).")
+    # at most 256 periods a box: the plan samples the fields on a 512 x 512 grid, which
+    # resolves no more (and a huge k_max would enumerate its modes without end)
+    k_min: int = Field(1, gt=0, le=256, description="Smallest wave number (periods per "
+                       "box, at most 256).")
+    k_max: int = Field(4, gt=0, le=256, description="Largest wave number (periods per box, "
+                       "at most 256: the finest the plan's sampling grid resolves).")
     slope: float = Field(1.5, description="Amplitudes fall as |k|^-slope.")
 
 
