@@ -369,13 +369,14 @@ def _find_resumable(path):
 
 def resumable(run_dir):
     """Whether ``RUN`` (or ``RUN.partial``) is a run that sphswe wrote, stopped before its
-    end, with a checkpoint to continue from."""
+    end (or at its end, before ``RUN.partial`` was renamed), with a checkpoint to continue
+    from."""
     try:
-        _, files = _find_resumable(run_dir)
+        run, files = _find_resumable(run_dir)
     except InputError:
         return False
     return (files / layout.MARKER).is_file() and checkpoint.latest(files) is not None \
-        and not rundir.completed(files)
+        and (files == partial_of(run) or not rundir.completed(files))
 
 
 def _resumed_scenario(data, overrides, where):

@@ -262,3 +262,57 @@ def test_a_sweep_run_may_not_take_a_name_the_sweep_writes(tmp_path, scene):
     (tmp_path / "sweep.yaml").write_text(
         f"base: {scene.name}\ngrid:\n  product:\n    name: ['summary.csv']\nname: '{{name}}'\n")
     _error(cli("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out"), "summary.csv")
+
+
+def _set_status(run, status):
+    for name in layout.RUN_FILES:
+        if (run / name).exists():
+            with netCDF4.Dataset(run / name, "a") as ds:
+                ds.setncattr(layout.STATUS_ATTR, status)
+
+
+def _data(run):
+    out = {}
+    for name in layout.RUN_FILES:
+        if (run / name).exists():
+            with netCDF4.Dataset(run / name) as ds:
+                for v in ds.variables:
+                    ds[v].set_auto_mask(False)
+                    out[name, v] = np.array(ds[v][:])
+    return out
+
+
+@pytest.mark.parametrize("phase", ["after-the-last-step", "after-the-final-checkpoint",
+                                   "after-closing", "after-sealing"])
+@pytest.mark.parametrize("how", ["resume", "skip-existing"])
+def test_a_run_stopped_in_any_phase_of_its_end_is_completed(scene, tmp_path, phase, how):
+    """The states a kill leaves at each phase of a run's end, made from a finished run:
+    ``RUN.partial`` whose files say ``running`` and whose last checkpoint is an earlier
+    step (killed after the last step), or the last step (after the final checkpoint);
+    whose files say ``complete`` but are not sealed (after closing) or are (after
+    sealing, before the rename). ``--resume`` and ``--skip-existing`` complete each,
+    the data bitwise the finished run's."""
+    done = tmp_path / "done"
+    assert cli("run", scene, "-o", done, "-q").exit_code == 0
+    want = _data(done)
+    run = tmp_path / "RUN"
+    partial = rundir.partial_of(run)
+    shutil.copytree(done, partial)
+    run_id = rundir.read_marker(partial)["run_id"]
+    if phase in ("after-the-last-step", "after-the-final-checkpoint"):
+        _set_status(partial, "running")
+        rundir.write_marker(partial, run_id=run_id)
+        if phase == "after-the-last-step":
+            checkpoint.latest(partial).unlink()  # the final one was never written
+    elif phase == "after-closing":
+        rundir.write_marker(partial, run_id=run_id)
+    args = (("run", "--resume", run, "-q") if how == "resume" else
+            ("run", scene, "-o", run, "-q", "--skip-existing"))
+    res = cli(*args)
+    assert res.exit_code == 0, res.stderr
+    assert run.is_dir() and not partial.exists()
+    assert rundir.completed(run)
+    got = _data(run)
+    assert set(got) == set(want)
+    for key in want:
+        assert np.array_equal(got[key], want[key], equal_nan=True), key
