@@ -18,6 +18,7 @@ import math
 import operator
 
 import numpy as np
+from scipy import special
 
 from ..errors import shorten
 
@@ -27,6 +28,8 @@ FUNCTIONS = {
     "tanh": np.tanh, "exp": np.exp, "log": np.log, "log10": np.log10, "sqrt": np.sqrt,
     "abs": np.abs, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum,
     "where": np.where, "floor": np.floor, "sign": np.sign,
+    # erf for smooth steps and fronts, mod for periodic wrapping (mod(x - x0, Lx))
+    "erf": special.erf, "mod": np.mod,
 }
 #: how many arguments each function takes: a ufunc's inputs only (a further positional
 #: argument would be its ``out``, an array to write into: the coordinates themselves), and

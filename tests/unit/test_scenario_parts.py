@@ -33,6 +33,18 @@ def test_expression_evaluates_numpy_math():
     assert out == pytest.approx([1.1, 2.0 + 0.1 * np.exp(-50)])
 
 
+def test_expressions_have_erf_and_mod():
+    """A smooth front (erf, checked against math.erf) and periodic wrapping (mod)."""
+    import math
+
+    e = Expression("erf((x - 0.5) / 0.1) + mod(y - 0.75, Ly)", {"Lx": 1.0, "Ly": 1.0})
+    x, y = np.array([0.5, 0.6, 0.2]), np.array([0.75, 0.25, 1.0])
+    want = [math.erf((a - 0.5) / 0.1) + (b - 0.75) % 1.0 for a, b in zip(x, y)]
+    assert e(x, y) == pytest.approx(want, abs=1e-15)
+    with pytest.raises(ExpressionError, match="mod"):
+        Expression("mod(x, 1, x)")(np.zeros(2), np.zeros(2))
+
+
 @pytest.mark.parametrize("text,words", [
     ("__import__('os').system('true')", "not allowed"),
     ("x.__class__", "attribute access"),
