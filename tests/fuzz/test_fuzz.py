@@ -422,7 +422,7 @@ def test_random_set_overrides(worker, base, items):
 
 ALLOWED_FUNCTIONS = ["sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh",
                      "cosh", "tanh", "exp", "log", "log10", "sqrt", "abs", "hypot", "minimum",
-                     "maximum", "where", "floor", "sign"]
+                     "maximum", "where", "floor", "sign", "erf", "mod"]
 FORBIDDEN_FUNCTIONS = ["__import__", "open", "eval", "exec", "compile", "getattr", "globals",
                        "vars", "print", "input", "breakpoint", "float", "int", "len", "range",
                        "max", "pow", "np.sin", "numpy.exp", "os.system", "x.__class__"]
