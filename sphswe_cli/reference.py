@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import layout
+from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
 from .presets._common import curl
@@ -120,9 +120,9 @@ def read_gridded(path):
     """A :class:`Gridded` from a run directory's grid file or a netCDF file."""
     p = Path(path)
     if p.is_dir():
-        from .analyze import find_run
-
-        p = find_run(p) / layout.GRID
+        files = rundir.find_run(p)
+        rundir.verify_once(files)  # a damaged file is named, never read
+        p = files / layout.GRID
         if not p.exists():
             raise InputError(f"reference {path}: the run has no {layout.GRID} (output.grid "
                              "was off)")

@@ -243,10 +243,9 @@ def check_destination(run_dir, overwrite, protect=()):
     Returns ``(run_dir, partial)``."""
     run_dir = check_path(run_dir, protect=protect)
     partial = partial_of(run_dir)
-    for p in (run_dir, partial):
-        if p.is_symlink():
-            raise InputError(f"{p} is a symbolic link; sphswe writes a run only to a real "
-                             "folder")
+    if partial.is_symlink():  # (check_path refused a link at run_dir itself)
+        raise InputError(f"{partial} is a symbolic link; sphswe writes a run only to a real "
+                         "folder")
     if run_dir.exists() and not run_dir.is_dir():
         raise InputError(f"output {run_dir} exists and is not a directory")
     if run_dir.exists() and not overwrite:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import layout
+from . import layout, rundir
 from .io import netcdf
 from .scenario import yaml12
 
@@ -89,9 +89,8 @@ def open_run(path):
     The trajectories gain ``x_unwrapped``, ``y_unwrapped``: the particles followed across the
     periodic edges (see :func:`unwrap`), so that paths can be drawn and displacements taken.
     """
-    from .analyze import find_run
-
-    files = find_run(path)
+    files = rundir.find_run(path)
+    rundir.verify_once(files)  # a damaged file is named, never read
     datasets = {}
     for name in layout.RUN_FILES:
         if (files / name).exists():

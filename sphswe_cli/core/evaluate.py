@@ -24,7 +24,7 @@ The sums (``docs/model.md``, section 2):
 import numpy as np
 
 from .forces import accelerations, depth_at_particles
-from .interpolate import PointBins, fields_at_points, grad_depth_at_points
+from .interpolate import PointBins, fields_at_points, grad_depth_at_points, pair_into
 from .neighbours import CellList
 
 
@@ -34,16 +34,6 @@ def _points(x, y):
     if x.shape != y.shape:
         raise ValueError(f"x and y must have the same size, got {x.size} and {y.size}")
     return x, y
-
-
-def pair_into(out, a, b):
-    """``(a, b)``, or copied into the pair of arrays ``out`` when given (and ``out``
-    returned): the ``out=`` convention of the sums' methods."""
-    if out is None:
-        return a, b
-    out[0][:] = a
-    out[1][:] = b
-    return out
 
 
 def make_sums(*, model, state):

@@ -191,6 +191,16 @@ def _gather_at_points(form, cells, bins, kernel, px, py, us, vs, qs, vols, rows)
     return out
 
 
+def pair_into(out, a, b):
+    """``(a, b)``, or copied into the pair of arrays ``out`` when given (and ``out``
+    returned): the ``out=`` convention of the sums' methods (direct and spectral)."""
+    if out is None:
+        return a, b
+    out[0][:] = a
+    out[1][:] = b
+    return out
+
+
 def grad_depth_at_points(cells, bins, kernel, px, py):
     """``(d_x h, d_y h)`` of the SPH depth (3.2) at points ``px, py`` (float64, anywhere:
     folded into the box here), from the built cell list ``cells``; ``bins`` a

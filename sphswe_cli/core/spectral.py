@@ -36,6 +36,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .interpolate import pair_into
 from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
 from .lattice import mean_spacing
 from .neighbours import CellList
@@ -485,8 +486,6 @@ class SpectralSums:
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
-        from .evaluate import pair_into
-
         cm = self._masses()
         return pair_into(out, *self._type2(self._folded(x, y), [(cm, "x"), (cm, "y")]))
 
