@@ -47,17 +47,21 @@ demo: $(STAMP)
 	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --reference analytic --plot $(DEMO_RUN)-plots
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 
-# The speed-accuracy experiments (about 15 minutes on 2 cores; the kernels part about 10): runs into runs/tradeoff/,
-# CSV and figures into experiments/tradeoff/results/, the README section regenerated.
+# The speed-accuracy experiments (about 30 minutes on 2 cores): runs into runs/tradeoff/,
+# CSV and figures into experiments/tradeoff/results/, the README sections "Choosing speed
+# or accuracy" and "The long horizon" and docs/model.md §10 regenerated.
 TRADEOFF_OUT ?= runs/tradeoff
 tradeoff: $(STAMP)
 	bash experiments/tradeoff/kernels.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/orders.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/analytic.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/compositions.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/threads.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/longhorizon.sh $(TRADEOFF_OUT)
 	mkdir -p experiments/tradeoff/results
 	cp $(TRADEOFF_OUT)/*.csv experiments/tradeoff/results/
 	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme README.md
+	$(PY) experiments/tradeoff/longhorizon.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md --readme README.md
 
 # Regenerate the scenario reference page from the schema.
 docs: $(STAMP)

@@ -3,7 +3,9 @@
 # `sphswe analyze --reference analytic` measures the solution error; a tracer loop around
 # it follows Kelvin's circulation. Everything else is sphswe's default.
 # The vortex is that of the accuracy experiments (experiments/tradeoff/vortex.yaml): a 1%
-# low, Rossby number 0.1, a box of six deformation radii, ten inertial periods / 2 pi.
+# low, Rossby number 0.1, a box of six deformation radii, run for thirty inertial times
+# (t = 30/f0), long enough for particle noise to rot a narrow kernel's flow (README, "The
+# long horizon"): with the defaults it keeps its vorticity to 5e-5.
 name: demo, a balanced vortex with a circulation loop
 physics:
   f0: 6.0
@@ -17,7 +19,7 @@ initial:
     balance: gradient_wind
 time:
   steps: null
-  t_end: 1.6666666666666667
+  t_end: 5.0
 diagnostics:
   quality: true
 loops:

@@ -8,9 +8,9 @@ domain:
   Lx: 1.0
   # Side of the box along y (length unit).
   Ly: 1.0
-  # UDUNITS length unit written to the files.
+  # Length unit written to the files: one UDUNITS symbol or name convertible to metres (m, km, ft), or '1' for a dimensionless model.
   length_unit: m
-  # UDUNITS time unit written to the files.
+  # Time unit written to the files: one UDUNITS symbol or name convertible to seconds (s, min, hours, day), or '1' for a dimensionless model (the time coordinate then has no reference date).
   time_unit: s
 # Physical constants.
 physics:
@@ -30,7 +30,7 @@ particles:
   jitter: 0.0
   # 'lattice': uniform lattice; 'equal_mass': lattice mapped so that the particle density follows the initial depth (transport map).
   placement: lattice
-  # 'auto': 'interpolate' on an unjittered lattice (the accurate choice, measured), 'lattice' on a jittered one, 'equal' with placement 'equal_mass'; 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by conjugate gradients; 'alternating': the lattice masses times a factor that alternates from row to row, in the ratio mass_ratio (the kernel averages it out: the depth stays h0, the masses are unequal).
+  # 'auto': 'interpolate' on an unjittered lattice (the accurate choice, measured), 'lattice' on a jittered one, 'equal' with placement 'equal_mass'; 'lattice': m = h0(X) times the area per particle; 'equal': all equal, total mass = integral of h0; 'interpolate': solve sum_j m_j W_kj = h0(X_k) by MINRES (the matrix may be indefinite); 'alternating': the lattice masses times a factor that alternates from row to row, in the ratio mass_ratio (the kernel averages it out: the depth stays h0, the masses are unequal).
   masses: auto
   # 'alternating' only: ratio of the masses of odd and even lattice rows.
   mass_ratio: 4.0
@@ -38,20 +38,28 @@ particles:
   interpolate_tolerance: 1.0e-10
 # Smoothing kernel.
 kernel:
-  # Kernel: wendland_c2, wendland_c4, cubic_spline, gaussian, imq.
-  type: gaussian
-  # Support (cut-off for gaussian and imq) in mean spacings; below half the shorter box side. Default per kernel: wendland_c2 2.5, wendland_c4 5, cubic_spline 2.4, gaussian 6, imq 2.5.
+  # Kernel: wendland_c2, wendland_c4, cubic_spline, gaussian, imq, periodic_gaussian, periodic_imq (default periodic_gaussian, of order 8).
+  type: periodic_gaussian
+  # Support (cut-off for gaussian and imq) in mean spacings; below half the shorter box side. Default per kernel: wendland_c2 2.5, wendland_c4 5, cubic_spline 2.4, gaussian 6, imq 5, periodic_gaussian 6, periodic_imq 5.
   support: null
-  # gaussian only: width l of exp(-(r/l)^2) in mean spacings (default support/4, a cut at four widths).
+  # gaussian and periodic_gaussian only: width l of exp(-(r/l)^2) in mean spacings. Default: support/4 for gaussian (a cut at four widths); for periodic_gaussian the measured width of its order (order 4: 2, order 6: 2.5, order 8: 3.5, order 2: support/4).
   width: null
-  # imq only: length R of ((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).
+  # gaussian and periodic_gaussian only: the order of the kernel's smoothing bias, 1 - What(k) = O((k l)^order): 2 (the Gaussian), 4, 6 or 8 (the Gaussian times a Laguerre polynomial, What = exp(-a) sum_{n<order/2} a^n/n!, a = (k l)^2/4: positive, with negative lobes in r; docs/model.md §9). Default: gaussian 2, periodic_gaussian 8.
+  order: null
+  # imq and periodic_imq only: length R of ((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).
   R: null
-  # imq only: the dimensionless c.
+  # imq and periodic_imq only: the dimensionless c.
   c: 1.0
+  # How the sums are evaluated: 'direct' over the neighbours in cells, or 'spectral', the kernel's Fourier series on the periodic box by non-uniform FFTs (docs/spectral.md). Default: spectral for periodic_gaussian and periodic_imq (which have no other), direct for the rest.
+  evaluation: null
+  # spectral only: the accuracy target of the sums (depth within tolerance * mean depth, acceleration within tolerance * c0 * mean depth * max_k k What(k)), from 1e-14 to 1e-2 (default 1e-08); the Fourier modes and the NUFFT tolerance follow from it.
+  tolerance: null
   # Refuse a support that holds fewer neighbours than this (pi support^2 - 1).
   min_neighbours: 6.0
 # Momentum equation of the paper: '3.6' conserves E and Kelvin circulation, '3.7' conserves H.
 momentum: '3.6'
+# Arithmetic and storage of the particles and their sums: 'float64', or 'float32' (faster, less accurate: see the README's 'Precision'). Diagnostics, grids and loops are summed in float64 either way.
+precision: float64
 # Initial state.
 initial:
   # Named initial state (sphswe presets); null when depth/u/v expressions are given.
@@ -68,8 +76,8 @@ initial:
   v: null
 # Time stepping.
 time:
-  # Composition: verlet, verlet_aba, yoshida4, blanes_moan4, blanes_moan4_nystrom, rk4.
-  scheme: verlet
+  # Composition: verlet, verlet_aba, yoshida4, blanes_moan4, blanes_moan4_nystrom, rk4 (default blanes_moan4: order 4, time-converged at the default step where Verlet's error is 30 times the kernel's; docs/model.md §3).
+  scheme: blanes_moan4
   # Time step; null to derive it from cfl.
   dt: null
   # dt = cfl * support / (sqrt(c0 max h) + max|U|) when dt is null.
@@ -105,16 +113,22 @@ output:
   every_steps: 50
   # Output cadence in model time; must be a whole number of steps.
   every_time: null
-  # Storage precision of output fields.
-  dtype: float32
+  # Storage precision of output fields. float32 halves the files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % anomaly: more than the default kernel's error at 65,536 particles.
+  dtype: float64
+  # 'plain': the time coordinate is model time in domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). 'calendar': a CF time counted from 2000-01-01 00:00:00, which CF tools and xarray decode to dates (the CF checker's name rule for a 'time' coordinate is then met; see the README's Time paragraph).
+  time_coordinate: plain
+  # 'zlib': when the run completes, rewrite its files as netCDF-4, deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a crash cannot corrupt; a stopped run stays so). See the README for the sizes.
+  compress: none
 # Diagnostics.
 diagnostics:
   # Diagnostic cadence in steps.
   every_steps: 10
   # Generalised enstrophies Q_f = sum m f(q) for f(q) = q and q^2 (exactly conserved; a check).
   enstrophy: true
-  # The paper's quality measures: rms of U_k - u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid relative to rms hq (each costs an SPH sum per diagnostic).
-  quality: false
+  # The paper's quality measures: rms of U_k - u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid relative to rms hq (each costs an SPH sum per diagnostic). For a run without a reference they are the only measure of its accuracy: they grow when particle noise enters the flow.
+  quality: true
+  # When u_U_rms_rel or hq_rms_rel has grown by more than this over its initial value (the kernel's interpolation error of the initial state), a warning names the step and time on stderr, the run ends 'complete_with_warnings' and analyze reports when (null: no check). The default 0.01 is 100 times what the default kernel keeps on the demo's vortex after 30 inertial times and a fiftieth of what the noisy runs of a narrow kernel reach (docs/model.md §10).
+  quality_tolerance: 0.01
   # Stop the run (exit 3) when the relative change of the conserved energy (E for 3.6, H for 3.7) exceeds this.
   energy_tolerance: 0.05
 # Checkpoints for resuming a run.

@@ -23,7 +23,10 @@ JSON layout (``--format json``), stable:
                          "final_points", "health" ("healthy" or the loop_status flags
                          ever raised, joined by "+"), "health_events" (when)}],
         "quality": {"u_U_rms_rel", "hq_rms_rel", "u_U_rms_rel_initial",
-                    "hq_rms_rel_initial"} or null,
+                    "hq_rms_rel_initial", "tolerance" (diagnostics.quality_tolerance or
+                    null), "crossed": {"u_U_rms_rel" | "hq_rms_rel": {"step", "time",
+                    "value"}} (the first record at which a measure has grown by more than
+                    the tolerance over its initial value, each measure that did)} or null,
         "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"},
         "error": null, or with --reference REF (sphswe_cli/reference.py):
             {"reference", "times": [t, ...],
@@ -169,6 +172,30 @@ def _momentum(ds, prefix, f0, t):
             "max_abs_change": float(change.max())}
 
 
+def _quality_crossings(series, t, steps, scenario, recorded=None):
+    """The quality tolerance of the run's scenario and, for each measure that grew by more
+    than it over its initial value, the first record at which it had: as the run recorded
+    it when it ended (``recorded``, JSON), else (a run still going) from the series."""
+    tol = (scenario.get("diagnostics") or {}).get("quality_tolerance")
+    crossed = {}
+    if recorded:
+        try:
+            crossed = dict(json.loads(recorded))
+        except (ValueError, TypeError):
+            crossed = {}
+        return {"tolerance": tol, "crossed": crossed}
+    if isinstance(tol, (int, float)) and not isinstance(tol, bool):
+        for key, values in series.items():
+            past = np.flatnonzero(values - values[0] > tol)
+            if past.size:
+                i = int(past[0])
+                crossed[key] = {"step": int(steps[i]), "time": float(t[i]),
+                                "value": float(values[i])}
+    else:
+        tol = None
+    return {"tolerance": tol, "crossed": crossed}
+
+
 def summarize(path, reference=None):
     """The report of one run as a dict (the JSON layout of the module docstring); with
     ``reference`` (a run, a gridded netCDF file or ``"analytic"``) also its solution
@@ -208,6 +235,10 @@ def summarize(path, reference=None):
             out["quality"] = {"u_U_rms_rel": float(uU[-1]), "hq_rms_rel": float(hq[-1]),
                               "u_U_rms_rel_initial": float(uU[0]),
                               "hq_rms_rel_initial": float(hq[0])}
+            out["quality"].update(_quality_crossings(
+                {"u_U_rms_rel": uU, "hq_rms_rel": hq}, t,
+                np.asarray(ds["step"].values), out["scenario"],
+                attrs.get(layout.QUALITY_CROSSED_ATTR)))
         out["circulation"] = []
         if "circulation_trapezoid" in ds:
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
@@ -318,6 +349,9 @@ def rows(reports):
         if r["quality"]:
             row["u_U_rms_rel"] = r["quality"]["u_U_rms_rel"]
             row["hq_rms_rel"] = r["quality"]["hq_rms_rel"]
+            crossed = r["quality"].get("crossed") or {}
+            times = [c["time"] for c in crossed.values()]
+            row["quality_crossed_t"] = min(times) if times else None
         if r.get("error"):
             e = r["error"]
             for f in ("depth", "velocity", "vorticity", "grid_depth"):

@@ -181,6 +181,32 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
     model's own sums (direct or spectral). Returns ``(m, conditioning)``: the smallest
     over the largest ``|eigenvalue|`` of those systems (the lattice sums of ``What``)."""
     classes = 2 if lattice == "hex" else 1
+    a = _lattice_systems(model, lattice, nx, ny, pos)
+    grid = np.asarray(target, dtype=float).reshape(ny, nx)
+    h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
+    conditioning = _conditioning(a)
+    if not conditioning > 0.0:
+        raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
+                                "singular on this lattice (a lattice sum of the kernel's "
+                                "transform vanishes); use another kernel.support or width, "
+                                "or masses 'lattice'")
+    mhat = np.linalg.solve(a, h[..., None])[..., 0]
+    m = np.empty((ny, nx))
+    for p in range(classes):
+        m[p::classes] = np.real(np.fft.ifft2(mhat[..., p]))
+    return m.ravel(), conditioning
+
+
+def _conditioning(a):
+    """The smallest over the largest ``|eigenvalue|`` of the lattice's systems ``a``."""
+    eig = np.abs(np.linalg.eigvalsh(a))  # each system is Hermitian: A is real, symmetric
+    return float(eig.min() / eig.max()) if eig.max() > 0 else 0.0
+
+
+def _lattice_systems(model, lattice, nx, ny, pos):
+    """The ``classes x classes`` systems, one per lattice wave vector, that the kernel
+    matrix of the unjittered lattice ``pos`` splits into (:func:`lattice_mass_solve`)."""
+    classes = 2 if lattice == "hex" else 1
     rows = ny // classes
     a = np.empty((rows, nx, classes, classes), dtype=complex)
     if model.kernel.periodic:
@@ -195,20 +221,17 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
         col = np.asarray(col, dtype=float).reshape(ny, nx)
         for p in range(classes):
             a[:, :, p, q] = np.fft.fft2(col[p::classes])
-    grid = np.asarray(target, dtype=float).reshape(ny, nx)
-    h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
-    eig = np.abs(np.linalg.eigvalsh(a))  # each system is Hermitian: A is real, symmetric
-    conditioning = float(eig.min() / eig.max()) if eig.max() > 0 else 0.0
-    if not conditioning > 0.0:
-        raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
-                                "singular on this lattice (a lattice sum of the kernel's "
-                                "transform vanishes); use another kernel.support or width, "
-                                "or masses 'lattice'")
-    mhat = np.linalg.solve(a, h[..., None])[..., 0]
-    m = np.empty((ny, nx))
-    for p in range(classes):
-        m[p::classes] = np.real(np.fft.ifft2(mhat[..., p]))
-    return m.ravel(), conditioning
+    return a
+
+
+def lattice_conditioning(kernel, lattice, spacing, n=24, **evaluation):
+    """The conditioning of the interpolated-mass solve on a perfect lattice of mean spacing
+    ``spacing`` (a cell of about ``n x n`` sites): the smallest over the largest lattice
+    sum of the kernel's transform. Round-off in the target depth reaches the masses
+    amplified by its inverse."""
+    model, state, shape = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
+    pos = np.column_stack([state.x, state.y]).astype(float)
+    return _conditioning(_lattice_systems(model, lattice, *shape, pos))
 
 
 def _periodic_blocks(model, offsets, nx, rows):
@@ -320,7 +343,8 @@ def build_particles(plan, scenario, depth, velocity):
 
 def _perfect_lattice(kernel, lattice, spacing, n=24, evaluation="direct", tolerance=None):
     """A perfect lattice of mean spacing ``spacing`` at rest with depth 1, big enough for
-    ``kernel`` (summed as ``evaluation`` says, to ``tolerance``): ``(model, state)``."""
+    ``kernel`` (summed as ``evaluation`` says, to ``tolerance``): ``(model, state,
+    (nx, ny))``."""
     side = max(n * spacing, 2.5 * kernel.support)
     nx, ny = lattice_shape(lattice, side, side, spacing=spacing)
     Lx, Ly = side, side
@@ -332,7 +356,7 @@ def _perfect_lattice(kernel, lattice, spacing, n=24, evaluation="direct", tolera
                        tolerance=tolerance)
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], area),
                                    box=(Lx, Ly))
-    return model, state
+    return model, state, (nx, ny)
 
 
 def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0, **evaluation):
@@ -342,7 +366,7 @@ def lattice_ripple(kernel, lattice, spacing, n=24, samples=512, seed=0, **evalua
     ``kernel`` is the run's kernel (its support in box units); the lattice has mean spacing
     ``spacing``; ``evaluation`` and ``tolerance`` (keywords) as the run's.
     """
-    model, state = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
+    model, state, shape = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
     rng = np.random.default_rng(seed)
     px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     gx, gy = core.grad_depth_at(px, py, model=model, state=state)
@@ -354,7 +378,7 @@ def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0, *
     ``(max h - min h) / mean h`` between its sites (at random points; the ripple a depth
     anomaly must stand above) and ``|h(X_k) - 1|`` at its particles (the lattice sum's
     error of the depth itself)."""
-    model, state = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
+    model, state, shape = _perfect_lattice(kernel, lattice, spacing, n, **evaluation)
     rng = np.random.default_rng(seed)
     px, py = rng.uniform(0, model.Lx, samples), rng.uniform(0, model.Ly, samples)
     d = core.depth_at(px, py, model=model, state=state)

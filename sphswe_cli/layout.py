@@ -34,7 +34,8 @@ PARTICLE_FIELDS = ("x", "y", "u", "v", "depth")
 #: ``depth_sph`` the model's own SPH depth (3.2)
 GRID_FIELDS = ("depth", "depth_sph", "u", "v", "vorticity", "hq")
 
-#: run_status attribute values ("complete_with_warnings": complete, with a flagged loop)
+#: run_status attribute values ("complete_with_warnings": complete, with a flagged loop or
+#: a quality measure past its tolerance)
 STATUS = ("running", "complete", "complete_with_warnings", "unstable", "interrupted",
           "paused", "failed")
 
@@ -97,9 +98,14 @@ LOOP_FLAG_TEXT = {
     "folded": "crosses itself: it no longer encloses one region of fluid",
     "area_changed": "changed its enclosed area by more than loops[].area_tolerance",
 }
-#: the run status of a complete run with a flagged loop
+#: the run status of a complete run with a flagged loop or a quality measure past its
+#: tolerance
 COMPLETE_WITH_WARNINGS = "complete_with_warnings"
 LOOP_HEALTH_ATTR = "loop_health"
+#: the diagnostics file's record of the quality measures' crossings of their tolerance
+QUALITY_HEALTH_ATTR = "quality_health"
+#: the same as JSON: {measure: {"step", "time", "value"}} (what analyze reports)
+QUALITY_CROSSED_ATTR = "quality_crossed"
 
 
 def loop_flag_names(mask):

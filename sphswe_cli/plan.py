@@ -90,7 +90,14 @@ class Accuracy:
     ``depth_bias`` the depth's relative error at the lattice's particles, and
     ``depth_variation`` ``(max - min) / mean`` of the initial depth: the signal the ripple
     must stay far below. ``truncation``: the untruncated kernel's value at the cut-off
-    relative to its peak (0 for compact kernels).
+    relative to its peak (0 for compact kernels). ``mass_conditioning``: the smallest
+    over the largest eigenvalue of the kernel matrix on the perfect lattice (the lattice
+    sums of the kernel's transform), the conditioning of the interpolated-mass solve: its
+    inverse amplifies round-off in the masses; ``masses: auto`` interpolates only where it
+    is at least ``MASS_CONDITIONING_MIN``. ``time_error``: the composition's expected
+    error of the depth anomaly at the end (relative L2), by linear theory: the initial
+    state's inertia-gravity-wave part, mis-stepped at each wave number (None for a uniform
+    depth; docs/model.md §3).
     """
 
     lattice_ripple: float
@@ -98,6 +105,9 @@ class Accuracy:
     depth_bias: float
     depth_variation: float
     truncation: float
+    # (absent from the plans of runs written before they were estimated)
+    mass_conditioning: float = math.nan
+    time_error: float | None = None
 
 
 @dataclass(frozen=True)
@@ -155,6 +165,8 @@ class RunPlan:
         d["accuracy"] = Accuracy(**d["accuracy"])
         for key in ("lattice_shape", "grid_shape", "warnings"):
             d[key] = tuple(d[key])
+        if d.get("modes") is not None:
+            d["modes"] = tuple(d["modes"])
         d["loops"] = tuple(tuple(lp) for lp in d["loops"])
         return cls(**d)
 
@@ -217,14 +229,17 @@ def _kernel_keys(sc, support_spacings):
                                                       " (default)")]
     if "width" in own:
         out.append(f"kernel.width={k.width:g}" if k.width is not None else
-                   f"kernel.width={support_spacings / 4:g} (default support/4)")
+                   f"kernel.width={k.resolved_width:g} (default" +
+                   (f" of order {k.resolved_order})" if k.type == "periodic_gaussian" and
+                    core.DEFAULT_PERIODIC_WIDTH[k.resolved_order] else " support/4)"))
     if "R" in own:
         out.append(f"kernel.R={k.R:g}" if k.R is not None else
                    f"kernel.R={support_spacings / 2.5:g} (default support/2.5)")
     if "c" in own:
         out.append(f"kernel.c={k.c:g}")
-    if k.order is not None:
-        out.append(f"kernel.order={k.order}")
+    if k.resolved_order is not None:
+        out.append(f"kernel.order={k.resolved_order}" + (" (default)" if k.order is None
+                                                          else ""))
     return ", ".join(out)
 
 
@@ -233,12 +248,15 @@ def _kernel(sc, spacing, support):
     params = {}
     if k.width is not None:
         params["width"] = k.width * spacing
+    elif k.type == "periodic_gaussian" and core.DEFAULT_PERIODIC_WIDTH[k.resolved_order]:
+        params["width"] = core.DEFAULT_PERIODIC_WIDTH[k.resolved_order] * spacing
+    # (otherwise the kernel's own default: a quarter of the support)
     if k.R is not None:
         params["R"] = k.R * spacing
     if "c" in core.KERNEL_PARAMETERS[k.type]:
         params["c"] = k.c
-    if k.order is not None and k.order != 2:
-        params["order"] = k.order
+    if k.resolved_order not in (None, 2):
+        params["order"] = k.resolved_order
     support_spacings = support / spacing
     try:
         with np.errstate(all="raise"):
@@ -394,7 +412,78 @@ def _sample_fields(sc, params):
         raise InputError(f"{_initial_keys(sc)}: initial depth must be positive; it is "
                          f"{h[k]:.3g} at (x, y) = ({X[k]:.4g}, {Y[k]:.4g})")
     return (float(np.min(h)), float(np.max(h)), float(np.max(speed)),
-            float(np.ptp(h) / np.mean(h)))
+            float(np.ptp(h) / np.mean(h))), (h, u * np.ones_like(X), v * np.ones_like(X))
+
+
+#: shells of |k| on which the time error's wave numbers are gathered
+TIME_ERROR_BINS = 256
+
+
+def _time_error(sc, kernel, fields, dt, steps, spacing):
+    """The composition's expected error of the depth anomaly at the end, by linear wave
+    theory: the inertia-gravity waves of the flow (the initial state's own, and those its
+    nonlinear tendency excites: the tendency's part off the steady vortical mode, over the
+    wave's frequency), mis-stepped at each wave number by
+    :func:`core.step_error`, ``steps`` times; a relative L2 norm of the anomaly.
+    None where the depth is uniform. ``spacing``: the particles' mean spacing."""
+    h, u, v = fields
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    n = h.shape[0]
+    H = float(np.mean(h))
+    f0, c0 = sc.physics.f0, sc.physics.c0
+    kx = 2.0 * math.pi * np.fft.fftfreq(n, Lx / n)[None, :]
+    ky = 2.0 * math.pi * np.fft.fftfreq(n, Ly / n)[:, None]
+    k2 = kx * kx + ky * ky
+
+    def dx(a):
+        return np.real(np.fft.ifft2(1j * kx * np.fft.fft2(a)))
+
+    def dy(a):
+        return np.real(np.fft.ifft2(1j * ky * np.fft.fft2(a)))
+
+    hh = np.fft.fft2(h - H)
+    norm = float(np.sum(np.abs(hh) ** 2))
+    if not norm > 0.0:
+        return None
+    state = np.stack([hh, np.fft.fft2(u), np.fft.fft2(v)])
+    tend = np.stack([np.fft.fft2(-(dx(h * u) + dy(h * v))),
+                     np.fft.fft2(-(u * dx(u) + v * dy(u)) + f0 * v - c0 * dx(h)),
+                     np.fft.fft2(-(u * dx(v) + v * dy(v)) - f0 * u - c0 * dy(h))])
+    # the steady (vortical) mode of the linear equations at each k, and the energy inner
+    # product in which the modes are orthogonal: c0 h h* + H (u u* + v v*)
+    g = np.stack([np.full_like(hh, f0), -1j * c0 * ky * np.ones_like(hh),
+                  1j * c0 * kx * np.ones_like(hh)])
+    weight = np.array([c0, H, H])[:, None, None]
+    gg = np.sum(weight * np.abs(g) ** 2, axis=0)
+
+    def off_mode(a):
+        """The depth-equivalent amplitude of a's part off the vortical mode: the square
+        root of its energy over c0 (the depth of a wave with that energy)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(gg > 0, np.sum(weight * a * np.conj(g), axis=0) / gg, 0.0)
+        off = a - c[None] * g
+        return np.sqrt(np.sum(weight * np.abs(off) ** 2, axis=0) / c0)
+
+    omega = np.sqrt(f0 * f0 + c0 * H * k2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        excited = np.where(omega > 0, off_mode(tend) / omega, 0.0)
+    amp = off_mode(state) + excited
+    amp[0, 0] = 0.0
+    keep = amp**2 > 1e-30 * norm
+    if not keep.any():
+        return 0.0
+    # the step's error depends on |k| alone: on TIME_ERROR_BINS shells of |k|, each at
+    # the power-weighted mean |k| of its wave vectors
+    # (beyond 2 pi / spacing the particles resolve nothing: those shells are merged)
+    k, power = np.minimum(np.sqrt(k2[keep]), 2.0 * math.pi / spacing), amp[keep] ** 2
+    edges = np.linspace(0.0, float(k.max()) * (1.0 + 1e-12), TIME_ERROR_BINS + 1)
+    shell = np.clip(np.searchsorted(edges, k, side="right") - 1, 0, TIME_ERROR_BINS - 1)
+    total = np.bincount(shell, power, TIME_ERROR_BINS)
+    full = total > 0
+    centre = np.bincount(shell, power * k, TIME_ERROR_BINS)[full] / total[full]
+    err = core.step_error(kernel, centre, c0, H, f0, dt, sc.time.scheme)
+    growth = np.minimum(steps * err, 2.0)
+    return float(math.sqrt(np.sum(total[full] * growth**2) / norm))
 
 
 def _instability_message(sc, dt, est, modes):
@@ -567,6 +656,16 @@ def make_plan(scenario, params, force=False):
         return _make_plan(scenario, params, force)
 
 
+#: a spectral run's initial depth variation must exceed its tolerance this many times
+SPECTRAL_SIGNAL_MARGIN = 100.0
+
+#: the smallest conditioning of the lattice's kernel matrix at which ``masses: auto``
+#: interpolates: below it round-off in the target depth (1e-16) reaches the masses
+#: amplified past 1e-8, and a kernel this ill-conditioned is of high order and wide, so that
+#: lattice masses' smoothing bias is already O((k l)^order) (docs/model.md §6)
+MASS_CONDITIONING_MIN = 1e-8
+
+
 def _lattice(sc):
     """``(nx, ny, n, spacing)`` of the lattice fitted to the box, refusing a box and count
     (or spacing) that make no lattice, or one too large for the memory."""
@@ -643,16 +742,9 @@ def _make_plan(scenario, params, force=False):
         raise InputError(f"kernel.support={support_spacings:g} mean spacings holds about "
                          f"{neighbours:.1f} neighbours, fewer than kernel.min_neighbours="
                          f"{sc.kernel.min_neighbours:g}; the SPH sums would be meaningless")
-    masses = p.masses
-    if masses == "auto":
-        masses = "equal" if p.placement == "equal_mass" else \
-            "lattice" if p.jitter else "interpolate"
-    if masses == "alternating" and ny % 2:
-        raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
-                         f"rows, and this {p.lattice} lattice has {ny}; change "
-                         "particles.count or particles.spacing")
     kernel, kernel_params = _kernel(sc, spacing, support)
     tolerance = sc.kernel.resolved_tolerance
+    summing = dict(evaluation=evaluation, tolerance=tolerance)
     spectral = None
     if evaluation == "spectral":
         with _numbers(sc, "the kernel's Fourier modes are chosen", ("kernel",)):
@@ -661,8 +753,20 @@ def _make_plan(scenario, params, force=False):
             except ValueError as exc:
                 raise InputError(f"kernel.tolerance={tolerance:g} with "
                                  f"{_kernel_keys(sc, support_spacings)}: {exc}") from None
+    # (after the spectral modes, which refuse a kernel too narrow to sum)
+    with _numbers(sc, "the mass solve's conditioning on the lattice is measured",
+                  ("kernel",)):
+        conditioning = initial.lattice_conditioning(kernel, p.lattice, spacing, **summing)
+    masses = p.masses
+    if masses == "auto":
+        masses = "equal" if p.placement == "equal_mass" else \
+            "lattice" if p.jitter or conditioning < MASS_CONDITIONING_MIN else "interpolate"
+    if masses == "alternating" and ny % 2:
+        raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
+                         f"rows, and this {p.lattice} lattice has {ny}; change "
+                         "particles.count or particles.spacing")
     with _numbers(sc, "the initial fields are sampled", ("initial", "physics", "domain")):
-        depth_min, depth_max, speed, variation = _sample_fields(sc, params)
+        (depth_min, depth_max, speed, variation), fields = _sample_fields(sc, params)
     _check_energy(sc, n, depth_min, depth_max, speed)
     loops, loop_lengths = _loops(sc)
 
@@ -687,6 +791,9 @@ def _make_plan(scenario, params, force=False):
                 raise InputError(_instability_message(sc, dt, est, modes))
             forced.append("--force: " + _instability_message(sc, dt, est, modes))
         lattice_rate = float(modes.growth_rate(sc.physics.f0))
+    with _numbers(sc, "the composition's time error is estimated",
+                  (dt_from, "time.scheme", "initial")):
+        time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
 
     with _numbers(sc, "the run's memory and output are estimated",
                   ("output", "loops", "time", "particles", "diagnostics", "checkpoint")):
@@ -700,7 +807,6 @@ def _make_plan(scenario, params, force=False):
         memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
                                             int(out_every), loop_lengths)
 
-    summing = dict(evaluation=evaluation, tolerance=tolerance)
     with _numbers(sc, "the kernel's ripple on the lattice is measured", ("kernel",)):
         ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
         depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
@@ -712,16 +818,16 @@ def _make_plan(scenario, params, force=False):
             f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
             f"linearly unstable: its fastest lattice mode grows at {lattice_rate:.3g} per unit "
             f"time, {efoldings:.3g} e-foldings over the run, so the particles will pair or "
-            f"cluster; choose another support or kernel (the default, gaussian at "
-            f"{core.DEFAULT_SUPPORT['gaussian']:g} spacings, is stable)")
+            f"cluster; choose another support or kernel (the default, periodic_gaussian of "
+            f"order 8 at 3.5 spacings, is stable on both lattices)")
     if variation > 0 and depth_ripple > DEPTH_RIPPLE_WARNING * variation:
         warnings.append(
             f"kernel {sc.kernel.type} at {support_spacings:g} spacings ripples the depth by "
             f"{depth_ripple:.2g} of its mean between the particles of a {p.lattice} lattice, "
             f"{depth_ripple / variation:.2g} of the initial depth's variation "
             f"({variation:.2g}): moving particles will turn that ripple into noise on the "
-            f"flow (the default gaussian at {core.DEFAULT_SUPPORT['gaussian']:g} spacings "
-            f"ripples by about 4e-8)")
+            f"flow (the default, periodic_gaussian of order 8 at 3.5 spacings, ripples by "
+            f"about 3e-9)")
     if kernel.truncation > TRUNCATION_WARNING:
         warnings.append(
             f"kernel {sc.kernel.type} is cut where it is still {kernel.truncation:.2g} of its "
@@ -738,6 +844,19 @@ def _make_plan(scenario, params, force=False):
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
             f"{sc.kernel.type} at {support_spacings:g} spacings; the tracers will be "
             "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
+    if tolerance is not None and 0 < variation < SPECTRAL_SIGNAL_MARGIN * tolerance:
+        warnings.append(
+            f"kernel.tolerance={tolerance:g}: the spectral sums are accurate to "
+            f"{tolerance:g} of the mean depth, and the initial depth varies by only "
+            f"{variation:.2g} of it: tighten kernel.tolerance to {variation / 1e4:.1g} or "
+            "less (or use direct sums) to resolve the anomaly")
+    if masses == "interpolate" and conditioning < MASS_CONDITIONING_MIN:
+        warnings.append(
+            f"particles.masses 'interpolate' with {sc.kernel.type} at "
+            f"{_kernel_keys(sc, support_spacings)}: the kernel matrix's conditioning on the "
+            f"{p.lattice} lattice is {conditioning:.2g}, below {MASS_CONDITIONING_MIN:g}: "
+            "the masses carry round-off amplified by its inverse (masses 'auto' takes "
+            "'lattice' here, whose smoothing bias is of the kernel's order)")
     if spectral is not None and not kernel.periodic and \
             spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
         # (a periodic kernel has no direct sums to compare with)
@@ -762,7 +881,8 @@ def _make_plan(scenario, params, force=False):
                             lattice_growth_rate=lattice_rate, lattice_efoldings=efoldings),
         accuracy=Accuracy(lattice_ripple=ripple, depth_ripple=depth_ripple,
                           depth_bias=depth_bias, depth_variation=variation,
-                          truncation=float(kernel.truncation)),
+                          truncation=float(kernel.truncation),
+                          mass_conditioning=conditioning, time_error=time_error),
         loops=loops, warnings=tuple(warnings), memory_bytes=memory_bytes,
         output_bytes=output_bytes, evaluation=evaluation, tolerance=tolerance,
         modes=None if spectral is None else tuple(spectral.shape),

@@ -16,6 +16,7 @@ way, with ``run_status = paused``, and returns normally.
 import contextlib
 import dataclasses
 import fcntl
+import json
 import math
 import os
 import platform
@@ -209,7 +210,8 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
                               enstrophy=sc.diagnostics.enstrophy,
                               quality=sc.diagnostics.quality, grid=grid, loops=loops,
                               loop_names=[name for _, name in plan.loops],
-                              area_tolerance=[lp.area_tolerance for lp in sc.loops])
+                              area_tolerance=[lp.area_tolerance for lp in sc.loops],
+                              quality_tolerance=sc.diagnostics.quality_tolerance)
     writers = [DiagnosticsWriter(diag_every, optional=diagnostics.optional, loops=plan.loops)]
     if loops is not None:
         writers.append(LoopsWriter(out_every, loops=loops, specs=plan.loops, dtype=out_dtype))
@@ -223,7 +225,7 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
     energy = "E" if sc.momentum == core.MOMENTUM_FORMS[0] else "H"
     callbacks = [EnergyCheck(diag_every, energy, sc.diagnostics.energy_tolerance),
                  ProgressReport(progress)]
-    if loops is not None:
+    if loops is not None or diagnostics.quality_tolerance is not None:
         callbacks.append(LoopHealth(diag_every, progress.warn))
     if max_wall is not None:
         callbacks.append(WallClockLimit(60.0 * max_wall))
@@ -624,6 +626,14 @@ def _drive(sim, partial, run_dir, progress, previous_wall, started, record_first
     if sim.diagnostics.loops is not None:
         attrs[layout.LOOP_HEALTH_ATTR] = "\n".join(sim.diagnostics.loop_events) or "healthy"
         if status == "complete" and sim.diagnostics.loops_flagged:
+            status = layout.COMPLETE_WITH_WARNINGS
+    if sim.diagnostics.quality:
+        events = sim.diagnostics.quality_events
+        attrs[layout.QUALITY_HEALTH_ATTR] = "\n".join(e["text"] for e in events) or \
+            "within tolerance"
+        attrs[layout.QUALITY_CROSSED_ATTR] = json.dumps(
+            {e["measure"]: {k: e[k] for k in ("step", "time", "value")} for e in events})
+        if status == "complete" and sim.diagnostics.quality_flagged:
             status = layout.COMPLETE_WITH_WARNINGS
     _close(sim, status, attrs)
     if status.startswith("complete") and sim.compress != "none":

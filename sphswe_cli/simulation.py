@@ -62,13 +62,18 @@ class Stop(Exception):
         self.status = status
 
 
+#: the smallest scale of a quality measure, relative to the wave speed, at which the run
+#: watches it (Diagnostics._quality_resolved)
+QUALITY_SCALE_MIN = 1e-6
+
+
 class Diagnostics:
     """The diagnostic record of a state (``layout.DIAGNOSTIC_VARIABLES`` and the optional
     groups), from the core's diagnostic functions. Keeps the reference energies ``E0, H0``
     of the first record for the relative changes (saved in checkpoints)."""
 
     def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops,
-                 loop_names=(), area_tolerance=()):
+                 loop_names=(), area_tolerance=(), quality_tolerance=None):
         self.model = model
         self.depth_ref = float(depth_ref)
         self.omega_max_dt = float(omega_max_dt)
@@ -85,6 +90,11 @@ class Diagnostics:
         self.loop_seen = None
         self.loop_events = []
         self.loop_news = []
+        # quality: the tolerance, the crossings so far (for the files) and those still to
+        # be told (taken by the LoopHealth callback, which tells every news)
+        self.quality_tolerance = quality_tolerance
+        self.quality0 = None
+        self.quality_events = []
 
     @property
     def optional(self):
@@ -110,6 +120,7 @@ class Diagnostics:
         if self.quality:
             row["u_U_rms_rel"], row["hq_rms_rel"] = core.quality(
                 sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0)
+            self._quality_status(row, stepper, st)
         if self.loops is not None:
             row.update(self.loops.circulations(st, self.model.f0))
             row[layout.LOOP_STATUS] = self._loop_status(row, st)
@@ -139,9 +150,50 @@ class Diagnostics:
         self.loop_seen |= status
         return status
 
+    def _quality_resolved(self, stepper, st):
+        """Whether each quality measure's scale (rms U, rms curl u on the grid) is resolved
+        at the start: at least ``QUALITY_SCALE_MIN`` of the wave speed (over the box's
+        shorter side, for the vorticity). A flow at rest, or a perturbation of 1e-10, has
+        no scale to be relative to: its measure is round-off over round-off, and is not
+        watched."""
+        c = math.sqrt(self.model.c0 * self.depth_ref)
+        speed = float(np.sqrt(np.mean(st.u**2 + st.v**2)))
+        g = stepper.sums.fields_at(self.grid.X, self.grid.Y)
+        zeta = float(np.sqrt(np.mean(g["vorticity"] ** 2)))
+        side = min(self.model.Lx, self.model.Ly)
+        return speed >= QUALITY_SCALE_MIN * c, zeta >= QUALITY_SCALE_MIN * c / side
+
+    def _quality_status(self, row, stepper, st):
+        """Records (and tells) the first record at which a quality measure has grown by
+        more than ``quality_tolerance`` over its first value (which is the kernel's
+        interpolation error of the initial state, not noise)."""
+        tol = self.quality_tolerance
+        if tol is None:
+            return
+        if self.quality0 is None:
+            self.quality0 = {key: float(row[key]) for key, on in zip(
+                ("u_U_rms_rel", "hq_rms_rel"), self._quality_resolved(stepper, st)) if on}
+        crossed = {e["measure"] for e in self.quality_events}
+        for key, start in self.quality0.items():
+            value = float(row[key])
+            if key in crossed or not value - start > tol:
+                continue
+            text = (f"the flow's quality {key} grew from {start:.3g} to {value:.3g}, past "
+                    f"diagnostics.quality_tolerance={tol:g}, at step {st.nstep} (t = "
+                    f"{st.t:.6g}): the SPH fields no longer follow the particles "
+                    "(particle noise, or scales the kernel does not resolve; docs/model.md "
+                    "§10)")
+            self.quality_events.append({"measure": key, "value": value, "step": int(st.nstep),
+                                        "time": float(st.t), "text": text})
+            self.loop_news.append(text)
+
     @property
     def loops_flagged(self):
         return bool(self.loop_events)
+
+    @property
+    def quality_flagged(self):
+        return bool(self.quality_events)
 
     def checkpoint(self):
         out = {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
@@ -149,6 +201,9 @@ class Diagnostics:
             out["diagnostics_loop_area0"] = self.area0
             out["diagnostics_loop_seen"] = self.loop_seen
             out["diagnostics_loop_events"] = np.array(json.dumps(self.loop_events))
+        if self.quality0 is not None:
+            out["diagnostics_quality0"] = np.array(json.dumps(self.quality0))
+            out["diagnostics_quality_events"] = np.array(json.dumps(self.quality_events))
         return out
 
     def restore(self, data):
@@ -157,6 +212,9 @@ class Diagnostics:
             self.area0 = np.array(data["diagnostics_loop_area0"], float)
             self.loop_seen = np.array(data["diagnostics_loop_seen"], dtype="i4")
             self.loop_events = list(json.loads(str(data["diagnostics_loop_events"])))
+        if "diagnostics_quality0" in data:
+            self.quality0 = dict(json.loads(str(data["diagnostics_quality0"])))
+            self.quality_events = list(json.loads(str(data["diagnostics_quality_events"])))
 
 
 class Frame:
@@ -223,7 +281,8 @@ class EnergyCheck:
 
 class LoopHealth:
     """Tells ``warn`` (a callable taking a message) of each loop that newly reaches its
-    point limit, folds or changes its area too much; due with the diagnostics."""
+    point limit, folds or changes its area too much, and of each quality measure that
+    crosses its tolerance; due with the diagnostics."""
 
     def __init__(self, schedule, warn):
         self.schedule, self.warn = schedule, warn

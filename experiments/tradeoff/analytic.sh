@@ -7,13 +7,17 @@ source "$(dirname "$0")/common.sh"
 out=${1:?usage: analytic.sh OUT}
 mkdir -p "$out/analytic"
 T=1.0
+# the default, and the former default and two compact kernels with Verlet
 settings=(
-  "gauss-w1.5-s6|"
-  "c4-s5|--set kernel.type=wendland_c4 --set kernel.support=5"
-  "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5"
+  "default|"
+  "gauss-w1.5-s6|--set kernel.type=gaussian --set time.scheme=verlet"
+  "c4-s5|--set kernel.type=wendland_c4 --set kernel.support=5 --set time.scheme=verlet"
+  "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5 --set time.scheme=verlet"
 )
+# the wave's amplitude is 1e-5 of the depth: at 1e-3 its nonlinearity alone departs from
+# the linear solution by 5e-3 of the anomaly at t = 1
 cases=(
-  "wave|$root/experiments/inertia_gravity_wave.yaml|--set initial.params.amplitude=0.001"
+  "wave|$root/experiments/inertia_gravity_wave.yaml|--set initial.params.amplitude=1e-5"
   "vortex|$root/experiments/demo.yaml|"
 )
 for c in "${cases[@]}"; do

@@ -122,8 +122,9 @@ def analytic_lines(rows_):
         m = re.match(r"(\w+)-n(\d+)-(.*)", name_of(r))
         r["case"], r["N"], r["setting"] = m.group(1), int(m.group(2)), m.group(3)
     lines = ["", "The cases with an exact solution (`analytic.sh`, `--reference analytic`, to "
-             "t = 1): the linear inertia-gravity wave (mode 1, amplitude 1e-3 of the depth) "
-             "and the gradient-wind vortex of the demo (steady, so persistence is exact):",
+             "t = 1): the linear inertia-gravity wave (mode 1, amplitude 1e-5 of the depth, "
+             "where its nonlinearity is below the errors measured) and the gradient-wind "
+             "vortex of the demo (steady, so persistence is exact):",
              "", "| case | kernel setting | N | depth error | persistence | velocity error | "
              "wall s |", "|---|---|---|---|---|---|---|"]
     for r in sorted(rows_, key=lambda r: (r["case"], r["N"], r["depth_err"])):
@@ -131,21 +132,24 @@ def analytic_lines(rows_):
                      f"{_g(r['depth_err_persistence'])} | {_g(r['velocity_err'])} | "
                      f"{r['wall_s']:.2g} |")
     by = {(r["case"], r["setting"], r["N"]): r for r in rows_}
-    g = [by.get(("wave", "gauss-w1.5-s6", n)) for n in (4096, 16384)]
+    g = [by.get(("wave", "default", n)) for n in (4096, 16384)]
+    old = by.get(("wave", "gauss-w1.5-s6", 16384))
     c2 = by.get(("wave", "c2-s2.5", 16384))
-    v = [by.get(("vortex", "gauss-w1.5-s6", n)) for n in (4096, 16384)]
-    if all(g) and c2 and all(v):
-        lines += ["", f"* The default kernel follows the wave to {_g(g[1]['depth_err'])} at "
+    v = [by.get(("vortex", "default", n)) for n in (4096, 16384)]
+    if all(g) and c2 and old and all(v):
+        lines += ["", f"* The defaults follow the wave to {_g(g[1]['depth_err'])} at "
                   f"16,384 particles ({_g(g[0]['depth_err'])} at 4,096; the rest is the "
-                  f"kernel's dispersion, `omega^2 = f0^2 + c0 H k^2 What(k)`), Wendland C2 at "
-                  f"2.5 only to {_g(c2['depth_err'])}; it keeps the steady vortex to "
+                  f"kernel's dispersion, `omega^2 = f0^2 + c0 H k^2 What(k)`), the former "
+                  f"default to {_g(old['depth_err'])} and Wendland C2 at 2.5 only to "
+                  f"{_g(c2['depth_err'])}; they keep the steady vortex to "
                   f"{_g(v[1]['depth_err'])} ({_g(v[0]['depth_err'])} at 4,096)."]
     return lines
 
 
 def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic=()):
     by = {(r["setting"], r["N"]): r for r in kern}
-    d16 = by.get(("gauss-w1.5-s6", 16384))
+    d16 = by.get(("default", 16384))
+    old16 = by.get(("gauss-w1.5-s6", 16384))
     lines = [
         "## Choosing speed or accuracy",
         "",
@@ -155,7 +159,8 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
         "accuracy case is `experiments/tradeoff/vortex.yaml`: a geostrophically balanced "
         "Gaussian low, depth anomaly 1% of the mean depth, Rossby number (zeta_max/f0) 0.1, "
         "a box of six deformation radii, run to t = 10/f0 and compared with a pseudo-spectral "
-        "solution (`spectral.py`, 64 x 64 modes, converged to 5e-6). Errors are relative L2 "
+        "solution (`spectral.py`, 128 x 128 modes). The kernel table compares the kernels at one "
+        "composition, Verlet, beside the default (`blanes_moan4`). Errors are relative L2 "
         "norms of the depth anomaly at the particles; *persistence*, the error of keeping the "
         f"initial state, is {_g(persistence)}. Times are the runs' wall times on this 2-core "
         "machine (set-up excluded).",
@@ -174,10 +179,16 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
     lines += ["", "What the table says:", ""]
     if d16:
         lines.append(
-            f"* The defaults (`gaussian`, support 6 spacings, width 1.5 = support/4, masses "
-            f"`interpolate` on the lattice) give {_g(d16['depth_err'])} at 16,384 particles, "
+            f"* The defaults (`periodic_gaussian` of order 8, width 3.5 spacings, lattice "
+            f"masses, `blanes_moan4`) give {_g(d16['depth_err'])} at 16,384 particles, "
             f"{persistence / d16['depth_err']:.2g} times better than persistence, in "
-            f"{d16['wall_s']:.2g} s" + _convergence(by, "gauss-w1.5-s6") + ".")
+            f"{d16['wall_s']:.2g} s" + _convergence(by, "default") + ".")
+    if old16:
+        lines.append(
+            f"* The former default (`gaussian`, support 6 spacings, width 1.5 = support/4, "
+            f"masses `interpolate`, Verlet) gives {_g(old16['depth_err'])} at 16,384 "
+            f"particles in {old16['wall_s']:.2g} s" + _convergence(by, "gauss-w1.5-s6") +
+            ": second order, the kernel's smoothing bias.")
     best = min(front, key=lambda r: r["depth_err"])
     lines.append(f"* The most accurate point measured: {best['setting']} at {best['N']} "
                  f"particles, {_g(best['depth_err'])} "
@@ -204,8 +215,8 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
             f"2.5 spacings ({_g(narrow[0]['depth_err'])}) and a Gaussian of width 1 "
             f"({_g(narrow[1]['depth_err'])}) are worse than doing nothing at 16,384 "
             f"particles, though they are the fastest and Wendland C2 conserves E to "
-            f"{_g(abs(narrow[0]['E_max_rel_change']))} (the default: "
-            f"{_g(abs(d16['E_max_rel_change'])) if d16 else '?'}): conservation says nothing "
+            f"{_g(abs(narrow[0]['E_max_rel_change']))} (the former default: "
+            f"{_g(abs(old16['E_max_rel_change'])) if old16 else '?'}): conservation says nothing "
             f"about accuracy.")
     imq = by.get(("imq-s5", 16384))
     if imq:
@@ -213,13 +224,14 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
             f"* The truncated inverse multiquadric at its default (support 5, R = support/2.5, "
             f"cut at 0.37 of its peak) scores {_g(imq['depth_err'])} at 16,384 particles: the "
             f"cut changes the physics, as the truncation warning says.")
-    lines += _spectral_lines(by, fronts, d16)
+    lines += _spectral_lines(by, fronts, old16)
     lat = by.get(("gauss-w1.5-s6-lattice", 16384))
-    if lat and d16:
+    if lat and old16:
         lines.append(
-            f"* Masses `lattice` instead of `interpolate` cost accuracy "
-            f"({_g(lat['depth_err'])} against {_g(d16['depth_err'])}): the SPH depth then "
-            f"starts as the smoothed initial depth, not the initial depth itself.")
+            f"* For the second-order Gaussian, masses `lattice` instead of `interpolate` cost "
+            f"accuracy ({_g(lat['depth_err'])} against {_g(old16['depth_err'])}): the SPH "
+            f"depth then starts as the smoothed initial depth, whose bias is O((k l)^2). "
+            f"At order 8 that bias is O((k l)^8), and the defaults take lattice masses.")
     lines += analytic_lines(list(analytic))
     lines += ["", f"![compositions]({figures_rel}/compositions.png)", "",
               "| composition | forces per step | largest stable dt | velocity error at the "
@@ -258,7 +270,7 @@ def _spectral_lines(by, fronts, d16):
         lines.append(
             f"* The same Gaussian summed spectrally, with no cut (`periodic_gaussian`, width "
             f"1.5, `kernel.tolerance` 1e-6): {_g(sp[1]['depth_err'])} at 16,384 particles in "
-            f"{sp[1]['wall_s']:.2g} s against the direct default's {_g(d16['depth_err'])} in "
+            f"{sp[1]['wall_s']:.2g} s against the direct one's {_g(d16['depth_err'])} in "
             f"{d16['wall_s']:.2g} s, and {_g(sp[2]['depth_err'])} at 65,536 in "
             f"{sp[2]['wall_s']:.2g} s. "
             + (f"It is on the front at N = {', '.join(f'{n:,}' for n in on)}." if on
@@ -267,7 +279,7 @@ def _spectral_lines(by, fronts, d16):
     if d65 and s65:
         lines.append(
             f"* At 65,536 particles the spectral sums at tolerance 1e-4 take "
-            f"{s65['wall_s']:.2g} s against the direct default's {d65['wall_s']:.2g} s, for "
+            f"{s65['wall_s']:.2g} s against the direct one's {d65['wall_s']:.2g} s, for "
             f"the same depth error ({_g(s65['depth_err'])} and {_g(d65['depth_err'])}) and a "
             f"velocity error of {_g(s65['velocity_err'])} against {_g(d65['velocity_err'])}: "
             "the cut at 4 widths, below the error at fewer particles, starts to show in the "

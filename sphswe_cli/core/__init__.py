@@ -36,6 +36,8 @@ from .diagnostics import (
 from .evaluate import Sums, acceleration, depth_at, fields_at, grad_depth_at, make_sums
 from .integrators import SCHEMES, Stepper, get_scheme
 from .kernels import (
+    DEFAULT_ORDER,
+    DEFAULT_PERIODIC_WIDTH,
     DEFAULT_SUPPORT,
     GAUSSIAN_KINDS,
     KERNEL_PARAMETERS,
@@ -49,7 +51,7 @@ from .lattice import hex_box, hex_lattice, lattice_vectors, mean_spacing, square
 from .loops import LOOP_KINDS, LoopSet, ParticleChains, TracerLoop, Tracers, circulation
 from .model import EVALUATIONS, MOMENTUM_FORMS, PRECISIONS, Model, State
 from .neighbours import check_support
-from .stability import LatticeModes, StabilityEstimate, fourier_reach
+from .stability import LatticeModes, StabilityEstimate, fourier_reach, step_error
 
 
 def _compiled_functions(kernel_kind, momentum, rotating, precision, evaluation="direct"):
@@ -125,9 +127,10 @@ def diagnostics(stepper):
 
 
 __all__ = [
-    "DEFAULT_SUPPORT", "EVALUATIONS", "KERNEL_PARAMETERS", "KERNELS", "LOOP_KINDS",
+    "DEFAULT_ORDER", "DEFAULT_PERIODIC_WIDTH", "DEFAULT_SUPPORT", "EVALUATIONS",
+    "KERNEL_PARAMETERS", "KERNELS", "LOOP_KINDS",
     "GAUSSIAN_KINDS", "MOMENTUM_FORMS", "ORDERS", "PERIODIC", "PRECISIONS", "SCHEMES",
-    "Kernel",
+    "Kernel", "step_error",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "StabilityEstimate", "State", "Stepper", "Sums", "TracerLoop",
     "Tracers", "acceleration", "all_finite", "check_support", "circulation",

@@ -569,6 +569,19 @@ DEFAULT_SUPPORT = {
     "periodic_imq": 5.0,
 }
 
+#: the default order of the kernels that have one. The periodic Gaussian of order 8 is the
+#: default kernel: on the measured joint front of accuracy and fidelity (docs/model.md §9,
+#: README "Choosing speed or accuracy") it reaches 6e-5 on the balanced vortex at 16,384
+#: particles and keeps a balanced dipole and the demo's vortex free of noise for 30
+#: inertial times. The truncated ``gaussian`` keeps order 2: its cut leaves a floor that
+#: a higher order does not remove.
+DEFAULT_ORDER = {"gaussian": 2, "periodic_gaussian": 8}
+
+#: the periodic Gaussian's default width per order, in mean spacings: the measured best
+#: width of each (the bias ``O(a^m)`` grows with the width, the noise that the transform
+#: lets through falls with it); order 2 keeps a quarter of the nominal support
+DEFAULT_PERIODIC_WIDTH = {2: None, 4: 2.0, 6: 2.5, 8: 3.5}
+
 
 def make_kernel(name, support, **params):
     """Build the kernel ``name`` with support (cut-off) radius ``support``.

@@ -308,6 +308,11 @@ def _cutoff(kernel, tolerance, kmin, area_per_particle):
         kmax *= 2.0
 
 
+def _count(n):
+    """A mode count for a message: in full up to a billion, else to three digits."""
+    return f"{n:,}" if n < 1e9 else f"{n:.3g}"
+
+
 class Modes:
     """The Fourier modes a kernel needs on the box for a tolerance, with ``particles``
     particles.
@@ -338,7 +343,8 @@ class Modes:
         self.shape = (2 * self.n1 + 1, 2 * self.n2 + 1)
         if self.count > MAX_MODES:
             raise ValueError(
-                f"kernel {kernel.name} needs {self.shape[0]} x {self.shape[1]} Fourier modes "
+                f"kernel {kernel.name} needs {_count(self.shape[0])} x "
+                f"{_count(self.shape[1])} Fourier modes "
                 f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
                 "widen the kernel, loosen the tolerance, or sum it directly")
         self.eps = nufft_eps(self.tolerance)  # the NUFFTs' own relative error

@@ -226,6 +226,22 @@ def step_matrices(scheme, D, dt, f0):
     return G
 
 
+def step_error(kernel, k, c0, depth, f0, dt, scheme):
+    """The one-step error of ``scheme`` on the gravity branch at wave numbers ``k``: the
+    distance of the step matrix's nearest eigenvalue from the exact ``exp(i omega dt)``,
+    ``omega^2 = f0^2 + c0 H k^2 What(k)`` (phase and amplitude together; at most 2).
+
+    A wave at ``k`` is off after ``n`` steps by about ``n`` times this, relative to its
+    amplitude."""
+    k = np.atleast_1d(np.asarray(k, float))
+    stiff = c0 * depth * k * k * np.real(kernel_transform(kernel, k))
+    D = np.zeros((k.size, 2, 2))
+    D[:, 0, 0] = stiff
+    lam = np.linalg.eigvals(step_matrices(scheme, D, dt, f0))
+    exact = np.exp(1j * np.sqrt(f0 * f0 + np.maximum(stiff, 0.0)) * dt)
+    return np.minimum(np.min(np.abs(lam - exact[:, None]), axis=1), 2.0)
+
+
 def spectral_radius(G):
     return np.max(np.abs(np.linalg.eigvals(G)), axis=-1)
 

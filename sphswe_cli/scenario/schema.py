@@ -13,6 +13,8 @@ from typing import Literal
 from pydantic import Field, field_validator, model_validator
 
 from ..core import (
+    DEFAULT_ORDER,
+    DEFAULT_PERIODIC_WIDTH,
     DEFAULT_SUPPORT,
     EVALUATIONS,
     KERNEL_PARAMETERS,
@@ -33,6 +35,9 @@ KERNEL_TYPES = tuple(_KERNEL_REGISTRY)
 SCHEMES = tuple(_SCHEME_REGISTRY)
 ORDERS = tuple(_ORDERS)
 
+
+#: the default diagnostics.quality_tolerance
+QUALITY_TOLERANCE = 0.01
 
 #: the smallest particles.interpolate_tolerance: float64's machine epsilon (the solve's
 #: relative residual is computed in float64 and cannot be measured below it)
@@ -163,21 +168,27 @@ class Particles(Section):
 class Kernel(Section):
     """The smoothing kernel (docs/model.md §2); lengths in mean particle spacings."""
 
-    # the default is the measured accurate point of the work-precision front (README)
-    type: Literal[KERNEL_TYPES] = Field("gaussian", description="Kernel: " +
-                                        ", ".join(KERNEL_TYPES) + ".")
+    # the default is the measured point of the joint accuracy-fidelity front (README)
+    type: Literal[KERNEL_TYPES] = Field("periodic_gaussian", description="Kernel: " +
+                                        ", ".join(KERNEL_TYPES) + " (default "
+                                        "periodic_gaussian, of order 8).")
     support: float | None = Field(None, gt=0, description="Support (cut-off for gaussian and "
                                   "imq) in mean spacings; below half the shorter box side. "
                                   "Default per kernel: " + ", ".join(
                                       f"{k} {v:g}" for k, v in DEFAULT_SUPPORT.items()) + ".")
     width: float | None = Field(None, gt=0, description="gaussian and periodic_gaussian "
-                                "only: width l of exp(-(r/l)^2) in mean spacings (default "
-                                "support/4, a cut at four widths).")
+                                "only: width l of exp(-(r/l)^2) in mean spacings. Default: "
+                                "support/4 for gaussian (a cut at four widths); for "
+                                "periodic_gaussian the measured width of its order (" +
+                                ", ".join(f"order {o}: {w:g}" for o, w in
+                                          DEFAULT_PERIODIC_WIDTH.items() if w) +
+                                ", order 2: support/4).")
     order: Literal[ORDERS] | None = Field(
         None, description="gaussian and periodic_gaussian only: the order of the kernel's "
         "smoothing bias, 1 - What(k) = O((k l)^order): 2 (the Gaussian), 4, 6 or 8 (the "
         "Gaussian times a Laguerre polynomial, What = exp(-a) sum_{n<order/2} a^n/n!, a = "
-        "(k l)^2/4: positive, with negative lobes in r; docs/model.md §9). Default 2.")
+        "(k l)^2/4: positive, with negative lobes in r; docs/model.md §9). Default: " +
+        ", ".join(f"{k} {v}" for k, v in DEFAULT_ORDER.items()) + ".")
     R: float | None = Field(None, gt=0, description="imq and periodic_imq only: length R of "
                             "((r/R)^2 + c^2)^(-1/2) in mean spacings (default support/2.5).")
     c: float = Field(1.0, gt=0, description="imq and periodic_imq only: the dimensionless c.")
@@ -215,6 +226,28 @@ class Kernel(Section):
         return self
 
     @property
+    def resolved_order(self):
+        """``order``, or the kernel's default; None for a kernel without one."""
+        if self.order is not None:
+            return self.order
+        return DEFAULT_ORDER.get(self.type)
+
+    @property
+    def resolved_width(self):
+        """``width`` in mean spacings, or the default given the support (in spacings);
+        None for a kernel without one."""
+        if "width" not in KERNEL_PARAMETERS[self.type]:
+            return None
+        if self.width is not None:
+            return self.width
+        support = self.support if self.support is not None else DEFAULT_SUPPORT[self.type]
+        if self.type == "periodic_gaussian":
+            width = DEFAULT_PERIODIC_WIDTH[self.resolved_order]
+            if width is not None:
+                return width
+        return support / 4.0
+
+    @property
     def resolved_tolerance(self):
         """``tolerance``, or the default; None for direct sums."""
         if self.resolved_evaluation != "spectral":
@@ -232,8 +265,10 @@ class Kernel(Section):
 class Time(Section):
     """Time stepping: a fixed step for the whole run (docs/model.md §3)."""
 
-    scheme: Literal[SCHEMES] = Field(SCHEMES[0], description="Composition: " +
-                                     ", ".join(SCHEMES) + ".")
+    scheme: Literal[SCHEMES] = Field("blanes_moan4", description="Composition: " +
+                                     ", ".join(SCHEMES) + " (default blanes_moan4: order 4, "
+                                     "time-converged at the default step where Verlet's "
+                                     "error is 30 times the kernel's; docs/model.md §3).")
     dt: float | None = Field(None, gt=0, description="Time step; null to derive it from cfl.")
     cfl: float | None = Field(0.25, gt=0, description="dt = cfl * support / (sqrt(c0 max h) "
                               "+ max|U|) when dt is null.")
@@ -268,8 +303,10 @@ class Output(Section):
     every_steps: int | None = Field(50, gt=0, description="Output cadence in steps.")
     every_time: float | None = Field(None, gt=0, description="Output cadence in model time; "
                                      "must be a whole number of steps.")
-    dtype: Literal["float32", "float64"] = Field("float32", description="Storage precision "
-                                                 "of output fields.")
+    dtype: Literal["float32", "float64"] = Field(
+        "float64", description="Storage precision of output fields. float32 halves the "
+        "files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % "
+        "anomaly: more than the default kernel's error at 65,536 particles.")
     time_coordinate: Literal["plain", "calendar"] = Field(
         "plain", description="'plain': the time coordinate is model time in "
         "domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). "
@@ -297,9 +334,19 @@ class Diagnostics(Section):
     every_steps: int = Field(10, gt=0, description="Diagnostic cadence in steps.")
     enstrophy: bool = Field(True, description="Generalised enstrophies Q_f = sum m f(q) for "
                             "f(q) = q and q^2 (exactly conserved; a check).")
-    quality: bool = Field(False, description="The paper's quality measures: rms of U_k - "
+    quality: bool = Field(True, description="The paper's quality measures: rms of U_k - "
                           "u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid "
-                          "relative to rms hq (each costs an SPH sum per diagnostic).")
+                          "relative to rms hq (each costs an SPH sum per diagnostic). For a "
+                          "run without a reference they are the only measure of its "
+                          "accuracy: they grow when particle noise enters the flow.")
+    quality_tolerance: float | None = Field(
+        QUALITY_TOLERANCE, gt=0, description="When u_U_rms_rel or hq_rms_rel has grown by "
+        "more than this over its initial value (the kernel's interpolation error of the "
+        "initial state), a warning names the step and time on stderr, the run ends "
+        "'complete_with_warnings' and analyze reports when (null: no check). The default "
+        f"{QUALITY_TOLERANCE:g} is 100 times what the default kernel keeps on the demo's "
+        "vortex after 30 inertial times and a fiftieth of what the noisy runs of a narrow "
+        "kernel reach (docs/model.md §10).")
     energy_tolerance: float = Field(0.05, gt=0, description="Stop the run (exit 3) when the "
                                     "relative change of the conserved energy (E for 3.6, H "
                                     "for 3.7) exceeds this.")

@@ -187,7 +187,9 @@ def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_inte
     data = json.loads(cli("analyze", tmp_path / "RUN", "--format", "json").stdout)["runs"][0]
     loop = data["circulation"][0]
     assert loop["initial"] == 0.0 and loop["max_rel_change"] is None
-    assert loop["max_abs_change"] is not None and loop["max_abs_change"] < 1e-12
+    # (the default's spectral sums hold the lattice at rest to their tolerance, 1e-8 of the
+    # mean depth, not to round-off: measured 1.9e-12)
+    assert loop["max_abs_change"] is not None and loop["max_abs_change"] < 1e-10
     assert isinstance(data["cost"]["particles"], int) and isinstance(data["cost"]["steps"], int)
     table = cli("analyze", tmp_path / "RUN").stdout
     assert "loop0_max_abs_change" in table and "loop0_max_rel_change" not in table

@@ -55,17 +55,28 @@ def test_the_plans_numbers(tmp_path):
     nx, ny = plan.lattice_shape
     assert plan.particles == nx * ny
     assert plan.spacing == pytest.approx(math.sqrt(sc.domain.Lx * sc.domain.Ly / plan.particles))
-    # the default kernel: the Gaussian at its default support, cut at four widths
-    assert plan.kernel == "gaussian" and plan.masses == "interpolate"
-    assert plan.support == pytest.approx(core.DEFAULT_SUPPORT["gaussian"] * plan.spacing)
-    assert plan.kernel_params == {}
+    # the default kernel: the periodic Gaussian of order 8, width 3.5 spacings, summed
+    # spectrally, with lattice masses (its kernel matrix is ill-conditioned on the lattice)
+    assert plan.kernel == "periodic_gaussian" and plan.masses == "lattice"
+    assert plan.evaluation == "spectral" and plan.tolerance == 1e-8
+    assert plan.support == pytest.approx(core.DEFAULT_SUPPORT["periodic_gaussian"] *
+                                         plan.spacing)
+    assert plan.kernel_params == {"width": pytest.approx(3.5 * plan.spacing), "order": 8}
+    assert plan.accuracy.mass_conditioning < 1e-8
     expect_dt = 0.3 * plan.support / (math.sqrt(sc.physics.c0 * plan.depth_max0) +
                                       plan.speed_max0)
     assert plan.dt == pytest.approx(expect_dt, rel=1e-15) and plan.dt_from == "time.cfl"
     assert plan.steps == math.ceil(1.0 / plan.dt) and plan.t_end >= 1.0
     assert plan.stability.stable and 0 < plan.stability.omega_max_dt < 2
-    assert plan.accuracy.truncation == pytest.approx(math.exp(-16), rel=1e-12)
+    assert plan.accuracy.truncation == 0.0  # no cut
     assert plan.accuracy.lattice_ripple > 0
+    assert 0 < plan.accuracy.time_error < 1e-3  # Blanes-Moan
+    # the former default, the Gaussian cut at four widths, interpolates its masses
+    sc2, params2 = resolve({**_data(), "kernel": {"type": "gaussian"}})
+    old = make_plan(sc2, params2)
+    assert old.masses == "interpolate" and old.kernel_params == {}
+    assert old.accuracy.truncation == pytest.approx(math.exp(-16), rel=1e-12)
+    assert old.accuracy.mass_conditioning > 1e-8
     # the balanced vortex: H = 1 with a low of 0.1
     assert plan.depth_max0 == pytest.approx(1.0, abs=1e-3)
     assert plan.depth_min0 == pytest.approx(0.9, abs=2e-3)

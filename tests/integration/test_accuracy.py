@@ -1,5 +1,6 @@
 """Accuracy with the default settings: the gridded depth shows the flow, not the lattice, and
-the balanced vortex beats persistence and converges (against a spectral reference)."""
+the balanced vortex reaches 1e-4 at 16,384 particles and converges at fourth order or more
+(against a spectral reference)."""
 
 import json
 import math
@@ -48,18 +49,39 @@ def test_the_vortex_grids_its_initial_depth(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_defaults_beat_persistence_and_converge(tmp_path):
+def test_the_defaults_reach_1e_4_at_16384_and_converge_at_fourth_order(tmp_path):
+    # the fourth-order front (docs/model.md §9): <= 1e-4 at 16,384 particles and order >= 4
+    # in the spacing from 4,096 to 16,384 (16x per 4x particles); the 65,536-particle point
+    # (3.3e-7 <= 2e-5) is measured by experiments/tradeoff/orders.sh, 40 s more than this
     import spectral
 
     errors = {}
-    for n in (4096, 16384, 65536):
+    for n in (4096, 16384):
         run = tmp_path / f"n{n}"
         assert cli("run", VORTEX, "-o", run, "-q", "--set", f"particles.count={n}").exit_code == 0
+        # (64 x 64 modes agree with 128 x 128 to 5e-6 here, a tenth of the error measured)
         spectral.main([str(run), "-o", str(tmp_path / f"ref{n}.nc"), "--n", "64"])
         res = cli("analyze", run, "--reference", tmp_path / f"ref{n}.nc", "--format", "json")
         e = json.loads(res.stdout)["runs"][0]["error"]
-        errors[n] = (e["depth"]["rel_l2"], e["persistence"]["depth"]["rel_l2"])
-    (e4, _), (e16, p16), (e64, _) = errors[4096], errors[16384], errors[65536]
+        errors[n] = (e["depth"]["rel_l2"], e["persistence"]["depth"]["rel_l2"],
+                     e["grid_depth"]["rel_l2"])
+    (e4, _, _), (e16, p16, g16) = errors[4096], errors[16384]
     assert p16 == pytest.approx(0.0167, rel=0.02)  # the vortex adjusts by 1.7%
-    assert e16 < p16 / 3, errors  # measured 0.38% (4.4x)
-    assert e4 / e16 >= 1.5 and e16 / e64 >= 1.5, errors  # measured 2.3x and 3.5x
+    assert e16 <= 1e-4, errors  # measured 5.5e-5
+    assert e4 / e16 >= 16, errors  # measured 60x (order 5.9)
+    assert g16 <= 1.5 * e16, errors  # the gridded depth holds the particles' accuracy
+
+
+@pytest.mark.parametrize("order, width", [(2, None), (4, None), (6, None), (8, None),
+                                          (6, 3.0), (8, 3.0)])
+def test_the_gridded_depth_holds_the_particles_accuracy(tmp_path, order, width):
+    # kernels of order 4 and more have negative lobes; the Shepard-normalised grid depth
+    # must stay within 1.5x of the particles' own error (measured 0.89x to 0.99x)
+    extra = ["--set", f"kernel.width={width}"] if width else []
+    run = tmp_path / "RUN"
+    assert cli("run", ROOT / "experiments" / "demo.yaml", "-o", run, "-q",
+               "--set", "particles.count=4096", "--set", "time.t_end=0.25",
+               "--set", "loops=[]", "--set", f"kernel.order={order}", *extra).exit_code == 0
+    res = cli("analyze", run, "--reference", "analytic", "--format", "json")
+    e = json.loads(res.stdout)["runs"][0]["error"]
+    assert e["grid_depth"]["rel_l2"] <= 1.5 * e["depth"]["rel_l2"], e

@@ -14,11 +14,13 @@ import xarray as xr
 
 from ..cli.conftest import cli
 
+# Verlet: the time-step extremes are measured against its known limit, omega_max dt = 2
 BASE = """\
 particles:
   count: 576
 time:
   steps: 200
+  scheme: verlet
 output:
   every_steps: 100
   grid: false
@@ -104,7 +106,9 @@ def test_dt_at_150_percent_is_refused_and_fails_when_forced(tmp_path):
 
 @pytest.mark.parametrize("f0_dt", [0.0, 0.5, 1.0, 2.0, 3.0, 3.1, 4.0, 6.0, 8.0, 10.0])
 def test_f0_dt_from_0_to_10_runs_or_is_refused_in_a_resonance_band(tmp_path, f0_dt):
-    sets = ["initial.preset=balanced_vortex"]
+    # (the Gaussian of order 2, on which the 8e-5 below was measured: at f0 dt = 6 the
+    # default kernel with Verlet keeps E to 5.6e-3)
+    sets = ["initial.preset=balanced_vortex", "kernel.type=gaussian"]
     dt = _plan(tmp_path, sets)["dt"]
     sets += [f"time.dt={dt}", f"physics.f0={f0_dt / dt}"]
     plan_ok = cli("validate", tmp_path / "s.yaml", "--json", *sum((["--set", s] for s in sets),
@@ -137,7 +141,7 @@ def test_f0_up_to_1e3(tmp_path, f0):
 def test_c0_from_1e_3_to_1e3_gives_the_same_dimensionless_run(tmp_path, c0):
     # the CFL step scales with 1/sqrt(c0): the energy error is the same number
     err = _runs_within(tmp_path, ["initial.preset=gaussian_bump", f"physics.c0={c0}"], 1e-3)
-    assert err == pytest.approx(2.35e-5, rel=0.05)
+    assert err == pytest.approx(1.82e-5, rel=0.05)
 
 
 def test_a_1e_10_perturbation_stays_linear_to_round_off(tmp_path):
@@ -146,10 +150,13 @@ def test_a_1e_10_perturbation_stays_linear_to_round_off(tmp_path):
     about 1e-14 (in units of the wave speed): the departure from linearity must stay at that
     level, far below the 1e-11 signal, and not grow over the run."""
     out = []
+    # direct sums: the default's spectral sums are accurate to kernel.tolerance (1e-8 of the
+    # mean depth), not to round-off, and a 1e-10 anomaly is below that (the plan warns)
     for amp in (1e-10, 2e-10):
         d = tmp_path / f"a{amp}"
         d.mkdir()
         res = _run(d, ["initial.preset=gaussian_bump", f"initial.params.amplitude={amp}",
+                       "kernel.type=gaussian",
                        "output.dtype=float64", "output.every_steps=25", "time.steps=400"])
         assert res.exit_code == 0, res.output
         with xr.open_dataset(d / "RUN" / "trajectories.nc") as ds:
@@ -165,9 +172,10 @@ def test_a_1e_10_perturbation_stays_linear_to_round_off(tmp_path):
 def test_depth_within_1_percent_of_zero_runs_or_is_refused_with_the_place(tmp_path):
     low = ["initial.preset=gaussian_bump", "initial.params.amplitude=-0.99"]  # h_min 0.01
     # interpolated masses cannot make so steep a hole: refused, naming where
-    _refused(tmp_path, low, ["non-positive mass", "at (x, y)"])
-    # lattice masses run it, the energy error bounded
-    _runs_within(tmp_path, low + ["particles.masses=lattice"], 1e-2)  # measured 1.5e-3
+    _refused(tmp_path, low + ["kernel.type=gaussian", "particles.masses=interpolate"],
+             ["non-positive mass", "at (x, y)"])
+    # lattice masses (the default kernel's, by conditioning) run it, the energy bounded
+    _runs_within(tmp_path, low, 1e-2)
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         assert float(ds["depth_min"].min()) > 0
 
@@ -182,10 +190,16 @@ def test_mass_ratios_up_to_1e3(tmp_path, ratio):
 
 # -- sizes and supports ----------------------------------------------------------------------
 
-def test_the_smallest_particle_count_the_default_kernel_allows(tmp_path):
-    # the support (6 spacings) must stay below half the box: 150 particles is the smallest
-    _refused(tmp_path, ["particles.count=144"], ["kernel.support=6", "half the shorter box"])
-    _runs_within(tmp_path, ["particles.count=150", "initial.preset=gaussian_bump"], 1e-2)
+def test_the_smallest_particle_count_the_direct_gaussian_allows(tmp_path):
+    # direct sums: the support (6 spacings) must stay below half the box, so 150 particles
+    # is the smallest; the default's spectral sums have no such limit
+    g = ["kernel.type=gaussian"]
+    _refused(tmp_path, g + ["particles.count=144"], ["kernel.support=6",
+                                                     "half the shorter box"])
+    _runs_within(tmp_path, g + ["particles.count=150", "initial.preset=gaussian_bump"], 1e-2)
+    (tmp_path / "default").mkdir()
+    _runs_within(tmp_path / "default", ["particles.count=64", "initial.preset=gaussian_bump"],
+                 1e-2)
 
 
 def test_the_largest_particle_count_that_fits_in_memory_is_planned_and_one_beyond_refused(
@@ -201,13 +215,15 @@ def test_the_largest_particle_count_that_fits_in_memory_is_planned_and_one_beyon
 
 @pytest.mark.parametrize("support,ok", [(11.9, True), (12.0, False)])
 def test_support_just_inside_and_just_outside_half_the_box(tmp_path, support, ok):
-    sets = [f"kernel.support={support}", "initial.preset=gaussian_bump", "time.steps=20"]
+    sets = [f"kernel.support={support}", "initial.preset=gaussian_bump", "time.steps=20",
+            "kernel.type=gaussian"]  # (direct sums: the limit is theirs)
     if ok:
         # a Gaussian 3 spacings wide makes the interpolation matrix nearly singular: its
         # exact solve (FFT, on the lattice) needs a negative mass, which is refused, saying
-        # so; lattice masses run
-        _refused(tmp_path, sets, ["non-positive mass", "masses 'lattice'"])
-        _runs_within(tmp_path, sets + ["particles.masses=lattice"], 1e-3)
+        # so; masses 'auto' take lattice masses there (the conditioning), which run
+        _refused(tmp_path, sets + ["particles.masses=interpolate"],
+                 ["non-positive mass", "masses 'lattice'"])
+        _runs_within(tmp_path, sets, 1e-3)
     else:
         _refused(tmp_path, sets, [f"kernel.support={support:g}", "half the shorter box"])
 

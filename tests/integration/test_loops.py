@@ -119,8 +119,10 @@ def test_enstrophies_constant_and_quality_vanishes_for_uniform_flow(tmp_path):
                     "  quality: true\n  every_steps: 10\n")
     assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
-        assert np.max(np.abs(ds["u_U_rms_rel"].values)) < 1e-13
-        assert np.max(np.abs(ds["hq_rms_rel"].values)) < 1e-12  # hq = 0, curl u round-off
+        # zero to the sums' accuracy: the default's spectral sums are accurate to
+        # kernel.tolerance (1e-8 of the mean depth), not to round-off (measured 6.5e-11)
+        assert np.max(np.abs(ds["u_U_rms_rel"].values)) < 1e-9
+        assert np.max(np.abs(ds["hq_rms_rel"].values)) < 1e-9  # hq = 0, curl u of the sums
 
 
 def test_enstrophies_are_constant_to_round_off(tmp_path):

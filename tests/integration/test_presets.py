@@ -65,6 +65,10 @@ def test_preset_masses_and_pv(name, masses):
     data = {"initial": {"preset": name, "params": CASES[name]},
             "particles": {"count": 2500, "masses": masses,
                           "placement": "equal_mass" if masses == "equal" else "lattice"}}
+    if masses == "interpolate":
+        # interpolation needs a well-conditioned kernel matrix: the Gaussian of order 2 (the
+        # default kernel's is 2e-15; its masses are lattice masses, test_experiments)
+        data["kernel"] = {"type": "gaussian"}
     sc, params = resolve(data)
     prep = build(make_plan(sc, params), sc, params)
     ini, st = prep.initial, prep.state

@@ -25,6 +25,7 @@ initial:
   preset: balanced_vortex
 time:
   steps: {STEPS}
+  scheme: verlet  # (what is tested is the resume, not the composition: the cheapest)
 output:
   every_steps: 10
 diagnostics:

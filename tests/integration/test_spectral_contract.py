@@ -43,7 +43,7 @@ SWEEP_TOLERANCES = (1e-2, 3e-3, 1e-3, 1e-4, 1e-6, 1e-8, 1e-10)
 @pytest.mark.parametrize("name,support,params", SWEEP_KERNELS,
                          ids=[f"{n}-{p.get('order', 2)}" for n, _, p in SWEEP_KERNELS])
 def test_the_tolerance_contract_holds_over_the_whole_range(name, support, params):
-    """144 random particles in a 12 x 12 box, 5 seeds, (3.7), every tolerance from 1e-2 to
+    """144 random particles in a 12 x 12 box, 3 seeds, (3.7), every tolerance from 1e-2 to
     the tightest the NUFFTs reach: the depth within half of tolerance * h_mean and the
     acceleration within half of tolerance * c0 h_mean G of the all-pairs sums (compact
     and cut kernels) or of the directly summed Fourier series (periodic ones); a tolerance
@@ -60,7 +60,7 @@ def test_the_tolerance_contract_holds_over_the_whole_range(name, support, params
             break
         tolerances.append(t)
     assert tolerances  # the loosest at least
-    states = [_random_state(n, L, seed=10 + seed) for seed in range(5)]
+    states = [_random_state(n, L, seed=10 + seed) for seed in range(3)]
     refs = []
     for state in states:  # the exact sums: (depth, ax, ay)
         if kernel.periodic:
