@@ -852,8 +852,8 @@ def _make_plan(scenario, params, force=False):
             "less (or use direct sums) to resolve the anomaly")
     if masses == "interpolate" and conditioning < MASS_CONDITIONING_MIN:
         warnings.append(
-            f"particles.masses 'interpolate' with {sc.kernel.type} at "
-            f"{_kernel_keys(sc, support_spacings)}: the kernel matrix's conditioning on the "
+            f"particles.masses 'interpolate' with {_kernel_keys(sc, support_spacings)}: "
+            f"the kernel matrix's conditioning on the "
             f"{p.lattice} lattice is {conditioning:.2g}, below {MASS_CONDITIONING_MIN:g}: "
             "the masses carry round-off amplified by its inverse (masses 'auto' takes "
             "'lattice' here, whose smoothing bias is of the kernel's order)")

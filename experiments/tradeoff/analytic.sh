@@ -14,8 +14,8 @@ settings=(
   "c4-s5|--set kernel.type=wendland_c4 --set kernel.support=5 --set time.scheme=verlet"
   "c2-s2.5|--set kernel.type=wendland_c2 --set kernel.support=2.5 --set time.scheme=verlet"
 )
-# the wave's amplitude is 1e-5 of the depth: at 1e-3 its nonlinearity alone departs from
-# the linear solution by 5e-3 of the anomaly at t = 1
+# the wave's amplitude is 1e-5 of the depth: its nonlinearity departs from the linear
+# solution by about 5 times the amplitude at t = 1 (5e-3 of the anomaly at 1e-3, 5e-5 here)
 cases=(
   "wave|$root/experiments/inertia_gravity_wave.yaml|--set initial.params.amplitude=1e-5"
   "vortex|$root/experiments/demo.yaml|"

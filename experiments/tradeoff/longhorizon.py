@@ -18,6 +18,8 @@ import numpy as np
 
 BEGIN, END = "<!-- longhorizon:begin -->", "<!-- longhorizon:end -->"
 CASES = ("vortex", "dipole", "tight")
+#: a rate is fitted only to a measure that grows to this many times its initial value
+GROWTH_SHOWN = 10.0
 TITLES = {"vortex": "the demo's vortex to 30/f0", "dipole": "the balanced dipole to 24/f0",
           "tight": "the tight dipole to 24/f0"}
 
@@ -51,11 +53,11 @@ def growth_rate(t, q, f0):
     """The e-folding rate of ``q``'s growth over its initial value, per inertial time
     1/f0: a least-squares line through ``log(q - q0)`` over the records where the growth
     is at least ten times its first positive value (all positive ones where fewer than four
-    are); NaN where it does not grow."""
+    are); NaN where it does not grow to ``GROWTH_SHOWN`` times its start."""
     d = q - q[0]
     ok = d > 0
-    if ok.sum() < 4:
-        return math.nan
+    if ok.sum() < 4 or not q.max() > GROWTH_SHOWN * q[0]:
+        return math.nan  # no growth worth a rate
     sel = ok & (d >= 10 * d[ok][0])
     if sel.sum() < 4:
         sel = ok
@@ -115,7 +117,9 @@ def section(data, figures_rel):
         "are the quality measures at the end (diagnostics.quality): the PV carried by the "
         "particles against the curl of the SPH velocity, and the particle velocities against "
         "the SPH field. The growth rate is that of `hq_rms_rel` over its initial value, per "
-        "inertial time 1/f0. `gauss-o2-w1.5-verlet` is the former default (the truncated "
+        "inertial time 1/f0, where it grows tenfold or more (how fast, not how far: a rate "
+        "fitted to a measure that ends at 2e-4 says little). `gauss-o2-w1.5-verlet` is the "
+        "former default (the truncated "
         "Gaussian, width 1.5, Verlet).",
         "",
         f"![long horizon]({figures_rel}/longhorizon.png)",
@@ -136,6 +140,18 @@ def section(data, figures_rel):
             "particles faster than a kernel of 3.5 spacings filters; wider kernels "
             f"(`o8-w4.5`: {_g(_f(data['tight'].get('o8-w4.5', {}), 'hq_rms_rel'))}) delay it "
             "at the cost of the bias.")
+        onsets = []
+        for case in ("vortex", "dipole"):
+            t, hq, _ = quality_series(d[case]["run"])
+            grown = np.flatnonzero(hq > GROWTH_SHOWN * hq[0])
+            if grown.size:
+                onsets.append(f"{TITLES[case]}: from f0 t = {6.0 * t[grown[0]]:.3g}")
+        if onsets:
+            lines.append(
+                "The defaults delay the rot, they do not stop it: the default's `hq_rms_rel` "
+                "has grown tenfold over its start on " + "; ".join(onsets) + " (the "
+                "figure), so a longer run of that flow will cross the quality tolerance and "
+                "say so; `o8-w4.5` stays flat there, at a larger bias.")
     return lines
 
 

@@ -37,10 +37,12 @@ for c in "${cases[@]}"; do
     name=${s%%|*}
     read -r -a extra <<< "${s#*|}"
     echo "longhorizon: $cname $name" >&2
-    # every run writes its grid and diagnostics often enough for the quality series
+    # the diagnostics (every 10 steps) hold the quality series; the grid its last frame
+    # (a setting a flow refuses, e.g. interpolated masses that would be negative, is left
+    # out of its table, saying so)
     run_to "$cname-$name" "$cscen" "$T" "$out/longhorizon" "${extra[@]}" \
       --set diagnostics.quality=true --set output.trajectories=false \
-      --set output.every_steps=null --set output.every_time="$T"
+      --set output.every_steps=100000 || echo "longhorizon: $cname $name refused" >&2
   done
 done
 "$SPHSWE" analyze "$out"/longhorizon/vortex-* --reference analytic --format csv \

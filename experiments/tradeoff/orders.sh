@@ -62,3 +62,7 @@ with open(f"{out}/orders.csv", "w", newline="") as f:
     w.writerows(rows)
 PY
 echo "$out/orders.csv"
+# the reference solver's own work-precision on the same case (against its 192 x 192 solve)
+"$PY" "$here/reference_cost.py" "$out/orders/n16384-default" -o "$out/reference_cost.csv" \
+  --n 16 24 32 48 64 96 --finest 192 >/dev/null
+echo "$out/reference_cost.csv"

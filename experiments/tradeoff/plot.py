@@ -122,9 +122,10 @@ def analytic_lines(rows_):
         m = re.match(r"(\w+)-n(\d+)-(.*)", name_of(r))
         r["case"], r["N"], r["setting"] = m.group(1), int(m.group(2)), m.group(3)
     lines = ["", "The cases with an exact solution (`analytic.sh`, `--reference analytic`, to "
-             "t = 1): the linear inertia-gravity wave (mode 1, amplitude 1e-5 of the depth, "
-             "where its nonlinearity is below the errors measured) and the gradient-wind "
-             "vortex of the demo (steady, so persistence is exact):",
+             "t = 1): the linear inertia-gravity wave (mode 1, amplitude 1e-5 of the depth; "
+             "its own nonlinearity departs from the linear solution by about 5e-5 at t = 1, "
+             "the floor the defaults reach) and the gradient-wind vortex of the demo "
+             "(steady, so persistence is exact):",
              "", "| case | kernel setting | N | depth error | persistence | velocity error | "
              "wall s |", "|---|---|---|---|---|---|---|"]
     for r in sorted(rows_, key=lambda r: (r["case"], r["N"], r["depth_err"])):
@@ -138,15 +139,82 @@ def analytic_lines(rows_):
     v = [by.get(("vortex", "default", n)) for n in (4096, 16384)]
     if all(g) and c2 and old and all(v):
         lines += ["", f"* The defaults follow the wave to {_g(g[1]['depth_err'])} at "
-                  f"16,384 particles ({_g(g[0]['depth_err'])} at 4,096; the rest is the "
-                  f"kernel's dispersion, `omega^2 = f0^2 + c0 H k^2 What(k)`), the former "
-                  f"default to {_g(old['depth_err'])} and Wendland C2 at 2.5 only to "
+                  f"16,384 particles ({_g(g[0]['depth_err'])} at 4,096: the wave's own "
+                  f"nonlinearity, which more particles do not remove), the former default, "
+                  f"whose error is the kernel's dispersion `omega^2 = f0^2 + c0 H k^2 "
+                  f"What(k)`, to {_g(old['depth_err'])} and Wendland C2 at 2.5 only to "
                   f"{_g(c2['depth_err'])}; they keep the steady vortex to "
                   f"{_g(v[1]['depth_err'])} ({_g(v[0]['depth_err'])} at 4,096)."]
     return lines
 
 
-def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic=()):
+def orders(out, figures):
+    """The order x width x composition front (orders.sh) and the reference solver's own
+    work-precision (reference_cost.py): figure and rows, or ``([], [])``."""
+    if not (out / "orders.csv").exists():
+        return [], []
+    data = rows(out / "orders.csv")
+    for r in data:
+        m = re.match(r"n(\d+)-(.*)", name_of(r))
+        r["N"], r["setting"] = int(m.group(1)), m.group(2)
+    ref = rows(out / "reference_cost.csv") if (out / "reference_cost.csv").exists() else []
+    styles = "os^vD<>ph*x+"
+    series = []
+    for i, s in enumerate(sorted({r["setting"] for r in data})):
+        pts = sorted((r["wall_s"], r["depth_err"]) for r in data if r["setting"] == s)
+        series.append((s, [p[0] for p in pts], [p[1] for p in pts],
+                       styles[i % 12] + ("-" if s == "default" else "--")))
+    if ref:
+        series.append(("pseudo-spectral solver (n = " + ", ".join(
+            str(int(r["n"])) for r in ref) + ")", [r["wall_s"] for r in ref],
+            [r["depth_err"] for r in ref], "k.-"))
+    pts = [(r["wall_s"], r["depth_err"]) for r in data]
+    _fig(figures / "orders.png", "balanced vortex, t = 10/f0: order x width x composition",
+         "wall time [s]", "depth error (relative L2)", series, [pts[i] for i in pareto(pts)])
+    return data, ref
+
+
+def orders_lines(data, ref, figures_rel):
+    if not data:
+        return []
+    lines = ["", "### Order, width and composition", "",
+             "`orders.sh`: the same vortex against a 128 x 128 pseudo-spectral solution; "
+             "every run at the default's step; `default` is sphswe's default (periodic "
+             "Gaussian of order 8, width 3.5 spacings, lattice masses, `blanes_moan4`). The "
+             "black curve is the pseudo-spectral solver itself at 16 to 96 points a side, "
+             "against its own 192 x 192 solve (`reference_cost.py`): the cost of the same "
+             "accuracy by a method that conserves nothing the particles do.", "",
+             f"![orders]({figures_rel}/orders.png)", "",
+             "| setting | N | depth | velocity | vorticity | gridded depth | wall s |",
+             "|---|---|---|---|---|---|---|"]
+    for r in sorted(data, key=lambda r: (r["setting"] != "default", r["setting"], r["N"])):
+        lines.append(f"| {r['setting']} | {r['N']:,} | {_g(r['depth_err'])} | "
+                     f"{_g(r['velocity_err'])} | {_g(r['vorticity_err'])} | "
+                     f"{_g(r['grid_depth_err'])} | {r['wall_s']:.2g} |")
+    by = {(r["setting"], r["N"]): r for r in data}
+    d = [by.get(("default", n)) for n in (4096, 16384, 65536)]
+    if all(d[:2]):
+        order = math.log(d[0]["depth_err"] / d[1]["depth_err"]) / math.log(2.0)
+        text = (f"* The defaults: {_g(d[1]['depth_err'])} at 16,384 particles in "
+                f"{d[1]['wall_s']:.2g} s, order {order:.2g} in the spacing from 4,096")
+        if d[2]:
+            text += f", {_g(d[2]['depth_err'])} at 65,536 in {d[2]['wall_s']:.2g} s"
+        lines += ["", text + "."]
+        if ref:
+            hit = [r for r in ref if r["depth_err"] <= d[1]["depth_err"]]
+            if hit:
+                r = min(hit, key=lambda r: r["wall_s"])
+                lines.append(
+                    f"* The pseudo-spectral solver reaches that error ({_g(r['depth_err'])}) "
+                    f"at {int(r['n'])} x {int(r['n'])} points in {r['wall_s']:.2g} s: on a "
+                    "smooth periodic flow it is the cheaper way to an accurate answer; "
+                    "sphswe's particles are for what it cannot give (Lagrangian transport, "
+                    "exact conservation of E, circulation and PV).")
+    return lines
+
+
+def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic=(),
+            order_rows=(), ref_rows=()):
     by = {(r["setting"], r["N"]): r for r in kern}
     d16 = by.get(("default", 16384))
     old16 = by.get(("gauss-w1.5-s6", 16384))
@@ -232,6 +300,7 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
             f"accuracy ({_g(lat['depth_err'])} against {_g(old16['depth_err'])}): the SPH "
             f"depth then starts as the smoothed initial depth, whose bias is O((k l)^2). "
             f"At order 8 that bias is O((k l)^8), and the defaults take lattice masses.")
+    lines += orders_lines(list(order_rows), list(ref_rows), figures_rel)
     lines += analytic_lines(list(analytic))
     lines += ["", f"![compositions]({figures_rel}/compositions.png)", "",
               "| composition | forces per step | largest stable dt | velocity error at the "
@@ -371,9 +440,11 @@ def main(argv=None):
     comp, stab = compositions(args.out, figures)
     threads = rows(args.out / "threads.csv") if (args.out / "threads.csv").exists() else []
     analytic = rows(args.out / "analytic.csv") if (args.out / "analytic.csv").exists() else []
+    order_rows, ref_rows = orders(args.out, figures)
     if args.readme:
         rel = figures.resolve().relative_to(args.readme.resolve().parent)
-        text = section(kern, front, persistence, comp, stab, threads, rel.as_posix(), analytic)
+        text = section(kern, front, persistence, comp, stab, threads, rel.as_posix(), analytic,
+                       order_rows, ref_rows)
         readme = args.readme.read_text()
         if BEGIN not in readme:
             readme = readme.rstrip("\n") + f"\n\n{BEGIN}\n{END}\n"

@@ -67,7 +67,7 @@ def test_the_defaults_reach_1e_4_at_16384_and_converge_at_fourth_order(tmp_path)
                      e["grid_depth"]["rel_l2"])
     (e4, _, _), (e16, p16, g16) = errors[4096], errors[16384]
     assert p16 == pytest.approx(0.0167, rel=0.02)  # the vortex adjusts by 1.7%
-    assert e16 <= 1e-4, errors  # measured 5.5e-5
+    assert e16 <= 1e-4, errors  # measured 5.8e-5 (against 128 x 128)
     assert e4 / e16 >= 16, errors  # measured 60x (order 5.9)
     assert g16 <= 1.5 * e16, errors  # the gridded depth holds the particles' accuracy
 
