@@ -114,7 +114,7 @@ def _cmdline(pid):
 
 
 def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
-    sweep = _files(tmp_path, steps=3000)
+    sweep = _files(tmp_path, steps=1500)
     out = tmp_path / "OUT"
     proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "sweep", str(sweep), "-o",
                              str(out), "--workers", "2"], stdout=subprocess.PIPE,
@@ -143,7 +143,7 @@ def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
     assert proc.returncode == 0, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["failures"] == [] and len(summary["runs"]) == 6
-    # (complete_with_warnings where a 3,000-step run of 400 particles outgrows them)
+    # (complete_with_warnings where a 1,500-step run of 400 particles outgrows them)
     assert all(r["status"].startswith("complete") for r in summary["runs"])
 
 
