@@ -527,6 +527,7 @@ def _run_rate(n, steps, extra, directory):
                     "--set", "initial.preset=gaussian_bump", "--set", f"particles.count={n}",
                     "--set", "particles.masses=lattice", "--set", "kernel.type=wendland_c2",
                     "--set", "kernel.support=2.5", "--set", f"time.steps={steps}",
+                    "--set", "time.scheme=verlet", "--set", "diagnostics.quality=false",
                     "--set", "output.trajectories=false", "--set", "output.grid=false"],
                    capture_output=True, text=True, check=True, cwd=ROOT)
     with xr.open_dataset(run / "diagnostics.nc") as ds:
@@ -590,13 +591,16 @@ def run_overhead(n=100_000, steps=100, repeats=2):
     from sphswe_cli.plan import make_plan
     from sphswe_cli.scenario.resolve import resolve
 
-    # the benchmark's kernel (Wendland C2 at 2.5 spacings, lattice masses), so that the
-    # figure compares with the core's rates above and with earlier results; the cadences
-    # are the defaults
+    # the benchmark's kernel (Wendland C2 at 2.5 spacings, lattice masses), composition
+    # (Verlet) and the settings of the earlier results (float32 output, no quality
+    # measures), so that the figure compares with the core's rates above and with them;
+    # the cadences are the defaults
     sc, params = resolve({"initial": {"preset": "gaussian_bump"},
                           "particles": {"count": n, "masses": "lattice"},
                           "kernel": {"type": "wendland_c2", "support": 2.5},
-                          "time": {"steps": steps}})
+                          "time": {"steps": steps, "scheme": "verlet"},
+                          "output": {"dtype": "float32"},
+                          "diagnostics": {"quality": False}})
     for _ in range(repeats):
         plan = make_plan(sc, params)
         with tempfile.TemporaryDirectory() as d:
