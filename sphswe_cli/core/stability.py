@@ -12,11 +12,19 @@ with one factor of the kernel's transform (docs/model.md §8), and the lattice a
 
 A composition of exact flows maps ``(xi, xi')`` linearly over one step; its 4x4 *step matrix*
 ``G(k)`` is built from the same coefficient table the integrator uses, so the estimate is
-exact for the scheme that runs. The step is stable when the spectral radius of ``G`` over the
-Brillouin zone does not exceed the growth the exact flow itself has (a square lattice can be
-physically shear-unstable; the step is not to blame for that). With rotation the bound on
-``omega^2 dt^2`` depends on ``f0 dt`` and collapses in narrow bands near ``f0 dt = n pi``: the
-step matrix captures those resonances too.
+exact for the scheme that runs.
+
+A lattice can itself be unstable: where ``D(k)`` has a negative eigenvalue the exact flow
+grows (a square lattice can be physically shear-unstable, and some kernels pair on the
+hexagonal one too); the step is not to blame for that. The step's own stability is therefore
+judged on the *stable part* of the spectrum: ``D(k)`` with its negative eigenvalues clipped to
+zero, a neutral flow whatever the rotation. The step is stable when the spectral radius of
+its ``G`` over the Brillouin zone is at most ``1 + NEUTRAL_TOL``, so that no physically
+stable branch grows numerically, and a physically unstable mode neither hides nor excuses
+one that does. The lattice's physical growth is the exact flow's, on the full ``D``, and is
+reported separately. With rotation the bound on ``omega^2 dt^2`` depends on ``f0 dt`` and
+collapses in narrow bands near ``f0 dt = n pi``: the step matrix captures those resonances
+too.
 """
 
 import math
@@ -30,11 +38,6 @@ from .kernels import PERIODIC_GAUSSIAN, kernel_f_array
 # Spectral radii below 1 + this count as neutral (a zero-stiffness direction is a Jordan
 # block whose computed eigenvalues split by ~sqrt(eps)).
 NEUTRAL_TOL = 1e-6
-# Where the lattice itself is unstable (the exact flow grows), the step is stable when its
-# growth rate stays within this fraction of the exact one: a step grows such a mode a
-# little faster or slower than the flow does (an accuracy question), while a numerical
-# instability grows it many times faster.
-FLOW_RATE_TOL = 0.1
 #: resonance bands near f0 dt = n pi scanned finely by largest_stable_dt (n = 1, 2, ...)
 RESONANCE_BANDS_SCANNED = 8
 
@@ -246,6 +249,19 @@ def spectral_radius(G):
     return np.max(np.abs(np.linalg.eigvals(G)), axis=-1)
 
 
+def stable_part(D):
+    """``D`` (K, 2, 2) with the negative eigenvalues of each (symmetric) matrix clipped to
+    zero: the lattice's physically stable branches, with its unstable directions made
+    neutral. A matrix with no negative eigenvalue is returned unchanged."""
+    lam, vec = np.linalg.eigh(D)
+    out = np.array(D, float, copy=True)
+    bad = lam.min(axis=1) < 0.0
+    if np.any(bad):
+        v = vec[bad]
+        out[bad] = np.einsum("kij,kj,klj->kil", v, np.maximum(lam[bad], 0.0), v)
+    return out
+
+
 def flow_growth_rate(D, f0):
     """Largest growth rate (1/time) of the exact linear flow: > 0 only where the lattice
     itself is unstable (a negative stiffness)."""
@@ -267,14 +283,22 @@ class StabilityEstimate:
     omega_max_dt, f0_dt : float
         The two numbers that decide stability.
     growth : float
-        Spectral radius of the step matrix, maximised over the Brillouin zone.
+        The step's own growth per step: the spectral radius of the step matrix on the
+        stable part of the spectrum (each ``D(k)`` with its negative eigenvalues clipped to
+        zero, :func:`stable_part`), maximised over the Brillouin zone. Above 1 only where
+        the step grows a physically stable branch.
+    full_growth : float
+        The spectral radius of the step matrix on the full ``D``, maximised over the zone:
+        the growth per step a run sees, the lattice's own instability included (equal to
+        ``growth`` on a stable lattice).
     flow_growth : float
-        ``exp(gamma dt)`` of the exact linear flow (1 unless the lattice is unstable).
+        ``exp(gamma dt)`` of the exact linear flow (1 unless the lattice is unstable): the
+        lattice's physical growth over one step, whatever the scheme.
     stable : bool
-        ``growth <= flow_growth * (1 + NEUTRAL_TOL)``, or, where the lattice itself is
-        unstable, the step's growth rate within ``FLOW_RATE_TOL`` of the flow's.
+        ``growth <= 1 + NEUTRAL_TOL``: the step is numerically stable, whether or not the
+        lattice is.
     worst_k : ndarray
-        The wave vector of the fastest numerical growth.
+        The wave vector of the fastest numerical growth (of ``growth``).
     """
 
     def __init__(self, **kw):
@@ -282,7 +306,8 @@ class StabilityEstimate:
 
     @property
     def growth_rate_per_step(self):
-        """``log(growth)``: the e-folding of the worst mode per step."""
+        """``log(growth)``: the e-foldings per step of the fastest numerically growing mode
+        (0 when the step is stable)."""
         return math.log(self.growth)
 
     def as_dict(self):
@@ -309,6 +334,20 @@ class LatticeModes:
         of a non-uniform state, since the stiffness grows with it.
     n : int
         Brillouin-zone sample per side.
+
+    Attributes
+    ----------
+    kvecs : ndarray
+        The wave vectors (K, 2).
+    D : ndarray
+        Their dynamical matrices (K, 2, 2).
+    D_stable : ndarray
+        The stable part of each (:func:`stable_part`), on which the step's own stability
+        is judged; ``D`` itself where the lattice is stable.
+    omega_max : float
+        The highest frequency of a stable branch (without rotation).
+    min_stiffness : float
+        The lowest eigenvalue of ``D``: negative where the lattice itself is unstable.
     """
 
     def __init__(self, kernel, a1, a2, c0, depth, n=24):
@@ -319,6 +358,7 @@ class LatticeModes:
         eig = np.linalg.eigvalsh(self.D)
         self.omega_max = float(math.sqrt(max(eig.max(), 0.0)))
         self.min_stiffness = float(eig.min())
+        self.D_stable = stable_part(self.D) if self.min_stiffness < 0.0 else self.D
 
     def growth_rate(self, f0=0.0):
         """Growth rate (1/time) of the fastest unstable mode of the exact linear flow on this
@@ -332,25 +372,36 @@ class LatticeModes:
             cache[f0] = flow_growth_rate(self.D, f0)
         return cache[f0]
 
-    def _stable(self, growth, flow):
-        return bool(growth <= flow * (1.0 + NEUTRAL_TOL) or
-                    (flow > 1.0 and math.log(growth) <= (1.0 + FLOW_RATE_TOL) * math.log(flow)))
+    def _stable_growth(self, dt, f0, scheme):
+        """Spectral radius of the step matrix on the stable part of ``D``, per wave vector."""
+        return spectral_radius(step_matrices(scheme, self.D_stable, dt, f0))
+
+    def _is_stable(self, dt, f0, scheme):
+        return bool(np.max(self._stable_growth(dt, f0, scheme)) <= 1.0 + NEUTRAL_TOL)
 
     def estimate(self, dt, f0=0.0, scheme="verlet"):
-        """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``."""
-        rho = spectral_radius(step_matrices(scheme, self.D, dt, f0))
+        """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``: the step's own
+        (``growth``, ``stable``, on the stable part of the spectrum), with the growth a run
+        sees (``full_growth``) and the lattice's physical growth (``flow_growth``) beside
+        it."""
+        rho = self._stable_growth(dt, f0, scheme)
         worst = int(np.argmax(rho))
-        flow = math.exp(self._flow(f0) * dt)
         growth = float(rho[worst])
+        if self.D_stable is self.D:
+            full = growth
+        else:
+            full = float(np.max(spectral_radius(step_matrices(scheme, self.D, dt, f0))))
         return StabilityEstimate(
             omega_max=self.omega_max, omega_max_dt=self.omega_max * dt, f0_dt=f0 * dt,
-            growth=growth, flow_growth=flow, stable=self._stable(growth, flow),
-            worst_k=self.kvecs[worst],
+            growth=growth, full_growth=full, flow_growth=math.exp(self._flow(f0) * dt),
+            stable=bool(growth <= 1.0 + NEUTRAL_TOL), worst_k=self.kvecs[worst],
             scheme=scheme, dt=float(dt), f0=float(f0))
 
     def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400,
                           per_octave=12, octaves=32):
-        """Largest ``dt`` such that every step up to it is stable.
+        """Largest ``dt`` such that every step up to it is stable (:meth:`estimate`: no
+        physically stable branch grows by more than ``1 + NEUTRAL_TOL`` per step, whatever
+        the lattice's own instability does).
 
         Rotation opens narrow resonance bands near ``f0 dt = n pi`` (just below it, about
         ``(omega/f0)^2`` wide: 7e-3 rad at ``f0 = 20 omega_max``, 5e-4 at 60), far narrower
@@ -376,13 +427,13 @@ class LatticeModes:
         grid = grid[(grid > 0) & (grid <= dt_max)]
         lo = 0.0
         for dt in grid:  # increasing: stop at the first unstable step
-            if self.estimate(dt, f0, scheme).stable:
+            if self._is_stable(dt, f0, scheme):
                 lo = dt
                 continue
             hi = dt
             for _ in range(50):
                 mid = 0.5 * (lo + hi)
-                if self.estimate(mid, f0, scheme).stable:
+                if self._is_stable(mid, f0, scheme):
                     lo = mid
                 else:
                     hi = mid

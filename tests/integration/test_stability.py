@@ -91,13 +91,53 @@ def test_lattice_instability_is_not_blamed_on_the_step():
     modes = stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0)
     est = modes.estimate(0.1, 0.0)
     assert modes.min_stiffness < 0 and est.flow_growth > 1.01
-    assert est.growth > 1.01 and est.stable
+    assert est.full_growth > 1.01  # a run sees the lattice grow ...
+    assert est.growth <= 1.0 + stability.NEUTRAL_TOL and est.stable  # ... not the step
     # near h = 1.2 spacings it is stable, and Wendland C2 on the hexagonal lattice too
     model, _ = make_scene(NX, NX, lattice="square", kernel="cubic_spline", support=2.4)
     assert stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0).min_stiffness > 0
     model, _ = make_scene(NX, NX)
     a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, NX, NX)
     assert stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0).min_stiffness > 0
+
+
+# lattices that are themselves unstable (the exact flow grows somewhere in the zone)
+UNSTABLE_LATTICES = [("hex", "wendland_c2", 3.0), ("square", "wendland_c2", 2.5),
+                     ("hex", "imq", 2.5), ("hex", "cubic_spline", 3.0),
+                     ("square", "cubic_spline", 3.0)]
+
+
+def branch_growth(scheme, lam, dt):
+    """|growth| per step of each single branch ``xi'' = -lam xi`` (lam > 0, no rotation)."""
+    D = lam[:, None, None] * np.eye(2)[None]
+    return stability.spectral_radius(stability.step_matrices(scheme, D, dt, 0.0))
+
+
+@pytest.mark.parametrize("scheme", ["verlet", "yoshida4"])
+@pytest.mark.parametrize("lattice,kernel,support", UNSTABLE_LATTICES)
+def test_largest_stable_dt_keeps_every_stable_branch_neutral(lattice, kernel, support, scheme):
+    """On an unstable lattice the step is judged on its stable branches alone: the lattice's
+    own growth neither hides a numerically growing branch nor excuses one."""
+    model, _ = make_scene(NX, NX, lattice=lattice, kernel=kernel, support=support)
+    a1, a2 = core.lattice_vectors(lattice, model.Lx, model.Ly, NX, NX)
+    modes = stability.LatticeModes(model.kernel, a1, a2, model.c0, 1.0)
+    rate = modes.growth_rate(0.0)
+    assert modes.min_stiffness < 0 and rate > 0
+    dt = modes.largest_stable_dt(0.0, scheme)
+    if scheme == "verlet":
+        assert modes.omega_max * dt == pytest.approx(2.0, rel=1e-9)  # Verlet's own limit
+    lam = np.linalg.eigvalsh(modes.D).ravel()
+    lam = lam[lam > 0]
+    tol = stability.NEUTRAL_TOL
+    below = branch_growth(scheme, lam, 0.999 * dt)
+    above = branch_growth(scheme, lam, 1.001 * dt)
+    assert below.max() <= 1.0 + tol < above.max()
+    est = modes.estimate(0.999 * dt, 0.0, scheme)
+    assert est.stable and est.growth <= 1.0 + tol
+    assert not modes.estimate(1.001 * dt, 0.0, scheme).stable
+    # the lattice's physical growth is the exact flow's, reported apart from the step's
+    assert est.flow_growth == pytest.approx(math.exp(rate * 0.999 * dt), rel=1e-12)
+    assert est.full_growth > 1.0 + tol
 
 
 @pytest.mark.parametrize("ratio", [20, 60])
