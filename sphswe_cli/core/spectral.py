@@ -37,7 +37,18 @@ import numba as nb
 import numpy as np
 
 from .interpolate import pair_into
-from .kernels import PERIODIC_GAUSSIAN, PERIODIC_IMQ
+from .kernels import (
+    CUBIC_SPLINE,
+    GAUSSIAN,
+    GAUSSIAN_4,
+    GAUSSIAN_6,
+    GAUSSIAN_8,
+    IMQ,
+    PERIODIC_GAUSSIAN,
+    PERIODIC_IMQ,
+    WENDLAND_C2,
+    WENDLAND_C4,
+)
 from .lattice import mean_spacing
 from .neighbours import CellList
 
@@ -113,53 +124,192 @@ HANKEL_FLOOR = 1e-15
 #: the tail tests of :func:`_cutoff` take the transform's power-law envelope instead
 RESOLVED_FACTOR = 1e3
 
+#: the power ``p`` of a compact (or truncated) kernel's transform at large ``k``,
+#: ``|What| ~ C k^-p``, set by the kernel's least smooth point: a term ``r^n`` (``n`` odd)
+#: at the origin gives ``k^-(n+2)``, a jump of the ``j``-th derivative on a circle
+#: ``k^-(j+3/2)``. Wendland C2 has ``r^3`` at the origin (its edge gives ``k^-5.5``), C4
+#: ``r^5`` (edge ``k^-7.5``); the cubic spline's third derivative jumps at ``s/2`` and
+#: ``s``; the truncated Gaussians and IMQ keep value and slope at the cut, and their second
+#: derivative jumps there (``tests/integration/test_spectral.py`` checks each against the
+#: quadrature)
+DECAY_POWER = {WENDLAND_C2: 5.0, WENDLAND_C4: 7.0, CUBIC_SPLINE: 4.5, GAUSSIAN: 3.5,
+               GAUSSIAN_4: 3.5, GAUSSIAN_6: 3.5, GAUSSIAN_8: 3.5, IMQ: 3.5}
+#: the quadrature of a compact kernel's transform stops where the transform follows its power
+#: law: where the largest, the mean and the root-mean-square ``|What| k^p`` of three octaves
+#: in a row (the first above ``k s = 16``) agree to this fraction
+ASYMPTOTE_AGREEMENT = 0.05
+#: the quadrature gives up beyond this ``k s`` (a kernel of no known power that still
+#: resolves there takes the envelope fitted on its last octaves)
+QUADRATURE_REACH = 2.0**13
+
+
+class _Tail:
+    """A compact kernel's transform as the cut-off's tests see it: ``|What|`` by quadrature
+    at ``k_i = i dk``, ``dk = 1/(2 s)``, up to ``end``, and beyond it the power law
+    ``k^-p`` with three coefficients, for the largest ``|What|`` (``peak``: a single mode),
+    its mean (``mean``: the near-pair tails) and its root mean square (``rms``: the noise
+    tails); the transform oscillates, so the three differ (``2/pi`` and ``1/sqrt 2`` of the
+    peak for one circle's oscillation).
+
+    The quadrature runs an octave of ``k`` at a time until the transform follows the power
+    :data:`DECAY_POWER` of its kind (:data:`ASYMPTOTE_AGREEMENT`; or, where it stops
+    resolving the transform after two octaves agreed, there); each coefficient is the last
+    octave's, raised by its growth over the octave before where it still grows. Where the
+    quadrature no longer resolves the transform before (:data:`RESOLVED_FACTOR` times its
+    rounding floor: a truncated Gaussian cut so far out, 6 widths, that its edge's tail
+    lies below rounding and the transform still falls like a Gaussian), the power is fitted
+    from the maxima of the last two resolved octaves and the law continued from the last
+    resolved value, all three coefficients alike. (The largest ``|What| k^p`` of the upper
+    octave, as before, put the law a million times above the transform there.) Rounding
+    would otherwise enter the tails (weighted by ``k^2``, growing without end), and zero in
+    its place would drop a tail that matters at tight tolerances: at 1e-10 the cut fell
+    where Wendland C4's transform was 2e-16, and the gradient's error reached 1.25 of the
+    tolerance."""
+
+    def __init__(self, kernel):
+        s = kernel.support
+        self.dk = 0.5 / s
+        power = DECAY_POWER.get(kernel.kind)
+        values = []
+        stats = []  # (max, mean, rms) of |What| k^p over each octave above k s = 16
+        kr = None  # the last wave number the quadrature resolves
+        lo, hi = 0, 16  # this octave's samples: i in (lo, hi], k s = i / 2
+        self.fitted = True
+        while hi / 2 <= QUADRATURE_REACH:
+            k = self.dk * np.arange(lo + 1, hi + 1)
+            w = np.abs(hankel(kernel, k))
+            resolved = np.nonzero(w > RESOLVED_FACTOR * HANKEL_FLOOR)[0]
+            if resolved.size:
+                kr = k[resolved[-1]]
+            elif kr is not None:  # an octave with nothing resolved
+                # (on the power law already if the last two octaves agreed)
+                self.fitted = not _agree(stats[-2:])
+                break
+            values.append(w)
+            if power is not None and lo >= 32:
+                e = w * k**power
+                stats.append((e.max(), e.mean(), math.sqrt(np.mean(e * e))))
+                if _agree(stats[-2:]) and _agree(stats[-3:-1]):
+                    self.fitted = False
+                    break
+            lo, hi = hi, 2 * hi
+        values = np.concatenate(values)
+        if not self.fitted:
+            self.values = values
+            self.power = power
+            self.peak, self.mean, self.rms = (
+                last * max(1.0, last / before) for last, before in zip(stats[-1], stats[-2]))
+            return
+        # the quadrature no longer resolves the transform beyond kr (or gave up there)
+        n = int(round(kr / self.dk)) if kr is not None else 0
+        k = self.dk * np.arange(1, n + 1)
+        aw = values[:n]
+        upper = k > 0.5 * kr if n else k > 0.0
+        lower = (k > 0.25 * kr) & ~upper if n else upper
+        self.values = aw
+        if not (upper.any() and lower.any()):  # too few samples for an envelope
+            self.values = np.where(aw < HANKEL_FLOOR, 0.0, aw)
+            self.power, self.peak = 1.0, 0.0
+        else:
+            self.power = max(1.0, math.log2(aw[lower].max() / aw[upper].max()))
+            # continued from the level where the quadrature ends
+            self.peak = float(aw[n - 1] * kr**self.power)
+        self.mean = self.rms = self.peak
+
+    @property
+    def end(self):
+        """The last wave number the quadrature gives."""
+        return self.dk * self.values.size
+
+    def samples(self, n):
+        """``(peak, mean, square)`` of ``|What|`` at ``k_i = i dk``, ``i = 1..n``: the
+        quadrature up to :attr:`end`, the power law beyond."""
+        m = min(n, self.values.size)
+        k = self.dk * np.arange(m + 1, n + 1)
+        out = []
+        for c, e in ((self.peak, 1), (self.mean, 1), (self.rms, 2)):
+            out.append(np.concatenate([self.values[:m] ** e, (c * k ** -self.power) ** e]))
+        return out
+
+    def beyond(self, K, m, square=False):
+        """``int_K^inf k^m |What| dk`` (or ``k^m What^2``, ``square``) for ``K >= end``, in
+        closed form (infinite where the power law falls too slowly to converge)."""
+        c, p = (self.rms**2, 2.0 * self.power) if square else (self.mean, self.power)
+        e = p - m - 1.0
+        return c * K ** -e / e if e > 0.0 else math.inf
+
+
+def _agree(stats):
+    """Whether two octaves' ``(max, mean, rms)`` agree to :data:`ASYMPTOTE_AGREEMENT`."""
+    return len(stats) == 2 and all(abs(a / b - 1.0) <= ASYMPTOTE_AGREEMENT
+                                   for a, b in zip(*stats))
+
+
+_TAILS = {}
+
+
+def _tail(kernel):
+    """The :class:`_Tail` of a compact kernel, made once per kernel."""
+    key = (kernel.kind, kernel.support, tuple(kernel.params))
+    if key not in _TAILS:
+        if len(_TAILS) > 64:
+            _TAILS.clear()
+        _TAILS[key] = _Tail(kernel)
+    return _TAILS[key]
+
 
 def _sampled(kernel, k):
-    """:func:`transform` at ascending wave numbers ``k`` (the quadrature itself, no table),
-    for the tail tests of :func:`_cutoff`.
-
-    A compact kernel's transform decays like a power of ``k``. The quadrature runs an octave
-    of ``k`` at a time until it no longer resolves the transform (:data:`RESOLVED_FACTOR`
-    times its rounding floor); beyond, the transform is continued by its envelope
-    ``C k^-p``, with ``p`` from the maxima of the last two resolved octaves and ``C`` the
-    largest ``|What| k^p`` of the upper one. Rounding would otherwise enter the tails
-    (weighted by ``k^2``, growing without end), and zero in its place would drop a tail that
-    matters at tight tolerances: at 1e-10 the cut fell where Wendland C4's transform was
-    2e-16, and the gradient's error reached 1.25 of the tolerance."""
+    """:func:`transform` at ascending wave numbers ``k`` as the tail tests of
+    :func:`_cutoff` take it: a compact kernel's by quadrature up to its :class:`_Tail`'s
+    end, its power-law envelope beyond."""
     if kernel.periodic:
         return transform(kernel, k)
     k = np.asarray(k, dtype=np.float64)
-    w = np.zeros(k.size)
-    top = 0  # k[:top] is done by the quadrature
-    kr = None  # the last wave number it resolves
-    edge = 8.0 / kernel.support
-    while top < k.size:
-        nxt = int(np.searchsorted(k, edge, side="right"))
-        if nxt > top:
-            w[top:nxt] = hankel(kernel, k[top:nxt])
-            resolved = np.nonzero(np.abs(w[top:nxt]) > RESOLVED_FACTOR * HANKEL_FLOOR)[0]
-            if resolved.size:
-                kr = k[top + resolved[-1]]
-            top = nxt
-            if kr is not None and edge > 2.0 * kr:  # an octave with nothing resolved
-                break
-        edge *= 2.0
-    if top == k.size:
-        w[np.abs(w) < HANKEL_FLOOR] = 0.0
-        return w
-    aw = np.abs(w[:top])
-    kk = k[:top]
-    upper = (kk > 0.5 * kr) & (kk <= kr)
-    lower = (kk > 0.25 * kr) & (kk <= 0.5 * kr)
-    beyond = k > kr
-    if not (upper.any() and lower.any()):  # too few samples for an envelope
-        w[:top][aw < HANKEL_FLOOR] = 0.0
-        w[top:] = 0.0
-        return w
-    p = max(1.0, math.log2(aw[lower].max() / aw[upper].max()))
-    c = float(np.max(aw[upper] * kk[upper] ** p))
-    w[beyond] = c * k[beyond] ** -p
-    return w
+    t = _tail(kernel)
+    near = k <= t.end
+    out = np.empty(k.size)
+    out[near] = hankel(kernel, k[near]) if near.any() else 0.0
+    out[~near] = t.peak * k[~near] ** -t.power
+    return out
+
+
+def _upper_gamma(s, x):
+    """The upper incomplete gamma function ``Gamma(s, x)``, ``s >= 0``."""
+    from scipy.special import exp1, gamma, gammaincc
+
+    return float(exp1(x)) if s == 0 else float(gammaincc(s, x) * gamma(s))
+
+
+def _periodic_beyond(kernel, K, m, square=False):
+    """``int_K^inf k^m What dk`` (or ``k^m What^2``, ``square``) of a periodic kernel, in
+    closed form.
+
+    The Gaussian of order ``2m'``: with ``a = (k l)^2 / 4``, ``k^m What dk = 2^m l^-(m+1)
+    a^((m-1)/2) e^-a sum_{n<m'} a^n/n! da``, a sum of ``Gamma(n + (m+1)/2, A)``; its square
+    one of ``2^-s Gamma(s, 2A)``, ``s = i + j + (m+1)/2``. The IMQ, ``What = C e^{-b k} / k``
+    (``b = c R``, ``C`` read off :func:`transform`): ``C b^-m Gamma(m, b K)`` and ``C^2
+    (2b)^-(m-1) Gamma(m-1, 2 b K)``."""
+    if kernel.kind == PERIODIC_GAUSSIAN:
+        width, order = kernel.params[0], int(kernel.params[1] or 2)
+        terms = order // 2
+        A = 0.25 * (K * width) ** 2
+        scale = 2.0**m / width ** (m + 1)
+        total = 0.0
+        if square:
+            for i in range(terms):
+                for j in range(terms):
+                    s = i + j + 0.5 * (m + 1)
+                    total += (2.0**-s * _upper_gamma(s, 2.0 * A)
+                              / (math.factorial(i) * math.factorial(j)))
+        else:
+            for n in range(terms):
+                total += _upper_gamma(n + 0.5 * (m + 1), A) / math.factorial(n)
+        return scale * total
+    b = kernel.params[0] * kernel.params[1]
+    amp = float(transform(kernel, np.array([1.0 / b]))[0]) * math.e / b  # What k e^{b k}
+    if square:
+        return amp**2 * (2.0 * b) ** (1 - m) * _upper_gamma(m - 1, 2 * b * K)
+    return amp * b**-m * _upper_gamma(m, b * K)
 
 
 def hankel(kernel, k):
@@ -246,8 +396,7 @@ def nufft_eps(tolerance):
     return max(0.1 * tolerance, 1e-15)
 
 
-
-def _cutoff(kernel, tolerance, kmin, area_per_particle):
+def _cutoff(kernel, tolerance, kmin, area_per_particle, reach=1.0):
     """The wave number ``K`` beyond which the series may be cut, and ``G = max |k What|``.
 
     Three tests, each for the depth (``What``, relative to ``What_ref = max(What(0),
@@ -268,44 +417,99 @@ def _cutoff(kernel, tolerance, kmin, area_per_particle):
       of one mass's worth for the gradient and 0.2 to 3.5 for the depth, over Wendland C2,
       C4, the cubic spline and the truncated Gaussian at tolerances 1e-5 to 1e-10.)
 
-    Sampled at ``1/(2 w)``, ``w`` the kernel's length (support, width, or ``c R``; a compact
-    kernel's transform oscillates with period ``2 pi / s``), out to twice the cut at
-    least."""
+    The tails run to infinity. The transform is sampled at ``k_i = i / (2 w)``, ``w`` the
+    kernel's length (support, width, or ``c R``; a compact kernel's transform oscillates
+    with period ``2 pi / s``), the tails summed by the trapezoidal rule up to ``k_max``
+    (``64 / w``, and for a compact kernel past the end of its quadrature, :class:`_Tail`)
+    and beyond it in closed form: a periodic kernel's exactly (:func:`_periodic_beyond`), a
+    compact kernel's as its power law's integral. The cut is the first sample after the last
+    one that fails. Where even the last sample fails, a periodic kernel's samples are
+    extended, and a compact kernel's cut, which then lies on its power law, is solved for
+    there (:func:`_power_law_cut`) and rounded up to a sample. So the cut does not depend on
+    ``k_max``: ``reach`` (at least 1) multiplies it, and the tests double it."""
     if kernel.kind == PERIODIC_GAUSSIAN:
         length = kernel.params[0]
     elif kernel.kind == PERIODIC_IMQ:
         length = kernel.params[0] * kernel.params[1]
     else:
         length = kernel.support
-    kmax = 64.0 / length
+    dk = 0.5 / length
+    tail = None if kernel.periodic else _tail(kernel)
+    top = 64.0 / length if tail is None else max(64.0 / length, tail.end)
+    n = int(math.ceil(max(1.0, reach) * top / dk))
     ref_w = max(1.0, float(np.abs(_sampled(kernel, np.array([kmin])))[0]))
+    a = area_per_particle / (2.0 * math.pi)
     while True:
-        k = np.linspace(0.0, kmax, int(2 * kmax * length) + 2)[1:]
-        w = np.abs(_sampled(kernel, k))
-        g = k * w
+        k = dk * np.arange(1, n + 1)
+        kmax = float(k[-1])
+        if tail is None:
+            peak = np.abs(transform(kernel, k))
+            mean, square = peak, peak * peak
+
+            def beyond(m, sq=False, K=kmax):
+                return _periodic_beyond(kernel, K, m, sq)
+        else:
+            peak, mean, square = tail.samples(n)
+
+            def beyond(m, sq=False, K=kmax):
+                return tail.beyond(K, m, sq)
+
+        g = k * peak
         ref_g = float(np.max(g[k >= kmin])) if np.any(k >= kmin) else float(np.max(g))
-        dk = k[1] - k[0]
 
-        def tail(f, dk=dk):  # int_k^kmax f by the trapezoidal rule, from the top down
-            return np.concatenate([np.cumsum((0.5 * (f[1:] + f[:-1]) * dk)[::-1])[::-1],
-                                   [0.0]])
+        def above(f, rest):  # int_k^inf f: the trapezoidal rule to kmax, rest beyond
+            return rest + np.concatenate(
+                [np.cumsum((0.5 * (f[1:] + f[:-1]) * dk)[::-1])[::-1], [0.0]])
 
-        a = area_per_particle / (2.0 * math.pi)
-        noise_w = 4.0 * np.sqrt(a * tail(k * w * w))
-        noise_g = 4.0 * np.sqrt(a * tail(k**3 * w * w))
-        near_w = NEAR_FACTOR * a * tail(k * w)
-        near_g = NEAR_FACTOR * a * tail(k * k * w)
-        bad = np.nonzero((np.maximum.reduce([w, noise_w, near_w]) > tolerance * ref_w)
-                         | (np.maximum.reduce([g, noise_g, near_g]) > tolerance * ref_g))[0]
+        with np.errstate(invalid="ignore"):  # (an infinite tail: every sample fails)
+            noise_w = 4.0 * np.sqrt(a * above(k * square, beyond(1, True)))
+            noise_g = 4.0 * np.sqrt(a * above(k**3 * square, beyond(3, True)))
+            near_w = NEAR_FACTOR * a * above(k * mean, beyond(1))
+            near_g = NEAR_FACTOR * a * above(k * k * mean, beyond(2))
+        tw, tg = tolerance * ref_w, tolerance * ref_g
+        bad = np.nonzero((np.maximum.reduce([peak, noise_w, near_w]) > tw)
+                         | (np.maximum.reduce([g, noise_g, near_g]) > tg))[0]
         if not bad.size:
             return float(k[0]), ref_g
-        if bad[-1] < k.size // 2:
+        if bad[-1] < k.size - 1:
             return float(k[bad[-1] + 1]), ref_g
+        if tail is not None:  # the cut lies on the power law: solve for it
+            K = max(kmax, _power_law_cut(tail, tw, tg, a))
+            if not math.isfinite(K):
+                raise ValueError(
+                    f"the transform of kernel {kernel.name} falls like k^-{tail.power:.3g}, "
+                    f"too slowly for its tails to fall to the tolerance {tolerance:g}: a "
+                    "tolerance it cannot reach")
+            return dk * math.ceil(K / dk), ref_g
         if kmax * length > 2**16:
             raise ValueError(
                 f"the transform of kernel {kernel.name} has not fallen to the tolerance "
                 f"{tolerance:g} by k = {kmax:.3g}: a tolerance it cannot reach")
-        kmax *= 2.0
+        n *= 2
+
+
+def _power_law_cut(tail, tw, tg, a):
+    """The smallest ``K`` at which the tests of :func:`_cutoff` hold on a compact kernel's
+    power law (``K`` beyond the end of its quadrature): each test is ``A K^-e <= T``."""
+    p = tail.power
+    # (coefficient, e, T, whether the coefficient is divided by e: a tail's integral)
+    tests = [(tail.peak, p, tw, False), (tail.peak, p - 1.0, tg, False),  # single modes
+             # noise: (4 sqrt(a int))^2 <= T^2, int = rms^2 K^-(2p - m - 1) / (2p - m - 1)
+             (16.0 * a * tail.rms**2, 2.0 * p - 2.0, tw * tw, True),
+             (16.0 * a * tail.rms**2, 2.0 * p - 4.0, tg * tg, True),
+             # near pairs: NEAR_FACTOR a mean K^-(p - m - 1) / (p - m - 1)
+             (NEAR_FACTOR * a * tail.mean, p - 2.0, tw, True),
+             (NEAR_FACTOR * a * tail.mean, p - 3.0, tg, True)]
+    K = 0.0
+    for coef, e, t, integral in tests:
+        if coef <= 0.0:
+            continue
+        if e <= 0.0:
+            return math.inf
+        if integral:
+            coef /= e
+        K = max(K, (coef / t) ** (1.0 / e))
+    return K
 
 
 def _count(n):

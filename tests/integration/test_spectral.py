@@ -169,6 +169,94 @@ def test_modes_follow_the_tolerance_and_the_width():
         spectral.Modes(narrow, L, L, 1.0, 1600)
 
 
+#: the kernels whose cut the reach tests follow: the default (the periodic Gaussian of order
+#: 8, 3.5 spacings wide), the truncated Gaussians of order 2 and 6 and two compact kernels at
+#: their default supports (in spacings = box units here)
+REACH_KERNELS = [("periodic_gaussian", 6.0, {"width": 3.5, "order": 8}),
+                 ("gaussian", 6.0, {"width": 1.5}),
+                 ("gaussian", 6.0, {"width": 1.5, "order": 6}),
+                 ("wendland_c2", 2.5, {}), ("cubic_spline", 2.4, {})]
+
+
+@pytest.mark.parametrize("name,support,params", REACH_KERNELS,
+                         ids=[f"{n}-{p.get('order', 2)}" for n, _, p in REACH_KERNELS])
+def test_the_cut_does_not_depend_on_how_far_the_tails_are_integrated(name, support, params):
+    """576 particles in a 24 x 24 box: the largest mode number kept (``n1``, of ``2 n1 + 1``
+    modes a side) is the same to one when the tails' samples reach twice as far, and (where
+    the cut lies beyond them) when they reach past the cut itself, so that it is found on
+    the samples instead of solved for on the power law. Before the tails ran to infinity
+    they stopped at about twice the cut, and the cut followed: the truncated Gaussian of
+    order 2 at 1e-6 had ``n1`` 68 with the tails stopped there and 1656 with them 32 times
+    further (now 550; no case here moves at all)."""
+    L, n = 24.0, 576
+    kernel = core.make_kernel(name, support, **params)
+    kmin, area = 2 * math.pi / L, L * L / n
+    dk = 0.5 / (params["width"] if kernel.periodic else support)  # the samples' step
+    top = 128.0 * dk if kernel.periodic else max(128.0 * dk, spectral._tail(kernel).end)
+
+    def n1(K):
+        return math.ceil(K * L / (2 * math.pi))
+
+    for tol in (1e-6, 3e-7, 1e-10):
+        K, G = spectral._cutoff(kernel, tol, kmin, area)
+        K2, G2 = spectral._cutoff(kernel, tol, kmin, area, reach=2.0)
+        assert abs(n1(K2) - n1(K)) <= 1 and G2 == G, (tol, n1(K), n1(K2))
+        if K > top and K / dk < 4e5:  # the samples past the cut: found, not solved
+            K3 = spectral._cutoff(kernel, tol, kmin, area, reach=1.5 * K / top)[0]
+            assert abs(n1(K3) - n1(K)) <= 1, (tol, n1(K), n1(K3))
+
+
+def test_the_tails_beyond_the_samples_are_the_transforms_own_integrals():
+    """The closed forms that continue the tails: the periodic kernels' against quadrature of
+    their transforms, and a compact kernel's power law against its own samples."""
+    from scipy.integrate import quad
+
+    for kernel in (core.make_kernel("periodic_gaussian", 6.0, width=1.5),
+                   core.make_kernel("periodic_gaussian", 6.0, width=3.5, order=8),
+                   core.make_kernel("periodic_imq", 5.0)):
+        for K in (1.0, 3.0, 6.0):
+            for m in (1, 2, 3):
+                for square in (False, True):
+                    def f(k, m=m, square=square, kernel=kernel):
+                        w = spectral.transform(kernel, np.array([k]))[0]
+                        return k**m * (w * w if square else w)
+
+                    exact = quad(f, K, np.inf, epsabs=0.0, epsrel=1e-12, limit=200)[0]
+                    got = spectral._periodic_beyond(kernel, K, m, square)
+                    assert got == pytest.approx(exact, rel=1e-9, abs=1e-300), (
+                        kernel.name, K, m, square)
+    # the power law's integral equals the trapezoidal rule on its samples to 1e-5
+    tail = spectral._tail(core.make_kernel("cubic_spline", 2.4))
+    n = tail.values.size
+    _, mean, square = tail.samples(40 * n)
+    k = tail.dk * np.arange(1, 40 * n + 1)
+    for m, f, sq in ((1, mean, False), (2, mean, False), (1, square, True),
+                     (3, square, True)):
+        part = np.trapezoid((k**m * f)[n:], k[n:]) + tail.beyond(k[-1], m, sq)
+        assert part == pytest.approx(tail.beyond(k[n], m, sq), rel=1e-5), (m, sq)
+
+
+@pytest.mark.parametrize("name,support,params", [
+    ("wendland_c2", 2.5, {}), ("wendland_c4", 5.0, {}), ("cubic_spline", 2.4, {}),
+    ("gaussian", 6.0, {}), ("gaussian", 5.0, {"width": 1.0, "order": 6}),
+    ("imq", 5.0, {})])
+def test_compact_transforms_fall_like_their_stated_power(name, support, params):
+    """Each compact kernel's transform follows the power of :data:`spectral.DECAY_POWER`
+    (the cubic spline ``k^-4.5``, Wendland C2 ``k^-5``, C4 ``k^-7``, the truncated kernels
+    ``k^-3.5``) where its quadrature ends, and the power law continues it: over the next
+    octave, computed here, no ``|What| k^p`` exceeds the law's peak and their mean and root
+    mean square are the law's to 5%. (Measured: the largest was 0.979 to 0.9998 of the
+    peak, the mean 0.975 to 1.006 of the law's and the root mean square 0.980 to 1.005.)"""
+    kernel = core.make_kernel(name, support, **params)
+    tail = spectral._tail(kernel)
+    assert not tail.fitted and tail.power == spectral.DECAY_POWER[kernel.kind]
+    k = np.linspace(tail.end, 2 * tail.end, 2 * tail.values.size + 1)[1:]
+    e = np.abs(spectral.hankel(kernel, k)) * k**tail.power
+    assert e.max() <= tail.peak, (e.max() / tail.peak)
+    assert e.mean() == pytest.approx(tail.mean, rel=0.05), (e.mean() / tail.mean)
+    assert np.sqrt(np.mean(e * e)) == pytest.approx(tail.rms, rel=0.05)
+
+
 def test_a_periodic_kernel_needs_spectral_evaluation():
     kernel = core.make_kernel("periodic_imq", 5.0)
     with pytest.raises(ValueError, match="spectral"):

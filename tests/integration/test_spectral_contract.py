@@ -1,7 +1,8 @@
 """The spectral sums' tolerance contract over its whole range (docs/spectral.md, "The
-tolerance"): every kernel, every tolerance from 1e-2 to the tightest the NUFFTs reach,
-against sums we did not write through the same code: all pairs (compact and cut kernels)
-or the Fourier series summed directly in numpy (periodic ones)."""
+tolerance"): every kernel, every tolerance from 1e-2 to the tightest accepted (the NUFFTs'
+floor, or the most modes a run may use), against sums we did not write through the same
+code: all pairs (compact and cut kernels) or the Fourier series summed directly in numpy
+(periodic ones)."""
 
 import math
 
@@ -44,11 +45,14 @@ SWEEP_TOLERANCES = (1e-2, 3e-3, 1e-3, 1e-4, 1e-6, 1e-8, 1e-10)
                          ids=[f"{n}-{p.get('order', 2)}" for n, _, p in SWEEP_KERNELS])
 def test_the_tolerance_contract_holds_over_the_whole_range(name, support, params):
     """144 random particles in a 12 x 12 box, 3 seeds, (3.7), every tolerance from 1e-2 to
-    the tightest the NUFFTs reach: the depth within half of tolerance * h_mean and the
+    the tightest accepted: the depth within half of tolerance * h_mean and the
     acceleration within half of tolerance * c0 h_mean G of the all-pairs sums (compact
     and cut kernels) or of the directly summed Fourier series (periodic ones); a tolerance
-    below finufft's floor is refused with a ValueError naming the reachable one (the plan
-    turns it into exit 2), never a crash."""
+    below finufft's floor is refused with a ValueError naming the reachable one, one that
+    needs more than 2^26 modes (the compact kernels' tight tolerances: their cut grows as
+    a power of the tolerance) with one naming the modes (the plan turns both into exit 2),
+    never a crash. The truncated IMQ, whose transform falls like k^-3.5, is accepted at
+    1e-2 alone (1023 modes a side)."""
     L, n = 12.0, 144
     kernel = core.make_kernel(name, support, **params)
     tolerances = []
