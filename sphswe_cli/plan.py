@@ -691,13 +691,22 @@ def _lattice(sc):
     return nx, ny, n, spacing
 
 
-def _time_step(sc, support, depth_max, speed):
+#: the periodic IMQ's default step is ``OMEGA_CFL * cfl / omega_max`` (omega_max dt = 1 at
+#: the default cfl 0.25), its support being nominal: its fastest wave is set by ``c R``
+OMEGA_CFL = 4.0
+
+
+def _time_step(sc, support, depth_max, speed, omega_max):
     """``(dt, dt_from)``: time.dt, or the CFL rule's; refused unless positive and finite."""
     if sc.time.dt is not None:
         return float(sc.time.dt), "time.dt"
     with _numbers(sc, "the time step is derived from time.cfl",
                   ("time.cfl", "kernel.support", "physics.c0", "initial")):
-        dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
+        if sc.kernel.type == "periodic_imq":  # by its fastest wave, and the flow's speed
+            dt = sc.time.cfl * min(OMEGA_CFL / omega_max,
+                                   support / speed if speed > 0 else math.inf)
+        else:
+            dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
     if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"time.cfl={sc.time.cfl:g}: gives the time step dt={dt!r} (cfl * "
                          f"support {support:.4g} / (sqrt(c0 max h) + max|U|) = {sc.time.cfl:g} "
@@ -759,8 +768,11 @@ def _make_plan(scenario, params, force=False):
         conditioning = initial.lattice_conditioning(kernel, p.lattice, spacing, **summing)
     masses = p.masses
     if masses == "auto":
+        # (the periodic IMQ's transform is far from 1 at resolved scales: only interpolated
+        # masses give its depth the initial one, jittered or not)
         masses = "equal" if p.placement == "equal_mass" else \
-            "lattice" if p.jitter or conditioning < MASS_CONDITIONING_MIN else "interpolate"
+            "lattice" if conditioning < MASS_CONDITIONING_MIN or \
+            (p.jitter and sc.kernel.type != "periodic_imq") else "interpolate"
     if masses == "alternating" and ny % 2:
         raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
                          f"rows, and this {p.lattice} lattice has {ny}; change "
@@ -770,7 +782,10 @@ def _make_plan(scenario, params, force=False):
     _check_energy(sc, n, depth_min, depth_max, speed)
     loops, loop_lengths = _loops(sc)
 
-    dt, dt_from = _time_step(sc, support, depth_max, speed)
+    a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
+    with _numbers(sc, "the lattice's waves are found", ("physics.c0", "initial", "kernel")):
+        modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
+    dt, dt_from = _time_step(sc, support, depth_max, speed, float(modes.omega_max))
     steps = _steps(sc, dt, dt_from)
     out_every = sc.output.every_steps if sc.output.every_steps is not None else \
         whole_steps(sc.output.every_time, dt, "output.every_time")
@@ -783,7 +798,6 @@ def _make_plan(scenario, params, force=False):
         if not all(math.isfinite(v) for v in scale):  # the step matrices would hold inf/NaN
             raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = "
                                 f"{scale[1]:g}")
-        modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
         est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
         forced = []
         if not est.stable:
@@ -857,6 +871,17 @@ def _make_plan(scenario, params, force=False):
             f"{p.lattice} lattice is {conditioning:.2g}, below {MASS_CONDITIONING_MIN:g}: "
             "the masses carry round-off amplified by its inverse (masses 'auto' takes "
             "'lattice' here, whose smoothing bias is of the kernel's order)")
+    if sc.kernel.type == "periodic_imq" and masses != "interpolate" and variation > 0:
+        longest = 2.0 * math.pi / max(Lx, Ly)
+        shortest = 2.0 * math.pi / (4.0 * spacing)  # a wave of four spacings
+        w_long, w_short = (float(core.spectral.transform(kernel, np.array([k]))[0])
+                           for k in (longest, shortest))
+        warnings.append(
+            f"particles.masses '{masses}' with kernel periodic_imq: this kernel's transform is "
+            f"{w_long:.3g} at the box's longest wave and {w_short:.2g} at four spacings, not "
+            "1, so the SPH depth is the initial depth's anomaly scaled by it, wave by wave: "
+            "use masses 'interpolate' (the default for this kernel), whose SPH depth is the "
+            "initial depth at every particle")
     if spectral is not None and not kernel.periodic and \
             spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
         # (a periodic kernel has no direct sums to compare with)

@@ -30,13 +30,14 @@ settings=(
   "c2-s2.5|$V --set kernel.type=wendland_c2 --set kernel.support=2.5"
   "imq-s5|$V --set kernel.type=imq --set kernel.support=5"
   # summed spectrally (no cut): the periodic Gaussian of order 2 at width 1.5 and three
-  # tolerances, two other widths, and the paper's periodic IMQ (its global, unnormalised
-  # kernel smooths too much for 'interpolate' masses: lattice masses)
+  # tolerances, two other widths, and the paper's periodic IMQ (with its default masses,
+  # interpolated, and with lattice masses, whose depth its transform scales)
   "spec-gauss-w1.5-t1e-8|$P"
   "spec-gauss-w1.5-t1e-6|$P --set kernel.tolerance=1e-6"
   "spec-gauss-w1.5-t1e-4|$P --set kernel.tolerance=1e-4"
   "spec-gauss-w1.25-t1e-6|$P --set kernel.support=5 --set kernel.tolerance=1e-6"
   "spec-gauss-w2-t1e-6|$P --set kernel.support=8 --set kernel.tolerance=1e-6"
+  "spec-imq|$V --set kernel.type=periodic_imq --set kernel.tolerance=1e-6"
   "spec-imq-lattice|$V --set kernel.type=periodic_imq --set particles.masses=lattice --set kernel.tolerance=1e-6"
 )
 for n in ${COUNTS:-4096 16384 65536}; do

@@ -373,15 +373,17 @@ def _spectral_lines(by, fronts, d16):
             + ", ".join(_g(by[(f"gauss-w{w}-s{4 * float(w):g}", 16384)]["depth_err"])
                         if (f"gauss-w{w}-s{4 * float(w):g}", 16384) in by else "?"
                         for w in ("1.25", "1.5", "2")) + ").")
-    imq = by.get(("spec-imq-lattice", 16384))
-    if imq:
+    imq, imq_lattice = (by.get((name, 16384)) for name in ("spec-imq", "spec-imq-lattice"))
+    if imq and imq_lattice:
         lines.append(
-            f"* The paper's kernel itself (`periodic_imq`, summed spectrally, masses "
-            f"`lattice`) scores {_g(imq['depth_err'])} at 16,384 particles: its global, "
-            "unnormalised weight makes the SPH depth a smoothed field with dispersion "
-            "`omega^2 ~ k`, another model than the shallow water equations this case is "
-            "measured against (`interpolate` masses fail: the depth cannot be deconvolved "
-            "through it).")
+            f"* The paper's kernel itself (`periodic_imq`, summed spectrally) scores "
+            f"{_g(imq['depth_err'])} at 16,384 particles with its default, interpolated "
+            f"masses and {_g(imq_lattice['depth_err'])} with lattice masses, whose depth its "
+            "transform scales wave by wave (the plan warns): its global weight, which "
+            "cannot be normalised, gives the dispersion `omega^2 ~ k`, another model than "
+            "the shallow water equations this case is measured against, and its velocity "
+            "interpolant is no partition of unity, so its vorticity on the grid means "
+            "little (docs/model.md §8).")
     return lines
 
 

@@ -517,10 +517,13 @@ def _periodic_gaussian(support, width=None, order=2):
 
 
 def _periodic_imq(support, R=None, c=1.0):
-    """The paper's inverse multiquadric ``((r/R)^2 + c^2)^(-1/2)`` on the periodic box, by
-    its Fourier series ``What(k) = 2 pi R exp(-c R k) / k``, the ``k = 0`` term (whose image
-    sum diverges) replaced by the mean depth. Unnormalised, as in the paper: long waves
-    have ``omega^2 ~ k``.
+    """The paper's inverse multiquadric ``psi = ((r/R)^2 + c^2)^(-1/2)`` on the periodic box,
+    divided by the area ``2 pi c R^2`` (so that ``W(0) = 1 / (2 pi (c R)^2)``, the peak of a
+    Gaussian of width ``c R``), by its Fourier series ``What(k) = exp(-c R k) / (c R k)``,
+    the ``k = 0`` term (whose image sum diverges) replaced by the mean depth. A function of
+    ``k c R`` alone: the same scenario in other length units is the same run. It cannot be
+    normalised (``psi`` decays like ``1/r``), and long waves have ``omega^2 ~ k``
+    (docs/model.md §2).
 
     ``R`` by default ``support / 2.5`` (the nominal ``support`` cuts nothing).
     """

@@ -110,9 +110,11 @@ def transform(kernel, k):
             series = series + term
         return np.exp(-a) * series
     if kernel.kind == PERIODIC_IMQ:
+        # psi = ((r/R)^2 + c^2)^(-1/2) over the area 2 pi c R^2 (W(0) is a Gaussian's of
+        # width c R): a transform of k c R alone, so the run is free of the length unit
         R, c = kernel.params[0], kernel.params[1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            out = 2.0 * math.pi * R * np.exp(-c * R * k) / k
+            out = np.exp(-c * R * k) / (c * R * k)
         return np.where(k > 0.0, out, 1.0)
     return HankelTable(kernel, float(np.max(k, initial=0.0))).evaluate(k)
 

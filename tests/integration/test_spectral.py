@@ -151,10 +151,13 @@ def test_transforms_of_the_kernels():
     from sphswe_cli.core.stability import kernel_transform
 
     assert np.abs(table[:50] - kernel_transform(kernel, k[:50])).max() < 1e-10
-    # the periodic IMQ: 2 pi R exp(-c R k) / k, the mean replaced by 1
-    imq = core.make_kernel("periodic_imq", 5.0, R=2.0, c=0.5)
-    w = spectral.transform(imq, np.array([0.0, 1.0]))
-    assert w[0] == 1.0 and abs(w[1] - 2 * math.pi * 2.0 * math.exp(-1.0)) < 1e-14
+    # the periodic IMQ: 2 pi R exp(-c R k) / k over the area 2 pi c R^2, the mean replaced
+    # by 1
+    imq = core.make_kernel("periodic_imq", 5.0, R=2.0, c=0.25)
+    w = spectral.transform(imq, np.array([0.0, 1.0, 2.0]))
+    assert w[0] == 1.0
+    assert np.allclose(w[1:], 2 * math.pi * 2.0 * np.exp(-0.5 * np.array([1.0, 2.0]))
+                       / np.array([1.0, 2.0]) / (2 * math.pi * 0.25 * 2.0**2), rtol=1e-14)
 
 
 def test_modes_follow_the_tolerance_and_the_width():
