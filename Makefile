@@ -47,9 +47,9 @@ demo: $(STAMP)
 	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --reference analytic --plot $(DEMO_RUN)-plots
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 
-# The speed-accuracy experiments (about 30 minutes on 2 cores): runs into runs/tradeoff/,
+# The speed-accuracy experiments (about 50 minutes on 2 cores): runs into runs/tradeoff/,
 # CSV and figures into experiments/tradeoff/results/, the README sections "Choosing speed
-# or accuracy" and "The long horizon" and docs/model.md §10 regenerated.
+# or accuracy" and "The long horizon" and docs/model.md §10 and §11 regenerated.
 TRADEOFF_OUT ?= runs/tradeoff
 tradeoff: $(STAMP)
 	bash experiments/tradeoff/kernels.sh $(TRADEOFF_OUT)
@@ -58,10 +58,12 @@ tradeoff: $(STAMP)
 	bash experiments/tradeoff/compositions.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/threads.sh $(TRADEOFF_OUT)
 	bash experiments/tradeoff/longhorizon.sh $(TRADEOFF_OUT)
+	bash experiments/tradeoff/remesh.sh $(TRADEOFF_OUT)
 	mkdir -p experiments/tradeoff/results
 	cp $(TRADEOFF_OUT)/*.csv experiments/tradeoff/results/
 	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme README.md
 	$(PY) experiments/tradeoff/longhorizon.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md --readme README.md
+	$(PY) experiments/tradeoff/remesh.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md
 
 # Regenerate the scenario reference page from the schema.
 docs: $(STAMP)

@@ -147,6 +147,14 @@ checkpoint:
   every_minutes: 30.0
   # How many of the latest checkpoints to keep.
   keep: 2
+# Noise control by remeshing (off by default).
+remesh:
+  # Model time between remeshes (rounded to the nearest whole number of steps); null with every_steps null: never.
+  every_time: null
+  # Steps between remeshes, instead of every_time.
+  every_steps: null
+  # The new masses: 'lattice' (the depth at the site times the site's area, which smooths the depth once more by the kernel), 'corrected' (that, and the velocities, improved by one Richardson step towards the interpolation: the second smoothing's bias squared, and round-off amplified at most twofold), 'interpolate' (the masses whose SPH depth equals the depth at every site, solved exactly on the lattice), or 'auto' (interpolate where the kernel matrix is well conditioned, as for particles.masses, else corrected). The total mass and momentum are kept exactly.
+  masses: auto
 # Circulation loops (a scene without loops pays nothing for them).
 # e.g. loops: [{kind: particles, shape: circle, radius: 0.2}]
 loops: []

@@ -167,7 +167,7 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
         "masses 'lattice'")
 
 
-def lattice_mass_solve(model, lattice, nx, ny, pos, target):
+def lattice_mass_solve(model, lattice, nx, ny, pos, target, systems=None):
     """Solve ``A m = target``, ``A_kj = W(X_k - X_j)``, exactly on an unjittered periodic
     lattice (``pos`` as :func:`lattice_points` builds it), in O(N log N).
 
@@ -179,12 +179,14 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
     becomes one ``classes x classes`` system per wave vector. The blocks' entries are the
     depth that a unit mass on the first site of each class gives at every site, by the
     model's own sums (direct or spectral). Returns ``(m, conditioning)``: the smallest
-    over the largest ``|eigenvalue|`` of those systems (the lattice sums of ``What``)."""
+    over the largest ``|eigenvalue|`` of those systems (the lattice sums of ``What``).
+    ``systems``: ``(a, conditioning)`` of :func:`lattice_systems` for this lattice and
+    model, to solve for several targets at the cost of their FFTs alone."""
     classes = 2 if lattice == "hex" else 1
-    a = _lattice_systems(model, lattice, nx, ny, pos)
+    a, conditioning = systems if systems is not None else \
+        lattice_systems(model, lattice, nx, ny, pos)
     grid = np.asarray(target, dtype=float).reshape(ny, nx)
     h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
-    conditioning = _conditioning(a)
     if not conditioning > 0.0:
         raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
                                 "singular on this lattice (a lattice sum of the kernel's "
@@ -195,6 +197,13 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target):
     for p in range(classes):
         m[p::classes] = np.real(np.fft.ifft2(mhat[..., p]))
     return m.ravel(), conditioning
+
+
+def lattice_systems(model, lattice, nx, ny, pos):
+    """``(a, conditioning)``: the kernel matrix's systems on the unjittered lattice ``pos``
+    and their conditioning, for :func:`lattice_mass_solve`."""
+    a = _lattice_systems(model, lattice, nx, ny, pos)
+    return a, _conditioning(a)
 
 
 def _conditioning(a):

@@ -151,6 +151,9 @@ class RunPlan:
     tolerance: float | None = None
     modes: tuple | None = None
     nufft_tolerance: float | None = None
+    #: noise control: steps between remeshes (None: never) and how the masses are made
+    remesh_every: int | None = None
+    remesh_masses: str | None = None
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -728,6 +731,40 @@ def _steps(sc, dt, dt_from):
     return int(math.ceil(n))
 
 
+def _remesh(sc, dt, steps, conditioning, loops):
+    """``(steps between remeshes, masses)``, or ``(None, None)`` for a run without them;
+    refuses what a remesh would make meaningless."""
+    r = sc.remesh
+    if not r.on:
+        return None, None
+    if r.every_steps is not None:
+        every, key = int(r.every_steps), f"remesh.every_steps={r.every_steps}"
+    else:
+        key = f"remesh.every_time={r.every_time:g}"
+        n = r.every_time / dt
+        if not n < MAX_STEPS:
+            raise InputError(f"{key}: is {n:.3g} steps of dt={dt:.6g}, more than the "
+                             f"{MAX_STEPS:,} a run may have; shorten it")
+        every = max(1, int(round(n)))  # a cadence, not a record time: the nearest step
+    if sc.output.trajectories:
+        raise InputError(f"{key}: a remesh replaces the particles by new ones on the "
+                         "lattice, so trajectories.nc would join unrelated particles under "
+                         "one identity; set output.trajectories: false (the grid and the "
+                         "tracer loops follow the flow across remeshes)")
+    chains = [i for i, (kind, _) in enumerate(loops) if kind == core.LOOP_KINDS[1]]
+    if chains:
+        raise InputError(f"{key}: loops[{chains[0]}] is a chain of particles "
+                         f"(kind '{core.LOOP_KINDS[1]}'), which a remesh replaces; use kind "
+                         f"'{core.LOOP_KINDS[0]}', whose points the SPH velocity carries")
+    if every >= steps:
+        raise InputError(f"{key}: is {every} steps, not fewer than the run's {steps}: the "
+                         "run would never remesh; shorten it or set remesh.every_* to null")
+    masses = r.masses
+    if masses == "auto":
+        masses = "interpolate" if conditioning >= MASS_CONDITIONING_MIN else "corrected"
+    return every, masses
+
+
 def _make_plan(scenario, params, force=False):
     sc = scenario
     p = sc.particles
@@ -790,7 +827,8 @@ def _make_plan(scenario, params, force=False):
     out_every = sc.output.every_steps if sc.output.every_steps is not None else \
         whole_steps(sc.output.every_time, dt, "output.every_time")
 
-    a1, a2 = core.lattice_vectors(p.lattice, Lx, Ly, nx, ny)
+    remesh_every, remesh_masses = _remesh(sc, dt, steps, conditioning, loops)
+
     # inf/NaN in the step matrices (LinAlgError, a ValueError), a math domain error: named
     with _numbers(sc, f"the stability of the step dt={dt:.6g} is estimated",
                   (dt_from, "physics.c0", "physics.f0", "initial", "kernel")):
@@ -911,4 +949,5 @@ def _make_plan(scenario, params, force=False):
         loops=loops, warnings=tuple(warnings), memory_bytes=memory_bytes,
         output_bytes=output_bytes, evaluation=evaluation, tolerance=tolerance,
         modes=None if spectral is None else tuple(spectral.shape),
-        nufft_tolerance=None if spectral is None else spectral.eps)
+        nufft_tolerance=None if spectral is None else spectral.eps,
+        remesh_every=remesh_every, remesh_masses=remesh_masses)

@@ -35,6 +35,7 @@ from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
 from .io import netcdf
 from .plan import DISK_REFUSE, DISK_WARN, WHOLE_STEP_TOL, RunPlan, make_plan
 from .progress import NullProgress
+from .remesh import Remesher
 from .scenario.resolve import resolve, to_yaml
 from .simulation import (
     Diagnostics,
@@ -43,6 +44,8 @@ from .simulation import (
     Grid,
     LoopHealth,
     ProgressReport,
+    Remesh,
+    RemeshSchedule,
     Simulation,
     ThreadGovernor,
     WallClockLimit,
@@ -227,6 +230,10 @@ def _simulation(sc, plan, stepper, loops, *, run_dir, progress, max_wall, comman
                  ProgressReport(progress)]
     if loops is not None or diagnostics.quality_tolerance is not None:
         callbacks.append(LoopHealth(diag_every, progress.warn))
+    if plan.remesh_every is not None:  # after the frame's readers, before the pause
+        callbacks.append(Remesh(RemeshSchedule(plan.remesh_every),
+                                Remesher(stepper.model, plan.lattice, plan.lattice_shape,
+                                         plan.remesh_masses)))
     if max_wall is not None:
         callbacks.append(WallClockLimit(60.0 * max_wall))
     if adaptive_threads:

@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 
 from . import core, layout
+from .remesh import RemeshError
 
 BLOCK_SECONDS = 2.0
 
@@ -292,6 +293,32 @@ class LoopHealth:
         news, sim.diagnostics.loop_news = sim.diagnostics.loop_news, []
         for text in news:
             self.warn(text)
+
+
+class RemeshSchedule(Every):
+    """Due every ``steps`` steps, but not at the start, nor at a stop step that is not a
+    multiple of them (so a run extended from its end remeshes where the longer run
+    would)."""
+
+    def due(self, step, stop):
+        return step % self.steps == 0 and step > 0
+
+
+class Remesh:
+    """Remeshes the particles (:class:`~.remesh.Remesher`) when due, after the writers
+    have recorded the state before it; a remesh that cannot be made stops the run as
+    ``unstable``. Keep it after the callbacks that read the frame, and before those that
+    may pause the run (whose checkpoint must hold the remeshed state: a resume does not
+    record its first step again)."""
+
+    def __init__(self, schedule, remesher):
+        self.schedule, self.remesher = schedule, remesher
+
+    def __call__(self, sim, frame):
+        try:
+            self.remesher(sim.stepper)
+        except RemeshError as exc:
+            raise Stop("unstable", str(exc)) from None
 
 
 class WallClockLimit:

@@ -227,6 +227,23 @@ class Stepper:
         if self.chains is not None:
             self.chains.reindex(self.state)
 
+    def replace_particles(self, x, y, u, v, mass, pv):
+        """Put new particles in place of the current ones (a remesh): the same count, in
+        storage order, identities ``0 .. n-1``; the sums start afresh, as a restored
+        stepper's do. Chains of particles cannot follow, and are refused."""
+        if self.chains is not None:
+            raise ValueError("a stepper with particle chains cannot replace its particles")
+        s = self.state
+        for name, a in zip(("x", "y", "u", "v", "mass", "pv"), (x, y, u, v, mass, pv)):
+            getattr(s, name)[:] = a
+        s.ident[:] = np.arange(s.n)
+        self.sums = make_sums(model=self.model, state=s)
+        self._forces_valid = False
+        self._depth = None
+        self._ndens = None
+        if self.tracers is not None:
+            self.tracers.forces_valid = False
+
     # -- checkpoints ---------------------------------------------------------------------
 
     def checkpoint(self):

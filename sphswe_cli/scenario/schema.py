@@ -352,6 +352,44 @@ class Diagnostics(Section):
                                     "for 3.7) exceeds this.")
 
 
+class Remesh(Section):
+    """Noise control, off by default: every so often the particles are put back on their
+    unjittered lattice, with masses from the SPH depth there and velocities and PV labels
+    from the SPH fields (docs/model.md §11). It filters the particle noise that strain
+    brings into a long run, and it gives up exact conservation of energy and circulation,
+    and time reversibility, to do so."""
+
+    every_time: float | None = Field(None, gt=0, description="Model time between remeshes "
+                                     "(rounded to the nearest whole number of steps); null "
+                                     "with every_steps null: never.")
+    every_steps: int | None = Field(None, gt=0, description="Steps between remeshes, "
+                                    "instead of every_time.")
+    masses: Literal["auto", "lattice", "corrected", "interpolate"] = Field(
+        "auto", description="The new masses: 'lattice' (the depth at the site times the "
+        "site's area, which smooths the depth once more by the kernel), 'corrected' (that, "
+        "and the velocities, improved by one Richardson step towards the interpolation: "
+        "the second smoothing's bias squared, and round-off amplified at most twofold), "
+        "'interpolate' (the masses whose SPH depth equals the depth at every site, solved "
+        "exactly on the lattice), or 'auto' (interpolate where the kernel matrix is well "
+        "conditioned, as for particles.masses, else corrected). The total mass and momentum "
+        "are kept exactly.")
+
+    @model_validator(mode="after")
+    def _cadence(self):
+        if self.every_steps is not None and self.every_time is not None:
+            raise ValueError("give at most one of remesh.every_steps and remesh.every_time")
+        return self
+
+    @field_validator("every_time")
+    @classmethod
+    def _fin(cls, v, info):
+        return _finite(v, info.field_name)
+
+    @property
+    def on(self):
+        return self.every_steps is not None or self.every_time is not None
+
+
 class Checkpoint(Section):
     """Checkpoints of the full state, from which ``sphswe run --resume`` continues exactly."""
 
@@ -467,6 +505,8 @@ class Scenario(Section):
     diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Diagnostics.")
     checkpoint: Checkpoint = Field(default_factory=Checkpoint, description="Checkpoints "
                                    "for resuming a run.")
+    remesh: Remesh = Field(default_factory=Remesh, description="Noise control by "
+                           "remeshing (off by default).")
     loops: list[Loop] = Field(default_factory=list, description="Circulation loops (a scene "
                               "without loops pays nothing for them).")
     seed: int = Field(0, ge=0, description="Seed of every random choice (jitter, random "
