@@ -111,15 +111,16 @@ def _set_threads(threads):
     return False
 
 
-def _warn(plan, strict):
-    """The plan's warnings on stderr (always: --quiet silences progress only); with
-    ``strict`` they refuse the run."""
-    for w in plan.warnings:
+def _warn(plan, strict, extra=()):
+    """The plan's warnings (and ``extra`` ones, the built state's) on stderr (always:
+    --quiet silences progress only); with ``strict`` they refuse the run."""
+    warnings = tuple(plan.warnings) + tuple(extra)
+    for w in warnings:
         click.echo(f"sphswe: warning: {w}", err=True)
-    if strict and plan.warnings:
+    if strict and warnings:
         from sphswe_cli.errors import InputError
 
-        raise InputError(f"--strict: the scenario draws {len(plan.warnings)} warning(s) (above); "
+        raise InputError(f"--strict: the scenario draws {len(warnings)} warning(s) (above); "
                          "nothing was written")
 
 
@@ -244,15 +245,19 @@ def validate(scenario, overrides, build_state, as_json, strict):
 
     sc, params, _ = _load(scenario, overrides)
     plan = make_plan(sc, params)
+    built = ()
     if build_state:
         from sphswe_cli.build import build
 
-        build(plan, sc, params)
+        built = build(plan, sc, params).warnings
     if as_json:
         import json
 
+        if strict:
+            _warn(plan, strict, built)
         click.echo(json.dumps({"scenario": sc.model_dump(mode="json"),
-                               "plan": plan.to_dict()}, indent=2))
+                               "plan": plan.to_dict(), "state_warnings": list(built)},
+                              indent=2))
         return
     click.echo(to_yaml(sc), nl=False)
     click.echo("# plan" + (" (initial state built and checked)" if build_state else ""),
@@ -260,7 +265,7 @@ def validate(scenario, overrides, build_state, as_json, strict):
     for line in plan.lines():
         if not line.startswith("warning: "):
             click.echo(f"#   {line}", err=True)
-    _warn(plan, strict)
+    _warn(plan, strict, built)
 
 
 @main.command()

@@ -327,6 +327,8 @@ def _start(scenario, params, run_dir, *, overwrite=False, command_line="", progr
     progress = progress or NullProgress()
     cold = _announce_compilation(progress, plan.model(scenario), scenario.precision)
     scene = build(plan, scenario, params)
+    for w in scene.warnings:
+        progress.warn(w)
     stepper = core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=scenario.time.scheme,
                            tracers=scene.loops.tracers if scene.loops else None,
                            chains=scene.loops.chains if scene.loops else None)

@@ -117,3 +117,29 @@ def test_the_plan_is_stored_and_analyze_reads_it_back(tmp_path, small_yaml):
             assert json.loads(ds.getncattr(layout.PLAN_ATTR)) == plan
     report = json.loads(cli("analyze", run, "--format", "json").stdout)
     assert report["runs"][0]["plan"] == plan
+
+
+JITTERED = """\
+particles:
+  count: 1024
+  jitter: {jitter}
+  masses: interpolate
+kernel:
+  type: cubic_spline
+initial:
+  preset: rest
+"""
+
+
+@pytest.mark.parametrize("jitter,warned", [(0.2, True), (0.05, False)])
+def test_interpolated_masses_spread_past_the_cells_areas_are_warned_about(tmp_path, jitter,
+                                                                          warned):
+    # the cubic spline's indefinite matrix on a lattice jittered by 0.2 spacings: masses
+    # from 0.07 to 1.7 times the lattice masses (the cells' areas vary at most 5.4-fold)
+    scen = tmp_path / "jittered.yaml"
+    scen.write_text(JITTERED.format(jitter=jitter))
+    res = cli("validate", scen, "--build")
+    assert res.exit_code == 0, res.output
+    assert ("particles.masses 'interpolate': the masses range from" in res.stderr) == warned
+    strict = cli("validate", scen, "--build", "--strict", "--set", "time.steps=1")
+    assert (strict.exit_code == 2) == warned
