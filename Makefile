@@ -13,16 +13,20 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,dev]'
 	touch $(STAMP)
 
-# The full suite, slow checks included (CI runs this through .ci/run), one worker per core.
+# The suite without the long checks (marked slow), one worker per core: under 10 minutes
+# on two cores. CI (.ci/run) runs it, then make slow.
 test: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist loadfile
-
-# Everything but the long-time checks.
-test-fast: $(STAMP)
 	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
+# The inner loop: the unit tests and the CLI's parse and plan tests.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -n auto -m "not slow" tests/unit tests/cli/test_plan.py \
+		tests/cli/test_bad_input.py tests/cli/test_input_culprits.py
+
+# The long checks: long-time conservation and accuracy, a sweep's killed worker, the
+# widest mass solve.
 slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -n auto --dist loadfile -m slow
 
 # The fuzz tests with ten times the examples (drawn afresh each time; about 5 minutes).
 # make test runs them at scale 1, reproducibly.

@@ -113,6 +113,7 @@ def _cmdline(pid):
         return ""
 
 
+@pytest.mark.slow
 def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
     sweep = _files(tmp_path, steps=1500)
     out = tmp_path / "OUT"

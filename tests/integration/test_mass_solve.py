@@ -48,7 +48,8 @@ def _dense(kernel, pos):
 @pytest.mark.parametrize("kernel", [{"type": "cubic_spline", "support": 4.0},
                                     {"type": "gaussian", "order": 4, "width": 3.0,
                                      "support": 5.5},
-                                    {"type": "gaussian", "order": 8, "width": 1.5}])
+                                    pytest.param({"type": "gaussian", "order": 8,
+                                                  "width": 1.5}, marks=pytest.mark.slow)])
 def test_the_lattice_solve_is_exact_where_minres_struggles(lattice, kernel):
     """On an unjittered lattice the kernel matrix is block-circulant: its FFT solve
     reproduces a known mass field (rough: every mode) against the dense matrix, including
