@@ -255,9 +255,10 @@ def validate(scenario, overrides, build_state, as_json, strict):
 
         if strict:
             _warn(plan, strict, built)
-        click.echo(json.dumps({"scenario": sc.model_dump(mode="json"),
-                               "plan": plan.to_dict(), "state_warnings": list(built)},
-                              indent=2))
+        doc = {"scenario": sc.model_dump(mode="json"), "plan": plan.to_dict()}
+        if build_state:
+            doc["state_warnings"] = list(built)
+        click.echo(json.dumps(doc, indent=2))
         return
     click.echo(to_yaml(sc), nl=False)
     click.echo("# plan" + (" (initial state built and checked)" if build_state else ""),

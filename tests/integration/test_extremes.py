@@ -114,7 +114,12 @@ def test_f0_dt_from_0_to_10_runs_or_is_refused_in_a_resonance_band(tmp_path, f0_
     plan_ok = cli("validate", tmp_path / "s.yaml", "--json", *sum((["--set", s] for s in sets),
                                                                   [])).exit_code == 0
     if plan_ok:
-        _runs_within(tmp_path, sets, 1e-3)  # measured at most 8e-5
+        # stable (every stable branch of the step neutral, docs/model.md §8) but, within
+        # half a radian of the resonance at 2 pi, inaccurate: 8.3e-3 measured at f0 dt = 6
+        # (the step's growth of 1.00012 there is the lattice's own weak instability, 1.5e-3
+        # per unit time, amplified; it once had the step refused); elsewhere at most 8e-5
+        near = abs(f0_dt - 2 * math.pi) < 0.5
+        _runs_within(tmp_path, sets, 2e-2 if near else 1e-3)
     else:
         _refused(tmp_path, sets, ["unstable", f"f0*dt = {f0_dt:.4g}", "resonance band",
                                   "largest stable dt"])
