@@ -49,17 +49,14 @@ def test_the_paper_kernel_summed_spectrally_keeps_its_energy_over_1e4_steps(mome
     """The periodic inverse multiquadric (R = 2 spacings), summed by NUFFTs to the default
     tolerance: the energy its forces conserve has a bounded O(dt^2) error with no trend.
 
-    Measured (dt = 0.05, to t = 500; ``docs/spectral.md``): max |E/E0 - 1| 1.55e-4 under
-    (3.6), max |H/H0 - 1| 4.2e-5 under (3.7), both four times smaller at dt = 0.025 (the
-    truncated ``imq`` at support 5: 3.5e-6 and 8.4e-7, a softer kernel). The error settles
-    in the first quarter of the run (the swirl's adjustment); over the other three its
-    linear trend is 0.018 (E) and 0.047 (H) of its size here, up to 0.02 and 0.05 with
-    other tolerances or masses changed at rounding level (``experiments/energy/
-    periodic_imq.py``: the flow is chaotic), and over 4e4 steps 0.006 and 0.007. A drift
+    Measured (dt = 0.05, to t = 500; ``docs/spectral.md``): max |E/E0 - 1| 3.0e-7 under
+    (3.6), max |H/H0 - 1| 1.0e-7 under (3.7) (the truncated ``imq`` at support 5: 3.5e-6 and
+    8.4e-7). The error settles in the first quarter of the run (the swirl's adjustment);
+    over the other three its linear trend is 0.048 (E) and 0.063 (H) of its size. A drift
     would grow steadily to the error's own size; the bounds allow three times the scatter."""
     err, times = energy_error("periodic_imq", 5.0, momentum, key, 100, 100)
     size = np.max(np.abs(err))
-    assert size < (4e-4 if key == "E" else 1e-4)  # bounded, O(dt^2)
+    assert size < (1e-6 if key == "E" else 3e-7)  # bounded, O(dt^2)
     settled, t = err[25:], times[25:]
     slope = np.polyfit(t, settled, 1)[0]
     assert abs(slope * (t[-1] - t[0])) < 0.15 * size  # no trend once settled
