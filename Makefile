@@ -34,12 +34,12 @@ fuzz: $(STAMP)
 	SPHSWE_FUZZ_SCALE=10 $(PY) -m pytest -q tests/fuzz -p no:cacheprovider
 
 bench: $(STAMP)
-	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme README.md
+	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme docs/performance.md
 
 # What precision: float32 costs in accuracy and gains in speed (about 70 s):
-# the table in experiments/precision/results.md and the README's "Precision" section.
+# the table in experiments/precision/results.md and docs/performance.md.
 precision: $(STAMP)
-	$(PY) experiments/precision/measure.py --readme README.md
+	$(PY) experiments/precision/measure.py --readme docs/performance.md
 
 # The main job on the demo scenario (a balanced vortex with a circulation loop): run it,
 # analyse it against its exact solution, print where the output is.
@@ -52,8 +52,8 @@ demo: $(STAMP)
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 
 # The speed-accuracy experiments (about 50 minutes on 2 cores): runs into runs/tradeoff/,
-# CSV and figures into experiments/tradeoff/results/, the README sections "Choosing speed
-# or accuracy" and "The long horizon" and docs/model.md §10 and §11 regenerated.
+# CSV and figures into experiments/tradeoff/results/, docs/accuracy.md ("Choosing speed
+# or accuracy", "The long horizon") and docs/model.md §10 and §11 regenerated.
 TRADEOFF_OUT ?= runs/tradeoff
 tradeoff: $(STAMP)
 	bash experiments/tradeoff/kernels.sh $(TRADEOFF_OUT)
@@ -65,8 +65,8 @@ tradeoff: $(STAMP)
 	bash experiments/tradeoff/remesh.sh $(TRADEOFF_OUT)
 	mkdir -p experiments/tradeoff/results
 	cp $(TRADEOFF_OUT)/*.csv experiments/tradeoff/results/
-	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme README.md
-	$(PY) experiments/tradeoff/longhorizon.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md --readme README.md
+	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme docs/accuracy.md
+	$(PY) experiments/tradeoff/longhorizon.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md --readme docs/accuracy.md
 	$(PY) experiments/tradeoff/remesh.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md
 
 # Regenerate the scenario reference page from the schema.

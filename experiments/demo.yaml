@@ -4,8 +4,8 @@
 # it follows Kelvin's circulation. Everything else is sphswe's default.
 # The vortex is that of the accuracy experiments (experiments/tradeoff/vortex.yaml): a 1%
 # low, Rossby number 0.1, a box of six deformation radii, run for thirty inertial times
-# (t = 30/f0), long enough for particle noise to rot a narrow kernel's flow (README, "The
-# long horizon"): with the defaults it keeps its vorticity to 5e-5.
+# (t = 30/f0), long enough for particle noise to rot a narrow kernel's flow
+# (docs/accuracy.md, "The long horizon"): with the defaults it keeps its vorticity to 5e-5.
 name: demo, a balanced vortex with a circulation loop
 physics:
   f0: 6.0

@@ -58,7 +58,7 @@ kernel:
   min_neighbours: 6.0
 # Momentum equation of the paper: '3.6' conserves E and Kelvin circulation, '3.7' conserves H.
 momentum: '3.6'
-# Arithmetic and storage of the particles and their sums: 'float64', or 'float32' (faster, less accurate: see the README's 'Precision'). Diagnostics, grids and loops are summed in float64 either way.
+# Arithmetic and storage of the particles and their sums: 'float64', or 'float32' (faster, less accurate: see docs/performance.md). Diagnostics, grids and loops are summed in float64 either way.
 precision: float64
 # Initial state.
 initial:
@@ -121,9 +121,9 @@ output:
   every_time: null
   # Storage precision of output fields. float32 halves the files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % anomaly: more than the default kernel's error at 65,536 particles.
   dtype: float64
-  # 'plain': the time coordinate is model time in domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). 'calendar': a CF time counted from 2000-01-01 00:00:00, which CF tools and xarray decode to dates (the CF checker's name rule for a 'time' coordinate is then met; see the README's Time paragraph).
+  # 'plain': the time coordinate is model time in domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). 'calendar': a CF time counted from 2000-01-01 00:00:00, which CF tools and xarray decode to dates (the CF checker's name rule for a 'time' coordinate is then met; see docs/running.md, 'Time').
   time_coordinate: plain
-  # 'zlib': when the run completes, rewrite its files as netCDF-4, deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a crash cannot corrupt; a stopped run stays so). See the README for the sizes.
+  # 'zlib': when the run completes, rewrite its files as netCDF-4, deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a crash cannot corrupt; a stopped run stays so). docs/running.md has the sizes.
   compress: none
 # Diagnostics.
 diagnostics:

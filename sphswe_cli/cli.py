@@ -315,7 +315,7 @@ def init(preset, path, overwrite):
 @click.argument("runs", nargs=-1, required=True, type=click.Path())
 @click.option("--format", "fmt", type=click.Choice(["table", "json", "csv", "markdown"]),
               default="table", show_default=True,
-              help="Output format (json keys: see the README).")
+              help="Output format (json keys: docs/analyze.md).")
 @click.option("--columns", "wanted", default=None, metavar="COLS",
               help="Comma-separated columns of the table, csv or markdown (names or globs: "
               "'E_*,loop*_health'); the run is always first.")

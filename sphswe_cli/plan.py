@@ -44,13 +44,13 @@ RIPPLE_WARNING = 1e-2
 LATTICE_EFOLDINGS_WARNING = 1.0
 #: warn when the cut kernel is still above this fraction of its peak at the cut-off: a
 #: Gaussian cut at 3 widths (exp(-9) = 1.2e-4) has an error floor that more particles do
-#: not remove, cut at 3.5 widths (4.8e-6) or 4 (1.1e-7) it converges (README, "Choosing
-#: speed or accuracy")
+#: not remove, cut at 3.5 widths (4.8e-6) or 4 (1.1e-7) it converges
+#: (docs/accuracy.md)
 TRUNCATION_WARNING = 1e-5
 #: warn when the kernel's depth ripple on the lattice exceeds this fraction of the initial
 #: depth's relative variation: on the balanced vortex (a 1% anomaly) every setting with a
-#: ripple above 1e-5 scored worse than doing nothing, every one below it better (README,
-#: "Choosing speed or accuracy")
+#: ripple above 1e-5 scored worse than doing nothing, every one below it better
+#: (docs/accuracy.md)
 DEPTH_RIPPLE_WARNING = 1e-3
 #: refuse a kernel whose values would lose more than this fraction to rounding in the run's
 #: precision: a kernel so flat across its support (a Gaussian far wider than its cut-off,

@@ -112,7 +112,7 @@ def check_space(run_dir, plan):
     return plan
 
 
-#: what a cold start takes on the 2-core machine of the README (measured: the demo's first
+#: what a cold start takes on a 2-core machine (measured: the demo's first
 #: run with an empty cache took 27 s against 3.8 s warm; its warm-up alone 9.2 s)
 COMPILE_SECONDS = 20
 

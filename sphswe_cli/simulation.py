@@ -343,7 +343,7 @@ class ThreadGovernor:
 
     Threads wait for each other at the end of every parallel loop, so a thread that shares
     its core with another process holds all of them back: with one of two cores busy, two
-    threads ran 2.6x slower than one (README, "Performance"). The governor measures the
+    threads ran 2.6x slower than one (docs/performance.md). The governor measures the
     core's steps per second of core time at each candidate count (``threads`` and 1, for
     ``measure_seconds`` of core time each), keeps the fastest, and tries the others again
     every ``probe_seconds``. The results do not depend on the thread count, so switching

@@ -1,7 +1,7 @@
-"""The long-horizon tables and figure: docs/model.md §10 and the README's "The long horizon".
+"""The long-horizon tables and figure: docs/model.md §10 and docs/accuracy.md.
 
     python experiments/tradeoff/longhorizon.py OUT [--figures DIR] [--docs docs/model.md]
-                                                   [--readme README.md]
+                                                   [--readme docs/accuracy.md]
 
 reads what ``longhorizon.sh OUT`` wrote (``OUT/longhorizon-{vortex,dipole,tight}.csv`` and
 the runs' ``diagnostics.nc``), fits the growth rate of the PV quality measure, draws

@@ -1,11 +1,11 @@
-"""Work-precision diagrams and the README section "Choosing speed or accuracy".
+"""Work-precision diagrams and docs/accuracy.md's section "Choosing speed or accuracy".
 
-    python experiments/tradeoff/plot.py OUT [--readme README.md] [--figures DIR]
+    python experiments/tradeoff/plot.py OUT [--readme docs/accuracy.md] [--figures DIR]
 
 reads OUT/kernels.csv, OUT/analytic.csv, OUT/compositions.csv, OUT/stability.csv and
 OUT/threads.csv (written by the scripts beside this file), draws the diagrams (error
-against wall time, log-log, the Pareto front marked) and rewrites the README between its
-tradeoff markers. Every figure in the advice is read from those files.
+against wall time, log-log, the Pareto front marked) and rewrites the page --readme names
+between its tradeoff markers. Every figure in the advice is read from those files.
 """
 
 import argparse
@@ -325,7 +325,7 @@ def section(kern, front, persistence, comp, stab, threads, figures_rel, analytic
             f"{t1['wall_s']:.2g} s for one ({t1['wall_s'] / t2['wall_s']:.2g} x) with the "
             f"same error ({_g(t2['depth_err'])} and {_g(t1['depth_err'])}). The precision "
             "trade (float32 against float64) is measured by `make precision`: see "
-            "\"Precision\" below.")
+            "[performance.md](performance.md).")
     return "\n".join(lines)
 
 

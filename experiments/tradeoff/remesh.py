@@ -1,7 +1,7 @@
-"""The remeshing tables and figure: docs/model.md §11 and the README's "The long horizon".
+"""The remeshing tables and figure: docs/model.md §11 and docs/accuracy.md.
 
     python experiments/tradeoff/remesh.py OUT [--figures DIR] [--docs docs/model.md]
-                                              [--readme README.md]
+                                              [--readme docs/accuracy.md]
 
 reads what ``remesh.sh OUT`` wrote (``OUT/remesh-{vortex,tight,shear}.json`` and the runs'
 ``diagnostics.nc``), draws ``hq_rms_rel`` against time with and without remeshing, and

@@ -554,7 +554,7 @@ KERNEL_PARAMETERS = {name: tuple(p for p in inspect.signature(f).parameters if p
 
 
 #: the default support of each kernel, in mean particle spacings, chosen on the measured
-#: work-precision front of the balanced vortex (README, "Choosing speed or accuracy"): the
+#: work-precision front of the balanced vortex (docs/accuracy.md): the
 #: Gaussian at 6 spacings (width 1.5, cut at 4 widths) is the accurate default. Wendland C2
 #: keeps 2.5 (a stable gap of the hexagonal lattice, the benchmark's setting), the cubic
 #: spline 2.4 (stable near h = 1.2 spacings), Wendland C4 5, and the truncated IMQ 5
@@ -574,7 +574,7 @@ DEFAULT_SUPPORT = {
 
 #: the default order of the kernels that have one. The periodic Gaussian of order 8 is the
 #: default kernel: on the measured joint front of accuracy and fidelity (docs/model.md §9,
-#: README "Choosing speed or accuracy") it reaches 6e-5 on the balanced vortex at 16,384
+#: docs/accuracy.md) it reaches 6e-5 on the balanced vortex at 16,384
 #: particles and keeps a balanced dipole and the demo's vortex free of noise for 30
 #: inertial times. The truncated ``gaussian`` keeps order 2: its cut leaves a floor that
 #: a higher order does not remove.

@@ -168,7 +168,7 @@ class Particles(Section):
 class Kernel(Section):
     """The smoothing kernel (docs/model.md §2); lengths in mean particle spacings."""
 
-    # the default is the measured point of the joint accuracy-fidelity front (README)
+    # the default is the measured point of the joint accuracy-fidelity front (docs/accuracy.md)
     type: Literal[KERNEL_TYPES] = Field("periodic_gaussian", description="Kernel: " +
                                         ", ".join(KERNEL_TYPES) + " (default "
                                         "periodic_gaussian, of order 8).")
@@ -312,11 +312,11 @@ class Output(Section):
         "domain.time_unit, numbers that xarray leaves as they are (ds.sel(time=3.7) works). "
         "'calendar': a CF time counted from 2000-01-01 00:00:00, which CF tools and xarray "
         "decode to dates (the CF checker's name rule for a 'time' coordinate is then met; "
-        "see the README's Time paragraph).")
+        "see docs/running.md, 'Time').")
     compress: Literal["none", "zlib"] = Field(
         "none", description="'zlib': when the run completes, rewrite its files as netCDF-4, "
         "deflated with shuffle and chunked per frame (a run is written as netCDF-3, which a "
-        "crash cannot corrupt; a stopped run stays so). See the README for the sizes.")
+        "crash cannot corrupt; a stopped run stays so). docs/running.md has the sizes.")
 
     @model_validator(mode="after")
     def _cadence(self):
@@ -497,7 +497,7 @@ class Scenario(Section):
         "Kelvin circulation, '3.7' conserves H.")
     precision: Literal[PRECISIONS] = Field(
         PRECISIONS[0], description="Arithmetic and storage of the particles and their sums: "
-        "'float64', or 'float32' (faster, less accurate: see the README's 'Precision'). "
+        "'float64', or 'float32' (faster, less accurate: see docs/performance.md). "
         "Diagnostics, grids and loops are summed in float64 either way.")
     initial: Initial = Field(default_factory=Initial, description="Initial state.")
     time: Time = Field(default_factory=Time, description="Time stepping.")

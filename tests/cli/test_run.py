@@ -289,7 +289,7 @@ def test_compressed_output_holds_the_same_data_and_extends(tmp_path):
             for v in a.data_vars:
                 assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
     size = {d: sum((d / n).stat().st_size for n in FILES) for d in (plain, packed)}
-    assert size[packed] < size[plain]  # the demo's files: 0.45 (README)
+    assert size[packed] < size[plain]  # the demo's files: 0.45 (docs/running.md)
     # extending a compressed run: back to netCDF-3 while it runs, compressed again at the end
     res = cli("run", "--resume", packed, "-q", "--threads", 1, "--set", "time.steps=60")
     assert res.exit_code == 0, res.output

@@ -91,7 +91,7 @@ def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
     for name, r in swept.items():
         # equal to the last bits: the loop runs in this process, which may have compiled the
         # core's fastmath sums itself, the sweep's runs load them from numba's cache, and the
-        # two can round differently in the last bit (README, "Reproducibility")
+        # two can round differently in the last bit (docs/running.md, "Reproducibility")
         for key in ("E", "H"):
             assert _close(r["energy"][key], shell[name]["energy"][key]), (name, key)
         assert _close(r["momentum"], shell[name]["momentum"]), name

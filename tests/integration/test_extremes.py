@@ -1,7 +1,7 @@
 """The extremes of the parameters, end to end through the CLI: each either runs with a
 bounded error (finite files, the conserved energy within a stated bound) or is refused with
 a clear message (exit 2, nothing written) or stopped as unstable (exit 3, files valid) —
-never NaNs in a file, never a hang. The README's table of tested ranges lists these."""
+never NaNs in a file, never a hang. docs/running.md's table of tested ranges lists these."""
 
 import json
 import math

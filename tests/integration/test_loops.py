@@ -178,7 +178,7 @@ def test_lattice_ripple_figures_and_the_warning(tmp_path):
 
     c2 = lattice_ripple(core.make_kernel("wendland_c2", 2.5), "hex", 1.0)
     g4 = lattice_ripple(core.make_kernel("gaussian", 4.0, width=4 / 3), "hex", 1.0)
-    assert 0.03 < c2 < 0.06 and g4 < 3e-4  # the README's figures (4.5e-2, 1.2e-4)
+    assert 0.03 < c2 < 0.06 and g4 < 3e-4  # docs/analyze.md's figures (4.5e-2, 1.2e-4)
     path = tmp_path / "t.yaml"
     path.write_text("particles:\n  count: 400\nloops:\n  - kind: tracer\n")
     res = cli("validate", path, "--set", "kernel.type=wendland_c2", "--set",

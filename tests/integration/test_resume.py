@@ -90,7 +90,7 @@ def reference(request, scenario, tmp_path_factory):
     threads = request.param
     # a few steps of the same scene first, so that every run below loads the core from
     # numba's cache: a process that compiles a fastmath gather can round it differently in
-    # the last bit from one that loads it (README, "Reproducibility"), and the guarantee is
+    # the last bit from one that loads it (docs/running.md, "Reproducibility"), and the guarantee is
     # between runs of the cached core
     warm = tmp_path_factory.mktemp(f"warm{threads}") / "RUN"
     assert sphswe("run", scenario, "-o", warm, "-q", "--threads", threads, "--set",
