@@ -154,6 +154,8 @@ class RunPlan:
     #: noise control: steps between remeshes (None: never) and how the masses are made
     remesh_every: int | None = None
     remesh_masses: str | None = None
+    #: the flow's physical scales, each ``[value, unit]`` (:func:`_scales`)
+    scales: dict = dataclasses.field(default_factory=dict)
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -193,7 +195,10 @@ class RunPlan:
         """The plan as ``key: value`` lines, for people."""
         out = []
         for key, value in self.to_dict().items():
-            if isinstance(value, dict) and key != "kernel_params":
+            if key == "scales":
+                out += [f"scales.{k}: {_show(v[0])}" + (f" {v[1]}" if v[1] else "")
+                        for k, v in value.items() if v[0] is not None]
+            elif isinstance(value, dict) and key != "kernel_params":
                 out += [f"{key}.{k}: {_show(v)}" for k, v in value.items()]
             elif key == "warnings":
                 out += [f"warning: {w}" for w in value]
@@ -416,6 +421,150 @@ def _sample_fields(sc, params):
                          f"{h[k]:.3g} at (x, y) = ({X[k]:.4g}, {Y[k]:.4g})")
     return (float(np.min(h)), float(np.max(h)), float(np.max(speed)),
             float(np.ptp(h) / np.mean(h))), (h, u * np.ones_like(X), v * np.ones_like(X))
+
+
+#: the kernel resolves a feature of length L when its transform is within this of 1 at
+#: k = 1/L, the middle of the feature's spectrum (a smaller feature is smoothed by more
+#: than that; the second-order Gaussian 1.5 spacings wide resolves 3.3 spacings, the
+#: default kernel 1.5)
+RESOLVED_BIAS = 0.05
+#: a periodicity jump of an initial expression, relative to the field's variation (value)
+#: or to it over the box side (first derivative), above which the plan warns
+PERIODICITY_JUMP = 1e-3
+#: the acceleration of gravity in m s-2, and how close to it c0 must be to look like it
+GRAVITY, GRAVITY_MATCH = 9.80665, 0.01
+
+
+def _derivative(a, L, axis):
+    """The periodic spectral derivative of ``a`` (sampled on cell centres) along ``axis``."""
+    k = 2.0 * math.pi * np.fft.fftfreq(a.shape[axis], L / a.shape[axis])
+    shape = [1, 1]
+    shape[axis] = -1
+    return np.real(np.fft.ifft(1j * k.reshape(shape) * np.fft.fft(a, axis=axis), axis=axis))
+
+
+def _feature(sc, fields):
+    """``(length, field)``: the shortest of the initial fields' feature lengths, half a
+    field's range over its steepest gradient (a Gaussian of radius R gives 1.17 R, a
+    tanh layer of thickness d gives d); ``(None, None)`` for a uniform state."""
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    h, u, v = fields
+    best = (None, None)
+    speed = max(float(np.max(np.hypot(u, v))), 0.0)
+    for name, a, floor in (("depth", h, 1e-9 * float(np.mean(h))), ("u", u, 1e-9 * speed),
+                           ("v", v, 1e-9 * speed)):
+        half = 0.5 * float(np.ptp(a))
+        if not half > floor:
+            continue
+        grad = float(np.max(np.hypot(_derivative(a, Lx, 1), _derivative(a, Ly, 0))))
+        if grad > 0 and (best[0] is None or half / grad < best[0]):
+            best = (half / grad, name)
+    return best
+
+
+def _resolved_length(kernel):
+    """The shortest feature length ``1/k`` at which ``1 - What(k)`` is still within
+    :data:`RESOLVED_BIAS` (by bisection in ``k``, from the kernel's own transform)."""
+    lo, hi = 0.0, 64.0 / kernel.support
+    if kernel.kind == core.kernels.PERIODIC_IMQ:  # not 1 at any k: no resolved scale
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        w = float(core.spectral.transform(kernel, np.array([mid]))[0])
+        lo, hi = (mid, hi) if abs(1.0 - w) <= RESOLVED_BIAS else (lo, mid)
+    return 1.0 / lo if lo > 0 else None
+
+
+def _scales(sc, fields, kernel, spacing, speed, check_feature=True):
+    """The flow's physical scales, each ``[value, unit]``, and the warnings they earn: a
+    feature the kernel does not resolve, and a c0 that looks like g in m s-2 in other
+    units."""
+    L, T = sc.domain.length_unit, sc.domain.time_unit
+    c0, f0 = sc.physics.c0, sc.physics.f0
+    h = fields[0]
+    H = float(np.mean(h))
+    c = math.sqrt(c0 * H)
+    feature, which = _feature(sc, fields)
+    resolved = _resolved_length(kernel)
+    Ld = c / abs(f0) if f0 else None
+    out = {
+        "wave_speed": [c, f"{L} {T}-1"],
+        "deformation_radius": [Ld, L],
+        "inertial_period": [2.0 * math.pi / abs(f0) if f0 else None, T],
+        "feature_length": [feature, L + (f" ({which})" if which else "")],
+        "feature_spacings": [feature / spacing if feature else None, ""],
+        "kernel_resolves": [resolved, L],
+        "rossby": [speed / (abs(f0) * feature) if f0 and feature and speed > 0 else None, ""],
+        "burger": [(Ld / feature) ** 2 if Ld and feature else None, ""],
+    }
+    warnings = []
+    if check_feature and feature and resolved and feature < resolved:
+        warnings.append(
+            f"the initial {which} has a feature {feature:.3g} {L} long ({feature / spacing:.2g} "
+            f"mean spacings: half its range over its steepest gradient), shorter than the "
+            f"{resolved:.3g} {L} ({resolved / spacing:.2g} spacings) at which "
+            f"{_kernel_keys(sc, kernel.support / spacing)} still holds a feature to "
+            f"{100 * RESOLVED_BIAS:g}%: the SPH fields will smooth it; use more particles "
+            "or a narrower kernel")
+    if (L, T) != ("m", "s") and abs(c0 / GRAVITY - 1.0) < GRAVITY_MATCH:
+        try:
+            import cf_units
+
+            g = cf_units.Unit("m s-2").convert(GRAVITY, cf_units.Unit(f"{L} {T}-2"))
+        except Exception:  # noqa: BLE001 (a unit cf_units cannot relate: no comparison)
+            g = None
+        if g is not None and abs(g / GRAVITY - 1.0) > GRAVITY_MATCH:
+            warnings.append(
+                f"physics.c0={c0:g} looks like g in m s-2, but the scenario's lengths are in "
+                f"{L} and its times in {T} (domain.length_unit, domain.time_unit), where g is "
+                f"{g:.4g} {L} {T}-2: the waves would run at {c:.3g} {L} {T}-1, "
+                f"{math.sqrt(c0 / g):.3g} times too fast; give c0 in the scenario's units")
+    return out, warnings
+
+
+def _periodicity(sc, params):
+    """Warnings for initial expressions that do not join across the box's edges: the
+    largest jump of the value, or of the first derivative, between opposite edges."""
+    if sc.initial.preset is not None:  # the presets are periodic by construction
+        return []
+    depth, velocity = initial.initial_fields(sc, params)
+    Lx, Ly = sc.domain.Lx, sc.domain.Ly
+    n = FIELD_SAMPLES
+    t = (np.arange(n) + 0.5) / n
+    eps = 1e-6
+    out = []
+    for key, f in (("initial.depth", depth),
+                   ("initial.u", lambda x, y: velocity(x, y)[0]),
+                   ("initial.v", lambda x, y: velocity(x, y)[1])):
+        if getattr(sc.initial, key.split(".")[1]) is None:
+            continue
+
+        def at(x, y, f=f):
+            with np.errstate(all="ignore"):
+                return np.asarray(f(x, y), dtype=float) * np.ones_like(x)
+
+        X, Y = np.meshgrid(t * Lx, t * Ly)
+        span = float(np.ptp(at(X, Y)))
+        if not span > 0:
+            continue
+        for edge, a0, a1, b0, b1, side in (
+                ("x", (0.0 * t, t * Ly), (Lx + 0.0 * t, t * Ly), (eps * Lx + 0.0 * t, t * Ly),
+                 ((1 - eps) * Lx + 0.0 * t, t * Ly), Lx),
+                ("y", (t * Lx, 0.0 * t), (t * Lx, Ly + 0.0 * t), (t * Lx, eps * Ly + 0.0 * t),
+                 (t * Lx, (1 - eps) * Ly + 0.0 * t), Ly)):
+            f0_, f1_ = at(*a0), at(*a1)
+            jump = float(np.max(np.abs(f1_ - f0_)))
+            slope = float(np.max(np.abs((at(*b0) - f0_) - (f1_ - at(*b1))))) / (eps * side)
+            if jump > PERIODICITY_JUMP * span or slope * side > 10 * PERIODICITY_JUMP * span:
+                out.append(
+                    f"{key}: the expression does not join across the box's {edge} edges: it "
+                    f"jumps by {jump:.3g} (its range is {span:.3g}) and its slope by "
+                    f"{slope:.3g} between {edge} = 0 and {edge} = "
+                    f"{Lx if edge == 'x' else Ly:g}; the box is periodic, so the particles "
+                    "meet a step there: write it periodic (sin, cos, mod, or a sum over "
+                    "images)")
+                break
+    return out
 
 
 #: shells of |k| on which the time error's wave numbers are gathered
@@ -846,6 +995,12 @@ def _make_plan(scenario, params, force=False):
     with _numbers(sc, "the composition's time error is estimated",
                   (dt_from, "time.scheme", "initial")):
         time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
+    with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
+        # (an expression that jumps at the edges has no feature length but the jump's)
+        periodicity = _periodicity(sc, params)
+        scales, scale_warnings = _scales(sc, fields, kernel, spacing, speed,
+                                         check_feature=not periodicity)
+        scale_warnings += periodicity
 
     with _numbers(sc, "the run's memory and output are estimated",
                   ("output", "loops", "time", "particles", "diagnostics", "checkpoint")):
@@ -864,7 +1019,7 @@ def _make_plan(scenario, params, force=False):
         depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
                                                                 **summing)
     efoldings = lattice_rate * int(steps) * dt
-    warnings = forced
+    warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:
         warnings.append(
             f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
@@ -950,4 +1105,4 @@ def _make_plan(scenario, params, force=False):
         output_bytes=output_bytes, evaluation=evaluation, tolerance=tolerance,
         modes=None if spectral is None else tuple(spectral.shape),
         nufft_tolerance=None if spectral is None else spectral.eps,
-        remesh_every=remesh_every, remesh_masses=remesh_masses)
+        remesh_every=remesh_every, remesh_masses=remesh_masses, scales=scales)

@@ -41,6 +41,8 @@ def test_validate_prints_every_derived_number(tmp_path):
         if f.name in ("stability", "accuracy"):
             for g in dataclasses.fields({"stability": Stability, "accuracy": Accuracy}[f.name]):
                 assert f"{f.name}.{g.name}" in lines, (f.name, g.name)
+        elif f.name == "scales":  # one line a scale, with its unit
+            assert "scales.wave_speed" in lines and "scales.feature_length" in lines
         elif f.name != "warnings":  # printed one per line, as "warning: ..."
             assert f.name in lines, f.name
     js = cli("validate", path, "--json")

@@ -1,7 +1,8 @@
 """Warnings that mean what they say: every preset at its defaults, with each kernel that
 can hold a small anomaly (the periodic kernels and the cut Gaussian), passes
-``sphswe validate --strict``; the compact kernels and the cut IMQ draw only the warnings
-that their measured ripple, lattice instability or cut-off earn (docs/model.md §8)."""
+``sphswe validate --strict``, but for the cut Gaussian on the shear layer, which it does not
+resolve; the compact kernels and the cut IMQ draw only the warnings that their measured
+ripple, lattice instability or cut-off earn (docs/model.md §8)."""
 
 import pytest
 
@@ -11,7 +12,8 @@ from .conftest import cli
 
 CLEAN = ("periodic_gaussian", "periodic_imq", "gaussian")
 #: the warnings a compact or cut kernel may draw at its defaults, each a measured fact
-EARNED = ("ripples the depth by", "is linearly unstable", "is cut where it is still")
+EARNED = ("ripples the depth by", "is linearly unstable", "is cut where it is still",
+          "still holds a feature to")
 
 
 def _validate(tmp_path, preset, kernel):
@@ -25,6 +27,9 @@ def _validate(tmp_path, preset, kernel):
 @pytest.mark.parametrize("kernel", CLEAN)
 def test_every_preset_passes_strict_with_the_kernels_that_hold_it(tmp_path, preset, kernel):
     res = _validate(tmp_path, preset, kernel)
+    if (preset, kernel) == ("shear_layer", "gaussian"):  # its layer of 3.2 spacings
+        assert res.exit_code == 2 and "still holds a feature to" in res.stderr, res.stderr
+        return
     assert res.exit_code == 0, res.stderr
 
 
