@@ -466,7 +466,7 @@ def _resolved_length(kernel):
     """The shortest feature length ``1/k`` at which ``1 - What(k)`` is still within
     :data:`RESOLVED_BIAS` (by bisection in ``k``, from the kernel's own transform)."""
     lo, hi = 0.0, 64.0 / kernel.support
-    if kernel.kind == core.kernels.PERIODIC_IMQ:  # not 1 at any k: no resolved scale
+    if kernel.name == "periodic_imq":  # not 1 at any k: no resolved scale
         return None
     for _ in range(60):
         mid = 0.5 * (lo + hi)

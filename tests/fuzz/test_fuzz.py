@@ -53,7 +53,8 @@ FULL = {
                   "masses": "auto"},
     "kernel": {"type": "gaussian", "support": 6.0, "min_neighbours": 6.0},
     "momentum": "3.6",
-    "initial": {"preset": "gaussian_bump", "params": {"amplitude": 0.1, "width": 0.1}},
+    # (a bump wider than the kernel resolves at 400 particles: 4 spacings)
+    "initial": {"preset": "gaussian_bump", "params": {"amplitude": 0.1, "width": 0.25}},
     "time": {"scheme": "verlet", "cfl": 0.25, "steps": 5},
     "output": {"every_steps": 5, "grid_size": [8, 8], "dtype": "float32",
                "particle_fields": ["u", "v", "depth"]},
