@@ -37,9 +37,12 @@ from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
 from .presets._common import curl
+from .scenario import yaml12
 
 FIELDS = ("depth", "velocity", "vorticity")
 TIME_TOL = 1e-9
+#: physics constants of a run and its reference agree to this relative difference
+PHYSICS_TOL = 1e-12
 
 
 class Gridded:
@@ -262,6 +265,30 @@ class _Grid:
                              f"{self.ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must "
                              "agree")
         self.first = 0
+        self._check_physics(reference, scenario)
+
+    def _check_physics(self, reference, scenario):
+        """Refuse a reference of other physics (``c0``, ``f0``): a run's, from its stored
+        scenario; a file's, from its global attributes ``physics.c0`` and ``physics.f0``
+        where it has them (the pseudo-spectral solver writes them)."""
+        p = Path(reference)
+        ds = _open(rundir.find_run(p) / layout.GRID if p.is_dir() else p)
+        try:
+            attrs = {k: ds.attrs[k] for k in ds.attrs}
+        finally:
+            ds.close()
+        theirs = (yaml12.load(attrs.get(layout.SCENARIO_ATTR, "")) or {}).get("physics") \
+            if layout.SCENARIO_ATTR in attrs else \
+            {k: attrs[f"physics.{k}"] for k in ("c0", "f0") if f"physics.{k}" in attrs}
+        ours = scenario.get("physics") or {}
+        for key in ("c0", "f0"):
+            if key not in (theirs or {}) or key not in ours:
+                continue
+            a, b = float(ours[key]), float(theirs[key])
+            if abs(a - b) > PHYSICS_TOL * max(abs(a), abs(b)):
+                raise InputError(f"reference {reference}: its physics.{key} is {b:g}, the "
+                                 f"run's {a:g}; a reference of other physics is no reference "
+                                 "for this run")
 
     def match(self, times):
         scale = max(1.0, float(np.max(np.abs(times))))

@@ -137,7 +137,8 @@ def main(argv=None):
                        f0=sc.physics.f0, times=times, n=args.n)
     write(args.output, sp, times, fields,
           {"title": f"pseudo-spectral reference for {args.run}", "grid_points": args.n,
-           "source": "experiments/tradeoff/spectral.py (RK4, 2/3 dealiasing)"})
+           "source": "experiments/tradeoff/spectral.py (RK4, 2/3 dealiasing)",
+           "physics.c0": sc.physics.c0, "physics.f0": sc.physics.f0})
     print(args.output)
 
 

@@ -2,6 +2,7 @@
 
 import json
 import math
+import shutil
 
 import netCDF4
 import numpy as np
@@ -174,3 +175,21 @@ def test_mismatches_are_refused(wave_run, tmp_path):
     res = cli("analyze", wave_run / "RUN", "--reference", empty)
     assert res.exit_code == 2 and "no variable" in res.stderr
     assert "Traceback" not in res.output
+
+
+def test_a_reference_of_other_physics_is_refused_naming_both_values(wave_run, tmp_path):
+    # the wave's own scenario with another f0 (the preset's default is 1): a run of it,
+    # and a file with the physics attributes the pseudo-spectral solver writes
+    other = tmp_path / "f0.yaml"
+    other.write_text(WAVE + "physics:\n  f0: 2.0\n")
+    assert cli("run", other, "-o", tmp_path / "F0", "-q").exit_code == 0
+    res = cli("analyze", wave_run / "RUN", "--reference", tmp_path / "F0")
+    assert res.exit_code == 2, res.output
+    assert "its physics.f0 is 2, the run's 1" in res.stderr and "Traceback" not in res.output
+    ref = tmp_path / "ref.nc"
+    shutil.copy(wave_run / "RUN" / "grid.nc", ref)
+    with netCDF4.Dataset(ref, "a") as ds:
+        ds.delncattr("scenario")  # (a file: only the physics attributes speak for it)
+        ds.setncatts({"physics.c0": 3.0, "physics.f0": 1.0})
+    res = cli("analyze", wave_run / "RUN", "--reference", ref)
+    assert res.exit_code == 2 and "its physics.c0 is 3, the run's 1" in res.stderr
