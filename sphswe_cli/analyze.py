@@ -57,6 +57,7 @@ import numpy as np
 from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
+from .reference import grid_reference, run_errors
 from .scenario import yaml12
 
 
@@ -276,8 +277,6 @@ def summarize(path, reference=None):
         ds.close()
     out["error"] = None
     if reference is not None:
-        from .reference import run_errors
-
         out["error"] = run_errors(run, out["scenario"], reference)
     return out
 
@@ -472,14 +471,53 @@ def _field_figure(plt, g, last, field, label, stem):
     return fig, ax
 
 
-def plot(path, outdir, stem=None, formats=("png",)):
+def _error_figures(plt, run, report, reference, stem, save):
+    """With a reference: the solution errors against time (each beside its persistence
+    error) and the depth's difference from the reference at the last grid frame."""
+    err = report.get("error") if report else None
+    if not err:
+        return
+    t = np.asarray(err["times"], float)
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    for name, colour in (("depth", "C0"), ("velocity", "C1"), ("vorticity", "C2")):
+        if err.get(name):
+            ax.semilogy(t, np.maximum(err[name]["rel_l2_series"], 1e-17), "-o", ms=3,
+                        color=colour, label=f"{name} ({err[name]['where']})")
+            ax.semilogy(t, np.maximum(err["persistence"][name]["rel_l2_series"], 1e-17), ":",
+                        color=colour, label=f"{name}, persistence")
+    ax.set_xlabel("time")
+    ax.set_ylabel("relative L2 error")
+    ax.set_title(f"{stem}: error against {Path(str(reference)).name}")
+    ax.legend(fontsize="small")
+    save(fig, "error")
+    grid = run / layout.GRID
+    if not grid.exists():
+        return
+    when, ref = grid_reference(run, report["scenario"], reference)
+    g = _open(grid)
+    try:
+        last = g.isel(time=-1)
+        diff = last["depth"] - ref["depth"]
+        g = g.assign(depth_difference=diff)
+        g["depth_difference"].attrs.update(g["depth"].attrs)
+        fig, ax = _field_figure(plt, g, g.isel(time=-1), "depth_difference",
+                                "depth - reference", stem)
+        ax.set_title(f"{stem}: depth minus the reference at t = {when:.4g}")
+        save(fig, "depth_difference")
+    finally:
+        g.close()
+
+
+def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None):
     """Figures of one run into ``outdir``, named ``STEM_*.png`` (and ``.pdf``/``.svg`` if
     asked; default stem: the run's folder name); returns the files written.
 
     Energy errors and circulation against time; at the last frame the Shepard depth (with a
     sample of the particles and the loops), the relative vorticity ``curl u`` and the
     absolute vorticity ``hq`` (``curl u + f0`` as the particles carry it), signed fields on a
-    colour map centred at zero."""
+    colour map centred at zero. With ``reference`` (and the run's ``report`` of
+    :func:`summarize` against it): the errors against time and the depth's difference from
+    the reference at the end."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -562,6 +600,8 @@ def plot(path, outdir, stem=None, formats=("png",)):
     finally:
         if lp is not None:
             lp.close()
+    if reference is not None:
+        _error_figures(plt, run, report, reference, stem, save)
     return written
 
 

@@ -355,8 +355,9 @@ def analyze(runs, fmt, wanted, plot_dir, plot_formats, movie_field, reference, s
                              f"{', '.join(an.FIGURE_FORMATS)}")
         stems = an.figure_stems(runs)
         try:
-            for r in runs:
-                written += an.plot(r, plot_dir, stem=stems[str(r)], formats=formats)
+            for r, report in zip(runs, reports):
+                written += an.plot(r, plot_dir, stem=stems[str(r)], formats=formats,
+                                   report=report, reference=reference)
                 if movie_field is not None:
                     target, note = an.movie(r, plot_dir, movie_field, stem=stems[str(r)])
                     written.append(target)

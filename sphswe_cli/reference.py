@@ -325,6 +325,18 @@ def _read(path, names):
         ds.close()
 
 
+def grid_reference(run_dir, scenario, reference):
+    """``(time, fields)``: the reference's fields (``depth``, and ``vorticity`` where it
+    has a velocity) on the run's output grid at the run's last grid time, for the
+    difference figure of ``sphswe analyze --plot``."""
+    grid = _read(Path(run_dir) / layout.GRID, ("x", "y", "time"))
+    source = _Analytic(scenario) if str(reference) == "analytic" else \
+        _Grid(reference, scenario)
+    index = source.match(grid["time"])
+    last = grid["time"].size - 1
+    return float(grid["time"][-1]), source.grid(index[last], grid["x"], grid["y"])
+
+
 def run_errors(run_dir, scenario, reference):
     """The ``error`` report of one run (the layout is in :mod:`.analyze`).
 

@@ -193,3 +193,15 @@ def test_a_reference_of_other_physics_is_refused_naming_both_values(wave_run, tm
         ds.setncatts({"physics.c0": 3.0, "physics.f0": 1.0})
     res = cli("analyze", wave_run / "RUN", "--reference", ref)
     assert res.exit_code == 2 and "its physics.c0 is 3, the run's 1" in res.stderr
+
+
+def test_the_figures_against_a_reference_show_the_error_and_the_difference(wave_run,
+                                                                           tmp_path):
+    res = cli("analyze", wave_run / "RUN", "--reference", "analytic", "--plot",
+              tmp_path / "p")
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in (tmp_path / "p").iterdir()}
+    assert {"RUN_error.png", "RUN_depth_difference.png", "RUN_depth.png"} <= names, names
+    res = cli("analyze", wave_run / "RUN", "--plot", tmp_path / "q")  # no reference: none
+    assert not any("error" in p.name or "difference" in p.name
+                   for p in (tmp_path / "q").iterdir())
