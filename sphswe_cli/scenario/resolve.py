@@ -8,6 +8,7 @@ Every error names the key; unknown keys come with a did-you-mean.
 
 import copy
 import difflib
+import re
 import types
 import typing
 from pathlib import Path
@@ -201,6 +202,11 @@ def format_validation_error(exc, where, root=Scenario, prefix=()):
         else:
             got = err.get("input")
             shown = f" (got {shorten(got)})" if not isinstance(got, dict) else ""
+            if err["type"] == "literal_error" and isinstance(got, str):
+                # a misspelt choice: the nearest of the choices the message lists
+                choices = re.findall(r"'([^']*)'", str(err.get("ctx", {}).get("expected", "")))
+                close = difflib.get_close_matches(got, choices, n=1)
+                shown += f"; did you mean {close[0]!r}?" if close else ""
             msgs.append(f"{path or 'scenario'}: {err['msg'][0].lower() + err['msg'][1:]}{shown}")
     return f"invalid scenario {where}: " + "; ".join(msgs)
 

@@ -256,3 +256,13 @@ def test_a_line_break_the_reader_folds_round_trips_through_the_stored_scenario(t
     # NEL (U+0085) written as it is would read back as a space: the run would differ
     data = {"name": "a\x85b", "loops": [{"name": "x\n\x85y "}]}
     assert yaml12.load(yaml12.dump(data)) == data
+
+
+@pytest.mark.parametrize("key,typo,meant", [("kernel.type", "periodic_gausian",
+                                            "periodic_gaussian"),
+                                           ("time.scheme", "blanes_moan", "blanes_moan4"),
+                                           ("remesh.masses", "corected", "corrected")])
+def test_a_misspelt_choice_gets_a_did_you_mean(small_yaml, key, typo, meant):
+    res = cli("validate", small_yaml, "--set", f"{key}={typo}")
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert f"{key}: input should be" in res.stderr and f"did you mean {meant!r}?" in res.stderr
