@@ -514,8 +514,8 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None)
 
     Energy errors and circulation against time; at the last frame the Shepard depth (with a
     sample of the particles and the loops), the relative vorticity ``curl u`` and the
-    absolute vorticity ``hq`` (``curl u + f0`` as the particles carry it), signed fields on a
-    colour map centred at zero. With ``reference`` (and the run's ``report`` of
+    potential vorticity ``q = hq / h`` (the PV the particles carry, over the SPH depth),
+    signed fields on a colour map centred at zero. With ``reference`` (and the run's ``report`` of
     :func:`summarize` against it): the errors against time and the depth's difference from
     the reference at the end."""
     import matplotlib
@@ -574,10 +574,17 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None)
             try:
                 last = g.isel(time=-1)
                 when = f"t = {float(last['time']):.4g} {_unit(g, 'time').strip(' []')}"
+                if "hq" in g and ("depth_sph" in g or "depth" in g):
+                    # the potential vorticity q = hq / h, h the SPH depth the sum of hq uses
+                    h = g["depth_sph"] if "depth_sph" in g else g["depth"]
+                    g = g.assign(q=g["hq"] / h)
+                    g["q"].attrs["units"] = \
+                        f"{h.attrs.get('units', '')}-1 {g['hq'].attrs.get('units', '')}".strip()
+                    last = g.isel(time=-1)
                 for field, label, name in (
                         ("depth", "depth h", "depth"),
                         ("vorticity", "relative vorticity curl u", "vorticity"),
-                        ("hq", "absolute vorticity hq (curl u + f0)", "pv")):
+                        ("q", "potential vorticity q = hq / h (as the particles carry it)", "pv")):
                     if field not in g:
                         continue
                     fig, ax = _field_figure(plt, g, last, field, label, stem)
