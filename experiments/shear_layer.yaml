@@ -90,9 +90,9 @@ time:
   dt: null
   # dt = cfl * support / (sqrt(c0 max h) + max|U|) when dt is null.
   cfl: 0.25
-  # Number of steps; null if t_end given.
+  # Number of steps; null if t_end given (giving t_end in a layer clears the steps of the layers below).
   steps: 400
-  # End time (steps = ceil(t_end/dt); the step is never shortened); null if steps given.
+  # End time (steps = ceil(t_end/dt); the step is never shortened); null if steps given (giving steps clears it likewise).
   t_end: null
 # Output files.
 output:
@@ -117,9 +117,9 @@ output:
   - v
   - vorticity
   - hq
-  # Output cadence in steps.
+  # Output cadence in steps (giving every_time in a layer clears it in the layers below).
   every_steps: 50
-  # Output cadence in model time; must be a whole number of steps.
+  # Output cadence in model time; must be a whole number of steps (giving every_steps clears it likewise).
   every_time: null
   # Storage precision of output fields. float32 halves the files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % anomaly: more than the default kernel's error at 65,536 particles.
   dtype: float64

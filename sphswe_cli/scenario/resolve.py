@@ -257,6 +257,40 @@ def _check_string(text, path, where, is_key=False):
                      "remove it")
 
 
+#: keys that come in pairs, one of which is given (the other null): a layer that gives one
+#: clears the other in the layers below it (defaults, a preset's, the file under --set)
+PAIRS = (("time", "steps", "t_end"), ("output", "every_steps", "every_time"))
+
+
+def _given(data, section, key):
+    part = data.get(section)
+    return isinstance(part, dict) and part.get(key) is not None
+
+
+def _yield_to(lower, upper):
+    """``lower`` without the partners of the pair keys that ``upper`` gives."""
+    lower = copy.deepcopy(lower)
+    for section, a, b in PAIRS:
+        for mine, other in ((a, b), (b, a)):
+            if _given(upper, section, mine) and isinstance(lower.get(section), dict):
+                lower[section].pop(other, None)
+    return lower
+
+
+def _cooperate(data, overrides):
+    """After the overrides: a pair key an override gives clears its partner unless an
+    override gives that too; a pair key the file gives alone clears the schema's default of
+    its partner."""
+    keys = {item.split("=", 1)[0].strip() for item in overrides}
+    for section, a, b in PAIRS:
+        for mine, other in ((a, b), (b, a)):
+            if f"{section}.{mine}" in keys and f"{section}.{other}" not in keys and \
+                    _given(data, section, mine):
+                data[section][other] = None
+            if _given(data, section, mine) and other not in data[section]:
+                data[section][other] = None
+
+
 def resolve(data, overrides=(), where="scenario"):
     """Validate ``data`` (a nested dict) with presets and overrides into a Scenario.
 
@@ -280,11 +314,12 @@ def resolve(data, overrides=(), where="scenario"):
             raise InputError(f"{where}: unknown preset initial.preset={name!r}{hint} "
                              f"(choose one of {', '.join(presets)}; see 'sphswe presets')")
         module = presets[name]
-        data = deep_merge(module.DEFAULTS, data)
+        data = deep_merge(_yield_to(module.DEFAULTS, data), data)
     elif isinstance(data.get("initial"), dict) and "preset" not in data["initial"]:
         data["initial"]["preset"] = None  # expressions given: no implicit 'rest' preset
     for item in overrides:
         apply_override(data, item, module.Params if module else None)
+    _cooperate(data, overrides)
     check_text(data, where)
     try:
         scenario = Scenario.model_validate(data)

@@ -272,9 +272,11 @@ class Time(Section):
     dt: float | None = Field(None, gt=0, description="Time step; null to derive it from cfl.")
     cfl: float | None = Field(0.25, gt=0, description="dt = cfl * support / (sqrt(c0 max h) "
                               "+ max|U|) when dt is null.")
-    steps: int | None = Field(100, gt=0, description="Number of steps; null if t_end given.")
+    steps: int | None = Field(100, gt=0, description="Number of steps; null if t_end given "
+                              "(giving t_end in a layer clears the steps of the layers below).")
     t_end: float | None = Field(None, gt=0, description="End time (steps = ceil(t_end/dt); "
-                                "the step is never shortened); null if steps given.")
+                                "the step is never shortened); null if steps given (giving "
+                                "steps clears it likewise).")
 
     @model_validator(mode="after")
     def _one_of(self):
@@ -300,9 +302,11 @@ class Output(Section):
         ", ".join(PARTICLE_FIELDS) + " (mass and pv are always written).")
     grid_fields: list[Literal[GRID_FIELDS]] = Field(
         list(GRID_FIELDS), description="Fields in grid.nc: " + ", ".join(GRID_FIELDS) + ".")
-    every_steps: int | None = Field(50, gt=0, description="Output cadence in steps.")
+    every_steps: int | None = Field(50, gt=0, description="Output cadence in steps (giving "
+                                    "every_time in a layer clears it in the layers below).")
     every_time: float | None = Field(None, gt=0, description="Output cadence in model time; "
-                                     "must be a whole number of steps.")
+                                     "must be a whole number of steps (giving every_steps "
+                                     "clears it likewise).")
     dtype: Literal["float32", "float64"] = Field(
         "float64", description="Storage precision of output fields. float32 halves the "
         "files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % "

@@ -1,6 +1,8 @@
 """`--set` overrides change exactly the named value, typed by the schema; the scenario
 stored in a run reproduces it bit for bit."""
 
+import json
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -93,3 +95,30 @@ def test_stored_scenario_reproduces_the_run_bit_for_bit(tmp_path, small_yaml):
         with xr.open_dataset(first / name) as a, xr.open_dataset(second / name) as b:
             for v in a.data_vars:
                 assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
+
+
+@pytest.mark.parametrize("text,sets,expect", [
+    ("time:\n  t_end: 0.5\n", [], {"time.steps": None, "time.t_end": 0.5}),
+    ("initial:\n  preset: balanced_vortex\ntime:\n  t_end: 0.5\n", [],
+     {"time.steps": None}),  # the preset's default steps: 400 yields to the file
+    ("time:\n  steps: 10\n", ["time.t_end=1.0"], {"time.steps": None, "time.t_end": 1.0}),
+    ("time:\n  dt: 0.01\noutput:\n  every_steps: 10\n", ["output.every_time=0.1"],
+     {"output.every_steps": None, "output.every_time": 0.1}),
+    ("time:\n  t_end: 0.5\n", ["time.steps=7"], {"time.steps": 7, "time.t_end": None}),
+])
+def test_giving_one_of_a_pair_clears_the_other_below(tmp_path, text, sets, expect):
+    scen = tmp_path / "s.yaml"
+    scen.write_text(text)
+    res = cli("validate", scen, "--json", *sum((["--set", s] for s in sets), []))
+    doc = json.loads(res.stdout)["scenario"] if res.exit_code == 0 else None
+    assert res.exit_code == 0, res.stderr
+    for key, value in expect.items():
+        section, name = key.split(".")
+        assert doc[section][name] == value, key
+
+
+def test_both_of_a_pair_in_one_layer_are_still_refused(tmp_path):
+    scen = tmp_path / "s.yaml"
+    scen.write_text("time:\n  steps: 10\n  t_end: 0.5\n")
+    res = cli("validate", scen)
+    assert res.exit_code == 2 and "give exactly one of time.steps and time.t_end" in res.stderr
