@@ -14,6 +14,7 @@ import csv
 import math
 from pathlib import Path
 
+import markers
 import numpy as np
 
 BEGIN, END = "<!-- longhorizon:begin -->", "<!-- longhorizon:end -->"
@@ -155,15 +156,6 @@ def section(data, figures_rel):
     return lines
 
 
-def _rewrite(path, text):
-    doc = path.read_text()
-    if BEGIN not in doc:
-        doc = doc.rstrip("\n") + f"\n\n{BEGIN}\n{END}\n"
-    head, rest = doc.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    path.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("out", type=Path, help="the directory longhorizon.sh wrote")
@@ -176,9 +168,8 @@ def main(argv=None):
     figure(figures / "longhorizon.png", data)
     for target in (args.docs, args.readme):
         if target is not None:
-            rel = Path("experiments/tradeoff/results")
-            rel = Path("..") / rel if target.parent.name == "docs" else rel
-            _rewrite(target, "\n".join(section(data, rel.as_posix())))
+            markers.rewrite(target, BEGIN, END,
+                            "\n".join(section(data, markers.link(figures, target))))
     if args.docs is None and args.readme is None:
         print("\n".join(section(data, str(figures))))
 

@@ -15,6 +15,8 @@ import re
 import sys
 from pathlib import Path
 
+import markers
+
 BEGIN, END = "<!-- tradeoff:begin -->", "<!-- tradeoff:end -->"
 
 
@@ -444,15 +446,9 @@ def main(argv=None):
     analytic = rows(args.out / "analytic.csv") if (args.out / "analytic.csv").exists() else []
     order_rows, ref_rows = orders(args.out, figures)
     if args.readme:
-        rel = figures.resolve().relative_to(args.readme.resolve().parent)
-        text = section(kern, front, persistence, comp, stab, threads, rel.as_posix(), analytic,
-                       order_rows, ref_rows)
-        readme = args.readme.read_text()
-        if BEGIN not in readme:
-            readme = readme.rstrip("\n") + f"\n\n{BEGIN}\n{END}\n"
-        head, rest = readme.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        args.readme.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+        text = section(kern, front, persistence, comp, stab, threads,
+                       markers.link(figures, args.readme), analytic, order_rows, ref_rows)
+        markers.rewrite(args.readme, BEGIN, END, text)
     for f in sorted(figures.glob("*.png")):
         print(f)
 
