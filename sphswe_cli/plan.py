@@ -400,8 +400,7 @@ def _check_energy(sc, n, depth_min, depth_max, speed):
                          "particles); bring the depth, c0 or the box to a physical range")
 
 
-def _sample_fields(sc, params):
-    depth, velocity = initial.initial_fields(sc, params)
+def _sample_fields(sc, depth, velocity):
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     n = FIELD_SAMPLES
     X, Y = np.meshgrid((np.arange(n) + 0.5) * Lx / n, (np.arange(n) + 0.5) * Ly / n)
@@ -522,12 +521,11 @@ def _scales(sc, fields, kernel, spacing, speed, check_feature=True):
     return out, warnings
 
 
-def _periodicity(sc, params):
+def _periodicity(sc, depth, velocity):
     """Warnings for initial expressions that do not join across the box's edges: the
     largest jump of the value, or of the first derivative, between opposite edges."""
     if sc.initial.preset is not None:  # the presets are periodic by construction
         return []
-    depth, velocity = initial.initial_fields(sc, params)
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     n = FIELD_SAMPLES
     t = (np.arange(n) + 0.5) / n
@@ -547,14 +545,16 @@ def _periodicity(sc, params):
         span = float(np.ptp(at(X, Y)))
         if not span > 0:
             continue
-        for edge, a0, a1, b0, b1, side in (
-                ("x", (0.0 * t, t * Ly), (Lx + 0.0 * t, t * Ly), (eps * Lx + 0.0 * t, t * Ly),
-                 ((1 - eps) * Lx + 0.0 * t, t * Ly), Lx),
-                ("y", (t * Lx, 0.0 * t), (t * Lx, Ly + 0.0 * t), (t * Lx, eps * Ly + 0.0 * t),
-                 (t * Lx, (1 - eps) * Ly + 0.0 * t), Ly)):
-            f0_, f1_ = at(*a0), at(*a1)
+        for edge, side in (("x", Lx), ("y", Ly)):
+
+            def line(s, edge=edge, side=side, at=at):  # the field along edge = s * side
+                across = s * side + 0.0 * t
+                return at(across, t * Ly) if edge == "x" else at(t * Lx, across)
+
+            f0_, f1_ = line(0.0), line(1.0)
             jump = float(np.max(np.abs(f1_ - f0_)))
-            slope = float(np.max(np.abs((at(*b0) - f0_) - (f1_ - at(*b1))))) / (eps * side)
+            slope = float(np.max(np.abs((line(eps) - f0_) - (f1_ - line(1.0 - eps))))) / \
+                (eps * side)
             if jump > PERIODICITY_JUMP * span or slope * side > 10 * PERIODICITY_JUMP * span:
                 out.append(
                     f"{key}: the expression does not join across the box's {edge} edges: it "
@@ -964,7 +964,9 @@ def _make_plan(scenario, params, force=False):
                          f"rows, and this {p.lattice} lattice has {ny}; change "
                          "particles.count or particles.spacing")
     with _numbers(sc, "the initial fields are sampled", ("initial", "physics", "domain")):
-        (depth_min, depth_max, speed, variation), fields = _sample_fields(sc, params)
+        depth_of, velocity_of = initial.initial_fields(sc, params)
+        (depth_min, depth_max, speed, variation), fields = _sample_fields(sc, depth_of,
+                                                                          velocity_of)
     _check_energy(sc, n, depth_min, depth_max, speed)
     loops, loop_lengths = _loops(sc)
 
@@ -997,7 +999,7 @@ def _make_plan(scenario, params, force=False):
         time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
     with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
         # (an expression that jumps at the edges has no feature length but the jump's)
-        periodicity = _periodicity(sc, params)
+        periodicity = _periodicity(sc, depth_of, velocity_of)
         scales, scale_warnings = _scales(sc, fields, kernel, spacing, speed,
                                          check_feature=not periodicity)
         scale_warnings += periodicity

@@ -62,6 +62,8 @@ class Remesher:
             raise RemeshError(f"remesh at step {st.nstep}: the SPH depth at lattice site "
                               f"({X[k]:.4g}, {Y[k]:.4g}) is {h[k]:.3g}, not positive")
         n = st.n
+        mass_old = st.mass.astype(float)
+        total = float(np.sum(mass_old))
         u, v = np.asarray(f["u"], float), np.asarray(f["v"], float)
         pv = np.asarray(f["hq"], float) / h
         if self.masses == "interpolate":  # mass, momentum and PV fields, each exactly
@@ -81,15 +83,13 @@ class Remesher:
             m = m * 2.0 - g["depth"] * (self.model.area / n)
             u, v = 2.0 * u - g["u"], 2.0 * v - g["v"]
             pv = 2.0 * pv - g["hq"] / g["depth"]
-        m = m * (float(np.sum(st.mass, dtype=float)) / float(np.sum(m)))
+        m = m * (total / float(np.sum(m)))
         if not np.all(m > 0):
             k = int(np.argmin(m))
             raise RemeshError(f"remesh at step {st.nstep}: the interpolated mass at lattice "
                               f"site ({X[k]:.4g}, {Y[k]:.4g}) is {m[k]:.3g}, not positive "
                               "(the depth varies too fast for the kernel); use remesh.masses "
                               "'corrected'")
-        mass_old = st.mass.astype(float)
-        total = float(np.sum(mass_old))
         u = u + (float(mass_old @ st.u) - float(m @ u)) / total
         v = v + (float(mass_old @ st.v) - float(m @ v)) / total
         stepper.replace_particles(X, Y, u, v, m, pv)
