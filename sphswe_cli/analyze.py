@@ -32,9 +32,17 @@ JSON layout (``--format json``), stable:
             {"reference", "times": [t, ...],
              "depth" | "velocity" | "vorticity" | "grid_depth":
                  {"rel_l2", "max", "scale", "where", "rel_l2_series", "max_series"},
-             "persistence": {same keys: {"rel_l2", "max", "rel_l2_series"}}}
-            (values at the last common time, series at every common time; depth and
-            velocity at the particles, vorticity and grid_depth on the grid; "where" says)
+             "persistence": {same keys: {"rel_l2", "max", "rel_l2_series"}},
+             "reference_times": {"method", "records", "first", "last", "spacing",
+                                 "spacing_min", "interpolated"},
+             "reference_quality": {"kind" ("run" | "file" | "analytic"), "time",
+                                   "u_U_rms_rel", "u_U_rms_rel_initial", "hq_rms_rel",
+                                   "hq_rms_rel_initial", "tolerance", "crossed",
+                                   "warnings": [text, ...]}}
+            (values at the run's last time, series at each of its output times, the
+            reference interpolated in time between its records where it has none there;
+            depth and velocity at the particles, vorticity and grid_depth on the grid;
+            "where" says. The reference's quality: reference_quality())
      }],
      "varied": ["physics.f0", ...]}
 
@@ -278,7 +286,97 @@ def summarize(path, reference=None):
     out["error"] = None
     if reference is not None:
         out["error"] = run_errors(run, out["scenario"], reference)
+        out["error"]["reference_quality"] = reference_quality(reference, out)
     return out
+
+
+#: where a reference run's scenario sets no diagnostics.quality_tolerance, its quality
+#: measures may grow over their start by this much (the default tolerance) before analyze
+#: warns that the reference is noisy
+REFERENCE_QUALITY_TOLERANCE = 0.01
+QUALITY_MEASURES = ("u_U_rms_rel", "hq_rms_rel")
+
+
+def reference_quality(reference, report):
+    """The reference's own quality over the time it serves (up to the run's last time
+    ``report["time"]["final"]``), and what is wrong with it.
+
+    For a reference run: its quality measures (``u_U_rms_rel``, ``hq_rms_rel``) at its last
+    diagnostic record at or before the run's last time (``time``) and at its start, its
+    quality tolerance (its own ``diagnostics.quality_tolerance``, else
+    :data:`REFERENCE_QUALITY_TOLERANCE`), the first record by then at which each measure
+    had grown by more than it (``crossed``), and ``warnings``: a measure there worse than
+    the run's at its end, a crossing, or no measures at all. A gridded file and
+    ``analytic`` carry no quality measure (``kind`` says which; no warning)."""
+    out = {"kind": "analytic" if str(reference) == "analytic" else "file", "time": None}
+    for key in QUALITY_MEASURES:
+        out[key] = out[f"{key}_initial"] = None
+    out.update(tolerance=None, crossed={}, warnings=[])
+    if out["kind"] == "analytic" or not Path(reference).is_dir():
+        return out
+    out["kind"] = "run"
+    ds = _open(find_run(reference) / layout.DIAGNOSTICS)
+    try:
+        if "u_U_rms_rel" not in ds:
+            out["warnings"].append(
+                f"reference {reference} records no quality measure (its "
+                "diagnostics.quality was off): its own accuracy is unchecked")
+            return out
+        t = np.asarray(ds["time"].values, float)
+        if t.size == 0:
+            out["warnings"].append(f"reference {reference} has written no diagnostics yet: "
+                                   "its own accuracy is unchecked")
+            return out
+        end = (report.get("time") or {}).get("final")
+        keep = np.ones(t.size, bool) if end is None else \
+            t <= end + 1e-9 * max(1.0, abs(end))
+        keep[0] = True
+        t = t[keep]
+        series = {k: np.asarray(ds[k].values, float)[keep] for k in QUALITY_MEASURES}
+        steps = np.asarray(ds["step"].values)[keep]
+        scenario = _scenario_of(ds)
+        tol = (scenario.get("diagnostics") or {}).get("quality_tolerance")
+        recorded = ds.attrs.get(layout.QUALITY_CROSSED_ATTR)
+        own = isinstance(tol, (int, float)) and not isinstance(tol, bool)
+        if not own:
+            tol, recorded = REFERENCE_QUALITY_TOLERANCE, None
+        crossed = _quality_crossings(series, t, steps,
+                                     {"diagnostics": {"quality_tolerance": tol}},
+                                     recorded)["crossed"]
+    finally:
+        ds.close()
+    out["time"] = float(t[-1])
+    for key in QUALITY_MEASURES:
+        out[key] = float(series[key][-1])
+        out[f"{key}_initial"] = float(series[key][0])
+    out["tolerance"] = tol
+    out["crossed"] = {k: c for k, c in crossed.items()
+                      if c.get("time", 0.0) <= t[-1] + 1e-9 * max(1.0, abs(t[-1]))}
+    ours = report.get("quality") or {}
+    worse = [f"{k} {out[k]:.3g} against the run's {ours[k]:.3g}" for k in QUALITY_MEASURES
+             if ours.get(k) is not None and out[k] > ours[k] * (1 + 1e-9)]
+    if worse:
+        out["warnings"].append(
+            f"reference {reference} is of worse quality than the run it judges (at "
+            f"t = {out['time']:.4g}: {'; '.join(worse)}): its errors are not the run's "
+            "alone; use a finer reference")
+    for k, c in out["crossed"].items():
+        start = out[f"{k}_initial"]
+        out["warnings"].append(
+            f"reference {reference}: its quality {k} grew by {c['value'] - start:.3g} over "
+            f"its start ({start:.6g} to {c['value']:.6g}) at t = {c['time']:.6g}, within the "
+            "run's time, past " + (f"its diagnostics.quality_tolerance={tol:g}" if own else
+                                   f"the default tolerance {tol:g} (it sets none)")
+            + ": its particles are noisy there, and its errors are not the run's alone")
+    return out
+
+
+def reference_warnings(reports):
+    """One line per warning on each run's reference (:func:`reference_quality`), for
+    stderr."""
+    return [f"{r['path']}: {w}" for r in reports
+            for w in ((r.get("error") or {}).get("reference_quality") or {}).get("warnings",
+                                                                               [])]
 
 
 def health_warnings(reports):
@@ -357,6 +455,10 @@ def rows(reports):
                 row[f"{f}_err"] = e[f]["rel_l2"] if e[f] else None
                 row[f"{f}_err_persistence"] = e["persistence"][f]["rel_l2"] if e[f] else None
             row["depth_err_max"] = e["depth"]["max"]
+            rq = e.get("reference_quality") or {}
+            if rq.get("kind") == "run":
+                row["ref_u_U_rms_rel"] = rq.get("u_U_rms_rel")
+                row["ref_hq_rms_rel"] = rq.get("hq_rms_rel")
         row["wall_s"] = r["cost"]["wall_seconds"]
         row["steps"] = r["cost"]["steps"]
         row["particle_steps_per_s"] = r["cost"]["particle_steps_per_second"]
@@ -439,8 +541,14 @@ PARTICLES_SHOWN = 1000
 
 
 FIGURE_SIZE = (6.4, 4.8)
+#: the size of one panel of a field figure (t = 0, the end, the difference from the
+#: reference: a figure is as wide as its panels)
+PANEL_SIZE = (4.4, 4.0)
 FIGURE_DPI = 150
 FIGURE_FORMATS = ("png", "pdf", "svg")
+#: the loops over the field maps: thin and dark, so that they never hide the field
+LOOP_COLOUR = "0.1"
+LOOP_WIDTH = 0.8
 
 
 def _unit(ds, name):
@@ -451,29 +559,85 @@ def _unit(ds, name):
     return f" [{units}]" if units and units != "1" else ""
 
 
-def _field_figure(plt, g, last, field, label, stem):
-    """One grid field at the last frame: a centred diverging map where it changes sign."""
+def _scale(*arrays):
+    """The colour map of a field: centred and diverging where it changes sign."""
     from matplotlib.colors import TwoSlopeNorm
 
-    values = np.asarray(last[field].values, float)
-    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
-    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+    lo = min(float(np.nanmin(a)) for a in arrays)
+    hi = max(float(np.nanmax(a)) for a in arrays)
     if lo < 0 < hi:
         m = max(-lo, hi)
-        kw = {"cmap": "RdBu_r", "norm": TwoSlopeNorm(0.0, -m, m)}
-    else:
-        kw = {"cmap": "viridis"}
+        return {"cmap": "RdBu_r", "norm": TwoSlopeNorm(0.0, -m, m)}
+    return {"cmap": "viridis", "vmin": lo, "vmax": hi}
+
+
+def _centred(values):
+    """The colour map of a difference: centred at zero, whatever its sign."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    m = float(np.nanmax(np.abs(values))) if np.size(values) else 0.0
+    m = m if m > 0 and math.isfinite(m) else 1.0
+    return {"cmap": "RdBu_r", "norm": TwoSlopeNorm(0.0, -m, m)}
+
+
+def _map(ax, g, values, kw):
     im = ax.pcolormesh(g["x"].values, g["y"].values, values, shading="auto", **kw)
-    fig.colorbar(im, ax=ax, label=label + _unit(g, field))
     ax.set_xlabel("x" + _unit(g, "x"))
     ax.set_ylabel("y" + _unit(g, "y"))
     ax.set_aspect("equal")
+    return im
+
+
+def _field_figure(plt, g, last, field, label, stem):
+    """One grid field at one frame: a centred diverging map where it changes sign."""
+    values = np.asarray(last[field].values, float)
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    im = _map(ax, g, values, _scale(values))
+    fig.colorbar(im, ax=ax, label=label + _unit(g, field))
     return fig, ax
 
 
-def _error_figures(plt, run, report, reference, stem, save):
+def _field_panels(plt, g, field, label, frames, difference=None, decorate=None):
+    """A grid field at ``frames`` (grid record indices: t = 0 and the end) side by side on
+    one colour scale, then, where ``difference`` is given (``(values, label)``: the run
+    minus the reference at the last frame), a panel of it on its own scale centred at
+    zero; ``decorate(ax, t)`` draws over each map of the run. Returns ``(fig, axes)``."""
+    times = np.asarray(g["time"].values, float)
+    values = [np.asarray(g[field].isel(time=i).values, float) for i in frames]
+    n = len(values) + (difference is not None)
+    fig, axes = plt.subplots(1, n, figsize=(PANEL_SIZE[0] * n + 0.8, PANEL_SIZE[1]),
+                             squeeze=False, layout="constrained")
+    axes = list(axes[0])
+    kw = _scale(*values)
+    unit = _unit(g, "time").strip(" []")
+    for ax, i, v in zip(axes, frames, values):
+        im = _map(ax, g, v, kw)
+        ax.set_title(f"t = {times[i]:.4g} {unit}".strip())
+        if decorate is not None:
+            decorate(ax, float(times[i]))
+    fig.colorbar(im, ax=axes[:len(values)], label=label + _unit(g, field), shrink=0.9)
+    if difference is not None:
+        d, dlabel = difference
+        ax = axes[-1]
+        im = _map(ax, g, d, _centred(d))
+        ax.set_title(f"{dlabel} at t = {times[frames[-1]]:.4g} {unit}".strip())
+        fig.colorbar(im, ax=ax, label=dlabel + _unit(g, field), shrink=0.9)
+    return fig, axes
+
+
+def _frame_at(times, t):
+    """The index of the record of ``times`` at ``t`` (to 1e-9), or None."""
+    times = np.asarray(times, float)
+    if times.size == 0:
+        return None
+    i = int(np.argmin(np.abs(times - t)))
+    return i if abs(times[i] - t) <= 1e-9 * max(1.0, abs(t)) else None
+
+
+def _error_figures(plt, run, report, reference, stem, save, ref=None):
     """With a reference: the solution errors against time (each beside its persistence
-    error) and the depth's difference from the reference at the last grid frame."""
+    error) and the depth's difference from the reference at the last grid frame (``ref``:
+    :func:`.reference.grid_reference`'s ``(time, fields)``, computed here if not given)."""
     err = report.get("error") if report else None
     if not err:
         return
@@ -493,11 +657,12 @@ def _error_figures(plt, run, report, reference, stem, save):
     grid = run / layout.GRID
     if not grid.exists():
         return
-    when, ref = grid_reference(run, report["scenario"], reference)
+    when, fields = ref if ref is not None else \
+        grid_reference(run, report["scenario"], reference)
     g = _open(grid)
     try:
         last = g.isel(time=-1)
-        diff = last["depth"] - ref["depth"]
+        diff = last["depth"] - fields["depth"]
         g = g.assign(depth_difference=diff)
         g["depth_difference"].attrs.update(g["depth"].attrs)
         fig, ax = _field_figure(plt, g, g.isel(time=-1), "depth_difference",
@@ -508,16 +673,27 @@ def _error_figures(plt, run, report, reference, stem, save):
         g.close()
 
 
-def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None):
+def _scenario_of(ds):
+    try:
+        return yaml12.load(ds.attrs.get(layout.SCENARIO_ATTR, "")) or {}
+    except Exception:
+        return {}
+
+
+def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
+         loops=True):
     """Figures of one run into ``outdir``, named ``STEM_*.png`` (and ``.pdf``/``.svg`` if
     asked; default stem: the run's folder name); returns the files written.
 
-    Energy errors and circulation against time; at the last frame the Shepard depth (with a
-    sample of the particles and the loops), the relative vorticity ``curl u`` and the
+    Energy errors and circulation (a line per loop, named) against time; the Shepard
+    depth (with a sample of the particles), the relative vorticity ``curl u`` and the
     potential vorticity ``q = hq / h`` (the PV the particles carry, over the SPH depth),
-    signed fields on a colour map centred at zero. With ``reference`` (and the run's ``report`` of
-    :func:`summarize` against it): the errors against time and the depth's difference from
-    the reference at the end."""
+    each at t = 0 and at the last frame side by side on one colour scale (centred at zero
+    for a signed field), with the loops thin and dark, labelled with their names (none
+    with ``loops=False``). With ``reference`` (and the run's ``report`` of
+    :func:`summarize` against it): a third panel of each field, the run minus the
+    reference at the end; the errors against time; and the depth's difference from the
+    reference at the end on its own."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -548,6 +724,8 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None)
         if "circulation_trapezoid" in ds:
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
             left = np.asarray(ds["circulation_left"].values, float)
+            names = layout.decode_loop_names(ds.attrs.get(layout.LOOP_NAMES_ATTR),
+                                             trap.shape[1])
             fig, ax = plt.subplots(figsize=FIGURE_SIZE)
             relative = True
             for j in range(trap.shape[1]):
@@ -555,7 +733,8 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None)
                     g = series[:, j]
                     relative = relative and g[0] != 0
                     scale = abs(g[0]) if g[0] != 0 else 1.0
-                    ax.plot(t, (g - g[0]) / scale, style, label=f"loop {j} {label}")
+                    ax.plot(t, (g - g[0]) / scale, style, color=f"C{j % 10}",
+                            label=f"{names[j]} ({label})")
             ax.set_xlabel(tlabel)
             ax.set_ylabel("relative change of the circulation" if relative else
                           "change of the circulation (relative where it starts non-zero)")
@@ -566,59 +745,116 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None)
         ds.close()
     traj = run / layout.TRAJECTORIES
     grid = run / layout.GRID
-    loops = run / layout.LOOPS
-    lp = _open(loops) if loops.exists() else None
+    loops_file = run / layout.LOOPS
+    ref = None
+    if reference is not None and report and report.get("error") and grid.exists():
+        ref = grid_reference(run, report["scenario"], reference)
+    lp = _open(loops_file) if loops and loops_file.exists() else None
+    tr = _open(traj) if traj.exists() else None
     try:
         if grid.exists():
             g = _open(grid)
             try:
-                last = g.isel(time=-1)
-                when = f"t = {float(last['time']):.4g} {_unit(g, 'time').strip(' []')}"
+                scenario = _scenario_of(g)
+                f0 = float((scenario.get("physics") or {}).get("f0", 0.0) or 0.0)
                 if "hq" in g and ("depth_sph" in g or "depth" in g):
                     # the potential vorticity q = hq / h, h the SPH depth the sum of hq uses
                     h = g["depth_sph"] if "depth_sph" in g else g["depth"]
                     g = g.assign(q=g["hq"] / h)
                     g["q"].attrs["units"] = \
                         f"{h.attrs.get('units', '')}-1 {g['hq'].attrs.get('units', '')}".strip()
-                    last = g.isel(time=-1)
-                for field, label, name in (
-                        ("depth", "depth h", "depth"),
-                        ("vorticity", "relative vorticity curl u", "vorticity"),
-                        ("q", "potential vorticity q = hq / h (as the particles carry it)", "pv")):
+                frames = sorted({0, g.sizes["time"] - 1})
+                names = layout.decode_loop_names(lp.attrs.get(layout.LOOP_NAMES_ATTR),
+                                                 lp.sizes.get("loop", 0)) \
+                    if lp is not None else []
+                for field, label, name, short in (
+                        ("depth", "depth h", "depth", "depth h"),
+                        ("vorticity", "relative vorticity curl u", "vorticity", "curl u"),
+                        ("q", "potential vorticity q = hq / h (as the particles carry it)",
+                         "pv", "q = hq / h")):
                     if field not in g:
                         continue
-                    fig, ax = _field_figure(plt, g, last, field, label, stem)
-                    if field == "depth" and traj.exists():
-                        tr = _open(traj)
-                        try:
-                            tl = tr.isel(time=-1)
-                            # a sample of the particles: all of them would draw the lattice
-                            px, py = np.asarray(tl["x"].values), np.asarray(tl["y"].values)
-                            pick = np.random.default_rng(0).permutation(px.size)[:PARTICLES_SHOWN]
-                            ax.plot(px[pick], py[pick], ".", color="k", ms=1.5, alpha=0.4)
-                        finally:
-                            tr.close()
-                    if lp is not None:
-                        _draw_loops(ax, lp, g)
-                    ax.set_title(f"{stem}: {label} at {when}")
+                    difference = _reference_difference(g, field, ref, f0)
+
+                    def decorate(ax, when, field=field):
+                        if field == "depth" and tr is not None:
+                            _draw_particles(ax, tr, when)
+                        if lp is not None:
+                            _draw_loops(ax, lp, g, when, names)
+
+                    fig, _ = _field_panels(plt, g, field, short, frames, difference,
+                                           decorate)
+                    fig.suptitle(f"{stem}: {label}")
                     save(fig, name)
             finally:
                 g.close()
     finally:
         if lp is not None:
             lp.close()
+        if tr is not None:
+            tr.close()
     if reference is not None:
-        _error_figures(plt, run, report, reference, stem, save)
+        _error_figures(plt, run, report, reference, stem, save, ref=ref)
     return written
 
 
+def _reference_difference(g, field, ref, f0):
+    """``(run - reference, label)`` of ``field`` at the run's last grid frame, or None:
+    the reference's q is ``(curl u + f0) / h`` of its fields."""
+    if ref is None:
+        return None
+    _, fields = ref
+    if field == "q":
+        if "vorticity" not in fields or "depth" not in fields:
+            return None
+        theirs = (np.asarray(fields["vorticity"], float) + f0) / \
+            np.asarray(fields["depth"], float)
+    elif field in fields:
+        theirs = np.asarray(fields[field], float)
+    else:
+        return None
+    ours = np.asarray(g[field].isel(time=-1).values, float)
+    return ours - theirs, "run - reference"
+
+
+def _draw_particles(ax, tr, when):
+    """A sample of the particles at ``when`` (all of them would draw the lattice)."""
+    i = _frame_at(tr["time"].values, when)
+    if i is None:
+        return
+    tl = tr.isel(time=i)
+    px, py = np.asarray(tl["x"].values), np.asarray(tl["y"].values)
+    pick = np.random.default_rng(0).permutation(px.size)[:PARTICLES_SHOWN]
+    ax.plot(px[pick], py[pick], ".", color="k", ms=1.5, alpha=0.4)
+
+
 MOVIE_FIELDS = ("particles",) + layout.GRID_FIELDS
+#: a movie lasts at least this long (seconds), however few frames the run wrote
+MOVIE_MIN_SECONDS = 5.0
+#: the frame rates a movie is played at, fastest first: each a whole number of a GIF's
+#: centiseconds a frame (10, 20, 25, 50), so that a GIF lasts what it says
+MOVIE_RATES = (10, 5, 4, 2)
 
 
-def movie(path, outdir, field, stem=None, fps=10):
+def movie_timing(frames, fps=MOVIE_RATES[0]):
+    """``(rate, hold)`` for a movie of ``frames`` output frames: the fastest of
+    :data:`MOVIE_RATES` (at most ``fps``) at which they last ``MOVIE_MIN_SECONDS``, or, with
+    too few frames for that, the slowest rate with each frame held for ``hold`` frames.
+    The movie then lasts ``frames * hold / rate`` seconds."""
+    rates = [r for r in MOVIE_RATES if r <= fps] or [MOVIE_RATES[-1]]
+    for rate in rates:
+        if frames / rate >= MOVIE_MIN_SECONDS:
+            return rate, 1
+    rate = rates[-1]
+    return rate, max(1, math.ceil(MOVIE_MIN_SECONDS * rate / max(frames, 1)))
+
+
+def movie(path, outdir, field, stem=None, fps=MOVIE_RATES[0]):
     """An animation of ``field`` (a grid field, or ``particles``: every particle coloured by
     its PV label) over the run's output frames: MP4 when ffmpeg is there, else GIF (Pillow,
-    always there). Returns ``(file, note)``, the note saying which writer was used."""
+    always there). It lasts at least ``MOVIE_MIN_SECONDS`` (:func:`movie_timing`: at most
+    ``fps`` frames a second, fewer, or each frame held, for a run with few frames). Returns
+    ``(file, note)``, the note saying which writer was used and how long the movie is."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -670,13 +906,20 @@ def movie(path, outdir, field, stem=None, fps=10):
                 ax.set_title(f"{stem}: {field} at t = {times[i]:.4g}")
                 return (art,)
 
-        anim = animation.FuncAnimation(fig, frame, frames=len(times), blit=False)
+        rate, hold = movie_timing(len(times), fps)
+        anim = animation.FuncAnimation(fig, frame, frames=np.repeat(np.arange(len(times)),
+                                                                    hold),
+                                       blit=False, cache_frame_data=False)
+        timing = (f"{len(times)} frames at {rate} a second"
+                  + (f", each shown {hold} times" if hold > 1 else "")
+                  + f": {len(times) * hold / rate:.3g} s")
         if animation.writers.is_available("ffmpeg"):
             target, writer, note = outdir / f"{stem}_{field}.mp4", \
-                animation.FFMpegWriter(fps=fps), "ffmpeg"
+                animation.FFMpegWriter(fps=rate), f"ffmpeg; {timing}"
         else:
             target, writer, note = outdir / f"{stem}_{field}.gif", \
-                animation.PillowWriter(fps=fps), "no ffmpeg here: a GIF instead of an MP4"
+                animation.PillowWriter(fps=rate), \
+                f"no ffmpeg here: a GIF instead of an MP4; {timing}"
         anim.save(target, writer=writer, dpi=100)
         plt.close(fig)
     finally:
@@ -693,21 +936,43 @@ def _box(ds):
         return 1.0, 1.0
 
 
-def _draw_loops(ax, lp, grid):
+def _draw_loops(ax, lp, grid, when=None, names=None):
+    """The loops of ``loops.nc`` at its record at ``when`` (the last record if None; none
+    where it has no record then), folded into the box, as thin dark lines, each labelled
+    with its name beside its highest point; returns the lines drawn."""
+    from matplotlib import patheffects
+
     Lx = float(grid["x"].values[-1] + grid["x"].values[0])
     Ly = float(grid["y"].values[-1] + grid["y"].values[0])
-    last = lp.isel(time=-1)
-    n = np.asarray(last[layout.LOOP_NPOINTS].values)
-    xs = np.asarray(last["loop_x"].values)
-    ys = np.asarray(last["loop_y"].values)
+    times = np.asarray(lp["time"].values, float)
+    i = times.size - 1 if when is None else _frame_at(times, when)
+    if i is None or i < 0:
+        return []
+    frame = lp.isel(time=i)
+    n = np.asarray(frame[layout.LOOP_NPOINTS].values)
+    xs = np.asarray(frame["loop_x"].values)
+    ys = np.asarray(frame["loop_y"].values)
+    if names is None:
+        names = layout.decode_loop_names(lp.attrs.get(layout.LOOP_NAMES_ATTR), n.size)
+    lines = []
     for j in range(n.size):
+        if n[j] < 1:
+            continue
         x = np.mod(np.append(xs[j, :n[j]], xs[j, 0]), Lx)
         y = np.mod(np.append(ys[j, :n[j]], ys[j, 0]), Ly)
         # break the line where it wraps round the box
         jump = (np.abs(np.diff(x)) > Lx / 2) | (np.abs(np.diff(y)) > Ly / 2)
         x = np.insert(x.astype(float), np.flatnonzero(jump) + 1, np.nan)
         y = np.insert(y.astype(float), np.flatnonzero(jump) + 1, np.nan)
-        ax.plot(x, y, "-", color="w", lw=1.2)
+        (line,) = ax.plot(x, y, "-", color=LOOP_COLOUR, lw=LOOP_WIDTH, label=names[j])
+        lines.append(line)
+        top = int(np.nanargmax(y))
+        # (a faint light edge keeps the dark name legible on a dark part of the map)
+        ax.annotate(names[j], (x[top], y[top]), xytext=(0, 2), textcoords="offset points",
+                    ha="center", va="bottom", fontsize="x-small", color=LOOP_COLOUR,
+                    annotation_clip=True, path_effects=[
+                        patheffects.withStroke(linewidth=1.5, foreground="w", alpha=0.6)])
+    return lines
 
 
 def _momentum_form(ds):
@@ -719,7 +984,8 @@ def _momentum_form(ds):
 
 def _save(fig, path, formats=("png",)):
     """Write ``fig`` as ``path.FORMAT`` for each format; returns the files."""
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     out = []
     for fmt in formats:
         target = path.with_name(f"{path.name}.{fmt}")

@@ -1,7 +1,8 @@
 """Solution errors against a reference: another run, a gridded file, or an exact solution.
 
-``sphswe analyze RUN --reference REF`` compares the run's gridded fields (``grid.nc``:
-depth, velocity, vorticity) with a reference at every time both have, where REF is
+``sphswe analyze RUN --reference REF`` compares the run's fields (at the particles, and on
+``grid.nc``: depth, velocity, vorticity) with a reference at every output time of the run,
+where REF is
 
 * another run directory (a finer run, another kernel or scheme): its ``grid.nc``;
 * a netCDF file with ``depth`` (and optionally ``u``, ``v``, ``vorticity``) on a regular
@@ -11,7 +12,13 @@ depth, velocity, vorticity) with a reference at every time both have, where REF 
   small-amplitude limit).
 
 A gridded reference is evaluated at the run's grid points by its Fourier series (exact for
-band-limited fields); a missing vorticity is its spectral curl. Errors, per time:
+band-limited fields); a missing vorticity is its spectral curl. In time, a run's time that is
+one of the reference's records (to ``TIME_TOL``) takes that record as it is; any other is
+interpolated between the reference's records by the Lagrange cubic through the four nearest
+(two before, two after; the four at the end nearest it next to the first or last record; the
+quadratic or the line where the reference has only three or two records): fourth order in
+the reference's record spacing, which the report gives (``reference_times``). A time outside
+the reference's span is refused. Errors, per time:
 
 * depth, at the particles: the SPH depth (3.2) of each particle against the reference at its
   position, anomalies (mean removed), ``rel_l2 = ||e|| / ||a_ref||`` and
@@ -41,6 +48,10 @@ from .scenario import yaml12
 
 FIELDS = ("depth", "velocity", "vorticity")
 TIME_TOL = 1e-9
+#: points of the interpolation in time between a reference's records (a cubic)
+TIME_ORDER = 4
+TIME_METHOD = ("the record itself at a shared time, else the Lagrange cubic through the four "
+               "nearest records")
 #: physics constants of a run and its reference agree to this relative difference
 PHYSICS_TOL = 1e-12
 
@@ -58,10 +69,21 @@ class Gridded:
         self.dy = _uniform(self.y, f"{where}: y")
         self.Lx, self.Ly = self.x.size * self.dx, self.y.size * self.dy
 
-    def at(self, i, x, y):
-        """The fields of record ``i`` at the grid ``x`` (nx'), ``y`` (ny'): a dict of
-        ``(ny', nx')`` arrays with ``depth``, ``u``, ``v``, ``vorticity``."""
-        f = {k: np.asarray(v[i], float) for k, v in self.fields.items()}
+    def record(self, key):
+        """The fields at the time ``key``: a record's index, or ``((index, weight), ...)``
+        (the weights of an interpolation in time, :func:`time_weights`)."""
+        if isinstance(key, (int, np.integer)):
+            key = ((int(key), 1.0),)
+        if len(key) == 1 and key[0][1] == 1.0:
+            return {k: np.asarray(v[key[0][0]], float) for k, v in self.fields.items()}
+        return {k: sum(w * np.asarray(v[i], float) for i, w in key)
+                for k, v in self.fields.items()}
+
+    def at(self, key, x, y):
+        """The fields at the time ``key`` (see :meth:`record`) at the grid ``x`` (nx'),
+        ``y`` (ny'): a dict of ``(ny', nx')`` arrays with ``depth``, ``u``, ``v``,
+        ``vorticity``."""
+        f = self.record(key)
         if "vorticity" not in f and "u" in f:
             f["vorticity"] = spectral_curl(f["u"], f["v"], self.dx, self.dy)
         same = x.size == self.x.size and y.size == self.y.size and \
@@ -70,6 +92,26 @@ class Gridded:
             return f
         return {k: fourier_interpolate(v, self.x[0], self.dx, self.y[0], self.dy, x, y)
                 for k, v in f.items()}
+
+
+def time_weights(times, t, tol):
+    """How to take the reference at the time ``t`` from its records at ``times``
+    (increasing): ``((index, 1.0),)`` where a record lies within ``tol`` of ``t``, else the
+    Lagrange cubic's ``((index, weight), ...)`` through the four records nearest ``t`` (two
+    either side where there are; fewer where the reference has fewer than four), or None
+    where ``t`` lies outside the records' span."""
+    times = np.asarray(times, float)
+    near = np.flatnonzero(np.abs(times - t) <= tol)
+    if near.size:
+        return ((int(near[0]), 1.0),)
+    if times.size < 2 or t < times[0] or t > times[-1]:
+        return None
+    k = int(np.searchsorted(times, t))  # times[k - 1] < t < times[k]
+    order = min(TIME_ORDER, times.size)
+    lo = min(max(k - order // 2, 0), times.size - order)
+    idx = range(lo, lo + order)
+    return tuple((i, float(math.prod((t - times[m]) / (times[i] - times[m])
+                                     for m in idx if m != i))) for i in idx)
 
 
 def _uniform(c, what):
@@ -164,6 +206,11 @@ def analytic_solution(scenario):
         raise InputError(f"--reference analytic: the run's initial state "
                          f"({name or 'expressions'}) has no exact solution; presets with one: "
                          f"{have}; give a run or a gridded file instead")
+    extra = [k for k in ("superpose", "balance") if init.get(k)]
+    if extra:
+        raise InputError(f"--reference analytic: the run's initial state is {name} with "
+                         f"initial.{extra[0]}, whose exact solution is not the preset's; "
+                         "give a run or a gridded file instead")
     params = module.Params.model_validate(init.get("params", {}))
     try:
         return module.solution(params, _namespace(scenario))
@@ -241,6 +288,11 @@ class _Analytic:
     def match(self, times):
         return {i: float(t) for i, t in enumerate(times)}
 
+    def timing(self, times, index):
+        return {"method": "exact (the solution evaluated at each time)", "records": None,
+                "first": None, "last": None, "spacing": None, "spacing_min": None,
+                "interpolated": 0}
+
     def grid(self, key, x, y):
         return analytic_fields(self.solution, key, x, y, self.box)
 
@@ -264,7 +316,7 @@ class _Grid:
             raise InputError(f"reference {reference}: its periodic box is {self.ref.Lx:.6g} x "
                              f"{self.ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must "
                              "agree")
-        self.first = 0
+        self.first = ((0, 1.0),)
         self._check_physics(reference, scenario)
 
     def _check_physics(self, reference, scenario):
@@ -291,30 +343,50 @@ class _Grid:
                                  "for this run")
 
     def match(self, times):
-        scale = max(1.0, float(np.max(np.abs(times))))
-        out = {}
-        for i, t in enumerate(times):
-            j = np.flatnonzero(np.abs(self.ref.time - t) <= TIME_TOL * scale)
-            if j.size:
-                out[i] = int(j[0])
-        if times.size - 1 not in out:
-            shown = ", ".join(f"{t:.6g}" for t in self.ref.time[:8])
-            raise InputError(f"reference {self.name} has no record at the run's last time "
-                             f"t = {times[-1]:.6g} (it has t = {shown}"
-                             f"{', ...' if self.ref.time.size > 8 else ''}); write the "
-                             "reference at the run's output times")
-        if abs(self.ref.time[0]) > TIME_TOL * scale:
+        """Per run time (its index in ``times``) how to take the reference there
+        (:func:`time_weights`); a time outside the reference's span is an InputError."""
+        times = np.asarray(times, float)
+        rt = self.ref.time
+        scale = max(1.0, float(np.max(np.abs(times))), float(np.max(np.abs(rt))))
+        tol = TIME_TOL * scale
+        if rt.size > 1 and not np.all(np.diff(rt) > 0):
+            raise InputError(f"reference {self.name}: its times are not increasing; a "
+                             "reference needs its records in time order")
+        if abs(rt[0]) > tol:
             raise InputError(f"reference {self.name} does not start at t = 0 (its first time "
-                             f"is {self.ref.time[0]:.6g}); the persistence error needs it")
+                             f"is {rt[0]:.6g}); the persistence error needs it")
+        out = {i: time_weights(rt, t, tol) for i, t in enumerate(times)}
+        outside = [float(times[i]) for i, w in out.items() if w is None]
+        if outside:
+            shown = ", ".join(f"{t:.6g}" for t in outside[:6]) + \
+                (", ..." if len(outside) > 6 else "")
+            many = len(outside) > 1
+            raise InputError(
+                f"--reference {self.name}: the run's time{'s' if many else ''} t = {shown} "
+                f"lie{'' if many else 's'} outside the reference's span, t = {rt[0]:.6g} "
+                f"to {rt[-1]:.6g} ({rt.size} record{'s' if rt.size != 1 else ''}); a reference is "
+                "interpolated between its records, never extrapolated: give one that "
+                "covers the run (to its last time)")
         return out
+
+    def timing(self, times, index):
+        """What the report says of the reference's times: its records' span and spacing,
+        the method, and how many of the run's times were interpolated."""
+        rt = self.ref.time
+        gaps = np.diff(rt)
+        return {"method": TIME_METHOD, "records": int(rt.size), "first": float(rt[0]),
+                "last": float(rt[-1]), "spacing": float(gaps.max()) if gaps.size else None,
+                "spacing_min": float(gaps.min()) if gaps.size else None,
+                "interpolated": sum(1 for w in index.values() if len(w) > 1)}
 
     def grid(self, key, x, y):
         return self.ref.at(key, x, y)
 
     def points(self, key, px, py):
         r = self.ref
-        return {k: at_points(r.fields[k][key], r.x[0], r.dx, r.y[0], r.dy, px, py)
-                for k in ("depth", "u", "v") if k in r.fields}
+        f = r.record(key)
+        return {k: at_points(f[k], r.x[0], r.dx, r.y[0], r.dy, px, py)
+                for k in ("depth", "u", "v") if k in f}
 
 
 def _read(path, names):
@@ -327,14 +399,14 @@ def _read(path, names):
 
 def grid_reference(run_dir, scenario, reference):
     """``(time, fields)``: the reference's fields (``depth``, and ``vorticity`` where it
-    has a velocity) on the run's output grid at the run's last grid time, for the
-    difference figure of ``sphswe analyze --plot``."""
+    has a velocity) on the run's output grid at the run's last grid time (interpolated in
+    time where the reference has no record there), for the difference panels and figure of
+    ``sphswe analyze --plot``."""
     grid = _read(Path(run_dir) / layout.GRID, ("x", "y", "time"))
     source = _Analytic(scenario) if str(reference) == "analytic" else \
         _Grid(reference, scenario)
-    index = source.match(grid["time"])
-    last = grid["time"].size - 1
-    return float(grid["time"][-1]), source.grid(index[last], grid["x"], grid["y"])
+    index = source.match(grid["time"][-1:])
+    return float(grid["time"][-1]), source.grid(index[0], grid["x"], grid["y"])
 
 
 def run_errors(run_dir, scenario, reference):
@@ -401,7 +473,7 @@ def run_errors(run_dir, scenario, reference):
                                                        rg["v"]))
                 persist["velocity"].append(vector_error(rg0["u"], rg0["v"], rg["u"], rg["v"]))
     out = {"reference": str(reference), "times": [float(times[i]) for i in common],
-           "persistence": {}}
+           "reference_times": source.timing(times, index), "persistence": {}}
     for n in names:
         if not series[n]:
             out[n] = None

@@ -8,7 +8,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from sphswe_cli.reference import fourier_interpolate, spectral_curl
+from sphswe_cli.reference import fourier_interpolate, spectral_curl, time_weights
 from tests.cli.conftest import cli
 
 WAVE = """\
@@ -162,7 +162,9 @@ def test_mismatches_are_refused(wave_run, tmp_path):
     shifted.write_text(WAVE.replace("steps: 200", "steps: 150"))  # ends before the run
     assert cli("run", shifted, "-o", tmp_path / "SHIFT", "-q").exit_code == 0
     res = cli("analyze", wave_run / "RUN", "--reference", tmp_path / "SHIFT")
-    assert res.exit_code == 2 and "no record at the run's last time" in res.stderr
+    assert res.exit_code == 2 and "--reference" in res.stderr, res.output
+    assert "t = 0.4 lies outside the reference's span, t = 0 to 0.3" in res.stderr
+    assert "Traceback" not in res.output and len(res.stderr.strip().splitlines()) == 1
     bump = tmp_path / "bump.yaml"
     bump.write_text("particles:\n  count: 400\ninitial:\n  preset: gaussian_bump\n"
                     "time:\n  steps: 5\n")
@@ -205,3 +207,93 @@ def test_the_figures_against_a_reference_show_the_error_and_the_difference(wave_
     res = cli("analyze", wave_run / "RUN", "--plot", tmp_path / "q")  # no reference: none
     assert not any("error" in p.name or "difference" in p.name
                    for p in (tmp_path / "q").iterdir())
+
+
+def test_time_weights_interpolate_cubics_exactly_inside_the_span_only():
+    times = np.array([0.0, 0.07, 0.1, 0.22, 0.3, 0.41])  # uneven spacing
+    cubic = np.poly1d([2.0, -1.0, 0.5, 3.0])
+    for t in (0.01, 0.085, 0.15, 0.29, 0.4, 0.41 - 1e-6):
+        w = time_weights(times, t, 1e-12)
+        assert len(w) == 4
+        assert sum(wi * cubic(times[i]) for i, wi in w) == pytest.approx(cubic(t), rel=1e-12)
+    assert time_weights(times, 0.22 + 1e-13, 1e-12) == ((3, 1.0),)  # a record: itself
+    assert time_weights(times, 0.42, 1e-12) is None and time_weights(times, -0.01, 1e-12) is None
+    w = time_weights(times[:2], 0.035, 1e-12)  # two records: the line
+    assert [i for i, _ in w] == [0, 1] and [wi for _, wi in w] == pytest.approx([0.5, 0.5])
+
+
+def test_a_reference_at_another_cadence_is_interpolated_in_time(wave_run, tmp_path):
+    # the same run written every 30 steps (0.06) for longer: of the run's times (every
+    # 0.1 to 0.4) it has only 0 and 0.3; the others fall between its records
+    other = tmp_path / "cadence.yaml"
+    other.write_text(WAVE.replace("steps: 200", "steps: 240").replace("every_steps: 50",
+                                                                      "every_steps: 30"))
+    assert cli("run", other, "-o", tmp_path / "REF", "-q").exit_code == 0
+    e = report(wave_run / "RUN", "--reference", tmp_path / "REF")["error"]
+    assert e["times"] == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])
+    timing = e["reference_times"]
+    assert timing["records"] == 9 and timing["spacing"] == pytest.approx(0.06)
+    assert timing["first"] == 0.0 and timing["last"] == pytest.approx(0.48)
+    assert timing["interpolated"] == 3 and "cubic" in timing["method"]
+    for f in ("depth", "velocity", "vorticity"):
+        series = e[f]["rel_l2_series"]
+        assert series[0] == 0.0 and series[3] == 0.0  # shared times: the record itself
+        for i in (1, 2, 4):  # interpolated (omega dt = 0.38 a record): a cubic's error
+            assert 0 < series[i] < 2e-3, (f, series)
+            assert series[i] < 1e-2 * e["persistence"][f]["rel_l2_series"][i]
+    # the run against the reference's own records: it covers only t <= 0.4
+    res = cli("analyze", tmp_path / "REF", "--reference", wave_run / "RUN")
+    assert res.exit_code == 2, res.output
+    assert "t = 0.42, 0.48 lie outside the reference's span, t = 0 to 0.4" in res.stderr
+    assert "--reference" in res.stderr and "Traceback" not in res.output
+
+
+def test_the_default_tolerance_of_a_reference_is_the_runs_default():
+    from sphswe_cli.analyze import REFERENCE_QUALITY_TOLERANCE
+    from sphswe_cli.scenario.schema import QUALITY_TOLERANCE
+
+    assert REFERENCE_QUALITY_TOLERANCE == QUALITY_TOLERANCE  # as docs/analyze.md says
+
+
+def test_the_reference_quality_is_reported_and_checked(wave_run, tmp_path):
+    run = wave_run / "RUN"
+    # against itself: the same quality, nothing to warn of
+    res = cli("analyze", run, "--reference", run, "--format", "json")
+    assert res.exit_code == 0 and "warning" not in res.stderr, res.stderr
+    data = json.loads(res.stdout)["runs"][0]
+    q = data["error"]["reference_quality"]
+    assert q["kind"] == "run" and q["warnings"] == []
+    assert q["u_U_rms_rel"] == data["quality"]["u_U_rms_rel"]
+    assert q["hq_rms_rel"] == data["quality"]["hq_rms_rel"]
+    assert q["time"] == pytest.approx(0.4) and q["tolerance"] == 0.01
+    # a coarser reference (fewer particles) is noisier than the run it would judge
+    coarse = tmp_path / "coarse.yaml"
+    coarse.write_text(WAVE.replace("count: 1024", "count: 400"))
+    assert cli("run", coarse, "-o", tmp_path / "COARSE", "-q").exit_code == 0
+    own = report(tmp_path / "COARSE")["quality"]
+    res = cli("analyze", run, "--reference", tmp_path / "COARSE", "--format", "json")
+    assert res.exit_code == 0, res.output
+    q = json.loads(res.stdout)["runs"][0]["error"]["reference_quality"]
+    assert q["u_U_rms_rel"] == own["u_U_rms_rel"] > data["quality"]["u_U_rms_rel"]
+    assert "is of worse quality than the run it judges" in res.stderr
+    assert "u_U_rms_rel" in res.stderr and "COARSE" in res.stderr
+    table = cli("analyze", run, "--reference", tmp_path / "COARSE", "--format", "csv",
+                "--columns", "ref_u_U_rms_rel,u_U_rms_rel")
+    row = table.stdout.splitlines()[1].split(",")
+    assert float(row[1]) == pytest.approx(own["u_U_rms_rel"]) and float(row[1]) > \
+        float(row[2])
+    # the coarse run judged by the fine one: no warning
+    res = cli("analyze", tmp_path / "COARSE", "--reference", run)
+    assert res.exit_code == 0 and "worse quality" not in res.stderr
+    # a reference whose own quality grew past its tolerance is warned of, with when
+    tight = tmp_path / "tight.yaml"
+    tight.write_text(WAVE + "diagnostics:\n  quality_tolerance: 1.0e-8\n")
+    assert cli("run", tight, "-o", tmp_path / "TIGHT", "-q").exit_code == 0
+    res = cli("analyze", run, "--reference", tmp_path / "TIGHT", "--format", "json")
+    assert res.exit_code == 0, res.output
+    q = json.loads(res.stdout)["runs"][0]["error"]["reference_quality"]
+    assert q["crossed"] and q["tolerance"] == 1e-8
+    assert "past its diagnostics.quality_tolerance=1e-08" in res.stderr
+    # an exact solution has no quality to doubt
+    q = report(run, "--reference", "analytic")["error"]["reference_quality"]
+    assert q["kind"] == "analytic" and q["warnings"] == [] and q["u_U_rms_rel"] is None
