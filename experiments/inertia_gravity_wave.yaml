@@ -62,9 +62,11 @@ momentum: '3.6'
 precision: float64
 # Initial state.
 initial:
+  # Named numbers that every expression and every preset parameter may use, e.g. {A: 0.1, R: 0.08 * Lx}; each may use the ones before it and Lx, Ly, c0, f0, pi, e.
+  constants: {}
   # Named initial state (sphswe presets); null when depth/u/v expressions are given.
   preset: inertia_gravity_wave
-  # Parameters of the preset (see the preset tables below).
+  # Parameters of the preset (see the preset tables below); a number may be an expression of initial.constants, such as '-A'.
   params:
     # Rest depth.
     H: 1.0
@@ -74,12 +76,17 @@ initial:
     mode_x: 1
     # Wave number along y, in periods per Ly.
     mode_y: 0
-  # Expression for h0(x, y); names x, y, Lx, Ly, c0, f0, pi, e and numpy functions.
+  # Expression for h0(x, y); names x, y, Lx, Ly, c0, f0, pi, e, initial.constants and numpy functions.
   depth: null
   # Expression for the initial u(x, y).
   u: null
   # Expression for the initial v(x, y).
   v: null
+  # Presets added to the state above as anomalies: each adds its depth minus its background params.H, and its velocity. Their scenario defaults are not applied (only initial.preset's are).
+  # e.g. superpose: [{preset: balanced_vortex, params: {amplitude: 0.05, x0: 0.3}}]
+  superpose: []
+  # Derive u and v from the total depth, spectrally on the periodic box, replacing every other velocity: 'geostrophic' (f0 u = -c0 dh/dy, f0 v = c0 dh/dx) or 'gradient_wind' (the nonlinear balance f0 lap(psi) + 2 (psi_xx psi_yy - psi_xy^2) = c0 lap(h), exact gradient-wind balance for a round vortex); needs physics.f0 != 0; null: the velocities as given.
+  balance: null
 # Time stepping.
 time:
   # Composition: verlet, verlet_aba, yoshida4, blanes_moan4, blanes_moan4_nystrom, rk4 (default blanes_moan4: order 4, time-converged at the default step where Verlet's error is 30 times the kernel's; docs/model.md §3).
@@ -117,7 +124,7 @@ output:
   - hq
   # Output cadence in steps (giving every_time in a layer clears it in the layers below).
   every_steps: 50
-  # Output cadence in model time; must be a whole number of steps (giving every_steps clears it likewise).
+  # Output cadence in model time (giving every_steps clears it likewise): under time.cfl the step is shortened to divide it (the plan says by how much); with time.dt it must be a whole number of steps.
   every_time: null
   # Storage precision of output fields. float32 halves the files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % anomaly: more than the default kernel's error at 65,536 particles.
   dtype: float64
@@ -131,7 +138,7 @@ diagnostics:
   every_steps: 10
   # Generalised enstrophies Q_f = sum m f(q) for f(q) = q and q^2 (exactly conserved; a check).
   enstrophy: true
-  # The paper's quality measures: rms of U_k - u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid relative to rms hq (each costs an SPH sum per diagnostic). For a run without a reference they are the only measure of its accuracy: they grow when particle noise enters the flow.
+  # The paper's quality measures: rms of U_k - u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid relative to rms curl u (each costs an SPH sum per diagnostic). For a run without a reference they are the only measure of its accuracy: they grow when particle noise enters the flow.
   quality: true
   # When u_U_rms_rel or hq_rms_rel has grown by more than this over its initial value (the kernel's interpolation error of the initial state), a warning names the step and time on stderr, the run ends 'complete_with_warnings' and analyze reports when (null: no check). The default 0.01 is 100 times what the default kernel keeps on the demo's vortex after 30 inertial times and a fiftieth of what the noisy runs of a narrow kernel reach (docs/model.md §10).
   quality_tolerance: 0.01

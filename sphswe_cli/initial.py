@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from . import core
+from . import balance, core
 from .errors import InputError
 from .presets._common import curl
 from .scenario import culprits, expressions
@@ -341,7 +341,8 @@ def build_particles(plan, scenario, depth, velocity):
         raise InitialStateError("initial velocity is not finite everywhere")
     state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
     h_sph = core.make_sums(model=model, state=state).depth_at_particles()
-    zeta = curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
+    zeta = velocity.curl(state.x, state.y) if hasattr(velocity, "curl") else \
+        curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
     state.pv = (zeta + sc.physics.f0) / h_sph
     if sc.precision != "float64":  # built in float64, rounded once
         state = state.astype(sc.precision, box=(Lx, Ly))
@@ -396,25 +397,61 @@ def lattice_depth_ripple(kernel, lattice, spacing, n=24, samples=2000, seed=0, *
 
 
 def initial_fields(scenario, params):
-    """``(depth, velocity)`` functions of the scene's initial state (a preset's, or the
-    scenario's expressions); an :class:`~.errors.InputError` names a bad parameter."""
+    """``(depth, velocity)`` functions of the scene's initial state: a preset's, or the
+    scenario's expressions; then each of ``initial.superpose`` added as an anomaly, and the
+    velocity balanced to the total depth if ``initial.balance`` asks. An
+    :class:`~.errors.InputError` names a bad parameter."""
     from .presets import PRESETS
+    from .scenario.resolve import initial_constants
 
     init = scenario.initial
     if init.preset is not None:
-        try:
-            with np.errstate(all="ignore"):
-                return PRESETS[init.preset].fields(params, scenario)
-        except (ValueError, ArithmeticError, MemoryError) as exc:
-            msg = str(exc) if not isinstance(exc, MemoryError) else \
-                "it needs more memory than there is"
-            if "initial." not in msg:  # name the parameter most likely at fault
-                keys = culprits.name(scenario, ("initial.params", "physics", "domain"),
-                                     fallback="initial.params")
-                msg = f"initial.preset {init.preset} with {keys}: {msg}"
-            raise InputError(msg) from None
-    consts = {"Lx": scenario.domain.Lx, "Ly": scenario.domain.Ly,
-              "c0": scenario.physics.c0, "f0": scenario.physics.f0}
+        depth, velocity = _preset_fields(PRESETS[init.preset], params, scenario,
+                                         "initial.preset", init.preset, "initial.params")
+    else:
+        depth, velocity = _expression_fields(init, initial_constants(scenario))
+    for i, item in enumerate(init.superpose):
+        module = PRESETS[item.preset]
+        p = module.Params.model_validate(item.params)
+        d, vel = _preset_fields(module, p, scenario, f"initial.superpose[{i}].preset",
+                                item.preset, f"initial.superpose[{i}].params")
+        depth, velocity = _added(depth, velocity, d, vel, p.H)
+    if init.balance is not None:
+        with np.errstate(all="ignore"):
+            velocity = balance.balanced_velocity(depth, init.balance, scenario.domain.Lx,
+                                                 scenario.domain.Ly, scenario.physics.c0,
+                                                 scenario.physics.f0)
+    return depth, velocity
+
+
+def _preset_fields(module, params, scenario, what, name, params_key):
+    try:
+        with np.errstate(all="ignore"):
+            return module.fields(params, scenario)
+    except (ValueError, ArithmeticError, MemoryError) as exc:
+        msg = str(exc) if not isinstance(exc, MemoryError) else \
+            "it needs more memory than there is"
+        msg = msg.replace("initial.params", params_key)
+        if params_key not in msg:  # name the parameter most likely at fault
+            keys = culprits.name(scenario, (params_key, "physics", "domain"),
+                                 fallback=params_key)
+            msg = f"{what} {name} with {keys}: {msg}"
+        raise InputError(msg) from None
+
+
+def _added(depth, velocity, d, vel, background):
+    """The fields plus a preset's anomaly: its depth less its background, its velocity."""
+    def total_depth(x, y):
+        return depth(x, y) + (d(x, y) - background)
+
+    def total_velocity(x, y):
+        (u, v), (du, dv) = velocity(x, y), vel(x, y)
+        return u + du, v + dv
+
+    return total_depth, total_velocity
+
+
+def _expression_fields(init, consts):
     exprs = {}
     for key in ("depth", "u", "v"):
         text = getattr(init, key)

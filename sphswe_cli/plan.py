@@ -24,6 +24,7 @@ import numpy as np
 from . import core, initial, loopbuild
 from .errors import InputError
 from .scenario import culprits
+from .scenario.schema import Kernel
 
 WHOLE_STEP_TOL = 1e-9
 #: the fine grid on which the plan samples the initial fields (max depth, max speed, sign)
@@ -156,6 +157,8 @@ class RunPlan:
     remesh_masses: str | None = None
     #: the flow's physical scales, each ``[value, unit]`` (:func:`_scales`)
     scales: dict = dataclasses.field(default_factory=dict)
+    #: how the CFL step was shortened to divide the output cadence ("" where it was not)
+    dt_fitted: str = ""
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -868,6 +871,57 @@ def _time_step(sc, support, depth_max, speed, omega_max):
     return dt, "time.cfl"
 
 
+#: supports (in spacings) tried for a setting whose lattice is stable
+CANDIDATE_SUPPORTS = (2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0, 8.0)
+
+
+def _stable_setting(sc, spacing, depth_max, vectors, duration):
+    """A kernel setting near the scene's whose lattice modes were checked not to grow over
+    the run (the same kernel at another support, else the default kernel), as advice."""
+    k = sc.kernel
+    here = k.support if k.support is not None else core.DEFAULT_SUPPORT[k.type]
+    tries = [(k.type, s) for s in sorted(CANDIDATE_SUPPORTS, key=lambda s: abs(s - here))
+             if s != here]
+    default = Kernel()
+    tries.append((default.type, None))
+    for kind, support in tries:
+        if kind == default.type and support is None:
+            trial = default.model_copy(update={"evaluation": k.evaluation})
+        else:
+            trial = k.model_copy(update={"support": support})
+        s = sc.model_copy(update={"kernel": trial})
+        spacings = support if support is not None else core.DEFAULT_SUPPORT[kind]
+        try:
+            kernel, _ = _kernel(s, spacing, spacings * spacing)
+            modes = core.LatticeModes(kernel, *vectors, sc.physics.c0, depth_max)
+            rate = float(modes.growth_rate(sc.physics.f0))
+        except (InputError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+            continue
+        if rate * duration <= LATTICE_EFOLDINGS_WARNING:
+            what = f"kernel.support={spacings:g}" if kind == k.type else \
+                f"the default kernel ({kind} at {spacings:g} spacings)"
+            return (f"{what} is stable on this lattice (checked: its fastest lattice mode "
+                    f"grows {rate * duration:.2g} e-foldings over the run)")
+    return "no support of this kernel tried was stable; choose another kernel"
+
+
+def _fitted_step(sc, dt, dt_from):
+    """``(dt, note)``: under ``time.cfl``, the largest step at or below the CFL one that
+    divides ``output.every_time`` into whole steps, and what was done; a ``time.dt`` the
+    user chose is kept as it is."""
+    every = sc.output.every_time
+    if dt_from != "time.cfl" or every is None:
+        return dt, ""
+    k = math.ceil(every / dt * (1.0 - WHOLE_STEP_TOL))
+    if not 0 < k < MAX_STEPS:
+        return dt, ""  # (whole_steps names the cadence)
+    fitted = every / k
+    if fitted == dt:
+        return dt, ""
+    return fitted, (f"the CFL step {dt:.6g} shortened by {100 * (1 - fitted / dt):.3g} % to "
+                    f"{fitted:.6g}, so that output.every_time={every:g} is {k} steps")
+
+
 def _steps(sc, dt, dt_from):
     if sc.time.steps is not None:
         return sc.time.steps
@@ -974,6 +1028,7 @@ def _make_plan(scenario, params, force=False):
     with _numbers(sc, "the lattice's waves are found", ("physics.c0", "initial", "kernel")):
         modes = core.LatticeModes(kernel, a1, a2, sc.physics.c0, depth_max)
     dt, dt_from = _time_step(sc, support, depth_max, speed, float(modes.omega_max))
+    dt, dt_fitted = _fitted_step(sc, dt, dt_from)
     steps = _steps(sc, dt, dt_from)
     out_every = sc.output.every_steps if sc.output.every_steps is not None else \
         whole_steps(sc.output.every_time, dt, "output.every_time")
@@ -1027,8 +1082,7 @@ def _make_plan(scenario, params, force=False):
             f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
             f"linearly unstable: its fastest lattice mode grows at {lattice_rate:.3g} per unit "
             f"time, {efoldings:.3g} e-foldings over the run, so the particles will pair or "
-            f"cluster; choose another support or kernel (the default, periodic_gaussian of "
-            f"order 8 at 3.5 spacings, is stable on both lattices)")
+            f"cluster; {_stable_setting(sc, spacing, depth_max, (a1, a2), steps * dt)}")
     if variation > 0 and depth_ripple > DEPTH_RIPPLE_WARNING * variation:
         warnings.append(
             f"kernel {sc.kernel.type} at {support_spacings:g} spacings ripples the depth by "
@@ -1090,6 +1144,7 @@ def _make_plan(scenario, params, force=False):
         lattice=p.lattice, masses=masses, lattice_shape=(nx, ny), particles=n, spacing=spacing,
         kernel=sc.kernel.type, support_spacings=support_spacings, support=support,
         kernel_params=kernel_params, neighbours=neighbours, dt=dt, dt_from=dt_from,
+        dt_fitted=dt_fitted,
         steps=int(steps), t_end=int(steps) * dt, output_every=int(out_every),
         diagnostics_every=sc.diagnostics.every_steps,
         checkpoint_every_steps=ck.every_steps, checkpoint_every_minutes=ck.every_minutes,

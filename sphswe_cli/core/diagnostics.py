@@ -10,7 +10,7 @@
 * generalised enstrophies ``Q_f = sum_k m_k f(q_k)`` for ``f(q) = q, q^2`` (exact: labels are
   constant);
 * the paper's quality measures: the rms of ``U_k - u(X_k)`` relative to rms U, and the rms
-  over a grid of ``hq - (curl u + f0)`` relative to rms hq.
+  over a grid of ``hq - (curl u + f0)`` relative to the rms relative vorticity ``curl u``.
 
 Coriolis does no work, so both energies keep their status on the f-plane. Circulation of
 loops is in :mod:`.loops`.

@@ -51,6 +51,31 @@ class ExpressionError(ValueError):
     """A refused or malformed expression; the message says why."""
 
 
+def constants(given, base):
+    """The named numbers of ``given`` (numbers, or constant expressions of ``base`` and of
+    the names before them), merged into a copy of ``base``.
+
+    A name that is taken (``x``, ``y``, a function, ``pi``, ``e`` or one of ``base``) is
+    refused, as is a value that is not one finite number; the message names the constant.
+    """
+    out = dict(base)
+    for name, value in given.items():
+        if name in VARIABLES or name in FUNCTIONS or name in NAMES or name in base:
+            raise ExpressionError(f"{name!r} is taken (x, y, pi, e, the functions and "
+                                  f"{', '.join(base)} are); choose another name")
+        try:
+            if isinstance(value, str):
+                number = Expression(value, out, variables=()).value()
+            else:
+                number = float(value)
+                if not math.isfinite(number):
+                    raise ExpressionError(f"{value!r} is not finite")
+        except ExpressionError as exc:
+            raise ExpressionError(f"{name}: {exc}") from None
+        out[name] = number
+    return out
+
+
 def _depth(root):
     """Nesting depth of an AST, without recursion."""
     deepest, stack = 0, [(root, 1)]
@@ -78,12 +103,15 @@ class Expression:
         The expression, e.g. ``"1 + 0.1*exp(-((x-Lx/2)**2 + (y-Ly/2)**2)/0.01)"``.
     constants : dict
         Extra names (``Lx``, ``Ly``, ``c0``, ``f0``, ...).
+    variables : tuple of str
+        The names bound at evaluation; ``()`` for a constant expression (:meth:`value`).
     """
 
-    def __init__(self, text, constants=None):
+    def __init__(self, text, constants=None, variables=VARIABLES):
         if not isinstance(text, str):
             text = repr(text)
         self.text = text
+        self.variables = tuple(variables)
         self.shown = shorten(text)  # how messages quote it
         self.constants = dict(NAMES, **(constants or {}))
         if len(text) > MAX_LENGTH:
@@ -109,8 +137,8 @@ class Expression:
                 raise ExpressionError(f"only numbers are allowed as literals in "
                                       f"{self.shown}")
         elif isinstance(node, ast.Name):
-            if node.id not in VARIABLES and node.id not in self.constants:
-                allowed = ", ".join(list(VARIABLES) + sorted(self.constants))
+            if node.id not in self.variables and node.id not in self.constants:
+                allowed = ", ".join(list(self.variables) + sorted(self.constants))
                 raise ExpressionError(f"unknown name {node.id!r} in {self.shown}; "
                                       f"allowed names: {allowed}")
         elif isinstance(node, ast.BinOp):
@@ -173,14 +201,25 @@ class Expression:
                                                self._eval(node.comparators[0], env))
         return FUNCTIONS[node.func.id](*[self._eval(a, env) for a in node.args])
 
+    def _evaluate(self, env):
+        with np.errstate(all="ignore"):
+            try:
+                return self._eval(self._tree, env)
+            except (TypeError, ValueError, ArithmeticError) as exc:
+                raise ExpressionError(f"cannot evaluate {self.shown}: {exc}") from None
+
+    def value(self):
+        """The number a constant expression (``variables=()``) stands for."""
+        env = {k: np.float64(v) for k, v in self.constants.items()}
+        out = np.asarray(self._evaluate(env), dtype=float)
+        if out.shape != () or not np.isfinite(out):
+            raise ExpressionError(f"{self.shown} is not one finite number")
+        return float(out)
+
     def __call__(self, x, y):
         env = {k: np.float64(v) for k, v in self.constants.items()}
         env.update(x=_read_only(x), y=_read_only(y))
-        with np.errstate(all="ignore"):
-            try:
-                out = self._eval(self._tree, env)
-            except (TypeError, ValueError, ArithmeticError) as exc:
-                raise ExpressionError(f"cannot evaluate {self.shown}: {exc}") from None
+        out = self._evaluate(env)
         shape = np.broadcast(env["x"], env["y"]).shape
         try:
             out = np.broadcast_to(np.asarray(out, dtype=float), shape)

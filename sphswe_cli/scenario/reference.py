@@ -29,6 +29,11 @@ def _strip(tp):
     return tp
 
 
+#: what an empty list of sections looks like filled, in ``sphswe init``'s comments
+EXAMPLES = {"loops": "[{kind: particles, shape: circle, radius: 0.2}]",
+            "superpose": "[{preset: balanced_vortex, params: {amplitude: 0.05, x0: 0.3}}]"}
+
+
 def _section(tp):
     for t in (tp, *typing.get_args(tp)):
         if isinstance(t, type) and issubclass(t, BaseModel):
@@ -46,9 +51,10 @@ def _rows(model, prefix=""):
             is_list = typing.get_origin(_strip(field.annotation)) is list
             yield from _rows(sub, f"{prefix}{name}{'[]' if is_list else ''}.")
             continue
-        default = field.get_default(call_default_factory=True)
-        yield (f"{prefix}{name}", _type_name(field.annotation),
-               yaml12.dump(default).strip().removesuffix("...").strip(),
+        shown = "(required)" if field.is_required() else \
+            yaml12.dump(field.get_default(call_default_factory=True)).strip() \
+            .removesuffix("...").strip()
+        yield (f"{prefix}{name}", _type_name(field.annotation), shown,
                field.description or "")
 
 
@@ -98,8 +104,8 @@ def commented_yaml(scenario, header="", params_model=None):
                 sub = params_model
             if isinstance(value, list) and sub is not None:
                 text = yaml12.dump({name: value}).rstrip()
-                lines.append(f"{pad}# e.g. {name}: [{{kind: particles, shape: circle, "
-                             "radius: 0.2}]" if not value else f"{pad}{text}")
+                lines.append(f"{pad}# e.g. {name}: {EXAMPLES.get(name, '[]')}" if not value
+                             else f"{pad}{text}")
                 if not value:
                     lines.append(f"{pad}{text}")
                 continue

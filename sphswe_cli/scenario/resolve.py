@@ -17,7 +17,7 @@ from pydantic import BaseModel, ValidationError
 
 from .. import layout
 from ..errors import InputError, shorten
-from . import yaml12
+from . import expressions, yaml12
 from .schema import Scenario
 
 
@@ -325,15 +325,64 @@ def resolve(data, overrides=(), where="scenario"):
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         raise InputError(format_validation_error(exc, where)) from None
+    consts = initial_constants(scenario, where)
     params = None
     if module is not None:
-        try:
-            params = module.Params.model_validate(scenario.initial.params)
-        except ValidationError as exc:
-            raise InputError(format_validation_error(exc, where, module.Params,
-                                                     ("initial", "params"))) from None
+        params = _preset_params(module, scenario.initial.params, consts, where,
+                                ("initial", "params"))
         scenario.initial.params = params.model_dump()
+    for i, item in enumerate(scenario.initial.superpose):
+        prefix = ("initial", f"superpose[{i}]", "params")
+        if item.preset not in presets:
+            close = difflib.get_close_matches(item.preset, list(presets), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise InputError(f"{where}: unknown preset initial.superpose[{i}].preset="
+                             f"{item.preset!r}{hint} (choose one of {', '.join(presets)})")
+        item.params = _preset_params(presets[item.preset], item.params, consts, where,
+                                     prefix).model_dump()
     return scenario, params
+
+
+def initial_constants(scenario, where="scenario"):
+    """The names every initial expression may use: ``Lx, Ly, c0, f0`` and
+    ``initial.constants`` evaluated in order (an InputError names a bad one)."""
+    base = {"Lx": scenario.domain.Lx, "Ly": scenario.domain.Ly,
+            "c0": scenario.physics.c0, "f0": scenario.physics.f0}
+    try:
+        return expressions.constants(scenario.initial.constants, base)
+    except expressions.ExpressionError as exc:
+        raise InputError(f"{where}: initial.constants.{exc}") from None
+
+
+def _numeric(annotation):
+    """Whether a field of this annotation takes a number (float or int, maybe optional)."""
+    kinds = typing.get_args(annotation) or (annotation,)
+    return any(k in (float, int) for k in kinds) and str not in kinds
+
+
+def _preset_params(module, given, consts, where, prefix):
+    """A preset's validated parameters, each string given for a number evaluated as a
+    constant expression of ``consts`` (``amplitude: -A``)."""
+    given = dict(given)
+    fields = module.Params.model_fields
+    for key, value in given.items():
+        if isinstance(value, str) and key in fields and _numeric(fields[key].annotation):
+            name = _format_loc(tuple(prefix) + (key,))
+            try:
+                number = expressions.Expression(value, consts, variables=()).value()
+            except expressions.ExpressionError as exc:
+                raise InputError(f"{where}: {name}: {exc}") from None
+            if fields[key].annotation is int:
+                if number != round(number):
+                    raise InputError(f"{where}: {name}={value!r} is {number:g}, not a "
+                                     "whole number")
+                number = int(round(number))
+            given[key] = number
+    try:
+        return module.Params.model_validate(given)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, where, module.Params,
+                                                 prefix)) from None
 
 
 def load(source, overrides=()):

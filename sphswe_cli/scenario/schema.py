@@ -304,9 +304,11 @@ class Output(Section):
         list(GRID_FIELDS), description="Fields in grid.nc: " + ", ".join(GRID_FIELDS) + ".")
     every_steps: int | None = Field(50, gt=0, description="Output cadence in steps (giving "
                                     "every_time in a layer clears it in the layers below).")
-    every_time: float | None = Field(None, gt=0, description="Output cadence in model time; "
-                                     "must be a whole number of steps (giving every_steps "
-                                     "clears it likewise).")
+    every_time: float | None = Field(None, gt=0, description="Output cadence in model time "
+                                     "(giving every_steps clears it likewise): under "
+                                     "time.cfl the step is shortened to divide it (the plan "
+                                     "says by how much); with time.dt it must be a whole "
+                                     "number of steps.")
     dtype: Literal["float32", "float64"] = Field(
         "float64", description="Storage precision of output fields. float32 halves the "
         "files, but its 24 bits round a depth of order H to 6e-8 H, which is 1e-5 of a 1 % "
@@ -340,7 +342,7 @@ class Diagnostics(Section):
                             "f(q) = q and q^2 (exactly conserved; a check).")
     quality: bool = Field(True, description="The paper's quality measures: rms of U_k - "
                           "u(X_k) relative to rms U, and rms of hq - (curl u + f0) on the grid "
-                          "relative to rms hq (each costs an SPH sum per diagnostic). For a "
+                          "relative to rms curl u (each costs an SPH sum per diagnostic). For a "
                           "run without a reference they are the only measure of its "
                           "accuracy: they grow when particle noise enters the flow.")
     quality_tolerance: float | None = Field(
@@ -463,17 +465,46 @@ class Loop(Section):
         return self
 
 
-class Initial(Section):
-    """The initial state: a named preset with parameters, or expressions in x and y."""
+#: what ``initial.balance`` may derive the velocity by (docs/model.md §6)
+BALANCES = ("geostrophic", "gradient_wind")
 
+
+class Superposed(Section):
+    """One preset added to the initial state as an anomaly."""
+
+    preset: str = Field(description="A named preset (sphswe presets).")
+    params: dict = Field(default_factory=dict, description="Its parameters (the preset "
+                         "tables below; numbers may be expressions of initial.constants).")
+
+
+class Initial(Section):
+    """The initial state: a named preset with parameters, or expressions in x and y; presets
+    superposed on it as anomalies; the velocity balanced to the depth if asked."""
+
+    constants: dict[str, float | str] = Field(
+        default_factory=dict, description="Named numbers that every expression and every "
+        "preset parameter may use, e.g. {A: 0.1, R: 0.08 * Lx}; each may use the ones "
+        "before it and Lx, Ly, c0, f0, pi, e.")
     preset: str | None = Field("rest", description="Named initial state (sphswe presets); "
                                "null when depth/u/v expressions are given.")
     params: dict = Field(default_factory=dict, description="Parameters of the preset (see "
-                         "the preset tables below).")
+                         "the preset tables below); a number may be an expression of "
+                         "initial.constants, such as '-A'.")
     depth: str | float | None = Field(None, description="Expression for h0(x, y); names x, "
-                                      "y, Lx, Ly, c0, f0, pi, e and numpy functions.")
+                                      "y, Lx, Ly, c0, f0, pi, e, initial.constants and numpy "
+                                      "functions.")
     u: str | float | None = Field(None, description="Expression for the initial u(x, y).")
     v: str | float | None = Field(None, description="Expression for the initial v(x, y).")
+    superpose: list[Superposed] = Field(
+        default_factory=list, description="Presets added to the state above as anomalies: "
+        "each adds its depth minus its background params.H, and its velocity. Their "
+        "scenario defaults are not applied (only initial.preset's are).")
+    balance: Literal[BALANCES] | None = Field(
+        None, description="Derive u and v from the total depth, spectrally on the periodic "
+        "box, replacing every other velocity: 'geostrophic' (f0 u = -c0 dh/dy, "
+        "f0 v = c0 dh/dx) or 'gradient_wind' (the nonlinear balance f0 lap(psi) + "
+        "2 (psi_xx psi_yy - psi_xy^2) = c0 lap(h), exact gradient-wind balance for a "
+        "round vortex); needs physics.f0 != 0; null: the velocities as given.")
 
     @model_validator(mode="after")
     def _preset_or_expressions(self):
@@ -485,6 +516,14 @@ class Initial(Section):
             raise ValueError("initial: give a preset or at least a depth expression")
         if self.preset is None and self.params:
             raise ValueError("initial.params needs a preset")
+        if self.balance is not None and (self.u is not None or self.v is not None):
+            which = "initial.u" if self.u is not None else "initial.v"
+            raise ValueError(f"initial.balance={self.balance!r} derives u and v from the "
+                             f"depth, so {which} cannot be given too; drop one of them")
+        for name in self.constants:
+            if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+                raise ValueError(f"initial.constants: {name!r} is not a name (letters, "
+                                 "digits and _, not starting with a digit)")
         return self
 
 

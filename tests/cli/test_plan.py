@@ -90,8 +90,9 @@ def _data():
             "time": {"cfl": 0.3, "dt": None, "steps": None, "t_end": 1.0}}
 
 
-def test_a_model_time_cadence_must_be_whole_steps():
-    sc, params = resolve(dict(_data(), output={"every_steps": None, "every_time": 0.2}))
+def test_a_model_time_cadence_must_be_whole_steps_of_a_chosen_dt():
+    sc, params = resolve(dict(_data(), time={"dt": 0.03, "steps": 100},
+                              output={"every_steps": None, "every_time": 0.2}))
     from sphswe_cli.errors import InputError
 
     with pytest.raises(InputError, match="output.every_time=0.2 is not a whole number"):
@@ -145,3 +146,16 @@ def test_interpolated_masses_spread_past_the_cells_areas_are_warned_about(tmp_pa
     assert ("particles.masses 'interpolate': the masses range from" in res.stderr) == warned
     strict = cli("validate", scen, "--build", "--strict", "--set", "time.steps=1")
     assert (strict.exit_code == 2) == warned
+
+
+@pytest.mark.parametrize("every", [0.5, 0.0731, 3.0])
+def test_under_cfl_the_step_is_shortened_to_divide_the_output_cadence(every):
+    data = {**_data(), "output": {"every_time": every}, "time": {"cfl": 0.3, "t_end": 6.0}}
+    sc, params = resolve(data)
+    plan = make_plan(sc, params)
+    free = make_plan(*resolve({**data, "output": {"every_steps": 7}}))
+    k = math.ceil(every / free.dt)  # the fewest steps a cadence may take
+    assert plan.dt == every / k <= free.dt and plan.output_every == k
+    assert plan.dt_fitted.startswith(f"the CFL step {free.dt:.6g} shortened by")
+    assert f"output.every_time={every:g} is {k} steps" in plan.dt_fitted
+    assert free.dt_fitted == ""
