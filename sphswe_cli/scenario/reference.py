@@ -2,6 +2,7 @@
 
 import typing
 
+import yaml
 from pydantic import BaseModel
 
 from . import yaml12
@@ -44,6 +45,26 @@ def _section(tp):
     return None
 
 
+def _inline(value):
+    """A default as one line of YAML (flow style: ``[x, y]``, ``{f0: 1.0}``)."""
+    return yaml.safe_dump(value, default_flow_style=True, width=10**6).strip() \
+        .removesuffix("...").strip()
+
+
+def _cell(text):
+    """Text for a markdown table cell: its pipes escaped, so they do not split the cell."""
+    return str(text).replace("|", "\\|")
+
+
+def _flat(d, prefix=""):
+    """``{"time": {"steps": 400}}`` as ``["time.steps: 400"]``."""
+    out = []
+    for k, v in d.items():
+        out += _flat(v, f"{prefix}{k}.") if isinstance(v, dict) else \
+            [f"{prefix}{k}: {_inline(v)}"]
+    return out
+
+
 def _rows(model, prefix=""):
     for name, field in model.model_fields.items():
         sub = _section(field.annotation)
@@ -52,8 +73,7 @@ def _rows(model, prefix=""):
             yield from _rows(sub, f"{prefix}{name}{'[]' if is_list else ''}.")
             continue
         shown = "(required)" if field.is_required() else \
-            yaml12.dump(field.get_default(call_default_factory=True)).strip() \
-            .removesuffix("...").strip()
+            _inline(field.get_default(call_default_factory=True))
         yield (f"{prefix}{name}", _type_name(field.annotation), shown,
                field.description or "")
 
@@ -72,16 +92,16 @@ def render():
            "YAML 1.2 requires unique keys.", ""]
     out += ["| key | type | default | meaning |", "|---|---|---|---|"]
     for key, tp, default, desc in _rows(Scenario):
-        out.append(f"| `{key}` | {tp} | `{default}` | {desc} |")
+        out.append(f"| `{key}` | {_cell(tp)} | `{_cell(default)}` | {_cell(desc)} |")
     out += ["", "## Presets (`initial.preset`) and their `initial.params`", ""]
     for pname, mod in PRESETS.items():
         out += [f"### `{pname}`", "", (mod.__doc__ or "").strip(), ""]
         if mod.DEFAULTS:
-            out += [f"Preset defaults: `{yaml12.dump(mod.DEFAULTS).strip()}`".replace("\n", "; "),
+            out += ["Preset defaults: " + ", ".join(f"`{line}`" for line in _flat(mod.DEFAULTS)),
                     ""]
         out += ["| param | type | default | meaning |", "|---|---|---|---|"]
         for key, tp, default, desc in _rows(mod.Params):
-            out.append(f"| `{key}` | {tp} | `{default}` | {desc} |")
+            out.append(f"| `{key}` | {_cell(tp)} | `{_cell(default)}` | {_cell(desc)} |")
         out.append("")
     return "\n".join(out)
 

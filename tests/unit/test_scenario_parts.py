@@ -1,6 +1,7 @@
 """YAML 1.2 reading, the safe expression evaluator and the generated reference page."""
 
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -77,6 +78,14 @@ def test_reference_page_is_generated_from_the_schema():
     for key in ("`physics.c0`", "`time.dt`", "`output.every_time`", "`kernel.support`",
                 "### `balanced_vortex`"):
         assert key in page
+    # every table row has its four cells on one line (no unescaped pipe, no line break in
+    # a default), and the preset defaults read as dotted keys
+    rows = [line for line in page.splitlines() if line.startswith("| `")]
+    assert len(rows) > 80
+    for row in rows:
+        assert len(re.findall(r"(?<!\\)\|", row)) == 5, row
+    assert "Preset defaults: `physics.f0: 1.0`, `time.steps: 400`" in page
+    assert "| `output.particle_fields` |" in page and "`[x, y, u, v, depth]`" in page
 
 
 @pytest.mark.parametrize("thickness", [0.02, 0.05, 0.25, 1.0])
