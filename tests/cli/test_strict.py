@@ -2,7 +2,7 @@
 can hold a small anomaly (the periodic kernels and the cut Gaussian), passes
 ``sphswe validate --strict``, but for the cut Gaussian on the shear layer, which it does not
 resolve; the compact kernels and the cut IMQ draw only the warnings that their measured
-ripple, lattice instability or cut-off earn (docs/model.md §8)."""
+ripple, lattice instability, cut-off or width earn on every preset (docs/model.md §8)."""
 
 import pytest
 
@@ -33,7 +33,7 @@ def test_every_preset_passes_strict_with_the_kernels_that_hold_it(tmp_path, pres
     assert res.exit_code == 0, res.stderr
 
 
-@pytest.mark.parametrize("preset", ["inertia_gravity_wave", "rest"])
+@pytest.mark.parametrize("preset", sorted(PRESETS))
 @pytest.mark.parametrize("kernel", ["wendland_c2", "wendland_c4", "cubic_spline", "imq"])
 def test_the_other_kernels_draw_only_earned_warnings(tmp_path, preset, kernel):
     res = _validate(tmp_path, preset, kernel)
