@@ -643,15 +643,28 @@ def _error_figures(plt, run, report, reference, stem, save, ref=None):
         return
     t = np.asarray(err["times"], float)
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    exact = []  # the fields whose persistence is the reference (a steady state)
+
+    def positive(series):  # a log axis shows no zero: an exact record is left out
+        a = np.asarray(series, float)
+        return np.where(a > 0, a, np.nan)
+
     for name, colour in (("depth", "C0"), ("velocity", "C1"), ("vorticity", "C2")):
         if err.get(name):
-            ax.semilogy(t, np.maximum(err[name]["rel_l2_series"], 1e-17), "-o", ms=3,
+            ax.semilogy(t, positive(err[name]["rel_l2_series"]), "-o", ms=3,
                         color=colour, label=f"{name} ({err[name]['where']})")
-            ax.semilogy(t, np.maximum(err["persistence"][name]["rel_l2_series"], 1e-17), ":",
-                        color=colour, label=f"{name}, persistence")
-    ax.set_xlabel("time")
+            kept = np.asarray(err["persistence"][name]["rel_l2_series"], float)
+            if np.any(kept > 0):
+                ax.semilogy(t, positive(kept), ":", color=colour,
+                            label=f"{name}, persistence")
+            else:
+                exact.append(name)
+    unit = ((report.get("scenario") or {}).get("domain") or {}).get("time_unit")
+    ax.set_xlabel(f"time [{unit}]" if unit else "time")
     ax.set_ylabel("relative L2 error")
-    ax.set_title(f"{stem}: error against {Path(str(reference)).name}")
+    ax.set_title(f"{stem}: error against {Path(str(reference)).name}" +
+                 (f"\n(persistence is exact for {', '.join(exact)}: a steady state)"
+                  if exact else ""))
     ax.legend(fontsize="small")
     save(fig, "error")
     grid = run / layout.GRID
