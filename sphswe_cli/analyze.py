@@ -55,6 +55,8 @@ least-squares line through the relative change against time. Counts (``particles
 """
 
 import csv
+import fnmatch
+import glob
 import io
 import json
 import math
@@ -93,8 +95,6 @@ def expand_runs(args, strict=False):
     figures, a file) is skipped with a note, or refused with ``strict``; no run at all is an
     :class:`InputError`.
     """
-    import glob
-
     runs, notes, seen = [], [], set()
 
     def add(p):
@@ -487,8 +487,6 @@ def columns(table, wanted=None):
     """The table's columns, or those of ``wanted`` (names or glob patterns such as
     ``loop*``, in the order given; ``run`` always first); an unknown one is an
     :class:`InputError` listing the columns there are."""
-    import fnmatch
-
     cols = list(dict.fromkeys(k for r in table for k in r))
     if not wanted:
         return cols

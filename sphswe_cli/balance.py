@@ -21,6 +21,7 @@ finufft's type-2 transform, to about ``1e-13`` of their largest value.
 import math
 
 import numpy as np
+from scipy.sparse.linalg import LinearOperator, gmres
 
 from .errors import InputError
 
@@ -171,8 +172,6 @@ def _nonlinear_balance(h_hat, Lx, Ly, c0, f0):
     one that starts geostrophic; where it folds (a high too strong for its rotation) the
     step shrinks below :data:`MIN_CONTINUATION_STEP` and the balance is refused.
     """
-    from scipy.sparse.linalg import LinearOperator, gmres
-
     nx, ny = h_hat.shape
     kx = 2 * np.pi * np.fft.fftfreq(nx, Lx / nx)[:, None]
     ky = 2 * np.pi * np.fft.fftfreq(ny, Ly / ny)[None, :]

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from . import initial, loopbuild
 from .errors import InputError
+from .plan import _initial_keys
 
 #: interpolated masses spread wider than this over the lattice masses ``h0 A / N`` are
 #: warned about: a lattice jittered by ``j`` spacings has cell areas within a factor
@@ -56,7 +57,6 @@ def build(plan, scenario, params):
         msg = str(exc)
         if "depth" in msg and not any(k in msg for k in ("initial.", "particles.")):
             # name what made the depth
-            from .plan import _initial_keys
 
             msg = f"{_initial_keys(scenario)}: {msg}"
         raise InputError(msg) from None

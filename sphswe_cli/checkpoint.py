@@ -36,10 +36,13 @@ import zipfile
 import zlib
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 
 from . import layout
 from .errors import InputError
+from .io import netcdf
+from .scenario import yaml12
 
 DIGEST = "digest"
 #: float entries that may hold NaN by design (a sentinel for "none")
@@ -119,8 +122,6 @@ def load_verified(path):
 
 def _comparable_scenario(scenario_text):
     """The scenario as a flat mapping, without the keys a resume may change."""
-    from .scenario import yaml12
-
     try:
         data = yaml12.load(scenario_text) or {}
     except Exception:  # noqa: BLE001 - any unreadable text simply differs
@@ -157,9 +158,6 @@ def _check_run(data, run_id, scenario_text):
 def _check_records(data, files, cache):
     """Each output file holds the records the checkpoint counted, whole, the last one as
     it was when the checkpoint was written."""
-    import netCDF4
-
-    from .io import netcdf
 
     for key in sorted(data):
         if not key.startswith("records_"):

@@ -1,12 +1,12 @@
 """Command-line entry point (``sphswe``): a thin layer over the library.
 
-Heavy modules (numba, netCDF4, xarray, pydantic) are imported inside command bodies only, so
-that ``sphswe --help`` stays instant. Library exceptions map to exit codes here alone:
+Library exceptions map to exit codes here alone:
 0 success, 2 invalid input or usage, 3 stopped as numerically unstable, 130 interrupted,
 1 anything else.
 """
 
 import functools
+import json
 import math
 import os
 import shlex
@@ -15,8 +15,19 @@ import warnings
 from pathlib import Path
 
 import click
+import numba
 
-from sphswe_cli import __version__
+from sphswe_cli import __version__, rundir, runner
+from sphswe_cli import analyze as an
+from sphswe_cli import sweep as sw
+from sphswe_cli.build import build
+from sphswe_cli.errors import InputError, RunStopped, SphsweError
+from sphswe_cli.io import netcdf
+from sphswe_cli.plan import make_plan
+from sphswe_cli.presets import PRESETS
+from sphswe_cli.progress import Progress, QuietProgress
+from sphswe_cli.scenario.reference import commented_yaml, render
+from sphswe_cli.scenario.resolve import load, resolve, to_yaml
 
 EXIT_INTERRUPTED = 130
 
@@ -28,8 +39,6 @@ def _command(f):
 
     @functools.wraps(f)
     def wrapper(*args, **kwargs):
-        from sphswe_cli.errors import RunStopped, SphsweError
-
         try:
             with warnings.catch_warnings():
                 # numpy's overflow and invalid-value warnings: the numbers they are about
@@ -59,7 +68,6 @@ def _one_line(exc):
 def _exit(code):
     """``sys.exit``, unless a failed write left a netCDF file that netCDF-C cannot close:
     then leave without the interpreter's clean-up, which would crash trying."""
-    from sphswe_cli.io import netcdf
 
     if netcdf.unclosable():
         sys.stdout.flush()
@@ -69,8 +77,6 @@ def _exit(code):
 
 
 def _load(source, overrides):
-    from sphswe_cli.scenario.resolve import load
-
     return load(source, overrides)
 
 
@@ -93,7 +99,6 @@ def default_threads():
 def _set_threads(threads):
     """Set the run's threads; returns whether the count was left to sphswe (neither
     ``--threads`` nor an environment variable chose it), so that the run may adapt it."""
-    import numba
 
     limit = numba.config.NUMBA_NUM_THREADS
     if threads is None:
@@ -103,8 +108,6 @@ def _set_threads(threads):
                                                              "OMP_NUM_THREADS"))
         return n > 1 and not chosen
     if not 1 <= threads <= limit:
-        from sphswe_cli.errors import InputError
-
         raise InputError(f"--threads {threads}: must be between 1 and {limit} (the CPUs "
                          "numba can use here)")
     numba.set_num_threads(threads)
@@ -118,8 +121,6 @@ def _warn(plan, strict, extra=()):
     for w in warnings:
         click.echo(f"sphswe: warning: {w}", err=True)
     if strict and warnings:
-        from sphswe_cli.errors import InputError
-
         raise InputError(f"--strict: the scenario draws {len(warnings)} warning(s) (above); "
                          "nothing was written")
 
@@ -170,9 +171,6 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
         strict, force, threads):
     """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
     run with --resume RUN."""
-    from sphswe_cli import runner
-    from sphswe_cli.errors import InputError
-    from sphswe_cli.progress import Progress, QuietProgress
 
     progress = QuietProgress() if quiet else Progress()
     if max_wall is not None and not math.isfinite(max_wall):
@@ -188,7 +186,6 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
         if scenario is None or run_dir is None:
             raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run "
                              "--help")
-        from sphswe_cli import rundir
 
         rundir.check_path(run_dir, protect=(scenario,))
         sc, params, _ = _load(scenario, overrides)
@@ -205,7 +202,6 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
         else:
             runner.check_destination(run_dir, overwrite, protect=(scenario,))
             adaptive = _set_threads(threads)
-            from sphswe_cli.plan import make_plan
 
             plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
             _warn(plan, strict)
@@ -240,19 +236,13 @@ def validate(scenario, overrides, build_state, as_json, strict):
     kernel, dt, steps, cadences, grid, stability and accuracy estimates, warnings) to
     stderr. With --json both go to stdout as one JSON document.
     """
-    from sphswe_cli.plan import make_plan
-    from sphswe_cli.scenario.resolve import to_yaml
 
     sc, params, _ = _load(scenario, overrides)
     plan = make_plan(sc, params)
     built = ()
     if build_state:
-        from sphswe_cli.build import build
-
         built = build(plan, sc, params).warnings
     if as_json:
-        import json
-
         if strict:
             _warn(plan, strict, built)
         doc = {"scenario": sc.model_dump(mode="json"), "plan": plan.to_dict()}
@@ -272,7 +262,6 @@ def validate(scenario, overrides, build_state, as_json, strict):
 @main.command()
 def presets():
     """List the named initial states."""
-    from sphswe_cli.presets import PRESETS
 
     width = max(len(n) for n in PRESETS)
     for name, mod in PRESETS.items():
@@ -287,12 +276,7 @@ def presets():
 @_command
 def init(preset, path, overwrite):
     """Write a complete, commented scenario for PRESET."""
-    from pathlib import Path
 
-    from sphswe_cli.errors import InputError
-    from sphswe_cli.presets import PRESETS
-    from sphswe_cli.scenario.reference import commented_yaml
-    from sphswe_cli.scenario.resolve import resolve
 
     sc, params = resolve({"initial": {"preset": preset}}, where="preset")
     text = commented_yaml(
@@ -345,8 +329,6 @@ def analyze(runs, fmt, wanted, plot_dir, plot_formats, no_loops, movie_field, re
     RUNS are run directories, folders of runs, or glob patterns. Reads only the files of
     the runs (finished, stopped or still RUN.partial/).
     """
-    from sphswe_cli import analyze as an
-    from sphswe_cli.errors import InputError
 
     runs, notes = an.expand_runs(runs, strict=strict)
     for note in notes:
@@ -401,8 +383,6 @@ def sweep(sweep_file, out, workers, scheduler, threads):
     """Run every point of the parameter grid in SWEEP_FILE into -o DIR on dask.distributed;
     write DIR/summary.json and DIR/summary.csv. Complete runs are skipped, stopped ones
     resumed, so running it again finishes what is left."""
-    from sphswe_cli import sweep as sw
-    from sphswe_cli.errors import SphsweError
 
     reports, failures = sw.sweep(sweep_file, out, workers=workers, scheduler=scheduler,
                                  threads_per_run=threads,
@@ -417,7 +397,6 @@ def sweep(sweep_file, out, workers, scheduler, threads):
 @main.command()
 def reference():
     """Print the scenario reference (Markdown) generated from the schema."""
-    from sphswe_cli.scenario.reference import render
 
     click.echo(render())
 

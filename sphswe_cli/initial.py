@@ -23,8 +23,10 @@ import numpy as np
 
 from . import balance, core
 from .errors import InputError
+from .presets import PRESETS
 from .presets._common import curl
 from .scenario import culprits, expressions
+from .scenario.resolve import initial_constants
 
 # Points per side of the fine grid that integrates h0 (periodic trapezoid: spectral for
 # smooth fields) and builds the transport map.
@@ -401,9 +403,6 @@ def initial_fields(scenario, params):
     scenario's expressions; then each of ``initial.superpose`` added as an anomaly, and the
     velocity balanced to the total depth if ``initial.balance`` asks. An
     :class:`~.errors.InputError` names a bad parameter."""
-    from .presets import PRESETS
-    from .scenario.resolve import initial_constants
-
     init = scenario.initial
     if init.preset is not None:
         depth, velocity = _preset_fields(PRESETS[init.preset], params, scenario,

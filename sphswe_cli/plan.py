@@ -19,6 +19,7 @@ import math
 import os
 from dataclasses import dataclass
 
+import cf_units
 import numpy as np
 
 from . import core, initial, loopbuild
@@ -510,8 +511,6 @@ def _scales(sc, fields, kernel, spacing, speed, check_feature=True):
             "or a narrower kernel")
     if (L, T) != ("m", "s") and abs(c0 / GRAVITY - 1.0) < GRAVITY_MATCH:
         try:
-            import cf_units
-
             g = cf_units.Unit("m s-2").convert(GRAVITY, cf_units.Unit(f"{L} {T}-2"))
         except Exception:  # noqa: BLE001 (a unit cf_units cannot relate: no comparison)
             g = None

@@ -3,6 +3,8 @@
 import sys
 import time
 
+from tqdm import tqdm
+
 
 class NullProgress:
     """No output at all (the library's default)."""
@@ -46,8 +48,6 @@ class Progress:
         self.total, self.n, self.t0 = total, n, time.perf_counter()
         self.last = self.t0
         if self.tty:
-            from tqdm import tqdm
-
             self.bar = tqdm(total=total, file=self.stream, unit="step", dynamic_ncols=True)
         else:
             print(f"sphswe: {n} particles, {total} steps of dt={dt:.6g}", file=self.stream,

@@ -43,6 +43,7 @@ import numpy as np
 from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
+from .presets import PRESETS
 from .presets._common import curl
 from .scenario import yaml12
 
@@ -196,8 +197,6 @@ def _namespace(d):
 def analytic_solution(scenario):
     """``solution(t) -> (depth(x, y), velocity(x, y))`` of the run's preset, or an
     InputError saying why there is none."""
-    from .presets import PRESETS
-
     init = scenario.get("initial", {})
     name = init.get("preset")
     module = PRESETS.get(name) if name else None

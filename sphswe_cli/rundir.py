@@ -24,9 +24,11 @@ import re
 import uuid
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 
 from . import layout
+from ._version import __version__
 from .errors import InputError
 from .io import netcdf
 
@@ -83,8 +85,6 @@ def new_run_id():
 def write_marker(directory, *, run_id, sealed=False):
     """Write (or rewrite) the marker of ``directory``; with ``sealed`` (the files are
     closed) the size and SHA-256 of every run file present is recorded."""
-    from . import __version__
-
     directory = Path(directory)
     data = {"format": MARKER_FORMAT, "written_by": f"sphswe {__version__}", "run_id": run_id,
             "sealed": bool(sealed), "files": {}}
@@ -308,8 +308,6 @@ def completed(run_dir):
 
 def run_attribute(path, name):
     """A global attribute of a run file, ``None`` where it has none or cannot be read."""
-    import netCDF4
-
     try:
         with netCDF4.Dataset(path) as ds:
             return ds.getncattr(name) if name in ds.ncattrs() else None
@@ -395,8 +393,6 @@ REQUIRED = {
 
 def check_file(path):
     """Check one run file's structure (see :func:`verify`); returns ``{step: time}``."""
-    import netCDF4
-
     path = Path(path)
     short = netcdf.classic_shortfall(path)
     if short:

@@ -27,16 +27,20 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import netCDF4
+import numba
 import numpy as np
+import scipy
 
-from . import __version__, checkpoint, core, layout, rundir
+from . import checkpoint, core, layout, rundir
+from ._version import __version__
 from .build import build
 from .errors import InputError, InterruptedRun, SphsweError, UnstableRunError
 from .io import netcdf
 from .plan import DISK_REFUSE, DISK_WARN, WHOLE_STEP_TOL, RunPlan, make_plan
 from .progress import NullProgress
 from .remesh import Remesher
-from .scenario.resolve import resolve, to_yaml
+from .scenario.resolve import parse_yaml, resolve, to_yaml
 from .simulation import (
     Diagnostics,
     EnergyCheck,
@@ -139,21 +143,15 @@ def _warm_up(stepper, scheme, progress, cold):
 
 
 def _threads():
-    import numba
-
     return int(numba.get_num_threads())
 
 
 def _library_versions(spectral=False):
-    import netCDF4
-    import numba
-
     out = (f"python {platform.python_version()}, numpy {np.__version__}, "
            f"numba {numba.__version__}, netCDF4 {netCDF4.__version__}, "
            f"netcdf-c {netCDF4.__netcdf4libversion__}")
     if spectral:
         import finufft
-        import scipy
 
         out += f", finufft {finufft.__version__}, scipy {scipy.__version__}"
     return out
@@ -397,7 +395,6 @@ def _resumed_scenario(data, overrides, where):
                    for k in RESUMABLE_KEYS):
             raise InputError(f"--set {key}: a resumed run keeps its scenario; only "
                              "time.t_end, time.steps and checkpoint.* may change")
-    from .scenario.resolve import parse_yaml
 
     stored = parse_yaml(checkpoint.text(data, "scenario"), where)
     if any(item.split("=", 1)[0].strip() == "time.t_end" for item in overrides):

@@ -21,6 +21,7 @@ import signal
 import time
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from . import core, layout
@@ -354,8 +355,6 @@ class ThreadGovernor:
 
     def __init__(self, threads, *, note=None, set_threads=None, measure_seconds=0.5,
                  probe_seconds=30.0, clock=time.monotonic):
-        import numba
-
         self.options = sorted({int(threads), 1}, reverse=True)
         self.set_threads = set_threads or numba.set_num_threads
         self.note = note

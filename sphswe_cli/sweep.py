@@ -21,11 +21,14 @@ the others; a lost worker's task is retried. The sweep ends with ``DIR/summary.j
 ``DIR/summary.csv`` (the analyze report of every run, failures with their messages).
 """
 
+import ctypes
+import hashlib
 import itertools
 import json
 import math
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -33,7 +36,12 @@ from pathlib import Path
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
+from . import analyze, rundir, runner
+from ._version import __version__
 from .errors import InputError
+from .plan import make_plan
+from .scenario import yaml12
+from .scenario.resolve import format_validation_error, parse_yaml, resolve
 from .section import Section
 
 TEMPLATE_FIELD = re.compile(r"\{([^{}]+)\}")
@@ -109,8 +117,6 @@ def folder_name(text):
     an empty name becomes ``%``. A result longer than :data:`MAX_NAME` keeps its first 180
     characters, then ``~`` (which is always encoded elsewhere) and 16 hex digits of the
     SHA-256 of the whole name."""
-    import hashlib
-
     out = "".join(c if _PLAIN.fullmatch(c) else
                   "".join(f"%{b:02X}" for b in c.encode("utf-8", "surrogatepass"))
                   for c in text)
@@ -127,9 +133,6 @@ def folder_name(text):
 def load(path):
     """``(base_text, where, runs)`` of a sweep file; ``runs`` lists ``(name, overrides)``.
     Raises :class:`InputError` naming what is wrong."""
-    from .scenario import yaml12
-    from .scenario.resolve import format_validation_error
-
     path = Path(path)
     try:
         data = yaml12.load(path.read_text())
@@ -187,9 +190,6 @@ def load(path):
 def check(base_text, where, runs):
     """Resolve and plan every run (no state is built): the first bad one is an
     :class:`InputError` naming the run."""
-    from .plan import make_plan
-    from .scenario.resolve import parse_yaml, resolve
-
     data = parse_yaml(base_text, where)
     for name, overrides, _ in runs:
         try:
@@ -203,9 +203,6 @@ def _die_with_parent():
     """In the child, before exec: the kernel kills it (SIGKILL) when its parent, the worker,
     dies, so that a lost worker leaves no run writing behind it (Linux; elsewhere a no-op)."""
     try:
-        import ctypes
-        import signal
-
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
@@ -215,8 +212,6 @@ def run_one(scenario_path, run_dir, overrides, threads):
     """One run of the sweep (on a worker): skip it if complete, resume it if stopped (from
     its last checkpoint), else start it afresh. Returns ``{"run", "status", "message",
     "seconds"}``."""
-    from . import rundir, runner
-
     t0 = time.perf_counter()
     run_dir = Path(run_dir)
     if rundir.completed(run_dir):
@@ -246,8 +241,6 @@ def run_one(scenario_path, run_dir, overrides, threads):
 def summarize(out, outcomes):
     """Write ``summary.json`` and ``summary.csv`` in ``out``: the analyze report of every
     run that has files, and every failure with its message."""
-    from . import analyze
-
     reports, failures = [], []
     for o in outcomes:
         if o["status"].startswith("failed"):
@@ -285,8 +278,6 @@ def _sweep_directory(out):
     try:
         out.mkdir(parents=True, exist_ok=True)
         if not (out / SWEEP_MARKER).is_file():
-            from . import __version__
-
             (out / SWEEP_MARKER).write_text(json.dumps({"written_by": f"sphswe {__version__}"})
                                             + "\n")
     except OSError as exc:

@@ -17,14 +17,18 @@ written before it (HDF5-based netCDF-4 can be left unreadable by a kill).
 """
 
 import functools
+import hashlib
 import os
 import resource
 import shutil
 import struct
 
+import netCDF4
 import numpy as np
+import xarray as xr
 
 from .. import layout
+from ..errors import InputError
 
 FORMAT = "NETCDF3_64BIT_OFFSET"
 
@@ -63,8 +67,6 @@ class Series:
     """
 
     def __init__(self, path, *, attrs, u, dims=(), dtype="f4"):
-        import netCDF4
-
         self.path = path
         # CF standard names imply dimensional canonical units: a model in units "1" has none
         self.standard_names = dimensional(u)
@@ -86,8 +88,6 @@ class Series:
     @classmethod
     def reopen(cls, path):
         """An existing file opened to append after its last record."""
-        import netCDF4
-
         self = cls.__new__(cls)
         self.path = path
         self.ds = netCDF4.Dataset(path, "a")
@@ -245,9 +245,6 @@ def _record_dimension(ds):
 def open_dataset(path, **kwargs):
     """A run file opened with xarray (times not decoded), the time dimension named
     ``time`` whatever the units; :class:`InputError` if it cannot be read."""
-    import xarray as xr
-
-    from ..errors import InputError
 
     try:
         ds = xr.open_dataset(path, decode_times=False, **kwargs)
@@ -430,8 +427,6 @@ def truncate_records(path, n):
     after it: the file is copied, up to record ``n``, into a temporary file that replaces
     it (netCDF-3 cannot shrink a record dimension in place), as netCDF-3 even where it was
     compressed to netCDF-4."""
-    import netCDF4
-
     with netCDF4.Dataset(path) as src:
         time = _record_dimension(src)
         if len(src.dimensions[time]) == n and src.data_model == FORMAT:
@@ -455,8 +450,6 @@ def compress(path, level=4):
     the shuffle filter, record variables chunked in whole frames of about
     :data:`CHUNK_BYTES`; atomically (a temporary file, then renamed), and only where the
     result is smaller. Returns ``(bytes before, bytes after)``."""
-    import netCDF4
-
     def options(var, time):
         if not var.dimensions:
             return {}
@@ -640,8 +633,6 @@ def classic_shortfall(path, records=None):
 def record_digest(ds, i):
     """SHA-256 (hex) of record ``i`` of an open netCDF dataset ``ds``: every variable along
     the record dimension, by name, values as stored (any byte order, netCDF-3 or -4 alike)."""
-    import hashlib
-
     time = _record_dimension(ds)
     h = hashlib.sha256()
     for name in sorted(ds.variables):

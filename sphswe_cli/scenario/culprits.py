@@ -10,6 +10,8 @@ extreme as ``key=value``: what a message names so that a user can find the value
 import math
 
 from ..errors import shorten
+from ..presets import PRESETS
+from .schema import Loop, Scenario
 from .yaml12 import dotted
 
 #: a value this many orders of magnitude from its default is named on its own; below, the
@@ -33,9 +35,6 @@ def numeric_leaves(data, path=()):
 
 
 def _defaults(scenario):
-    from ..presets import PRESETS
-    from .schema import Loop, Scenario
-
     out = numeric_leaves(Scenario().model_dump())
     loop = numeric_leaves(Loop().model_dump())
     for i in range(len(scenario.loops)):

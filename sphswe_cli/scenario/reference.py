@@ -5,6 +5,7 @@ import typing
 import yaml
 from pydantic import BaseModel
 
+from ..presets import PRESETS
 from . import yaml12
 from .schema import Scenario
 
@@ -80,8 +81,6 @@ def _rows(model, prefix=""):
 
 def render():
     """Markdown for ``docs/scenario.md``."""
-    from ..presets import PRESETS
-
     out = ["# Scenario reference", "",
            "Generated from the schema (`sphswe reference`); do not edit by hand.", "",
            "A scenario is one YAML 1.2 file (`1e-3` is a float). Values are layered: built-in "

@@ -15,15 +15,14 @@ from pathlib import Path
 
 from pydantic import BaseModel, ValidationError
 
-from .. import layout
+from .. import layout, rundir
 from ..errors import InputError, shorten
+from ..presets import PRESETS
 from . import expressions, yaml12
 from .schema import Scenario
 
 
 def _presets():
-    from ..presets import PRESETS
-
     return PRESETS
 
 
@@ -31,8 +30,6 @@ def read_source(source):
     """The scenario text of a YAML file or of a run directory (its stored scenario)."""
     path = Path(source)
     if path.is_dir():
-        from .. import rundir
-
         try:
             files = rundir.find_run(path)
         except InputError:

@@ -10,6 +10,7 @@ import math
 import re
 from typing import Literal
 
+import cf_units
 from pydantic import Field, field_validator, model_validator
 
 from ..core import (
@@ -88,7 +89,6 @@ def check_unit(text, base):
     if not _UNIT_TOKEN.fullmatch(text):
         raise ValueError(f"{text!r} is not a single unit symbol or name (letters only, e.g. "
                          f"{'km' if base == 'm' else 'hours'}), nor '1' for dimensionless")
-    import cf_units
 
     try:
         unit = cf_units.Unit(text)
