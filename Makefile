@@ -50,6 +50,7 @@ demo: $(STAMP)
 	$(VENV)/bin/sphswe run $(DEMO_SCENARIO) -o $(DEMO_RUN) --overwrite
 	$(VENV)/bin/sphswe analyze $(DEMO_RUN) --reference analytic --plot $(DEMO_RUN)-plots
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
+	@echo "open first: $(DEMO_RUN)-plots/$(notdir $(DEMO_RUN))_pv.png (PV at t = 0, at the end, and its error)"
 
 # The speed-accuracy experiments (about 50 minutes on 2 cores): runs into runs/tradeoff/,
 # CSV and figures into experiments/tradeoff/results/, docs/accuracy.md ("Choosing speed

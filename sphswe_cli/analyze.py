@@ -60,6 +60,9 @@ import glob
 import io
 import json
 import math
+import os
+import re
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -488,7 +491,7 @@ def columns(table, wanted=None):
     ``loop*``, in the order given; ``run`` always first); an unknown one is an
     :class:`InputError` listing the columns there are."""
     cols = list(dict.fromkeys(k for r in table for k in r))
-    if not wanted:
+    if not wanted or list(wanted) == ["all"]:
         return cols
     out = ["run"]
     for w in wanted:
@@ -499,14 +502,122 @@ def columns(table, wanted=None):
     return out
 
 
-def as_table(reports, wanted=None):
-    table, _ = rows(reports)
-    cols = columns(table, wanted)
+#: the widest line the report and the default table print (a terminal's width)
+REPORT_WIDTH = 100
+#: the table's default figures, after the run, the varied keys and the status, in the order
+#: in which they are dropped last (the width allowing): the conserved energy, the quality,
+#: the errors against the reference beside persistence, the cost
+HEADLINE = ("E_max_rel_change", "H_max_rel_change", "u_U_rms_rel", "hq_rms_rel", "depth_err",
+            "depth_err_persistence", "velocity_err", "wall_s")
+
+
+def _lay_out(table, cols):
     cells = [[_fmt(r.get(c)) for c in cols] for r in table]
     widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(cols)]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(cols, widths))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(cols, widths)).rstrip()]
     lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells]
+    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() for row in cells]
+    return lines
+
+
+def _headline(table, varied, reports):
+    """The default columns: run, varied keys, status, and the headline figures that fit in
+    :data:`REPORT_WIDTH` (the conserved energy of each run's momentum form first)."""
+    forms = {str((r["scenario"] or {}).get("momentum", "3.6")) for r in reports}
+    wanted = [c for c in HEADLINE if any(r.get(c) is not None for r in table) and
+              not (c == "E_max_rel_change" and forms == {"3.7"}) and
+              not (c == "H_max_rel_change" and forms == {"3.6"})]
+    loops = [c for c in dict.fromkeys(k for row in table for k in row)
+             if re.fullmatch(r"loop\d+_max_(rel|abs)_change", c)]
+    n = sum(c in ("E_max_rel_change", "H_max_rel_change") for c in wanted)
+    wanted[n:n] = loops  # after the energies: the circulation the tool is there to prove
+    cols = ["run", *varied, "status"]
+    for c in wanted:
+        if max(map(len, _lay_out(table, cols + [c]))) <= REPORT_WIDTH:
+            cols.append(c)
+    return cols
+
+
+def as_table(reports, wanted=None):
+    """A text table: for one run without ``wanted``, the vertical report
+    (:func:`as_report`); for several, the default columns (:func:`_headline`) within
+    :data:`REPORT_WIDTH`; ``wanted`` picks columns (``["all"]``: every one)."""
+    if not wanted and len(reports) == 1:
+        return as_report(reports[0])
+    table, varied = rows(reports)
+    if wanted:
+        return "\n".join(_lay_out(table, columns(table, wanted))) + "\n"
+    # the runs by the part of their paths that differs, under a line naming the rest
+    paths = [str(r["run"]) for r in table]
+    common = os.path.commonpath(paths) if len(paths) > 1 and \
+        len({os.path.isabs(p) for p in paths}) == 1 else ""
+    head = []
+    if common and common not in paths:
+        head = [f"runs in {common}/"]
+        table = [dict(r, run=os.path.relpath(str(r["run"]), common)) for r in table]
+    cols = _headline(table, varied, reports)
+    left = len(columns(table)) - len(cols)
+    tail = [f"({left} more columns: --columns all, or --format csv)"] if left else []
+    return "\n".join(head + _lay_out(table, cols) + tail) + "\n"
+
+
+def _g(v, unit=""):
+    return "–" if v is None else f"{v:.3g}{unit}"
+
+
+def as_report(r):
+    """One run as a short vertical report, each line within :data:`REPORT_WIDTH`: status,
+    energy, momenta and mass, circulation per loop with its health, quality, errors against
+    the reference beside persistence, and cost."""
+    sc = r.get("scenario") or {}
+    form = str(sc.get("momentum", "3.6"))
+    kept, other = ("E", "H") if form == "3.6" else ("H", "E")
+    e, o = r["energy"][kept], r["energy"][other]
+    items = [("run", r["path"]), ("status", r["status"]),
+             (f"energy {kept}", f"conserved by ({form}): changed {_g(e['max_rel_change'])} at "
+                                f"most, drift {_g(e['drift_rate'])} per unit time; {other} "
+                                f"{_g(o['max_rel_change'])}"),
+             ("momenta", f"mass-weighted {_g(r['momentum']['mass_weighted']['max_abs_change'])}"
+                         f", plain {_g(r['momentum']['plain']['max_abs_change'])} (largest "
+                         "change, turned back by f0 t)"),
+             ("mass", f"changed {_g(r['mass']['max_rel_change'])}")]
+    if r.get("enstrophy"):
+        items.append(("Casimir Q2", f"changed {_g(r['enstrophy']['q2']['max_rel_change'])}"))
+    for c in r["circulation"]:
+        change = c["max_rel_change"] if c["max_rel_change"] is not None else \
+            c["max_abs_change"]
+        items.append((f"loop {c['name']}",
+                      f"circulation {_g(c['initial'])}, changed {_g(change)} (left sum "
+                      f"{_g(c['left']['max_rel_change'])}), {c['final_points']} points, "
+                      f"{c['health']}"))
+    q = r.get("quality")
+    if q:
+        crossed = q.get("crossed") or {}
+        when = min((c["time"] for c in crossed.values()), default=None)
+        items.append(("quality", f"u_U_rms_rel {_g(q['u_U_rms_rel'])}, hq_rms_rel "
+                                 f"{_g(q['hq_rms_rel'])}; " +
+                      (f"past its tolerance {_g(q.get('tolerance'))} at t = {when:.4g}"
+                       if when is not None else
+                       f"within its tolerance {_g(q.get('tolerance'))}")))
+    err = r.get("error")
+    if err:
+        ref = Path(str(err.get("reference", "the reference"))).name
+        parts = [f"{f} {_g(err[f]['rel_l2'])} ({_g(err['persistence'][f]['rel_l2'])})"
+                 for f in ("depth", "velocity", "vorticity") if err.get(f)]
+        items.append((f"error vs {ref}", "relative L2 (persistence): " + ", ".join(parts)))
+        rq = err.get("reference_quality") or {}
+        if rq.get("kind") == "run":
+            items.append(("reference", f"its own quality: u_U_rms_rel "
+                                       f"{_g(rq.get('u_U_rms_rel'))}, hq_rms_rel "
+                                       f"{_g(rq.get('hq_rms_rel'))}"))
+    cost = r["cost"]
+    items.append(("cost", f"{cost['steps']} steps in {_g(cost['wall_seconds'], ' s')}, "
+                          f"{_g(cost['particle_steps_per_second'])} particle-steps/s"))
+    width = max(len(k) for k, _ in items) + 2
+    lines = []
+    for key, text in items:
+        lines += textwrap.wrap(str(text), REPORT_WIDTH, initial_indent=key.ljust(width),
+                               subsequent_indent=" " * width, break_on_hyphens=False) or [key]
     return "\n".join(lines) + "\n"
 
 

@@ -18,4 +18,5 @@ for momentum in 3.6 3.7; do
   "$sphswe" run "$here/conflict.yaml" -o "$out/m${momentum}_equal" --overwrite -q \
     --set momentum="$momentum" --set particles.masses=lattice "$@"
 done
-"$sphswe" analyze "$out"/m3.6_unequal "$out"/m3.7_unequal "$out"/m3.6_equal "$out"/m3.7_equal
+"$sphswe" analyze "$out"/m3.6_unequal "$out"/m3.7_unequal "$out"/m3.6_equal "$out"/m3.7_equal \
+  --columns "momentum,particles.masses,status,loop0_max_rel_change,E_max_rel_change,H_max_rel_change"

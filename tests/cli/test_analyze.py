@@ -191,7 +191,7 @@ def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_inte
     # mean depth, not to round-off: measured 1.9e-12)
     assert loop["max_abs_change"] is not None and loop["max_abs_change"] < 1e-10
     assert isinstance(data["cost"]["particles"], int) and isinstance(data["cost"]["steps"], int)
-    table = cli("analyze", tmp_path / "RUN").stdout
+    table = cli("analyze", tmp_path / "RUN", "--columns", "all").stdout
     assert "loop0_max_abs_change" in table and "loop0_max_rel_change" not in table
 
 
