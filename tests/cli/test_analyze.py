@@ -1,5 +1,5 @@
-"""Acceptance 1 and 5 (issue 4): the conflict experiment and `sphswe analyze` on sweeps,
-JSON, plots and partial runs."""
+"""The conflict experiment and `sphswe analyze` on sweeps, JSON, plots and partial runs
+(docs/analyze.md)."""
 
 import csv
 import io

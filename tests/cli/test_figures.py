@@ -1,4 +1,4 @@
-"""The figures of `sphswe analyze --plot` (issue 29): thin, dark, named loops and
+"""The figures of `sphswe analyze --plot` (docs/analyze.md): thin, dark, named loops and
 `--no-loops`; field figures at t = 0 and at the end (and minus the reference); movies that
 last at least 5 s."""
 

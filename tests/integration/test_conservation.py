@@ -1,4 +1,4 @@
-"""Acceptance 3 and 4 (issue 2): what (3.6) and (3.7) conserve (docs/model.md §2 table)."""
+"""What (3.6) and (3.7) conserve (docs/model.md §2 table)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Acceptance 6 (issue 2): measured orders of every scheme against a small-step reference."""
+"""Measured orders of every scheme against a small-step reference (docs/model.md §3)."""
 
 import numpy as np
 import pytest

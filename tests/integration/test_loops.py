@@ -1,4 +1,4 @@
-"""Acceptance 2-4 (issue 4): Kelvin circulation of tracer loops, the rotation term, the
+"""Kelvin circulation (docs/model.md §4) of tracer loops, the rotation term, the
 enstrophies and the quality measures."""
 
 import math

@@ -1,4 +1,4 @@
-"""Acceptance 5 (issue 3): every preset's masses and PV labels.
+"""Every preset's masses and PV labels (docs/model.md §6).
 
 * total mass = integral of the preset's depth field: to 1e-8 relative for ``lattice``
   masses (the lattice is a quadrature rule of the periodic field), exactly for ``equal``;

@@ -1,4 +1,4 @@
-"""Acceptance 5 (issue 2): symmetric compositions are time-reversible."""
+"""Symmetric compositions are time-reversible (docs/model.md §3)."""
 
 import numpy as np
 import pytest

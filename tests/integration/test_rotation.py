@@ -1,4 +1,4 @@
-"""Acceptance 7 (issue 2): rotation — exact inertial oscillation, a balanced vortex at
+"""Rotation (docs/model.md §3): the exact inertial oscillation, a balanced vortex at
 ``f0 dt = 1``, and the growth inside a resonance band near ``f0 dt = pi``."""
 
 import math

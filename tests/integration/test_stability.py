@@ -1,4 +1,4 @@
-"""Acceptance 10 (issue 2): the stability estimate against observed blow-up, and the
+"""The stability estimate against observed blow-up, and the
 rotation's stability map computed from the step matrix (docs/model.md §8)."""
 
 import math

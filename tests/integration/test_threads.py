@@ -1,4 +1,4 @@
-"""Acceptance 9 (issue 2): one and two threads give the same results."""
+"""One and two threads give the same results (docs/performance.md)."""
 
 import numba
 import numpy as np

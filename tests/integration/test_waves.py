@@ -1,4 +1,4 @@
-"""Acceptance 8 (issue 2): linear inertia-gravity waves obey the kernel's dispersion relation.
+"""Linear inertia-gravity waves obey the kernel's dispersion relation (docs/model.md §8).
 
 Resolution: hexagonal lattice of 48 x 56 particles, wavelength 24 nearest spacings
 (mode 2 along x), kernel support 5 mean spacings for the continuum relation

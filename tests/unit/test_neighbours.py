@@ -1,4 +1,4 @@
-"""Acceptance 2 (issue 2): cell-list sums equal the all-pairs reference to 1e-12."""
+"""Cell-list sums equal the all-pairs reference to 1e-12 (docs/model.md §2)."""
 
 import numpy as np
 import pytest
