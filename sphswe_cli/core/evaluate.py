@@ -5,7 +5,8 @@ positional arrays of a cell list; nothing outside the core calls them. Callers u
 
 * :func:`make_sums`, the sums over one particle state: a :class:`Sums` (neighbours in
   cells) or, for a model whose ``evaluation`` is ``"spectral"``, a
-  :class:`~.spectral.SpectralSums` (Fourier series by NUFFT) with the same methods;
+  :class:`~.spectral.SpectralSums` (Fourier series by NUFFT), both of the interface
+  :class:`~.sums.ParticleSums`;
 * a :class:`Sums` over one particle state (the cell list built once, reused by every call
   until :meth:`Sums.invalidate`), which the :class:`~.integrators.Stepper` keeps for its
   state, or
@@ -26,6 +27,8 @@ import numpy as np
 from .forces import accelerations, depth_at_particles
 from .interpolate import PointBins, fields_at_points, grad_depth_at_points, pair_into
 from .neighbours import CellList
+from .spectral import SpectralSums
+from .sums import ParticleSums
 
 
 def _points(x, y):
@@ -36,17 +39,33 @@ def _points(x, y):
     return x, y
 
 
-def make_sums(*, model, state):
-    """The sums of ``state`` under ``model``: direct or spectral, as the model says."""
-    if model.evaluation == "spectral":
-        from .spectral import SpectralSums
+def make_sums(*, model, state) -> ParticleSums:
+    """The sums of ``state`` under ``model``: direct or spectral, as the model says.
 
+    Parameters
+    ----------
+    model : Model
+        Box, kernel, ``c0``, momentum form, and ``evaluation`` (``"direct"`` or
+        ``"spectral"``).
+    state : State
+        The particles.
+
+    Returns
+    -------
+    ParticleSums
+        A :class:`Sums` for direct evaluation, a :class:`~.spectral.SpectralSums` for
+        spectral.
+    """
+    if model.evaluation == "spectral":
         return SpectralSums(model=model, state=state)
     return Sums(model=model, state=state)
 
 
 class Sums:
-    """SPH sums of one particle state.
+    """SPH sums of one particle state over the neighbours in a cell list: the direct engine
+    of :class:`~.sums.ParticleSums`.
+
+    The cell list is built once and reused by every sum until :meth:`invalidate`.
 
     Parameters
     ----------
@@ -72,18 +91,33 @@ class Sums:
 
     def invalidate(self, ids_ready=False):
         """The particles moved (or were permuted): rebuild the cell list before the next sum.
-        ``ids_ready``: the mover wrote the cells of the new positions into
-        :meth:`cell_ids` (see :func:`.flows.drift`)."""
+
+        Parameters
+        ----------
+        ids_ready : bool
+            The mover wrote the cells of the new positions into :meth:`cell_ids` (see
+            :func:`.flows.drift`), so the rebuild need not compute them.
+        """
         self._valid = False
         self._ids_ready = ids_ready
 
     def cell_ids(self):
-        """``(cell_of, ncx, ncy)``, for a drift that computes the cells as it moves."""
+        """The cell list's per-particle cells, for a drift that computes them as it moves.
+
+        Returns
+        -------
+        cell_of : ndarray
+            Per storage slot, its cell index.
+        ncx, ncy : int
+            The cells along x and y.
+        """
         c = self._cells
         return c.cell_of, c.ncx, c.ncy
 
     @property
     def cells(self):
+        """The cell list of the current positions (:class:`~.neighbours.CellList`), rebuilt
+        here after :meth:`invalidate`."""
         if not self._valid:
             s = self.state
             self._cells.build(s.x, s.y, s.mass, ids_ready=self._ids_ready)
@@ -97,9 +131,21 @@ class Sums:
         return self.cells.order
 
     def depth_at_particles(self, *, out=None, weights=None):
-        """Depth (3.2) at the particles, storage order. ``weights`` replaces the masses in
-        the sum (the particles stay where they are): the matrix-vector product
-        ``sum_j w_j W(X_k - X_j)`` of the interpolate-mass solve."""
+        """Depth (3.2) at the particles, in storage order.
+
+        Parameters
+        ----------
+        out : ndarray, optional
+            Where to write it (of the particles' precision).
+        weights : array_like, optional
+            Weights in place of the masses (the particles stay where they are): the
+            matrix-vector product ``sum_j w_j W(X_k - X_j)`` of the interpolate-mass solve.
+
+        Returns
+        -------
+        ndarray
+            The depth at each storage slot (``out`` when given).
+        """
         cells = self.cells
         s = self.state
         out = np.empty(s.n, s.precision) if out is None else out
@@ -113,9 +159,22 @@ class Sums:
         return out
 
     def acceleration(self, *, out=None, depth=None, ndens=None):
-        """Acceleration of the model's momentum form at the particles (storage order), into
-        ``out = (ax, ay)`` if given; with ``depth`` (an array) also the depth, and with
-        ``ndens`` as well the number density, in the same pass."""
+        """Acceleration of the model's momentum form at the particles, in storage order.
+
+        Parameters
+        ----------
+        out : (ndarray, ndarray), optional
+            ``(ax, ay)`` to write into.
+        depth : ndarray, optional
+            Also the depth (3.2), written here, in the same pass.
+        ndens : ndarray, optional
+            With ``depth``: as well the number density, written here.
+
+        Returns
+        -------
+        ax, ay : ndarray
+            The acceleration's components (``out`` when given).
+        """
         cells = self.cells
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
@@ -123,24 +182,69 @@ class Sums:
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
-        """``grad h`` at points ``(x, y)`` (not necessarily folded into the box)."""
+        """``grad h`` at points (not necessarily folded into the box).
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+        out : (ndarray, ndarray), optional
+            Arrays of that size to write into.
+
+        Returns
+        -------
+        hx, hy : ndarray
+            The gradient's components at the points (``out`` when given).
+        """
         x, y = _points(x, y)
         return pair_into(out, *grad_depth_at_points(self.cells, self._bins,
                                                     self.model.kernel, x, y))
 
     def depth_at(self, x, y):
-        """Depth (3.2) at points ``(x, y)``."""
+        """Depth (3.2) at points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+
+        Returns
+        -------
+        ndarray
+            The depth at each point, float64.
+        """
         return self.fields_at(x, y)["depth"]
 
     def number_density(self):
-        """``n_k = sum_j W(|X_k - X_j|)`` at the particles (storage order)."""
+        """``n_k = sum_j W(|X_k - X_j|)`` at the particles.
+
+        Returns
+        -------
+        ndarray
+            The number density at each storage slot.
+        """
         return self.depth_at_particles(weights=np.ones(self.state.n))
 
     def fields_at(self, x, y, *, shepard=False, ndens=None):
-        """Depth, u, v, relative vorticity and hq at points: a dict of flat arrays. With
-        ``shepard`` also the Shepard-normalised depth ``depth_shepard`` (particle volumes
-        ``1 / n_k``, see :mod:`.interpolate`), from the number density ``ndens`` at the
-        particles if given, else from one more sum over the particles."""
+        """Depth, u, v, relative vorticity and hq at points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+        shepard : bool
+            Also the Shepard-normalised depth ``depth_shepard`` (particle volumes
+            ``1 / n_k``, see :mod:`.interpolate`).
+        ndens : ndarray, optional
+            The number density at the particles for ``shepard``; else from one more sum
+            over the particles.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Flat float64 arrays ``depth``, ``u``, ``v``, ``vorticity`` and ``hq`` (and
+            ``depth_shepard`` with ``shepard``).
+        """
         x, y = _points(x, y)
         if shepard and ndens is None:
             ndens = self.number_density()
@@ -150,20 +254,79 @@ class Sums:
 
 
 def depth_at(x, y, *, model, state):
-    """Depth (3.2) of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
+    """Depth (3.2) of ``state`` at points, for a single call (see :func:`make_sums`).
+
+    Parameters
+    ----------
+    x, y : array_like
+        The points, of one size.
+    model : Model
+        Box, kernel and evaluation.
+    state : State
+        The particles.
+
+    Returns
+    -------
+    ndarray
+        The depth at each point, float64.
+    """
     return make_sums(model=model, state=state).depth_at(x, y)
 
 
 def grad_depth_at(x, y, *, model, state):
-    """``grad h`` of ``state`` at points ``(x, y)`` (one-off; see :class:`Sums`)."""
+    """``grad h`` of ``state`` at points, for a single call (see :func:`make_sums`).
+
+    Parameters
+    ----------
+    x, y : array_like
+        The points, of one size.
+    model : Model
+        Box, kernel and evaluation.
+    state : State
+        The particles.
+
+    Returns
+    -------
+    hx, hy : ndarray
+        The gradient's components at the points.
+    """
     return make_sums(model=model, state=state).grad_depth_at(x, y)
 
 
 def fields_at(x, y, *, model, state):
-    """Depth, u, v, vorticity and hq of ``state`` at points (one-off; see :class:`Sums`)."""
+    """Depth, u, v, vorticity and hq of ``state`` at points, for a single call.
+
+    Parameters
+    ----------
+    x, y : array_like
+        The points, of one size.
+    model : Model
+        Box, kernel and evaluation.
+    state : State
+        The particles.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Flat float64 arrays ``depth``, ``u``, ``v``, ``vorticity`` and ``hq``
+        (:meth:`Sums.fields_at`).
+    """
     return make_sums(model=model, state=state).fields_at(x, y)
 
 
 def acceleration(*, model, state):
-    """The momentum form's acceleration of ``state`` (one-off; see :class:`Sums`)."""
+    """The momentum form's acceleration of ``state``, for a single call.
+
+    Parameters
+    ----------
+    model : Model
+        Box, kernel, ``c0``, momentum form and evaluation.
+    state : State
+        The particles.
+
+    Returns
+    -------
+    ax, ay : ndarray
+        The acceleration's components at the particles, in storage order.
+    """
     return make_sums(model=model, state=state).acceleration()

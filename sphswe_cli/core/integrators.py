@@ -18,11 +18,28 @@ import numpy as np
 
 from .evaluate import make_sums
 from .flows import drift, drift_rotating, kick, rotation_coefficients, wrap_array
+from .loops import ParticleChains, Tracers
+from .model import State
 from .neighbours import reorder
+from .sums import ParticleSums
 
 
 class Scheme:
-    """One composition: ``first`` flow and the coefficients of the alternating stages."""
+    """One composition: ``first`` flow and the coefficients of the alternating stages.
+
+    Parameters
+    ----------
+    name : str
+        Its key in :data:`SCHEMES`.
+    order : int
+        Its order of accuracy.
+    first : {"A", "B", "RK"}
+        The flow it starts with (drift A or kick B), or ``"RK"`` for Runge–Kutta.
+    coeffs : sequence of float
+        The stages' coefficients, alternating between the flows (empty for ``"RK"``).
+    description : str
+        A line for the scheme's listing.
+    """
 
     def __init__(self, name, order, first, coeffs, description):
         self.name = name
@@ -33,10 +50,22 @@ class Scheme:
 
     @property
     def splitting(self):
+        """Whether it is a composition of the flows A and B."""
         return self.first in ("A", "B")
 
     def stages(self):
-        """``[(flow, coefficient), ...]`` with ``flow`` in ``{"A", "B"}``."""
+        """The stages of a splitting scheme.
+
+        Returns
+        -------
+        list of (str, float)
+            ``[(flow, coefficient), ...]`` with ``flow`` in ``{"A", "B"}``.
+
+        Raises
+        ------
+        ValueError
+            For a scheme that is not a splitting.
+        """
         if not self.splitting:
             raise ValueError(f"{self.name} is not a splitting scheme")
         other = {"A": "B", "B": "A"}
@@ -48,6 +77,7 @@ class Scheme:
 
     @property
     def symmetric(self):
+        """Whether it is a palindrome of stages (time-reversible)."""
         return self.splitting and self.coeffs == self.coeffs[::-1]
 
     @property
@@ -100,6 +130,23 @@ SCHEMES = {
 
 
 def get_scheme(name):
+    """The scheme of a name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCHEMES`.
+
+    Returns
+    -------
+    Scheme
+        The scheme.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, listing the known ones.
+    """
     try:
         return SCHEMES[name]
     except KeyError:
@@ -119,6 +166,10 @@ class Stepper:
         A key of :data:`SCHEMES`.
     reorder_every : int
         Permute the particle storage into cell order every this many steps (0: never).
+    tracers : Tracers, optional
+        Tracer loops, advanced with the particles (a splitting scheme only).
+    chains : ParticleChains, optional
+        Chains of particles, followed on unwrapped coordinates (a splitting scheme only).
     """
 
     def __init__(self, model, state, dt, scheme="verlet", reorder_every=16, tracers=None,
@@ -137,7 +188,7 @@ class Stepper:
             raise ValueError(f"loops need a splitting scheme, not {scheme!r}")
         n = state.n
         #: SPH sums over the current particles (cell list rebuilt after every drift)
-        self.sums = make_sums(model=model, state=state)
+        self.sums: ParticleSums = make_sums(model=model, state=state)
         self.ax = np.zeros(n, state.precision)
         self.ay = np.zeros(n, state.precision)
         self._forces_valid = False
@@ -158,9 +209,22 @@ class Stepper:
         self.sums.invalidate()
 
     def accelerations(self, out=None, depth=None, ndens=None):
-        """Force of the momentum form at the current positions, in storage order; with
-        ``depth`` (an array) the depth (3.2) is computed in the same pass, and with
-        ``ndens`` the number density too."""
+        """Force of the momentum form at the current positions, in storage order.
+
+        Parameters
+        ----------
+        out : (ndarray, ndarray), optional
+            ``(ax, ay)`` to write into (default the stepper's own force arrays).
+        depth : ndarray, optional
+            Also the depth (3.2), written here, in the same pass.
+        ndens : ndarray, optional
+            With ``depth``: the number density too.
+
+        Returns
+        -------
+        ax, ay : ndarray
+            The acceleration's components.
+        """
         ax, ay = self.sums.acceleration(out=(self.ax, self.ay) if out is None else out,
                                         depth=depth, ndens=ndens)
         self.force_evaluations += 1
@@ -178,7 +242,13 @@ class Stepper:
 
     def depth(self):
         """SPH depth (3.2) at the particles, in storage order (computed on demand, or taken
-        from the last force evaluation when :meth:`step` was asked for it)."""
+        from the last force evaluation when :meth:`step` was asked for it).
+
+        Returns
+        -------
+        ndarray
+            The depth (a new array).
+        """
         if self._depth is not None:
             return self._depth.copy()
         return self.sums.depth_at_particles()
@@ -195,14 +265,38 @@ class Stepper:
             self._forces_valid = True
 
     def fields_at(self, x, y, *, shepard=False):
-        """Depth, u, v, vorticity and hq of the current state at points (flat arrays); see
-        :meth:`~.evaluate.Sums.fields_at` for ``shepard`` (the number density comes with the
-        depth of the last kick when :meth:`step` was asked for it)."""
+        """Depth, u, v, vorticity and hq of the current state at points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+        shepard : bool
+            Also the Shepard-normalised depth (:meth:`~.sums.ParticleSums.fields_at`); the
+            number density comes with the depth of the last kick when :meth:`step` was
+            asked for it.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Flat float64 arrays, as :meth:`~.sums.ParticleSums.fields_at` returns them.
+        """
         ndens = self._ndens if self._depth is not None else None
         return self.sums.fields_at(x, y, shepard=shepard, ndens=ndens)
 
     def grad_depth_at(self, x, y):
-        """``grad h`` of the current state at points."""
+        """``grad h`` of the current state at points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+
+        Returns
+        -------
+        hx, hy : ndarray
+            The gradient's components at the points.
+        """
         return self.sums.grad_depth_at(x, y)
 
     def _drift(self, t, rot):
@@ -230,7 +324,18 @@ class Stepper:
     def replace_particles(self, x, y, u, v, mass, pv):
         """Put new particles in place of the current ones (a remesh): the same count, in
         storage order, identities ``0 .. n-1``; the sums start afresh, as a restored
-        stepper's do. Chains of particles cannot follow, and are refused."""
+        stepper's do. Chains of particles cannot follow, and are refused.
+
+        Parameters
+        ----------
+        x, y, u, v, mass, pv : array_like
+            The new particles, as many as the old, in storage order.
+
+        Raises
+        ------
+        ValueError
+            For a stepper with particle chains.
+        """
         if self.chains is not None:
             raise ValueError("a stepper with particle chains cannot replace its particles")
         s = self.state
@@ -252,7 +357,14 @@ class Stepper:
         bit as this one would: the force cached for the next kick is not saved but
         recomputed, and it comes out identical because the cell list is a stable sort of
         the storage order and every particle's sum runs in that order. The arrays are the
-        stepper's own, not copies: save them before the next step."""
+        stepper's own, not copies: save them before the next step.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The state's arrays (:meth:`~.model.State.checkpoint`), the step and the force
+            count, and the loops'.
+        """
         out = self.state.checkpoint()
         out.update({"stepper_force_evaluations": np.int64(self.force_evaluations),
                     "stepper_dt": np.float64(self.dt)})
@@ -264,10 +376,24 @@ class Stepper:
 
     @classmethod
     def restore(cls, model, data, *, scheme, reorder_every=16):
-        """The stepper saved by :meth:`checkpoint`, under ``model`` (which is not saved)."""
-        from .loops import ParticleChains, Tracers
-        from .model import State
+        """The stepper saved by :meth:`checkpoint`, under ``model`` (which is not saved).
 
+        Parameters
+        ----------
+        model : Model
+            The model it ran under.
+        data : mapping
+            The checkpoint's arrays.
+        scheme : str
+            A key of :data:`SCHEMES` (not saved either).
+        reorder_every : int
+            As for the constructor.
+
+        Returns
+        -------
+        Stepper
+            A stepper that continues bit for bit as the saved one would.
+        """
         state = State.restore(data)
         tracers = Tracers.restore(data) if "tracers_count" in data else None
         chains = ParticleChains.restore(data, state) if "chains_count" in data else None
@@ -281,9 +407,14 @@ class Stepper:
     def step(self, n=1, depth_at_end=False):
         """Advance ``n`` steps of length ``dt``.
 
-        ``depth_at_end``: the caller will want :meth:`depth` after the last step; a scheme
-        that ends with a kick then computes it with that kick's force, almost for free.
-        The trajectory is the same either way.
+        Parameters
+        ----------
+        n : int
+            The number of steps.
+        depth_at_end : bool
+            The caller will want :meth:`depth` after the last step; a scheme that ends
+            with a kick then computes it with that kick's force, almost for free. The
+            trajectory is the same either way.
         """
         s = self.state
         n = int(n)

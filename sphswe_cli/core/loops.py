@@ -35,6 +35,18 @@ def circulation(x, y, u, v, f0):
     ``relative`` is the trapezoidal ``sum Ubar . dXbar`` without the rotation term and
     ``area`` the signed enclosed area (positive counter-clockwise). Summed in float64
     whatever the points' precision.
+
+    Parameters
+    ----------
+    x, y, u, v : array_like
+        The points (unwrapped) and their velocities, in order along the chain.
+    f0 : float
+        Coriolis parameter.
+
+    Returns
+    -------
+    left, trapezoid, relative, area : float
+        The two circulation forms, the relative circulation and the signed area.
     """
     x, y, u, v = (np.asarray(a, dtype=np.float64) for a in (x, y, u, v))
     dx = np.roll(x, -1) - x
@@ -65,6 +77,18 @@ def crossings(x, y, limit=1):
     Segments are binned into a uniform grid of cells about two mean segment lengths wide
     (at most 4 n cells), and each pair is tested in the one cell that holds the lower-left
     corner of the overlap of their bounding boxes: O(n) for a loop of evenly spaced points.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        The polygon's vertices, float64.
+    limit : int
+        Stop counting at this many crossings.
+
+    Returns
+    -------
+    int
+        The crossings found, at most ``limit``.
     """
     n = x.size
     if n < 4:
@@ -127,7 +151,17 @@ def crossings(x, y, limit=1):
 
 
 class TracerLoop:
-    """One closed loop of massless tracers (unwrapped coordinates)."""
+    """One closed loop of massless tracers (unwrapped coordinates).
+
+    Parameters
+    ----------
+    x, y, u, v : array_like
+        The points and their velocities, in order along the loop.
+    refine_length : float, optional
+        Split segments longer than this (default: never).
+    max_points : int
+        The most points refinement may make.
+    """
 
     def __init__(self, x, y, u, v, *, refine_length=None, max_points=100_000):
         self.x, self.y = np.array(x, float), np.array(y, float)
@@ -140,10 +174,18 @@ class TracerLoop:
 
     @property
     def n(self):
+        """The number of points."""
         return self.x.size
 
     def refine(self):
-        """Split every segment longer than ``refine_length``; returns the points added."""
+        """Split every segment longer than ``refine_length`` (up to ``max_points``, beyond
+        which the loop is marked ``capped``).
+
+        Returns
+        -------
+        int
+            The points added.
+        """
         if self.refine_length is None:
             return 0
         added = 0
@@ -172,11 +214,35 @@ class TracerLoop:
             added += long.size
 
     def circulation(self, f0):
+        """The loop's :func:`circulation`.
+
+        Parameters
+        ----------
+        f0 : float
+            Coriolis parameter.
+
+        Returns
+        -------
+        left, trapezoid, relative, area : float
+            As :func:`circulation` returns them.
+        """
         return circulation(self.x, self.y, self.u, self.v, f0)
 
     _ARRAYS = ("x", "y", "u", "v", "ax", "ay")
 
     def checkpoint(self, prefix):
+        """The loop's points, velocities, forces and settings, for :meth:`restore`.
+
+        Parameters
+        ----------
+        prefix : str
+            Prefix of every key.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Copies of the arrays, and ``capped``, ``refine_length`` and ``max_points``.
+        """
         out = {prefix + a: getattr(self, a).copy() for a in self._ARRAYS}
         out[prefix + "capped"] = np.bool_(self.capped)
         out[prefix + "refine_length"] = np.float64(
@@ -186,6 +252,20 @@ class TracerLoop:
 
     @classmethod
     def restore(cls, data, prefix):
+        """The loop saved by :meth:`checkpoint`.
+
+        Parameters
+        ----------
+        data : mapping
+            The checkpoint's arrays.
+        prefix : str
+            The prefix they were saved under.
+
+        Returns
+        -------
+        TracerLoop
+            The loop, bit for bit.
+        """
         rl = float(data[prefix + "refine_length"])
         lp = cls(data[prefix + "x"], data[prefix + "y"], data[prefix + "u"], data[prefix + "v"],
                  refine_length=None if np.isnan(rl) else rl,
@@ -196,7 +276,17 @@ class TracerLoop:
 
 
 class Tracers:
-    """The tracer loops of a run, advanced by the :class:`~.integrators.Stepper`."""
+    """The tracer loops of a run, advanced by the :class:`~.integrators.Stepper`.
+
+    Parameters
+    ----------
+    loops : iterable of TracerLoop
+        The loops.
+    c0 : float
+        Gravity-like constant (the kick is ``-c0 grad h``).
+    f0 : float
+        Coriolis parameter (the rotating drift).
+    """
 
     def __init__(self, loops, c0, f0):
         self.loops = list(loops)
@@ -205,6 +295,13 @@ class Tracers:
         self.forces_valid = False
 
     def drift(self, t):
+        """The exact (rotating) drift A of every loop.
+
+        Parameters
+        ----------
+        t : float
+            The drift's duration.
+        """
         for lp in self.loops:
             if self.f0 != 0.0:
                 c, s, a, b = rotation_coefficients(self.f0, t)
@@ -219,7 +316,13 @@ class Tracers:
         self.forces_valid = False
 
     def forces(self, sums):
-        """Tracer accelerations ``-c0 grad h(Xbar)`` from the particles' :class:`Sums`."""
+        """Tracer accelerations ``-c0 grad h(Xbar)``, kept until the tracers move.
+
+        Parameters
+        ----------
+        sums : ParticleSums
+            The particles' sums (:class:`~.sums.ParticleSums`).
+        """
         if self.forces_valid:
             return
         for lp in self.loops:
@@ -229,18 +332,43 @@ class Tracers:
         self.forces_valid = True
 
     def kick(self, t):
+        """The kick B of every loop, by its cached forces.
+
+        Parameters
+        ----------
+        t : float
+            The kick's duration.
+        """
         for lp in self.loops:
             lp.u += t * lp.ax
             lp.v += t * lp.ay
 
     def refine(self):
+        """Refine every loop (:meth:`TracerLoop.refine`).
+
+        Returns
+        -------
+        int
+            The points added over all loops.
+        """
         added = sum(lp.refine() for lp in self.loops)
         if added:
             self.forces_valid = False
         return added
 
     def checkpoint(self, prefix="tracers_"):
-        """Every loop's points, velocities and cached forces, for :meth:`restore`."""
+        """Every loop's points, velocities and cached forces, for :meth:`restore`.
+
+        Parameters
+        ----------
+        prefix : str
+            Prefix of every key.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The loops' arrays, their count, ``c0``, ``f0`` and whether the forces are valid.
+        """
         out = {prefix + "count": np.int64(len(self.loops)),
                prefix + "c0_f0": np.array([self.c0, self.f0]),
                prefix + "forces_valid": np.bool_(self.forces_valid)}
@@ -250,6 +378,20 @@ class Tracers:
 
     @classmethod
     def restore(cls, data, prefix="tracers_"):
+        """The loops saved by :meth:`checkpoint`.
+
+        Parameters
+        ----------
+        data : mapping
+            The checkpoint's arrays.
+        prefix : str
+            The prefix they were saved under.
+
+        Returns
+        -------
+        Tracers
+            The loops, bit for bit.
+        """
         c0, f0 = data[prefix + "c0_f0"]
         loops = [TracerLoop.restore(data, f"{prefix}{j}_")
                  for j in range(int(data[prefix + "count"]))]
@@ -264,11 +406,21 @@ class ParticleChains:
     The stepper calls :meth:`track` after every step (a particle moves far less than half a
     box side in one step, so the minimum image of its displacement is the displacement) and
     :meth:`reindex` after it permutes the particle storage.
+
+    Parameters
+    ----------
+    chains : sequence of array_like
+        Per chain, the identities of its members in order along it.
+    state : State
+        The particles.
+    Lx, Ly : float
+        Sides of the box.
+    near : sequence of (ndarray, ndarray), optional
+        Per chain, (x, y) arrays of points near its members (the curve the chain was picked
+        from), used to choose each member's starting periodic image.
     """
 
     def __init__(self, chains, state, Lx, Ly, near=None):
-        """``near``: per chain, (x, y) arrays of points near its members (the curve the chain
-        was picked from), used to choose each member's starting periodic image."""
         self.chains = [np.asarray(c, dtype=np.int64) for c in chains]
         self.Lx, self.Ly = float(Lx), float(Ly)
         self.members = np.unique(np.concatenate(self.chains)) if self.chains else \
@@ -285,7 +437,18 @@ class ParticleChains:
             self.uy[idx] += self.Ly * np.round((ry - self.uy[idx]) / self.Ly)
 
     def checkpoint(self, prefix="chains_"):
-        """Members by identity and their unwrapped positions, for :meth:`restore`."""
+        """Members by identity and their unwrapped positions, for :meth:`restore`.
+
+        Parameters
+        ----------
+        prefix : str
+            Prefix of every key.
+
+        Returns
+        -------
+        dict of str to ndarray
+            The chains' members, the box and the unwrapped positions (copies).
+        """
         out = {prefix + "count": np.int64(len(self.chains)),
                prefix + "box": np.array([self.Lx, self.Ly])}
         for j, c in enumerate(self.chains):
@@ -296,7 +459,22 @@ class ParticleChains:
 
     @classmethod
     def restore(cls, data, state, prefix="chains_"):
-        """The chains saved by :meth:`checkpoint`, on the restored ``state``."""
+        """The chains saved by :meth:`checkpoint`, on the restored ``state``.
+
+        Parameters
+        ----------
+        data : mapping
+            The checkpoint's arrays.
+        state : State
+            The restored particles.
+        prefix : str
+            The prefix they were saved under.
+
+        Returns
+        -------
+        ParticleChains
+            The chains, bit for bit.
+        """
         out = cls.__new__(cls)
         out.chains = [np.array(data[f"{prefix}{j}_ids"])
                       for j in range(int(data[prefix + "count"]))]
@@ -309,12 +487,26 @@ class ParticleChains:
         return out
 
     def reindex(self, state):
-        """Storage slots of the members (after a permutation of the storage)."""
+        """Storage slots of the members (after a permutation of the storage).
+
+        Parameters
+        ----------
+        state : State
+            The particles, in their new storage order.
+        """
         slot = np.empty(state.n, dtype=np.int64)
         slot[state.ident] = np.arange(state.n)
         self.slots = slot[self.members]
 
     def track(self, state):
+        """Follow the members' unwrapped positions over one step (the minimum image of
+        each displacement).
+
+        Parameters
+        ----------
+        state : State
+            The particles after the step.
+        """
         x, y = state.x[self.slots].astype(np.float64), state.y[self.slots].astype(np.float64)
         dx = x - self.last_x
         dy = y - self.last_y
@@ -325,24 +517,63 @@ class ParticleChains:
         self.last_x, self.last_y = x, y
 
     def chain(self, j, state):
-        """``(x, y, u, v)`` of chain ``j``: unwrapped positions, current velocities."""
+        """One chain's points.
+
+        Parameters
+        ----------
+        j : int
+            The chain's index.
+        state : State
+            The particles.
+
+        Returns
+        -------
+        x, y, u, v : ndarray
+            Unwrapped positions and current velocities, in order along the chain.
+        """
         idx = self._index[j]
         s = self.slots[idx]
         return self.ux[idx], self.uy[idx], state.u[s], state.v[s]
 
     def circulation(self, j, state, f0):
+        """Chain ``j``'s :func:`circulation`.
+
+        Parameters
+        ----------
+        j : int
+            The chain's index.
+        state : State
+            The particles.
+        f0 : float
+            Coriolis parameter.
+
+        Returns
+        -------
+        left, trapezoid, relative, area : float
+            As :func:`circulation` returns them.
+        """
         return circulation(*self.chain(j, state), f0)
 
 
+#: a loop of massless tracers (:class:`TracerLoop`), moved by the field ``U`` of (3.6)
+TRACER = "tracer"
+#: a chain of SPH particles (:class:`ParticleChains`)
+PARTICLES = "particles"
 #: the kinds of loop, in the order of their flag values in the files
-LOOP_KINDS = ("tracer", "particles")
+LOOP_KINDS = (TRACER, PARTICLES)
 
 
 class LoopSet:
     """The loops of a run in scenario order: each a tracer loop or a particle chain.
 
-    ``specs`` lists per loop ``(kind, index within its kind)``, kind one of
-    :data:`LOOP_KINDS`.
+    Parameters
+    ----------
+    tracers : Tracers or None
+        The tracer loops.
+    chains : ParticleChains or None
+        The particle chains.
+    specs : iterable of (str, int)
+        Per loop ``(kind, index within its kind)``, kind one of :data:`LOOP_KINDS`.
     """
 
     def __init__(self, tracers, chains, specs):
@@ -354,10 +585,21 @@ class LoopSet:
         return len(self.specs)
 
     def points(self, state):
-        """Per loop ``(x, y, u, v)`` on unwrapped coordinates."""
+        """Every loop's points.
+
+        Parameters
+        ----------
+        state : State
+            The particles (for the chains).
+
+        Returns
+        -------
+        list of (ndarray, ndarray, ndarray, ndarray)
+            Per loop ``(x, y, u, v)`` on unwrapped coordinates.
+        """
         out = []
         for kind, j in self.specs:
-            if kind == LOOP_KINDS[0]:
+            if kind == TRACER:
                 lp = self.tracers.loops[j]
                 out.append((lp.x, lp.y, lp.u, lp.v))
             else:
@@ -365,22 +607,59 @@ class LoopSet:
         return out
 
     def capped(self):
-        """Per loop: whether refinement has met the loop's point limit (tracers only)."""
-        return np.array([kind == LOOP_KINDS[0] and self.tracers.loops[j].capped
+        """Per loop: whether refinement has met the loop's point limit.
+
+        Returns
+        -------
+        ndarray of bool
+            True for a capped tracer loop; False for a chain.
+        """
+        return np.array([kind == TRACER and self.tracers.loops[j].capped
                          for kind, j in self.specs], dtype=bool)
 
     def folded(self, state):
-        """Per loop: whether the loop crosses itself."""
+        """Per loop: whether the loop crosses itself (:func:`crossings`).
+
+        Parameters
+        ----------
+        state : State
+            The particles (for the chains).
+
+        Returns
+        -------
+        ndarray of bool
+            One flag per loop.
+        """
         return np.array([crossings(x, y) > 0 for x, y, _, _ in self.points(state)],
                         dtype=bool)
 
     def capacity(self):
-        """The most points any loop can hold (tracers: their limit; chains: their size)."""
-        return max(self.tracers.loops[j].max_points if kind == LOOP_KINDS[0] else
+        """The most points any loop can hold.
+
+        Returns
+        -------
+        int
+            The largest of the tracer loops' limits and the chains' sizes.
+        """
+        return max(self.tracers.loops[j].max_points if kind == TRACER else
                    self.chains.chains[j].size for kind, j in self.specs)
 
     def circulations(self, state, f0):
-        """Per-loop arrays: both circulation forms, relative circulation, area, points."""
+        """Per-loop arrays: both circulation forms, relative circulation, area, points.
+
+        Parameters
+        ----------
+        state : State
+            The particles (for the chains).
+        f0 : float
+            Coriolis parameter.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``circulation_left``, ``circulation_trapezoid``, ``relative_circulation``,
+            ``loop_area`` and ``loop_npoints``, one value per loop.
+        """
         pts = self.points(state)
         circ = [circulation(x, y, u, v, f0) for x, y, u, v in pts]
         return {"circulation_left": np.array([c[0] for c in circ]),

@@ -12,7 +12,7 @@ import numpy as np
 
 from .kernels import Kernel
 from .neighbours import check_support, reorder
-from .spectral import DEFAULT_TOLERANCE
+from .spectral import DEFAULT_TOLERANCE, Modes
 
 MOMENTUM_FORMS = ("3.6", "3.7")
 PRECISIONS = ("float64", "float32")
@@ -74,27 +74,54 @@ class Model:
         self._modes = {}
 
     def spectral_modes(self, particles):
-        """The Fourier modes of the spectral sums over ``particles`` particles
-        (:class:`~.spectral.Modes`, computed once per count)."""
+        """The Fourier modes of the spectral sums over ``particles`` particles.
+
+        Parameters
+        ----------
+        particles : int
+            The number of particles.
+
+        Returns
+        -------
+        Modes
+            :class:`~.spectral.Modes` of this kernel, box and tolerance (computed once per
+            count).
+
+        Raises
+        ------
+        ValueError
+            For a model with direct sums, or a kernel and tolerance the modes cannot meet.
+        """
         if self.evaluation != "spectral":
             raise ValueError("direct sums have no Fourier modes")
         if particles not in self._modes:
-            from .spectral import Modes
-
             self._modes[particles] = Modes(self.kernel, self.Lx, self.Ly, self.tolerance,
                                            particles)
         return self._modes[particles]
 
     @property
     def rotating(self):
+        """Whether ``f0`` is nonzero."""
         return self.f0 != 0.0
 
     @property
     def area(self):
+        """The box's area ``Lx * Ly``."""
         return self.Lx * self.Ly
 
     def with_f0(self, f0):
-        """A copy with another Coriolis parameter (time reversal flips ``f0``)."""
+        """A copy with another Coriolis parameter (time reversal flips ``f0``).
+
+        Parameters
+        ----------
+        f0 : float
+            The copy's Coriolis parameter.
+
+        Returns
+        -------
+        Model
+            The copy, sharing this model's Fourier modes.
+        """
         out = Model(Lx=self.Lx, Ly=self.Ly, kernel=self.kernel, c0=self.c0, f0=f0,
                     momentum=self.momentum, evaluation=self.evaluation,
                     tolerance=self.tolerance)
@@ -107,6 +134,19 @@ class State:
 
     Build with :meth:`from_arrays`. Attributes ``x, y, u, v, mass, pv, ident`` are in
     storage order; use :meth:`positions`, :meth:`velocities` and friends for identity order.
+
+    Parameters
+    ----------
+    x, y, u, v, mass : ndarray
+        Positions (in the box), velocities and masses, of one float type, in storage order.
+    pv : ndarray
+        The PV labels (float64).
+    ident : ndarray
+        The identity of each storage slot.
+    t : float
+        The time.
+    nstep : int
+        The steps taken.
     """
 
     def __init__(self, x, y, u, v, mass, pv, ident, t=0.0, nstep=0):
@@ -117,9 +157,25 @@ class State:
 
     @classmethod
     def from_arrays(cls, pos, vel, mass, pv=None, *, box):
-        """A state from ``pos`` and ``vel`` of shape (N, 2), ``mass`` (N,), optional ``pv``.
+        """A state from arrays in identity order.
 
-        Positions are folded into the box ``box = (Lx, Ly)``; masses must be positive.
+        Positions are folded into the box; masses must be positive.
+
+        Parameters
+        ----------
+        pos, vel : array_like
+            Positions and velocities, shape (N, 2), finite.
+        mass : array_like
+            Masses, shape (N,) or a scalar, positive.
+        pv : array_like, optional
+            PV labels, shape (N,) or a scalar (default 0).
+        box : (float, float)
+            ``(Lx, Ly)``.
+
+        Returns
+        -------
+        State
+            A float64 state, storage in identity order, at ``t = 0``.
         """
         pos = np.asarray(pos, dtype=np.float64)
         vel = np.asarray(vel, dtype=np.float64)
@@ -141,6 +197,7 @@ class State:
 
     @property
     def n(self):
+        """The number of particles."""
         return self.x.size
 
     @property
@@ -150,7 +207,20 @@ class State:
 
     def astype(self, precision, *, box):
         """A copy whose positions, velocities and masses are of ``precision``; a position
-        that rounds up to the upper edge of the box ``box = (Lx, Ly)`` is folded to 0."""
+        that rounds up to the upper edge of the box is folded to 0.
+
+        Parameters
+        ----------
+        precision : {"float64", "float32"}
+            The copy's float type.
+        box : (float, float)
+            ``(Lx, Ly)``.
+
+        Returns
+        -------
+        State
+            The copy.
+        """
         if precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         x, y, u, v, m = (np.array(a, dtype=precision) for a in
@@ -160,24 +230,70 @@ class State:
         return State(x, y, u, v, m, self.pv.copy(), self.ident.copy(), self.t, self.nstep)
 
     def by_identity(self, a):
-        """``a`` (storage order) returned in identity order."""
+        """An array of the particles in identity order.
+
+        Parameters
+        ----------
+        a : ndarray
+            One value per particle, in storage order.
+
+        Returns
+        -------
+        ndarray
+            The values in identity order (a new array).
+        """
         out = np.empty_like(a)
         out[self.ident] = a
         return out
 
     def positions(self):
+        """Positions in identity order.
+
+        Returns
+        -------
+        ndarray
+            Shape (N, 2).
+        """
         return np.column_stack([self.by_identity(self.x), self.by_identity(self.y)])
 
     def velocities(self):
+        """Velocities in identity order.
+
+        Returns
+        -------
+        ndarray
+            Shape (N, 2).
+        """
         return np.column_stack([self.by_identity(self.u), self.by_identity(self.v)])
 
     def masses(self):
+        """Masses in identity order.
+
+        Returns
+        -------
+        ndarray
+            Shape (N,).
+        """
         return self.by_identity(self.mass)
 
     def pv_labels(self):
+        """PV labels in identity order.
+
+        Returns
+        -------
+        ndarray
+            Shape (N,).
+        """
         return self.by_identity(self.pv)
 
     def copy(self):
+        """A deep copy.
+
+        Returns
+        -------
+        State
+            The copy, in the same storage order.
+        """
         return State(self.x.copy(), self.y.copy(), self.u.copy(), self.v.copy(),
                      self.mass.copy(), self.pv.copy(), self.ident.copy(), self.t, self.nstep)
 
@@ -186,9 +302,19 @@ class State:
 
     def checkpoint(self, prefix="state_"):
         """The full state, in its own precision, as a flat dict of arrays (storage order,
-        with identities),
-        from which :meth:`restore` rebuilds it bit for bit. The arrays are the state's own
-        (no copies): write them out before the state moves on."""
+        with identities), from which :meth:`restore` rebuilds it bit for bit. The arrays are
+        the state's own (no copies): write them out before the state moves on.
+
+        Parameters
+        ----------
+        prefix : str
+            Prefix of every key.
+
+        Returns
+        -------
+        dict of str to ndarray
+            :data:`ARRAYS`, ``t`` and ``nstep``, each under ``prefix``.
+        """
         out = {prefix + name: getattr(self, name) for name in self.ARRAYS}
         out[prefix + "t"] = np.float64(self.t)
         out[prefix + "nstep"] = np.int64(self.nstep)
@@ -196,10 +322,29 @@ class State:
 
     @classmethod
     def restore(cls, data, prefix="state_"):
-        """The state saved by :meth:`checkpoint`."""
+        """The state saved by :meth:`checkpoint`.
+
+        Parameters
+        ----------
+        data : mapping
+            The checkpoint's arrays.
+        prefix : str
+            The prefix they were saved under.
+
+        Returns
+        -------
+        State
+            The state, bit for bit.
+        """
         arrays = [np.array(data[prefix + name]) for name in cls.ARRAYS]
         return cls(*arrays, t=float(data[prefix + "t"]), nstep=int(data[prefix + "nstep"]))
 
     def permute(self, order):
-        """Reorder storage in place so that new slot ``k`` holds old slot ``order[k]``."""
+        """Reorder storage in place so that new slot ``k`` holds old slot ``order[k]``.
+
+        Parameters
+        ----------
+        order : ndarray
+            A permutation of the storage slots.
+        """
         reorder(order, (self.x, self.y, self.u, self.v, self.mass, self.pv, self.ident))

@@ -4,8 +4,8 @@ particles by non-uniform FFTs in O(N log N) whatever the kernel's width (docs/sp
 On the box ``[0,Lx) x [0,Ly)`` a kernel ``W`` summed over all its images is the Fourier
 series ``W_per(x) = (1/A) sum_kappa What(kappa) e^{i kappa.x}``, ``kappa = 2 pi (k1/Lx,
 k2/Ly)``, ``A = Lx Ly``, with ``What`` the kernel's 2-D transform (a function of
-``|kappa|``: :func:`transform`). Then, with ``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` (one
-type-1 NUFFT of the weights ``w_j``, the masses for the depth),
+``|kappa|``: :func:`.transforms.transform`). Then, with ``c(kappa) = sum_j w_j
+e^{-i kappa.X_j}`` (one type-1 NUFFT of the weights ``w_j``, the masses for the depth),
 
 * ``h(x) = (1/A) sum_kappa What c e^{i kappa.x}`` and
 * ``grad h(x) = (1/A) sum_kappa i kappa What c e^{i kappa.x}``
@@ -35,6 +35,7 @@ import math
 
 import numba as nb
 import numpy as np
+from scipy.special import exp1, gamma, gammaincc
 
 from .interpolate import pair_into
 from .kernels import (
@@ -51,6 +52,7 @@ from .kernels import (
 )
 from .lattice import mean_spacing
 from .neighbours import CellList
+from .transforms import HANKEL_FLOOR, hankel, transform
 
 #: the tolerances a scene may ask for, and the default
 TOLERANCE_RANGE = (1e-14, 1e-2)
@@ -86,42 +88,8 @@ ORDER_CELL_SPACINGS = 16.0
 #: (:func:`_cutoff`)
 NEAR_FACTOR = 6.0
 
-_CHEB_NODES = 16  # Chebyshev nodes per panel of the tabulated transforms
+# -- the transforms' tails, as the cut-off sees them ---------------------------------------
 
-
-# -- transforms ----------------------------------------------------------------------------
-
-
-def transform(kernel, k):
-    """``What(k)`` at wave numbers ``k >= 0`` (any shape): the 2-D Fourier transform
-    ``int W(x) e^{-i kappa.x} dx`` as a function of ``k = |kappa|``.
-
-    In closed form for the periodic kernels (the IMQ's ``k = 0`` value is 1: its divergent
-    mean is replaced by the mean depth); for the others (compact, or truncated with a
-    cut-off) by the Hankel transform ``2 pi int_0^s W(r) J0(k r) r dr`` (:func:`hankel`)."""
-    k = np.asarray(k, dtype=np.float64)
-    if kernel.kind == PERIODIC_GAUSSIAN:
-        width, order = kernel.params[0], int(kernel.params[1] or 2)
-        a = 0.25 * (k * width) ** 2
-        series = np.ones_like(a)
-        term = np.ones_like(a)
-        for n in range(1, order // 2):  # sum_{n<m} a^n/n!, order = 2m
-            term = term * a / n
-            series = series + term
-        return np.exp(-a) * series
-    if kernel.kind == PERIODIC_IMQ:
-        # psi = ((r/R)^2 + c^2)^(-1/2) over the area 2 pi c R^2 (W(0) is a Gaussian's of
-        # width c R): a transform of k c R alone, so the run is free of the length unit
-        R, c = kernel.params[0], kernel.params[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = np.exp(-c * R * k) / (c * R * k)
-        return np.where(k > 0.0, out, 1.0)
-    return HankelTable(kernel, float(np.max(k, initial=0.0))).evaluate(k)
-
-
-#: the Hankel quadrature's absolute rounding floor (``What(0) = 1``): a tabulated transform
-#: below it is rounding, not the kernel
-HANKEL_FLOOR = 1e-15
 #: the quadrature resolves a transform down to this many times its rounding floor; beyond,
 #: the tail tests of :func:`_cutoff` take the transform's power-law envelope instead
 RESOLVED_FACTOR = 1e3
@@ -277,8 +245,6 @@ def _sampled(kernel, k):
 
 def _upper_gamma(s, x):
     """The upper incomplete gamma function ``Gamma(s, x)``, ``s >= 0``."""
-    from scipy.special import exp1, gamma, gammaincc
-
     return float(exp1(x)) if s == 0 else float(gammaincc(s, x) * gamma(s))
 
 
@@ -314,71 +280,6 @@ def _periodic_beyond(kernel, K, m, square=False):
     return amp * b**-m * _upper_gamma(m, b * K)
 
 
-def hankel(kernel, k):
-    """``2 pi int_0^s W(r) J0(k r) r dr`` at the wave numbers ``k`` (1-D), by Gauss–Legendre
-    panels in ``r`` (an even number, so that one edge falls on ``s/2``, the cubic spline's
-    kink) fine enough for the fastest oscillation of ``J0(k r)``; about 1e-15 absolute."""
-    from scipy.special import j0
-
-    k = np.atleast_1d(np.asarray(k, dtype=np.float64))
-    s = kernel.support
-    panels = 2 * max(4, int(math.ceil(float(np.max(k, initial=0.0)) * s / 60.0)))
-    xg, wg = np.polynomial.legendre.leggauss(32)
-    edges = np.linspace(0.0, s, panels + 1)
-    half = 0.5 * (edges[1:] - edges[:-1])
-    mid = 0.5 * (edges[1:] + edges[:-1])
-    r = (mid[:, None] + half[:, None] * xg[None, :]).ravel()
-    weight = 2.0 * math.pi * kernel.value(r) * r * (half[:, None] * wg[None, :]).ravel()
-    out = np.empty(k.size)
-    chunk = max(1, 2**22 // r.size)
-    for i in range(0, k.size, chunk):
-        out[i:i + chunk] = j0(np.outer(k[i:i + chunk], r)) @ weight
-    return out
-
-
-class HankelTable:
-    """:func:`hankel` on ``[0, kmax]`` as a piecewise Chebyshev interpolant (panels of width
-    ``2/s``, 16 nodes each): the transform of a kernel of support ``s`` is an entire function
-    of exponential type ``s``, which such panels resolve to rounding, and a mode grid of
-    millions of wave numbers then costs a few thousand quadratures."""
-
-    def __init__(self, kernel, kmax):
-        s = kernel.support
-        self.dk = 2.0 / s
-        self.panels = int(math.floor(kmax / self.dk)) + 1
-        n = _CHEB_NODES
-        theta = math.pi * (np.arange(n) + 0.5) / n
-        t = np.cos(theta)  # nodes of the first kind on [-1, 1]
-        lo = np.arange(self.panels) * self.dk
-        nodes = (lo[:, None] + 0.5 * self.dk * (t[None, :] + 1.0)).ravel()
-        values = hankel(kernel, nodes).reshape(self.panels, n)
-        # coefficients c_j = (2 - delta_j0)/n sum_m f(t_m) cos(j theta_m)
-        basis = np.cos(np.outer(np.arange(n), theta))
-        self.coef = (values @ basis.T) * (2.0 / n)
-        self.coef[:, 0] *= 0.5
-
-    def evaluate(self, k):
-        k = np.asarray(k, dtype=np.float64)
-        out = np.empty(k.size)
-        _chebyshev_panels(self.coef, self.dk, np.ascontiguousarray(k).ravel(), out)
-        return out.reshape(k.shape)
-
-
-@nb.njit(cache=True, parallel=True)
-def _chebyshev_panels(coef, dk, k, out):
-    """Clenshaw's sum of each ``k``'s panel (``k`` beyond the table: its last panel)."""
-    last = coef.shape[0] - 1
-    n = coef.shape[1]
-    for i in nb.prange(k.size):
-        p = min(int(k[i] / dk), last)
-        t = 2.0 * (k[i] - p * dk) / dk - 1.0
-        b1 = 0.0
-        b2 = 0.0
-        for j in range(n - 1, 0, -1):
-            b1, b2 = 2.0 * t * b1 - b2 + coef[p, j], b1
-        out[i] = t * b1 - b2 + coef[p, 0]
-
-
 # -- modes ---------------------------------------------------------------------------------
 
 #: finufft (2.6) refuses a tolerance below about 2^-53 times the modes a side ("below
@@ -391,7 +292,18 @@ FLOOR_MARGIN = 10.0
 
 
 def nufft_eps(tolerance):
-    """The NUFFTs' tolerance for a sums' tolerance (see :data:`NUFFT_AT_TOLERANCE_UP_TO`)."""
+    """The NUFFTs' tolerance for a sums' tolerance (see :data:`NUFFT_AT_TOLERANCE_UP_TO`).
+
+    Parameters
+    ----------
+    tolerance : float
+        The spectral sums' accuracy target.
+
+    Returns
+    -------
+    float
+        The relative tolerance finufft is asked for (at least 1e-15).
+    """
     top = NUFFT_AT_TOLERANCE_UP_TO
     if tolerance > top:
         return 0.1 * top * (tolerance / top) ** (1.0 / 3.0)
@@ -529,10 +441,38 @@ class Modes:
     G`` (``G = grad_scale = max_k k What(k)``, the steepest gradient of one Fourier mode of
     relative amplitude one: about the largest acceleration of a random state).
 
-    ``n1, n2``: the largest ``|k1|, |k2|`` kept (``shape = (2 n1 + 1, 2 n2 + 1)``), the
-    smallest that hold every wave number up to the cut-off of :func:`_cutoff`; ``eps`` the
-    NUFFTs' tolerance; ``weights`` the array ``What(kappa) / A`` on the grid (float64),
-    ``kx, ky`` the wave vectors' components (broadcastable to it)."""
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel (the transform :func:`.transforms.transform` weights the modes).
+    Lx, Ly : float
+        Sides of the periodic box.
+    tolerance : float
+        The sums' accuracy target, in :data:`TOLERANCE_RANGE`.
+    particles : int
+        How many particles the sums run over (the noise and near-pair tests of
+        :func:`_cutoff` depend on the area per particle).
+
+    Attributes
+    ----------
+    n1, n2 : int
+        The largest ``|k1|, |k2|`` kept (``shape = (2 n1 + 1, 2 n2 + 1)``), the smallest
+        that hold every wave number up to the cut-off of :func:`_cutoff`.
+    cutoff, grad_scale : float
+        That cut-off wave number, and ``G``.
+    eps : float
+        The NUFFTs' tolerance (:func:`nufft_eps`).
+    weights : ndarray
+        ``What(kappa) / A`` on the grid (float64).
+    kx, ky : ndarray
+        The wave vectors' components (broadcastable to the grid).
+
+    Raises
+    ------
+    ValueError
+        For a tolerance out of range, more than :data:`MAX_MODES` modes, or NUFFTs that
+        would come within :data:`FLOOR_MARGIN` of finufft's rounding floor.
+    """
 
     def __init__(self, kernel, Lx, Ly, tolerance, particles):
         lo, hi = TOLERANCE_RANGE
@@ -576,10 +516,17 @@ class Modes:
 
     @property
     def count(self):
+        """The number of modes, ``M1 * M2``."""
         return self.shape[0] * self.shape[1]
 
     def as_dict(self):
-        """What a run records of its modes."""
+        """What a run records of its modes.
+
+        Returns
+        -------
+        dict
+            ``modes`` (the grid's shape), ``nufft_tolerance`` and ``cutoff_wavenumber``.
+        """
         return {"modes": list(self.shape), "nufft_tolerance": self.eps,
                 "cutoff_wavenumber": self.cutoff}
 
@@ -603,13 +550,21 @@ def _import_finufft():
 
 
 class SpectralSums:
-    """The SPH sums of one particle state by non-uniform FFTs: the interface of
-    :class:`~.evaluate.Sums` (which the :class:`~.integrators.Stepper` keeps), for a model
-    whose ``evaluation`` is ``"spectral"``.
+    """The SPH sums of one particle state by non-uniform FFTs: the spectral engine of
+    :class:`~.sums.ParticleSums` (which the :class:`~.integrators.Stepper` keeps), for a
+    model whose ``evaluation`` is ``"spectral"``.
 
     The type-1 transform of the masses is kept until the particles move
     (:meth:`invalidate`), so the tracers' forces after a kick cost one type-2 transform at
     the tracers alone.
+
+    Parameters
+    ----------
+    model : Model
+        Box, kernel, ``c0``, momentum form and tolerance (its :meth:`~.model.Model.spectral_modes`
+        give the modes).
+    state : State
+        The particles; read, never modified.
     """
 
     #: the particles' storage is permuted into the order of cells now and then
@@ -636,10 +591,17 @@ class SpectralSums:
         self._buffers = {}  # complex work arrays kept between transforms (:meth:`_buffer`)
         self._points_of = {}  # the positions each plan holds (setpts is skipped if unmoved)
 
-    # -- the Sums interface --------------------------------------------------------------
+    # -- the ParticleSums interface ------------------------------------------------------
 
     def invalidate(self, ids_ready=False):
-        """The particles moved, or (``ids_ready`` false) may have been permuted."""
+        """The particles moved, or (``ids_ready`` false) may have been permuted.
+
+        Parameters
+        ----------
+        ids_ready : bool
+            The mover wrote the cells of the new positions into :meth:`cell_ids`: the
+            storage was not permuted, so the complex masses are kept.
+        """
         self._mass_coef = None
         self._scaled = None
         self._ids_ready = ids_ready
@@ -647,6 +609,16 @@ class SpectralSums:
             self._complex_mass = None
 
     def cell_ids(self):
+        """The ordering cells' per-particle cells, for a drift that computes them as it
+        moves.
+
+        Returns
+        -------
+        cell_of : ndarray
+            Per storage slot, its cell index.
+        ncx, ncy : int
+            The cells along x and y.
+        """
         c = self._cells
         return c.cell_of, c.ncx, c.ncy
 
@@ -659,6 +631,20 @@ class SpectralSums:
         return self._cells.order
 
     def depth_at_particles(self, *, out=None, weights=None):
+        """Depth (3.2) at the particles, in storage order.
+
+        Parameters
+        ----------
+        out : ndarray, optional
+            Where to write it.
+        weights : array_like, optional
+            Weights in place of the masses: ``sum_j w_j W(X_k - X_j)``.
+
+        Returns
+        -------
+        ndarray
+            The depth at each storage slot (``out`` when given).
+        """
         s = self.state
         out = np.empty(s.n, s.precision) if out is None else out
         if weights is None:
@@ -669,6 +655,22 @@ class SpectralSums:
         return out
 
     def acceleration(self, *, out=None, depth=None, ndens=None):
+        """Acceleration of the model's momentum form at the particles, in storage order.
+
+        Parameters
+        ----------
+        out : (ndarray, ndarray), optional
+            ``(ax, ay)`` to write into.
+        depth : ndarray, optional
+            Also the depth (3.2), written here, from the same type-2 transform.
+        ndens : ndarray, optional
+            With ``depth``: as well the number density, written here.
+
+        Returns
+        -------
+        ax, ay : ndarray
+            The acceleration's components (``out`` when given).
+        """
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
         symmetric = m.momentum == "3.7"
@@ -698,18 +700,67 @@ class SpectralSums:
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):
+        """``grad h`` at points (folded into the box here).
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+        out : (ndarray, ndarray), optional
+            Arrays of that size to write into.
+
+        Returns
+        -------
+        hx, hy : ndarray
+            The gradient's components at the points (``out`` when given).
+        """
         cm = self._masses()
         return pair_into(out, *self._type2(self._folded(x, y), [(cm, "x"), (cm, "y")]))
 
     def depth_at(self, x, y):
+        """Depth (3.2) at points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+
+        Returns
+        -------
+        ndarray
+            The depth at each point, float64.
+        """
         return self._type2(self._folded(x, y), [(self._masses(), None)])[0]
 
     def number_density(self):
+        """``n_k = sum_j W(|X_k - X_j|)`` at the particles.
+
+        Returns
+        -------
+        ndarray
+            The number density at each storage slot.
+        """
         return self.depth_at_particles(weights=np.ones(self.state.n))
 
     def fields_at(self, x, y, *, shepard=False, ndens=None):
         """Depth, u, v, vorticity (the exact curl of the interpolant) and hq at points, as
-        :meth:`~.evaluate.Sums.fields_at` defines them."""
+        :meth:`~.sums.ParticleSums.fields_at` defines them.
+
+        Parameters
+        ----------
+        x, y : array_like
+            The points, of one size.
+        shepard : bool
+            Also the Shepard-normalised depth ``depth_shepard``.
+        ndens : ndarray, optional
+            The number density at the particles for ``shepard`` (else one more sum).
+
+        Returns
+        -------
+        dict of str to ndarray
+            Flat float64 arrays ``depth``, ``u``, ``v``, ``vorticity`` and ``hq`` (and
+            ``depth_shepard`` with ``shepard``).
+        """
         s = self.state
         m = np.asarray(s.mass, dtype=np.float64)
         strengths = [m, m * s.u, m * s.v, m * s.pv]
@@ -791,10 +842,8 @@ class SpectralSums:
         gains by it. (The benchmark's step of 1e6 particles, a periodic Gaussian of 3
         spacings at 1e-6 on one thread: 250 ms, 280 ms with the type-2 sort, 298 ms
         without the type-1 sort.)"""
-        import numba
-
         finufft = _import_finufft()
-        threads = max(1, min(numba.get_num_threads(), points[0].size // POINTS_PER_THREAD))
+        threads = max(1, min(nb.get_num_threads(), points[0].size // POINTS_PER_THREAD))
         ordered = kind == 2 and points is self._scaled
         key = (kind, count, threads, ordered)
         if key not in self._plans:

@@ -33,7 +33,8 @@ import numpy as np
 
 from .flows import rotation_coefficients
 from .integrators import get_scheme
-from .kernels import PERIODIC_GAUSSIAN, kernel_f_array
+from .kernels import kernel_f_array
+from .transforms import fourier_reach, transform
 
 # Spectral radii below 1 + this count as neutral (a zero-stiffness direction is a Jordan
 # block whose computed eigenvalues split by ~sqrt(eps)).
@@ -46,7 +47,20 @@ RESONANCE_BANDS_SCANNED = 8
 
 
 def lattice_points(a1, a2, radius):
-    """Lattice vectors ``i a1 + j a2`` with ``0 < |r| < radius``, shape (M, 2)."""
+    """Lattice vectors ``i a1 + j a2`` with ``0 < |r| < radius``.
+
+    Parameters
+    ----------
+    a1, a2 : array_like
+        Primitive lattice vectors, shape (2,).
+    radius : float
+        The open radius the vectors lie within.
+
+    Returns
+    -------
+    ndarray
+        The vectors, shape (M, 2).
+    """
     a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
     area = abs(a1[0] * a2[1] - a1[1] * a2[0])
     nmax = int(math.ceil(radius * max(np.linalg.norm(a1), np.linalg.norm(a2)) / area)) + 2
@@ -57,10 +71,22 @@ def lattice_points(a1, a2, radius):
 
 
 def kernel_hessian(kernel, r):
-    """``grad grad W`` at the vectors ``r`` (M, 2), shape (M, 2, 2).
+    """``grad grad W`` at the vectors ``r``.
 
     With ``grad W = f(q) x / s^4``: ``d_i d_j W = (f delta_ij + f'(q) x_i x_j / (q s^2)) / s^4``;
     ``f'`` by a central difference (one-sided at the support).
+
+    Parameters
+    ----------
+    kernel : Kernel
+        A compact or truncated kernel.
+    r : array_like
+        Nonzero vectors, shape (M, 2).
+
+    Returns
+    -------
+    ndarray
+        The Hessians, shape (M, 2, 2).
     """
     s = kernel.support
     r = np.asarray(r, float)
@@ -77,13 +103,30 @@ def kernel_hessian(kernel, r):
 
 
 def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
-    """``D(k)`` for wave vectors ``kvecs`` (K, 2), shape (K, 2, 2); ``c0m = c0 * m``.
+    """The dynamical matrices ``D(k)`` of a lattice at rest.
 
     A periodic kernel (a Fourier series, :mod:`.spectral`) has no lattice vectors to sum
     over: its ``D`` is the same sum by Poisson's formula over the reciprocal lattice,
     ``D(k) = (c0 m / a) sum_G [(k+G)(k+G)^T What(k+G) - G G^T What(G)]`` (``a`` the
     lattice's cell area; the ``G = 0`` term is the continuum's ``c0 H k k^T What(k)``,
-    the others the lattice's aliasing)."""
+    the others the lattice's aliasing; ``What`` from :func:`.transforms.transform`).
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel.
+    a1, a2 : array_like
+        Primitive lattice vectors, shape (2,).
+    kvecs : array_like
+        Wave vectors, shape (K, 2).
+    c0m : float
+        ``c0`` times the particle mass ``m``.
+
+    Returns
+    -------
+    ndarray
+        ``D(k)``, shape (K, 2, 2).
+    """
     if kernel.periodic:
         return _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m)
     r = lattice_points(a1, a2, kernel.support)
@@ -92,30 +135,7 @@ def dynamical_matrix(kernel, a1, a2, kvecs, c0m):
     return c0m * np.einsum("km,mij->kij", phase, hess)
 
 
-def fourier_reach(kernel):
-    """A wave number beyond which a periodic kernel's transform is below 1e-17 of its peak.
-
-    Parameters
-    ----------
-    kernel : Kernel
-        A periodic kernel (``periodic_gaussian`` of any order, or ``periodic_imq``).
-
-    Returns
-    -------
-    float
-        The wave number, in inverse box units.
-    """
-    if kernel.kind == PERIODIC_GAUSSIAN:
-        # exp(-a) a^(m-1)/(m-1)! < 1e-17 of the peak: a = 17 ln 10 + 5 (m - 1) is enough
-        # for m <= 4 (order 8)
-        a = 17.0 * math.log(10.0) + 5.0 * (int(kernel.params[1] or 2) // 2 - 1)
-        return 2.0 * math.sqrt(a) / kernel.params[0]
-    return 17.0 * math.log(10.0) / (kernel.params[0] * kernel.params[1])  # the IMQ's c R
-
-
 def _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m):
-    from .spectral import transform
-
     a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
     A = np.array([a1, a2])
     cell = abs(float(np.linalg.det(A)))
@@ -135,9 +155,22 @@ def _dynamical_matrix_fourier(kernel, a1, a2, kvecs, c0m):
 
 
 def brillouin_samples(a1, a2, n=24):
-    """Wave vectors ``(i b1 + j b2)/n`` for ``0 <= i, j < n`` except 0, shape (n^2-1, 2).
+    """Wave vectors ``(i b1 + j b2)/n`` for ``0 <= i, j < n`` except 0: a sample of the
+    Brillouin zone.
 
     ``n = 24`` contains the M (1/2) and K (1/3) points of the hexagonal lattice.
+
+    Parameters
+    ----------
+    a1, a2 : array_like
+        Primitive lattice vectors, shape (2,) (``b1, b2`` their reciprocal vectors).
+    n : int
+        Samples per side.
+
+    Returns
+    -------
+    ndarray
+        The wave vectors, shape (n^2 - 1, 2).
     """
     a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
     A = np.array([a1, a2])
@@ -151,38 +184,73 @@ def brillouin_samples(a1, a2, n=24):
 
 
 def kernel_transform(kernel, k):
-    """2-D Fourier transform ``What(k) = 2 pi int_0^s W(r) J0(k r) r dr`` (``What(0) = 1``).
+    """The kernel's 2-D Fourier transform ``What(k)`` (``What(0) = 1``), as a 1-D array.
 
-    Composite Gauss–Legendre in ``r`` (breaks at s/2 for the spline) and the midpoint rule
-    for ``J0(x) = (1/pi) int_0^pi cos(x cos phi) dphi``, exponentially accurate there.
+    :func:`.transforms.transform` (closed forms, or the tabulated Hankel transform) at
+    ``np.atleast_1d(k)``: the one transform that the spectral sums use too.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel.
+    k : array_like
+        Wave numbers ``>= 0`` (a scalar is taken as one).
+
+    Returns
+    -------
+    ndarray
+        ``What(k)``, float64, at least one-dimensional.
     """
-    k = np.atleast_1d(np.asarray(k, float))
-    if kernel.periodic:
-        from .spectral import transform
-
-        return transform(kernel, k)
-    s = kernel.support
-    xg, wg = np.polynomial.legendre.leggauss(48)
-    edges = np.linspace(0.0, s, 9)
-    r = np.concatenate([0.5 * (b - a) * xg + 0.5 * (a + b) for a, b in zip(edges[:-1], edges[1:])])
-    wr = np.concatenate([0.5 * (b - a) * wg for a, b in zip(edges[:-1], edges[1:])])
-    W = kernel.value(r)
-    nphi = int(max(64, 2 * np.max(k) * s + 32))
-    phi = math.pi * (np.arange(nphi) + 0.5) / nphi
-    j0 = np.mean(np.cos(k[:, None, None] * r[None, :, None] * np.cos(phi)[None, None, :]), axis=2)
-    return 2.0 * math.pi * (j0 * (W * r * wr)[None, :]).sum(axis=1)
+    return transform(kernel, np.atleast_1d(np.asarray(k, float)))
 
 
 def omega_continuum(kernel, k, c0, depth, f0=0.0):
-    """Gravity-branch frequency ``sqrt(f0^2 + c0 H k^2 What(k))``."""
+    """Gravity-branch frequency ``sqrt(f0^2 + c0 H k^2 What(k))`` of the continuum.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel.
+    k : array_like
+        Wave numbers ``>= 0``.
+    c0 : float
+        Gravity-like constant.
+    depth : float
+        Rest depth ``H``.
+    f0 : float
+        Coriolis parameter.
+
+    Returns
+    -------
+    ndarray
+        ``omega(k)``, at least one-dimensional.
+    """
     k = np.asarray(k, float)
     return np.sqrt(f0 * f0 + c0 * depth * k * k * kernel_transform(kernel, k))
 
 
 def omega_lattice(kernel, a1, a2, kvecs, c0m, f0=0.0):
-    """Both branch frequencies ``(omega_fast, omega_slow)`` of the lattice, each (K,).
+    """Both branch frequencies of the lattice.
 
     From ``omega^4 - omega^2 (tr D + f0^2) + det D = 0``.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel.
+    a1, a2 : array_like
+        Primitive lattice vectors, shape (2,).
+    kvecs : array_like
+        Wave vectors, shape (K, 2) (or one, shape (2,)).
+    c0m : float
+        ``c0`` times the particle mass.
+    f0 : float
+        Coriolis parameter.
+
+    Returns
+    -------
+    omega_fast, omega_slow : ndarray
+        The two frequencies at each wave vector, shape (K,).
     """
     D = dynamical_matrix(kernel, a1, a2, np.atleast_2d(kvecs), c0m)
     tr = D[:, 0, 0] + D[:, 1, 1] + f0 * f0
@@ -195,6 +263,7 @@ def omega_lattice(kernel, a1, a2, kvecs, c0m, f0=0.0):
 
 
 def _drift_matrix(f0, t):
+    """The exact rotating drift A over ``t`` on ``(xi, xi')``, a 4x4 matrix."""
     c, s, a, b = rotation_coefficients(f0, t)
     G = np.eye(4)
     G[0:2, 2:4] = [[a, b], [-b, a]]
@@ -203,7 +272,24 @@ def _drift_matrix(f0, t):
 
 
 def step_matrices(scheme, D, dt, f0):
-    """Linear one-step maps of ``scheme`` on ``(xi, xi')`` for each ``D`` (K, 2, 2)."""
+    """Linear one-step maps of ``scheme`` on ``(xi, xi')``.
+
+    Parameters
+    ----------
+    scheme : str
+        A key of :data:`~.integrators.SCHEMES`.
+    D : ndarray
+        Dynamical matrices, shape (K, 2, 2).
+    dt : float
+        The time step.
+    f0 : float
+        Coriolis parameter.
+
+    Returns
+    -------
+    ndarray
+        The step matrices ``G``, shape (K, 4, 4).
+    """
     sch = get_scheme(scheme)
     K = D.shape[0]
     if not sch.splitting:
@@ -235,7 +321,30 @@ def step_error(kernel, k, c0, depth, f0, dt, scheme):
     ``omega^2 = f0^2 + c0 H k^2 What(k)`` (phase and amplitude together; at most 2).
 
     A wave at ``k`` is off after ``n`` steps by about ``n`` times this, relative to its
-    amplitude."""
+    amplitude.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        Any kernel (its transform :func:`.transforms.transform` sets the stiffness).
+    k : array_like
+        Wave numbers ``>= 0``.
+    c0 : float
+        Gravity-like constant.
+    depth : float
+        Rest depth ``H``.
+    f0 : float
+        Coriolis parameter.
+    dt : float
+        The time step.
+    scheme : str
+        A key of :data:`~.integrators.SCHEMES`.
+
+    Returns
+    -------
+    ndarray
+        The error at each wave number, at least one-dimensional, in ``[0, 2]``.
+    """
     k = np.atleast_1d(np.asarray(k, float))
     stiff = c0 * depth * k * k * np.real(kernel_transform(kernel, k))
     D = np.zeros((k.size, 2, 2))
@@ -246,13 +355,36 @@ def step_error(kernel, k, c0, depth, f0, dt, scheme):
 
 
 def spectral_radius(G):
+    """The largest eigenvalue modulus of each matrix.
+
+    Parameters
+    ----------
+    G : ndarray
+        Square matrices, shape (..., n, n).
+
+    Returns
+    -------
+    ndarray
+        Their spectral radii, shape (...).
+    """
     return np.max(np.abs(np.linalg.eigvals(G)), axis=-1)
 
 
 def stable_part(D):
     """``D`` (K, 2, 2) with the negative eigenvalues of each (symmetric) matrix clipped to
     zero: the lattice's physically stable branches, with its unstable directions made
-    neutral. A matrix with no negative eigenvalue is returned unchanged."""
+    neutral. A matrix with no negative eigenvalue is returned unchanged.
+
+    Parameters
+    ----------
+    D : ndarray
+        Symmetric matrices, shape (K, 2, 2).
+
+    Returns
+    -------
+    ndarray
+        The clipped matrices, a new array of that shape.
+    """
     lam, vec = np.linalg.eigh(D)
     out = np.array(D, float, copy=True)
     bad = lam.min(axis=1) < 0.0
@@ -263,8 +395,21 @@ def stable_part(D):
 
 
 def flow_growth_rate(D, f0):
-    """Largest growth rate (1/time) of the exact linear flow: > 0 only where the lattice
-    itself is unstable (a negative stiffness)."""
+    """Largest growth rate of the exact linear flow: > 0 only where the lattice itself is
+    unstable (a negative stiffness).
+
+    Parameters
+    ----------
+    D : ndarray
+        Dynamical matrices, shape (K, 2, 2).
+    f0 : float
+        Coriolis parameter.
+
+    Returns
+    -------
+    float
+        The growth rate (1/time), 0 when every mode is neutral.
+    """
     K = D.shape[0]
     J = np.zeros((K, 4, 4))
     J[:, 0:2, 2:4] = np.eye(2)
@@ -274,7 +419,12 @@ def flow_growth_rate(D, f0):
 
 
 class StabilityEstimate:
-    """The result of :func:`estimate`.
+    """The result of :meth:`LatticeModes.estimate`.
+
+    Parameters
+    ----------
+    **kw
+        The attributes below, and the ``scheme``, ``dt`` and ``f0`` estimated.
 
     Attributes
     ----------
@@ -311,6 +461,13 @@ class StabilityEstimate:
         return math.log(self.growth)
 
     def as_dict(self):
+        """The estimate as a dict of plain numbers (``worst_k`` a list).
+
+        Returns
+        -------
+        dict
+            Every attribute of the estimate.
+        """
         out = dict(self.__dict__)
         out["worst_k"] = [float(v) for v in self.worst_k]
         return out
@@ -326,9 +483,11 @@ class LatticeModes:
     Parameters
     ----------
     kernel : Kernel
+        Any kernel.
     a1, a2 : array_like
         Primitive lattice vectors (see :func:`~sphswe_cli.core.lattice.lattice_vectors`).
     c0 : float
+        Gravity-like constant.
     depth : float
         Rest depth ``H`` the particles carry (``m = H * cell area``); use the largest depth
         of a non-uniform state, since the stiffness grows with it.
@@ -361,9 +520,19 @@ class LatticeModes:
         self.D_stable = stable_part(self.D) if self.min_stiffness < 0.0 else self.D
 
     def growth_rate(self, f0=0.0):
-        """Growth rate (1/time) of the fastest unstable mode of the exact linear flow on this
-        lattice (0 when every mode is neutral): the lattice's own instability, whatever
-        the time step."""
+        """Growth rate of the fastest unstable mode of the exact linear flow on this
+        lattice: the lattice's own instability, whatever the time step.
+
+        Parameters
+        ----------
+        f0 : float
+            Coriolis parameter.
+
+        Returns
+        -------
+        float
+            The growth rate (1/time), 0 when every mode is neutral.
+        """
         return flow_growth_rate(self.D, f0)
 
     def _flow(self, f0):
@@ -383,7 +552,22 @@ class LatticeModes:
         """Stability of ``scheme`` with step ``dt`` and Coriolis ``f0``: the step's own
         (``growth``, ``stable``, on the stable part of the spectrum), with the growth a run
         sees (``full_growth``) and the lattice's physical growth (``flow_growth``) beside
-        it."""
+        it.
+
+        Parameters
+        ----------
+        dt : float
+            The time step.
+        f0 : float
+            Coriolis parameter.
+        scheme : str
+            A key of :data:`~.integrators.SCHEMES`.
+
+        Returns
+        -------
+        StabilityEstimate
+            The estimate, with ``scheme``, ``dt`` and ``f0``.
+        """
         rho = self._stable_growth(dt, f0, scheme)
         worst = int(np.argmax(rho))
         growth = float(rho[worst])
@@ -410,6 +594,24 @@ class LatticeModes:
         ``pi 2^(-j/per_octave)`` for ``octaves`` octaves (the first
         :data:`RESONANCE_BANDS_SCANNED` bands), walks them in increasing order until the first
         unstable one, and bisects between it and the last stable one.
+
+        Parameters
+        ----------
+        f0 : float
+            Coriolis parameter.
+        scheme : str
+            A key of :data:`~.integrators.SCHEMES`.
+        dt_max : float, optional
+            The largest step considered (default ``4 / omega_max``).
+        samples : int
+            Points of the uniform scan of ``(0, dt_max]``.
+        per_octave, octaves : int
+            The scan near each resonance: points per octave of distance, and octaves.
+
+        Returns
+        -------
+        float
+            The largest stable step (``dt_max`` when every step up to it is stable).
         """
         if dt_max is None:
             dt_max = 4.0 / max(self.omega_max, 1e-300)
@@ -443,12 +645,42 @@ class LatticeModes:
 
 def longitudinal_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):
     """Largest stable ``lambda dt^2`` for one longitudinal mode (``D = diag(lambda, 0)``) at
-    a given ``f0 dt``: the map docs/model.md §8 quotes (4.0 at 0, 3.66 at 1, ...)."""
+    a given ``f0 dt``: the map docs/model.md §8 quotes (4.0 at 0, 3.66 at 1, ...).
+
+    Parameters
+    ----------
+    f0_dt : float
+        ``f0`` times the step.
+    scheme : str
+        A key of :data:`~.integrators.SCHEMES`.
+    lo, hi : float
+        The range of ``lambda dt^2`` searched.
+
+    Returns
+    -------
+    float
+        The bound (``hi`` when every value up to it is stable).
+    """
     return _mode_bound(f0_dt, np.diag([1.0, 0.0]), scheme, lo, hi)
 
 
 def isotropic_bound(f0_dt, scheme="verlet", lo=0.0, hi=8.0):
-    """Largest stable ``lambda dt^2`` for an isotropic mode (``D = lambda I``)."""
+    """Largest stable ``lambda dt^2`` for an isotropic mode (``D = lambda I``).
+
+    Parameters
+    ----------
+    f0_dt : float
+        ``f0`` times the step.
+    scheme : str
+        A key of :data:`~.integrators.SCHEMES`.
+    lo, hi : float
+        The range of ``lambda dt^2`` searched.
+
+    Returns
+    -------
+    float
+        The bound (``hi`` when every value up to it is stable).
+    """
     return _mode_bound(f0_dt, np.eye(2), scheme, lo, hi)
 
 

@@ -70,7 +70,8 @@ def test_json_has_the_documented_keys(sweep):
 def test_table_and_plots(sweep, tmp_path):
     res = cli("analyze", *sweep[:2], "--plot", tmp_path / "plots")
     assert res.exit_code == 0, res.output
-    assert "E_max_rel_change" in res.stdout.splitlines()[0]
+    lines = res.stdout.splitlines()
+    assert lines[0].startswith("runs in ") and "E_max_rel_change" in lines[1]
     pngs = sorted((tmp_path / "plots").glob("*.png"))
     names = {p.name.rsplit("_", 1)[-1] for p in pngs}
     assert {"energy.png", "circulation.png", "depth.png", "pv.png"} <= names

@@ -147,10 +147,7 @@ def test_transforms_of_the_kernels():
     table = spectral.transform(kernel, k)
     assert np.abs(table - spectral.hankel(kernel, k)).max() < 1e-13
     assert abs(table[0] - 1.0) < 1e-13
-    # the stability module's own transform (an independent quadrature) agrees
-    from sphswe_cli.core.stability import kernel_transform
-
-    assert np.abs(table[:50] - kernel_transform(kernel, k[:50])).max() < 1e-10
+    # (an independent quadrature checks the table: tests/unit/test_core_transforms.py)
     # the periodic IMQ: 2 pi R exp(-c R k) / k over the area 2 pi c R^2, the mean replaced
     # by 1
     imq = core.make_kernel("periodic_imq", 5.0, R=2.0, c=0.25)

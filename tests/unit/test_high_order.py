@@ -15,7 +15,7 @@ from scipy.special import eval_genlaguerre, j0
 
 from sphswe_cli import core
 from sphswe_cli.core import forces, spectral
-from sphswe_cli.core.stability import dynamical_matrix, kernel_transform
+from sphswe_cli.core.stability import dynamical_matrix
 
 ORDERS = (4, 6, 8)
 
@@ -51,11 +51,10 @@ def test_the_cut_kernel_is_the_laguerre_gaussian_normalised(order):
     h = 1e-6
     assert np.allclose(k.dvalue(x), (k.value(x + h) - k.value(x - h)) / (2 * h), atol=1e-9)
     assert np.allclose(k.grad_factor(x), k.dvalue(x) / x, rtol=1e-12)
-    # its transform (two quadratures of ours, and scipy's) is the closed form
+    # its transform (the core's table, and scipy's quadrature) is the closed form
     kk = np.array([0.0, 0.4, 1.0, 2.0, 3.5])
     want = closed_form(kk, width, order)
     assert np.abs(spectral.transform(k, kk) - want).max() < 1e-12
-    assert np.abs(kernel_transform(k, kk) - want).max() < 1e-10
     got = [quad(lambda x, q=q: 2 * math.pi * x * k.value(np.array([x]))[0] * j0(q * x), 0,
                 support, limit=400)[0] for q in kk]
     assert np.abs(np.array(got) - want).max() < 1e-10

@@ -1,4 +1,4 @@
-"""Acceptance 1 (issue 2): normalisation, derivatives and compact support of every kernel."""
+"""Normalisation, derivatives and compact support of every kernel (docs/model.md §2)."""
 
 import math
 
