@@ -39,12 +39,16 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from . import layout
+from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
 from .scenario import yaml12
+from .scenario.resolve import parse_yaml, resolve
+from .schedules import AnyOf, Every, WallTimeInterval
 
 DIGEST = "digest"
+#: the scenario keys a resume may change: how long to run, and how often to checkpoint
+RESUMABLE_KEYS = ("time.t_end", "time.steps", "checkpoint.")
 #: float entries that may hold NaN by design (a sentinel for "none")
 _NAN_ALLOWED = ("refine_length",)
 
@@ -120,6 +124,28 @@ def load_verified(path):
     return data
 
 
+def resumable_key(key):
+    """Whether a resume may change the scenario's ``key`` (:data:`RESUMABLE_KEYS`)."""
+    return any(key == k or (k.endswith(".") and key.startswith(k)) for k in RESUMABLE_KEYS)
+
+
+def resumed_scenario(data, overrides, where):
+    """The ``(scenario, params)`` a checkpoint's run continues with: its stored scenario
+    with ``overrides`` of :data:`RESUMABLE_KEYS` only (a new ``time.t_end`` or
+    ``time.steps`` replaces both)."""
+    keys = [item.split("=", 1)[0].strip() for item in overrides]
+    for key in keys:
+        if not resumable_key(key):
+            raise InputError(f"--set {key}: a resumed run keeps its scenario; only "
+                             "time.t_end, time.steps and checkpoint.* may change")
+    stored = parse_yaml(text(data, "scenario"), where)
+    if "time.t_end" in keys:
+        stored.setdefault("time", {})["steps"] = None
+    if "time.steps" in keys:
+        stored.setdefault("time", {})["t_end"] = None
+    return resolve(stored, overrides, where)
+
+
 def _comparable_scenario(scenario_text):
     """The scenario as a flat mapping, without the keys a resume may change."""
     try:
@@ -137,8 +163,7 @@ def _comparable_scenario(scenario_text):
                 flat[key] = v
 
     walk(data, "")
-    return {k: v for k, v in flat.items()
-            if k not in ("time.t_end", "time.steps") and not k.startswith("checkpoint.")}
+    return {k: v for k, v in flat.items() if not resumable_key(k)}
 
 
 def _check_run(data, run_id, scenario_text):
@@ -222,6 +247,28 @@ def choose(files, *, run_id=None, scenario_text=None):
                      "; ".join(rejected))
 
 
+def trusted(path, files, warn):
+    """``(marker, checkpoint path, data)``: what a resume of ``path`` (its files in
+    ``files``) continues from, after the checks of :func:`choose` (a sealed run's files
+    first checked against its marker); ``warn`` is told of each newer checkpoint passed
+    over."""
+    marker = rundir.read_marker(files)
+    if marker is not None and marker["sealed"]:
+        rundir.verify(files)
+    scenario_text = rundir.run_attribute(Path(files) / layout.DIAGNOSTICS,
+                                         layout.SCENARIO_ATTR)
+    if scenario_text is None:
+        raise InputError(f"--resume {path}: {Path(files) / layout.DIAGNOSTICS} cannot be read "
+                         "(missing or damaged), so the run cannot be continued")
+    ck_path, data, passed_over = choose(
+        files, run_id=marker["run_id"] if marker else None, scenario_text=scenario_text)
+    for why in passed_over:
+        warn(f"checkpoint {why}; it is passed over")
+    if passed_over:
+        warn(f"resuming from the older checkpoint {ck_path}")
+    return marker, ck_path, data
+
+
 def text(data, key):
     """A string saved in a checkpoint."""
     return str(data[key][()])
@@ -257,41 +304,44 @@ def write_atomic(path, arrays):
 
 
 class Checkpointer:
-    """Saves a :class:`~.simulation.Simulation` every ``every_steps`` steps and/or every
-    ``every_minutes`` of wall-clock time into ``run_dir/checkpoints``, keeping ``keep``.
+    """Saves a :class:`~.simulation.Simulation` into ``run_dir/checkpoints``, keeping the
+    last ``keep``: one more activity of the run, on its ``schedule`` (every ``every_steps``
+    steps, every ``every_minutes`` of wall-clock time, or any of the two).
 
     ``extra`` maps names to strings saved beside the state (the scenario and the plan).
+    ``last_step``: the step of the checkpoint a resumed run starts from; ``started`` (a
+    ``time.perf_counter``) and ``wall_offset``: when this session of the run began, and
+    the wall time of its earlier sessions.
     """
 
-    def __init__(self, run_dir, *, every_steps=None, every_minutes=None, keep=2, extra=None):
+    def __init__(self, run_dir, *, every_steps=None, every_minutes=None, keep=2, extra=None,
+                 last_step=None, started=None, wall_offset=0.0):
         self.directory = checkpoint_dir(run_dir)
-        self.every_steps = int(every_steps) if every_steps else None
-        self.every_seconds = 60.0 * every_minutes if every_minutes else None
+        parts = []
+        if every_steps:
+            parts.append(Every(every_steps, at_stop=False))
+        if every_minutes:
+            parts.append(WallTimeInterval(60.0 * every_minutes))
+        self.schedule = AnyOf(*parts)
         self.keep = int(keep)
         self.extra = dict(extra or {})
-        self.last_time = time.monotonic()
-        self.last_step = None
-        self.started = time.perf_counter()
-        self.wall_offset = 0.0  # wall time of the run's earlier sessions
+        self.last_step = last_step
+        self.started = time.perf_counter() if started is None else float(started)
+        self.wall_offset = float(wall_offset)
 
-    def next_after(self, step):
-        if self.every_steps is None:
-            return float("inf")
-        return (step // self.every_steps + 1) * self.every_steps
+    def wall_time(self):
+        """The run's wall time so far, all its sessions."""
+        return self.wall_offset + time.perf_counter() - self.started
 
-    def due(self, step):
-        if step == self.last_step:
-            return False
-        if self.every_steps is not None and step % self.every_steps == 0:
-            return True
-        return self.every_seconds is not None and \
-            time.monotonic() - self.last_time >= self.every_seconds
+    def __call__(self, sim, frame):
+        if sim.step != self.last_step:
+            self.save(sim)
 
     def save(self, sim):
         """Write a checkpoint of ``sim`` at its current step; returns the file."""
         step = sim.step
         data = sim.checkpoint()
-        data["timers_wall_s"] = np.float64(self.wall_offset + time.perf_counter() - self.started)
+        data["timers_wall_s"] = np.float64(self.wall_time())
         for key, value in self.extra.items():
             data[key] = np.array(value)
         data[DIGEST] = np.array(digest(data))
@@ -299,7 +349,6 @@ class Checkpointer:
         path = self.directory / f"step-{step:010d}.npz"
         write_atomic(path, data)
         self.last_step = step
-        self.last_time = time.monotonic()
         for old in list_checkpoints(self.directory.parent)[:-self.keep]:
             old.unlink(missing_ok=True)
         return path

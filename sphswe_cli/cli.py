@@ -200,14 +200,13 @@ def run(scenario, run_dir, resume_dir, overrides, overwrite, skip_existing, max_
             result = runner.resume(run_dir, command_line=_command_line(), progress=progress,
                                    max_wall=max_wall, adaptive_threads=adaptive)
         else:
-            runner.check_destination(run_dir, overwrite, protect=(scenario,))
             adaptive = _set_threads(threads)
-
-            plan = runner.check_space(run_dir, make_plan(sc, params, force=force))
-            _warn(plan, strict)
-            result = runner.start(sc, params, run_dir, overwrite=overwrite, progress=progress,
-                                  command_line=_command_line(), max_wall=max_wall, plan=plan,
-                                  adaptive_threads=adaptive, protect=(scenario,))
+            prepared = runner.prepare(sc, params, run_dir, overwrite=overwrite,
+                                      protect=(scenario,), force=force)
+            _warn(prepared.plan, strict)
+            result = runner.start_prepared(prepared, command_line=_command_line(),
+                                           progress=progress, max_wall=max_wall,
+                                           adaptive_threads=adaptive)
     b = result.breakdown
     if result.status == "paused":
         click.echo(f"sphswe: {result.message}; resume with: sphswe run --resume "
@@ -302,7 +301,8 @@ def init(preset, path, overwrite):
               help="Output format (json keys: docs/analyze.md).")
 @click.option("--columns", "wanted", default=None, metavar="COLS",
               help="Comma-separated columns of the table, csv or markdown (names or globs: "
-              "'E_*,loop*_health'); the run is always first.")
+              "'E_*,loop*_health'), or 'all'; the run is always first. Without it the "
+              "table holds what fits in 100 characters (one run: a vertical report).")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="Write figures of each run into this directory (PNG, 150 dpi).")
 @click.option("--plot-format", "plot_formats", default="png", show_default=True,

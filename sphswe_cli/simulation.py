@@ -1,18 +1,18 @@
-"""The run loop: schedules, frames, diagnostics and callbacks.
+"""The run loop: frames, diagnostics and callbacks, over one list of activities.
 
-In the spirit of Oceananigans' ``Simulation``: the loop knows nothing of files. It steps the
-:class:`core.Stepper` in blocks up to the next step at which a writer, a callback or the
-checkpointer is due (never past a stop step), asking the stepper to fuse the depth into the
-last kick of a block when a record will need it. After each block it builds a
+In the spirit of Oceananigans' ``Simulation``: the loop knows nothing of files. Its
+activities are the writers, the callbacks and the checkpointer, each with a schedule
+(:mod:`.schedules`). It steps the :class:`core.Stepper` in blocks up to the next step at
+which one of them may be due (never past a stop step), asking the stepper to fuse the depth
+into the last kick of a block when a record will need it. After each block it builds a
 :class:`Frame` (the state at that step, with the depth, the diagnostic record and the grid
-fields computed on first use and shared by everyone who asks), runs the non-finite check,
-the due writers, the due callbacks and the checkpointer, then looks at the stop requests
-(a signal, a wall-clock limit).
+fields computed on first use and shared by everyone who asks), runs the non-finite check
+and every due activity in order, then answers a stop request (a signal).
 
-Schedules are whole numbers of steps (the plan resolves model-time intervals to steps);
-the stop step is always due, so every writer records the last state. A block is also kept
-short enough (about :data:`BLOCK_SECONDS` of stepping) that a stop request is answered
-promptly; block boundaries do not change the trajectory.
+Step schedules are whole numbers of steps (the plan resolves model-time intervals to
+steps); a writer's stop step is always due, so every writer records the last state. A block
+is also kept short enough (about :data:`BLOCK_SECONDS` of stepping) that a stop request or
+a wall-clock schedule is answered promptly; block boundaries do not change the trajectory.
 """
 
 import json
@@ -26,23 +26,13 @@ import numpy as np
 
 from . import core, layout
 from .remesh import RemeshError
+from .schedules import Always, Every, WallTimeInterval
+
+__all__ = ["BLOCK_SECONDS", "Diagnostics", "EnergyCheck", "Every", "Frame", "Grid",
+           "LoopHealth", "ProgressReport", "Remesh", "Simulation", "Stop", "ThreadGovernor",
+           "WallClockLimit"]
 
 BLOCK_SECONDS = 2.0
-
-
-class Every:
-    """Due every ``steps`` steps (and at the stop step)."""
-
-    def __init__(self, steps):
-        if int(steps) < 1:
-            raise ValueError(f"a schedule needs at least one step, got {steps!r}")
-        self.steps = int(steps)
-
-    def due(self, step, stop):
-        return step % self.steps == 0 or step == stop
-
-    def next_after(self, step, stop):
-        return min(stop, (step // self.steps + 1) * self.steps)
 
 
 class Grid:
@@ -72,10 +62,12 @@ QUALITY_SCALE_MIN = 1e-6
 class Diagnostics:
     """The diagnostic record of a state (``layout.DIAGNOSTIC_VARIABLES`` and the optional
     groups), from the core's diagnostic functions. Keeps the reference energies ``E0, H0``
-    of the first record for the relative changes (saved in checkpoints)."""
+    of the first record for the relative changes, and what the loops' and the quality's
+    health found when (saved in checkpoints; ``restored``: the checkpoint of a resumed
+    run)."""
 
     def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops,
-                 loop_names=(), area_tolerance=(), quality_tolerance=None):
+                 loop_names=(), area_tolerance=(), quality_tolerance=None, restored=None):
         self.model = model
         self.depth_ref = float(depth_ref)
         self.omega_max_dt = float(omega_max_dt)
@@ -86,17 +78,17 @@ class Diagnostics:
         self.loop_names = list(loop_names)
         self.area_tolerance = np.asarray(area_tolerance, float)
         self.E0 = self.H0 = None
-        # loop health: initial areas, flags seen so far, what was found when (for the files)
-        # and what is still to be told (taken by the LoopHealth callback)
+        # loop health: initial areas, flags seen so far, what was found when (for the files
+        # and the LoopHealth callback, which tells each once)
         self.area0 = None
         self.loop_seen = None
         self.loop_events = []
-        self.loop_news = []
-        # quality: the tolerance, the crossings so far (for the files) and those still to
-        # be told (taken by the LoopHealth callback, which tells every news)
+        # quality: the tolerance, its first values, the crossings so far (the same)
         self.quality_tolerance = quality_tolerance
         self.quality0 = None
         self.quality_events = []
+        if restored is not None:
+            self.restore(restored)
 
     @property
     def optional(self):
@@ -148,7 +140,6 @@ class Diagnostics:
                         f"{layout.LOOP_FLAG_TEXT[name]}{detail}, at step {st.nstep} (t = "
                         f"{st.t:.6g})")
                 self.loop_events.append(text)
-                self.loop_news.append(text)
         self.loop_seen |= status
         return status
 
@@ -187,7 +178,6 @@ class Diagnostics:
                     "§10)")
             self.quality_events.append({"measure": key, "value": value, "step": int(st.nstep),
                                         "time": float(st.t), "text": text})
-            self.loop_news.append(text)
 
     @property
     def loops_flagged(self):
@@ -196,6 +186,21 @@ class Diagnostics:
     @property
     def quality_flagged(self):
         return bool(self.quality_events)
+
+    def health(self):
+        """``(attrs, flagged)``: the files' closing attributes of the loops' health and the
+        quality's, and whether either was flagged (a complete run is then complete with
+        warnings)."""
+        attrs = {}
+        if self.loops is not None:
+            attrs[layout.LOOP_HEALTH_ATTR] = "\n".join(self.loop_events) or "healthy"
+        if self.quality:
+            events = self.quality_events
+            attrs[layout.QUALITY_HEALTH_ATTR] = "\n".join(e["text"] for e in events) or \
+                "within tolerance"
+            attrs[layout.QUALITY_CROSSED_ATTR] = json.dumps(
+                {e["measure"]: {k: e[k] for k in ("step", "time", "value")} for e in events})
+        return attrs, self.loops_flagged or self.quality_flagged
 
     def checkpoint(self):
         out = {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
@@ -284,25 +289,21 @@ class EnergyCheck:
 class LoopHealth:
     """Tells ``warn`` (a callable taking a message) of each loop that newly reaches its
     point limit, folds or changes its area too much, and of each quality measure that
-    crosses its tolerance; due with the diagnostics."""
+    crosses its tolerance, as ``diagnostics`` (a :class:`Diagnostics`) finds them; due with
+    the diagnostics. What ``diagnostics`` holds when this is made (a resumed run's
+    earlier findings) was told already."""
 
-    def __init__(self, schedule, warn):
+    def __init__(self, schedule, warn, diagnostics):
         self.schedule, self.warn = schedule, warn
+        self.told = len(diagnostics.quality_events), len(diagnostics.loop_events)
 
     def __call__(self, sim, frame):
         frame.diagnostics  # noqa: B018 (computes the loop status)
-        news, sim.diagnostics.loop_news = sim.diagnostics.loop_news, []
-        for text in news:
+        d = sim.diagnostics
+        quality, loops = d.quality_events[self.told[0]:], d.loop_events[self.told[1]:]
+        for text in [e["text"] for e in quality] + loops:  # in the order a record finds them
             self.warn(text)
-
-
-class RemeshSchedule(Every):
-    """Due every ``steps`` steps, but not at the start, nor at a stop step that is not a
-    multiple of them (so a run extended from its end remeshes where the longer run
-    would)."""
-
-    def due(self, step, stop):
-        return step % self.steps == 0 and step > 0
+        self.told = len(d.quality_events), len(d.loop_events)
 
 
 class Remesh:
@@ -325,17 +326,13 @@ class Remesh:
 class WallClockLimit:
     """Pauses the run (status ``paused``) once it has run ``seconds`` of wall-clock time."""
 
-    schedule = None  # every block
-
     def __init__(self, seconds):
         self.seconds = float(seconds)
-        self.start = time.monotonic()
+        self.schedule = WallTimeInterval(self.seconds)
 
     def __call__(self, sim, frame):
-        elapsed = time.monotonic() - self.start
-        if elapsed >= self.seconds:
-            raise Stop("paused", f"paused at step {frame.step} after the wall-clock limit of "
-                                 f"{self.seconds / 60:g} minutes")
+        raise Stop("paused", f"paused at step {frame.step} after the wall-clock limit of "
+                             f"{self.seconds / 60:g} minutes")
 
 
 class ThreadGovernor:
@@ -351,7 +348,7 @@ class ThreadGovernor:
     changes nothing but the speed. ``set_threads`` is numba's (a parameter for the tests).
     """
 
-    schedule = None  # every block
+    schedule = Always()
 
     def __init__(self, threads, *, note=None, set_threads=None, measure_seconds=0.5,
                  probe_seconds=30.0, clock=time.monotonic):
@@ -397,7 +394,7 @@ class ThreadGovernor:
 class ProgressReport:
     """Feeds a progress display (:mod:`.progress`) after every block."""
 
-    schedule = None
+    schedule = Always()
 
     def __init__(self, progress):
         self.progress = progress
@@ -411,37 +408,47 @@ class ProgressReport:
 class Simulation:
     """Runs a stepper to ``stop_step`` with writers, callbacks and a checkpointer.
 
-    ``writers`` are asked in order (the diagnostics writer first), then ``callbacks``
-    (each with a ``schedule``, or ``None`` for every block). Set :attr:`stop_signal` (from a
-    signal handler) to end the run, as ``interrupted``, after the current block.
+    They are its activities, walked in one list: the ``writers`` (the diagnostics writer
+    first), the ``callbacks``, then the ``checkpointer``; each has a ``schedule``
+    (:mod:`.schedules`) and is called with the simulation and the :class:`Frame` where it
+    is due. :meth:`request_stop` (from a signal handler) ends the run, as
+    ``interrupted``, after the current block. ``restored``: the checkpoint a resumed run
+    continues from, whose timers go on (the stepper and the diagnostics restore their
+    own parts).
     """
 
     def __init__(self, stepper, *, stop_step, diagnostics, writers=(), callbacks=(),
-                 checkpointer=None, block_seconds=BLOCK_SECONDS):
+                 checkpointer=None, block_seconds=BLOCK_SECONDS, restored=None):
         self.stepper = stepper
         self.stop_step = int(stop_step)
         self.diagnostics = diagnostics
         self.writers = list(writers)
         self.callbacks = list(callbacks)
         self.checkpointer = checkpointer
+        self.activities = self.writers + self.callbacks + \
+            ([checkpointer] if checkpointer is not None else [])
         self.block_seconds = float(block_seconds)
         self.stop_signal = None
-        self.timers = {"core_s": 0.0, "diagnostics_s": 0.0}
+        self.timers = {key: 0.0 if restored is None else
+                       float(restored.get(f"timers_{key}", 0.0))
+                       for key in ("core_s", "diagnostics_s")}
         self._max_block = 1
 
     @property
     def step(self):
         return self.stepper.state.nstep
 
-    def _schedules(self):
-        yield from (w.schedule for w in self.writers)
-        yield from (c.schedule for c in self.callbacks if c.schedule is not None)
+    def request_stop(self, signum):
+        """Stop after the current block, as ``interrupted`` by signal ``signum``; asked a
+        second time, stop at once (:class:`KeyboardInterrupt`: the last checkpoint
+        stands)."""
+        if self.stop_signal is not None:
+            raise KeyboardInterrupt
+        self.stop_signal = signum
 
     def _next_stop(self, k):
-        nxt = min((s.next_after(k, self.stop_step) for s in self._schedules()),
+        nxt = min((a.schedule.next_after(k, self.stop_step) for a in self.activities),
                   default=self.stop_step)
-        if self.checkpointer is not None:
-            nxt = min(nxt, self.checkpointer.next_after(k))
         return min(nxt, self.stop_step, k + self._max_block)
 
     def _check_finite(self, frame):
@@ -458,26 +465,22 @@ class Simulation:
         self.timers["core_s"] += time.perf_counter() - t0
 
     def record(self):
-        """Run the due writers, callbacks and checkpointer at the current step."""
+        """Run the due activities at the current step, then answer a stop request."""
         frame = Frame(self)
         k, stop = frame.step, self.stop_step
         self._check_finite(frame)
-        for w in self.writers:
-            if w.schedule.due(k, stop):
-                w.write(frame)
-        for c in self.callbacks:
-            if c.schedule is None or c.schedule.due(k, stop):
-                c(self, frame)
-        if self.checkpointer is not None and self.checkpointer.due(k):
-            self.checkpointer.save(self)
+        for a in self.activities:
+            if a.schedule.due(k, stop):
+                a(self, frame)
+                a.schedule.actuated(k)
         if self.stop_signal is not None:
             name = signal.Signals(self.stop_signal).name
             raise Stop("interrupted", f"interrupted at step {k} by {name}")
 
     def run(self, record_first=False):
         """Step to the stop step; returns ``(status, message)`` with status ``complete``,
-        ``unstable``, ``interrupted`` or ``paused``. ``record_first``: run the writers and
-        callbacks at the current step first (a fresh run's step 0)."""
+        ``unstable``, ``interrupted`` or ``paused``. ``record_first``: run the activities
+        at the current step first (a fresh run's step 0)."""
         try:
             if record_first:
                 self.record()
@@ -497,6 +500,13 @@ class Simulation:
         except Stop as stop:
             return stop.status, str(stop)
         return "complete", None
+
+    def breakdown(self, wall):
+        """Where ``wall`` seconds went: core, diagnostics, output (the writers), other."""
+        core_s, diag_s = self.timers["core_s"], self.timers["diagnostics_s"]
+        out_s = sum(w.seconds for w in self.writers)
+        return {"total_s": wall, "core_s": core_s, "diagnostics_s": diag_s, "output_s": out_s,
+                "other_s": wall - core_s - diag_s - out_s}
 
     def checkpoint(self):
         """The simulation's part of a checkpoint: stepper, reference energies, records."""

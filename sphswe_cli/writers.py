@@ -1,28 +1,49 @@
 """Output writers: one per file of a run, each with its schedule, variables and layout.
 
-A writer is asked by the :class:`~.simulation.Simulation` whether its schedule is due at a
-step and, if so, writes one record from the :class:`~.simulation.Frame` of that step. It
-creates its file in a run directory (:meth:`Writer.create`) or continues one after a
-checkpoint (:meth:`Writer.reopen`, which first drops the records written after the
-checkpoint). File and variable names come from :mod:`.layout`, the list ``analyze`` reads.
+A writer is one of the :class:`~.simulation.Simulation`'s activities: where its schedule is
+due it writes one record from the :class:`~.simulation.Frame` of that step. It is built
+whole from the run's :class:`OutputSpec` (units, global attributes, identity, dtype,
+compression), and opens its file in a run directory (:meth:`Writer.open`): a new one, or
+the one a checkpoint counted records of, which it continues after dropping the records
+written since. File and variable names come from :mod:`.layout`, the list ``analyze``
+reads. The functions at the end act on all the writers of a run at once.
 """
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from . import core, layout
+from . import core, layout, rundir
 from .io import netcdf
 
 
+@dataclass(frozen=True)
+class OutputSpec:
+    """What the files of a run share.
+
+    ``attrs``: the global attributes a new file gets; a continued file has them set, its
+    own ``history`` kept with the spec's appended. ``units``: of :func:`.io.netcdf.units`.
+    ``dtype``: of the particle and grid fields (``f4`` or ``f8``). ``compress``: what the
+    files become when the run completes (``none``: netCDF-3 as written)."""
+
+    units: dict
+    attrs: dict
+    run_id: str
+    dtype: str = "f8"
+    compress: str = "none"
+
+
 class Writer:
-    """One file of the run: ``filename``, a ``schedule`` and how to fill a record."""
+    """One file of the run: ``filename``, a ``schedule``, the run's ``spec`` and how to
+    fill a record."""
 
     filename = None
     needs_depth = False  # does a record need the SPH depth at the particles?
 
-    def __init__(self, schedule):
+    def __init__(self, schedule, spec):
         self.schedule = schedule
+        self.spec = spec
         self.file = None
         self.seconds = 0.0
 
@@ -30,13 +51,23 @@ class Writer:
     def records(self):
         return self.file.n if self.file is not None else 0
 
-    def create(self, directory, attrs, units, dtype):
-        self.file = self._create(directory / self.filename, attrs, units, dtype)
-
-    def reopen(self, directory, records):
+    def open(self, directory, records=None):
+        """Create the file in ``directory``, or (``records``: how many a checkpoint
+        counted) continue it from there."""
         path = directory / self.filename
+        spec = self.spec
+        if records is None:
+            self.file = self._create(path, spec.attrs, spec.units, spec.dtype)
+            return
         netcdf.truncate_records(path, records)
         self.file = netcdf.Series.reopen(path)
+        attrs = dict(spec.attrs)
+        if "history" in attrs:
+            attrs["history"] = self.file.ds.getncattr("history") + "\n" + attrs["history"]
+        self.file.set_attrs(attrs)
+
+    def __call__(self, sim, frame):
+        self.write(frame)
 
     def write(self, frame):
         """Append the record of ``frame``; :attr:`seconds` counts the time spent here but
@@ -84,8 +115,8 @@ class DiagnosticsWriter(Writer):
     filename = layout.DIAGNOSTICS
     needs_depth = True
 
-    def __init__(self, schedule, *, optional, loops):
-        super().__init__(schedule)
+    def __init__(self, schedule, spec, *, optional, loops):
+        super().__init__(schedule, spec)
         self.optional = tuple(optional)
         self.loops = tuple(loops)
 
@@ -102,11 +133,11 @@ class TrajectoryWriter(Writer):
 
     filename = layout.TRAJECTORIES
 
-    def __init__(self, schedule, *, fields, ids, mass, pv, dtype):
-        super().__init__(schedule)
+    def __init__(self, schedule, spec, *, fields, ids, mass, pv):
+        super().__init__(schedule, spec)
         self.fields = tuple(dict.fromkeys(("x", "y") + tuple(fields)))
         self.needs_depth = "depth" in self.fields
-        self.ids, self.mass, self.pv, self.dtype = ids, mass, pv, dtype
+        self.ids, self.mass, self.pv, self.dtype = ids, mass, pv, spec.dtype
 
     def _create(self, path, attrs, units, dtype):
         return netcdf.trajectory_file(path, ids=self.ids, mass=self.mass, pv=self.pv,
@@ -130,11 +161,11 @@ class GridWriter(Writer):
     #: file field -> key of :meth:`core.Sums.fields_at`
     SOURCES = {"depth": "depth_shepard", "depth_sph": "depth"}
 
-    def __init__(self, schedule, *, grid, fields, dtype):
-        super().__init__(schedule)
+    def __init__(self, schedule, spec, *, grid, fields):
+        super().__init__(schedule, spec)
         self.grid = grid
         self.fields = tuple(fields)
-        self.dtype = dtype
+        self.dtype = spec.dtype
         self.shepard = "depth" in self.fields
         self.needs_depth = self.shepard  # the number density comes with the depth
 
@@ -154,12 +185,12 @@ class LoopsWriter(Writer):
 
     filename = layout.LOOPS
 
-    def __init__(self, schedule, *, loops, specs, dtype):
-        super().__init__(schedule)
+    def __init__(self, schedule, spec, *, loops, specs):
+        super().__init__(schedule, spec)
         self.loopset = loops
         self.specs = tuple(specs)
         self.capacity = loops.capacity()
-        self.dtype = dtype
+        self.dtype = spec.dtype
 
     def _create(self, path, attrs, units, dtype):
         return netcdf.loops_file(path, loops=self.specs, kinds=core.LOOP_KINDS,
@@ -174,3 +205,36 @@ class LoopsWriter(Writer):
             ys[i, :y.size] = y
         return {"loop_x": _as_dtype(xs, self.dtype), "loop_y": _as_dtype(ys, self.dtype),
                 layout.LOOP_NPOINTS: np.array([p[0].size for p in pts])}
+
+
+# -- all the writers of a run ----------------------------------------------------------------
+
+def close_all(writers, attrs):
+    """Close every file, with ``attrs`` set (closing writes them)."""
+    for w in writers:
+        try:
+            w.set_attrs(attrs, sync=False)
+        finally:
+            w.close()
+
+
+def abandon_all(writers, directory, attrs):
+    """Close every file after a failed write, each with exactly the records written before
+    it; ``attrs`` where there is still room for them, and the run's status (if in
+    ``attrs``) patched in place where there is not."""
+    for w in writers:
+        w.abandon(attrs)
+        path, status = directory / w.filename, attrs.get(layout.STATUS_ATTR)
+        if w.file is not None and status is not None and \
+                rundir.run_attribute(path, layout.STATUS_ATTR) != status:
+            netcdf.patch_text_attribute(path, layout.STATUS_ATTR, status)
+
+
+def compress_all(writers, directory, warn):
+    """Compress every closed file in ``directory``; ``warn`` of each that stays as it was
+    written (complete, only larger)."""
+    for w in writers:
+        try:
+            netcdf.compress(directory / w.filename)
+        except (OSError, RuntimeError) as exc:
+            warn(f"{w.filename} was not compressed: {exc}")
