@@ -85,7 +85,9 @@ def scenario(tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["1-thread", "2-threads"])
+# (two threads, slower to start and bitwise the same as one, in make slow)
+@pytest.fixture(scope="module", params=[1, pytest.param(2, marks=pytest.mark.slow)],
+                ids=["1-thread", "2-threads"])
 def reference(request, scenario, tmp_path_factory):
     threads = request.param
     # a few steps of the same scene first, so that every run below loads the core from
