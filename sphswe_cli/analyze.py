@@ -28,7 +28,7 @@ JSON layout (``--format json``), stable:
                     "value"}} (the first record at which a measure has grown by more than
                     the tolerance over its initial value, each measure that did)} or null,
         "cost": {"wall_seconds", "steps", "particle_steps_per_second", "particles"},
-        "error": null, or with --reference REF (sphswe_cli/reference.py):
+        "error": null, or with --reference REF (sphswe_cli/solution_error.py):
             {"reference", "times": [t, ...],
              "depth" | "velocity" | "vorticity" | "grid_depth":
                  {"rel_l2", "max", "scale", "where", "rel_l2_series", "max_series"},
@@ -70,8 +70,8 @@ import numpy as np
 from . import layout, rundir
 from .errors import InputError
 from .io import netcdf
-from .reference import grid_reference, run_errors
 from .scenario import yaml12
+from .solution_error import grid_reference, run_errors
 
 
 def _open(path):

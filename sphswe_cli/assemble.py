@@ -13,6 +13,7 @@ import numpy as np
 
 from . import checkpoint, core
 from .attributes import global_attributes, resumed_attributes, threads
+from .health import HealthWatch
 from .io import netcdf
 from .remesh import Remesher
 from .scenario.resolve import to_yaml
@@ -21,7 +22,6 @@ from .simulation import (
     Diagnostics,
     EnergyCheck,
     Grid,
-    LoopHealth,
     ProgressReport,
     Remesh,
     Simulation,
@@ -65,17 +65,16 @@ def _writers(sc, plan, stepper, loops, spec, grid, diagnostics):
     return writers
 
 
-def _callbacks(sc, plan, stepper, loops, diagnostics, *, progress, max_wall,
-               adaptive_threads):
+def _callbacks(sc, plan, stepper, loops, health, *, progress, max_wall, adaptive_threads):
     """The run's callbacks, in the order they run: the checks, the report and the health
     warnings read the frame; the remesh follows them, and what may pause the run comes
     last (its checkpoint must hold the remeshed state)."""
     diag_every = Every(plan.diagnostics_every)
-    energy = "E" if sc.momentum == core.MOMENTUM_FORMS[0] else "H"
+    energy = "E" if sc.momentum == core.MOMENTUM_MASS else "H"
     callbacks = [EnergyCheck(diag_every, energy, sc.diagnostics.energy_tolerance),
                  ProgressReport(progress)]
-    if loops is not None or diagnostics.quality_tolerance is not None:
-        callbacks.append(LoopHealth(diag_every, progress.warn, diagnostics))
+    if loops is not None or health.quality_tolerance is not None:
+        callbacks.append(health)
     if plan.remesh_every is not None:
         # not at the start, nor at a stop step between multiples (so a run extended from
         # its end remeshes where the longer run would)
@@ -99,16 +98,20 @@ def simulation(sc, plan, stepper, loops, spec, *, files, progress, started, max_
     :class:`~.simulation.ThreadGovernor` may change the thread count; ``restored``: the
     checkpoint a resumed run continues from."""
     grid = Grid(sc.domain.Lx, sc.domain.Ly, plan.grid_shape)
+    health = HealthWatch(Every(plan.diagnostics_every), progress.warn, model=stepper.model,
+                         depth_ref=plan.depth_max0, grid=grid, loops=loops,
+                         loop_names=[name for _, name in plan.loops],
+                         area_tolerance=[lp.area_tolerance for lp in sc.loops],
+                         quality=sc.diagnostics.quality,
+                         quality_tolerance=sc.diagnostics.quality_tolerance,
+                         restored=restored)
     diagnostics = Diagnostics(stepper.model, depth_ref=plan.depth_max0,
                               omega_max_dt=plan.stability.omega_max_dt,
                               enstrophy=sc.diagnostics.enstrophy,
                               quality=sc.diagnostics.quality, grid=grid, loops=loops,
-                              loop_names=[name for _, name in plan.loops],
-                              area_tolerance=[lp.area_tolerance for lp in sc.loops],
-                              quality_tolerance=sc.diagnostics.quality_tolerance,
-                              restored=restored)
+                              health=health, restored=restored)
     writers = _writers(sc, plan, stepper, loops, spec, grid, diagnostics)
-    callbacks = _callbacks(sc, plan, stepper, loops, diagnostics, progress=progress,
+    callbacks = _callbacks(sc, plan, stepper, loops, health, progress=progress,
                            max_wall=max_wall, adaptive_threads=adaptive_threads)
     ck, specs = sc.checkpoint, (loops.specs if loops else [])
     checkpointer = checkpoint.Checkpointer(

@@ -75,7 +75,7 @@ def build(scenario, state, spacing, velocity):
     pos = state.positions()
     for i, lp in enumerate(sc.loops):
         where = f"loops[{i}]" + (f" ({lp.name})" if lp.name else "")
-        if lp.kind == core.LOOP_KINDS[0]:
+        if lp.kind == core.TRACER:
             x, y = curve(lp, Lx, Ly, lp.n_points)
             if _signed_area(x, y) < 0:
                 x, y = x[::-1].copy(), y[::-1].copy()

@@ -667,7 +667,7 @@ def _loops(sc):
                          f"splitting scheme; time.scheme {sc.time.scheme!r} has none")
     for i, lp in enumerate(sc.loops):
         where = f"loops[{i}]" + (f" ({lp.name})" if lp.name else "")
-        if lp.kind == core.LOOP_KINDS[0] and sc.momentum != core.MOMENTUM_FORMS[0]:
+        if lp.kind == core.TRACER and sc.momentum != core.MOMENTUM_MASS:
             raise InputError(
                 f"{where}: a tracer loop needs momentum '3.6', not '{sc.momentum}': tracers "
                 "move in the field U whose acceleration is -c0 grad h, which is the "
@@ -736,7 +736,7 @@ def _check_memory(parts):
 def _loop_points(lp, length, spacing, n):
     """The most points a loop can hold: a tracer loop's max_points; a particle loop's
     particles along its curve of ``length`` (never more than all of them)."""
-    if lp.kind == core.LOOP_KINDS[0]:
+    if lp.kind == core.TRACER:
         return lp.max_points
     return int(min(n, 4 * length / spacing + 64))
 
@@ -754,7 +754,7 @@ def _sizes(sc, n, grid_shape, spacing, steps, out_every, loop_lengths):
              "output.grid_size": (grid_points * BYTES_PER_GRID_POINT,
                                   f"{grid_shape[0]} x {grid_shape[1]} grid points")}
     for i, pts in enumerate(loop_points):
-        key = f"loops[{i}].max_points" if sc.loops[i].kind == core.LOOP_KINDS[0] else \
+        key = f"loops[{i}].max_points" if sc.loops[i].kind == core.TRACER else \
             f"loops[{i}]"
         parts[key] = (pts * BYTES_PER_LOOP_POINT, f"{pts:,} loop points")
     memory = _check_memory(parts)
@@ -953,11 +953,11 @@ def _remesh(sc, dt, steps, conditioning, loops):
                          "lattice, so trajectories.nc would join unrelated particles under "
                          "one identity; set output.trajectories: false (the grid and the "
                          "tracer loops follow the flow across remeshes)")
-    chains = [i for i, (kind, _) in enumerate(loops) if kind == core.LOOP_KINDS[1]]
+    chains = [i for i, (kind, _) in enumerate(loops) if kind == core.PARTICLES]
     if chains:
         raise InputError(f"{key}: loops[{chains[0]}] is a chain of particles "
-                         f"(kind '{core.LOOP_KINDS[1]}'), which a remesh replaces; use kind "
-                         f"'{core.LOOP_KINDS[0]}', whose points the SPH velocity carries")
+                         f"(kind '{core.PARTICLES}'), which a remesh replaces; use kind "
+                         f"'{core.TRACER}', whose points the SPH velocity carries")
     if every >= steps:
         raise InputError(f"{key}: is {every} steps, not fewer than the run's {steps}: the "
                          "run would never remesh; shorten it or set remesh.every_* to null")
@@ -1100,7 +1100,7 @@ def _make_plan(scenario, params, force=False):
                f" (cut the gaussian of order {kernel.order} at 5 widths or more: kernel.width"
                " = support/5, or use periodic_gaussian, which has no cut)"
                if sc.kernel.type == "gaussian" else ""))
-    if any(kind == core.LOOP_KINDS[0] for kind, _ in loops) and ripple > RIPPLE_WARNING:
+    if any(kind == core.TRACER for kind, _ in loops) and ripple > RIPPLE_WARNING:
         warnings.append(
             f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "

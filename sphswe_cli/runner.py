@@ -350,7 +350,7 @@ def _drive(sim, spec, partial, run_dir, progress, record_first=False):
              "force_evaluations": sim.stepper.force_evaluations}
     if message:
         attrs["error" if status == "unstable" else "stop_reason"] = message
-    health, flagged = sim.diagnostics.health()
+    health, flagged = sim.diagnostics.health.attrs()
     attrs.update(health)
     if status == "complete" and flagged:
         status = layout.COMPLETE_WITH_WARNINGS

@@ -15,7 +15,6 @@ is also kept short enough (about :data:`BLOCK_SECONDS` of stepping) that a stop 
 a wall-clock schedule is answered promptly; block boundaries do not change the trajectory.
 """
 
-import json
 import math
 import signal
 import time
@@ -29,7 +28,7 @@ from .remesh import RemeshError
 from .schedules import Always, Every, WallTimeInterval
 
 __all__ = ["BLOCK_SECONDS", "Diagnostics", "EnergyCheck", "Every", "Frame", "Grid",
-           "LoopHealth", "ProgressReport", "Remesh", "Simulation", "Stop", "ThreadGovernor",
+           "ProgressReport", "Remesh", "Simulation", "Stop", "ThreadGovernor",
            "WallClockLimit"]
 
 BLOCK_SECONDS = 2.0
@@ -54,20 +53,15 @@ class Stop(Exception):
         self.status = status
 
 
-#: the smallest scale of a quality measure, relative to the wave speed, at which the run
-#: watches it (Diagnostics._quality_resolved)
-QUALITY_SCALE_MIN = 1e-6
-
-
 class Diagnostics:
     """The diagnostic record of a state (``layout.DIAGNOSTIC_VARIABLES`` and the optional
     groups), from the core's diagnostic functions. Keeps the reference energies ``E0, H0``
-    of the first record for the relative changes, and what the loops' and the quality's
-    health found when (saved in checkpoints; ``restored``: the checkpoint of a resumed
-    run)."""
+    of the first record for the relative changes (saved in checkpoints; ``restored``: the
+    checkpoint of a resumed run). ``health``: the :class:`~.health.HealthWatch` that
+    derives each record's loop status and watches the quality measures."""
 
     def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops,
-                 loop_names=(), area_tolerance=(), quality_tolerance=None, restored=None):
+                 health=None, restored=None):
         self.model = model
         self.depth_ref = float(depth_ref)
         self.omega_max_dt = float(omega_max_dt)
@@ -75,18 +69,8 @@ class Diagnostics:
         self.quality = bool(quality)
         self.grid = grid
         self.loops = loops
-        self.loop_names = list(loop_names)
-        self.area_tolerance = np.asarray(area_tolerance, float)
+        self.health = health
         self.E0 = self.H0 = None
-        # loop health: initial areas, flags seen so far, what was found when (for the files
-        # and the LoopHealth callback, which tells each once)
-        self.area0 = None
-        self.loop_seen = None
-        self.loop_events = []
-        # quality: the tolerance, its first values, the crossings so far (the same)
-        self.quality_tolerance = quality_tolerance
-        self.quality0 = None
-        self.quality_events = []
         if restored is not None:
             self.restore(restored)
 
@@ -114,114 +98,23 @@ class Diagnostics:
         if self.quality:
             row["u_U_rms_rel"], row["hq_rms_rel"] = core.quality(
                 sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0)
-            self._quality_status(row, stepper, st)
+            if self.health is not None:
+                self.health.quality_status(row, stepper, st)
         if self.loops is not None:
             row.update(self.loops.circulations(st, self.model.f0))
-            row[layout.LOOP_STATUS] = self._loop_status(row, st)
+            row[layout.LOOP_STATUS] = (self.health.loop_status(row, st)
+                                       if self.health is not None else
+                                       np.zeros(row["loop_area"].size, dtype="i4"))
         return row
-
-    def _loop_status(self, row, st):
-        area = row["loop_area"]
-        if self.area0 is None:
-            self.area0 = area.copy()
-            self.loop_seen = np.zeros(area.size, dtype="i4")
-        flags = layout.LOOP_FLAGS
-        status = np.where(self.loops.capped(), flags["point_limit_reached"], 0)
-        status |= np.where(self.loops.folded(st), flags["folded"], 0)
-        changed = np.abs(area - self.area0) > self.area_tolerance * np.abs(self.area0)
-        status |= np.where(changed & (self.area0 != 0), flags["area_changed"], 0)
-        status = status.astype("i4")
-        for j in np.flatnonzero(status & ~self.loop_seen):
-            for name in layout.loop_flag_names(status[j] & ~self.loop_seen[j]):
-                detail = {"point_limit_reached": f" ({row[layout.LOOP_NPOINTS][j]} points)",
-                          "area_changed": f" (now {area[j] / self.area0[j]:.3g} times the "
-                                          "initial area)"}.get(name, "")
-                text = (f"loop {j} ({self.loop_names[j] if j < len(self.loop_names) else j}) "
-                        f"{layout.LOOP_FLAG_TEXT[name]}{detail}, at step {st.nstep} (t = "
-                        f"{st.t:.6g})")
-                self.loop_events.append(text)
-        self.loop_seen |= status
-        return status
-
-    def _quality_resolved(self, stepper, st):
-        """Whether each quality measure's scale (rms U, rms curl u on the grid) is resolved
-        at the start: at least ``QUALITY_SCALE_MIN`` of the wave speed (over the box's
-        shorter side, for the vorticity). A flow at rest, or a perturbation of 1e-10, has
-        no scale to be relative to: its measure is round-off over round-off, and is not
-        watched."""
-        c = math.sqrt(self.model.c0 * self.depth_ref)
-        speed = float(np.sqrt(np.mean(st.u**2 + st.v**2)))
-        g = stepper.sums.fields_at(self.grid.X, self.grid.Y)
-        zeta = float(np.sqrt(np.mean(g["vorticity"] ** 2)))
-        side = min(self.model.Lx, self.model.Ly)
-        return speed >= QUALITY_SCALE_MIN * c, zeta >= QUALITY_SCALE_MIN * c / side
-
-    def _quality_status(self, row, stepper, st):
-        """Records (and tells) the first record at which a quality measure has grown by
-        more than ``quality_tolerance`` over its first value (which is the kernel's
-        interpolation error of the initial state, not noise)."""
-        tol = self.quality_tolerance
-        if tol is None:
-            return
-        if self.quality0 is None:
-            self.quality0 = {key: float(row[key]) for key, on in zip(
-                ("u_U_rms_rel", "hq_rms_rel"), self._quality_resolved(stepper, st)) if on}
-        crossed = {e["measure"] for e in self.quality_events}
-        for key, start in self.quality0.items():
-            value = float(row[key])
-            if key in crossed or not value - start > tol:
-                continue
-            text = (f"the flow's quality {key} grew from {start:.3g} to {value:.3g}, past "
-                    f"diagnostics.quality_tolerance={tol:g}, at step {st.nstep} (t = "
-                    f"{st.t:.6g}): the SPH fields no longer follow the particles "
-                    "(particle noise, or scales the kernel does not resolve; docs/model.md "
-                    "§10)")
-            self.quality_events.append({"measure": key, "value": value, "step": int(st.nstep),
-                                        "time": float(st.t), "text": text})
-
-    @property
-    def loops_flagged(self):
-        return bool(self.loop_events)
-
-    @property
-    def quality_flagged(self):
-        return bool(self.quality_events)
-
-    def health(self):
-        """``(attrs, flagged)``: the files' closing attributes of the loops' health and the
-        quality's, and whether either was flagged (a complete run is then complete with
-        warnings)."""
-        attrs = {}
-        if self.loops is not None:
-            attrs[layout.LOOP_HEALTH_ATTR] = "\n".join(self.loop_events) or "healthy"
-        if self.quality:
-            events = self.quality_events
-            attrs[layout.QUALITY_HEALTH_ATTR] = "\n".join(e["text"] for e in events) or \
-                "within tolerance"
-            attrs[layout.QUALITY_CROSSED_ATTR] = json.dumps(
-                {e["measure"]: {k: e[k] for k in ("step", "time", "value")} for e in events})
-        return attrs, self.loops_flagged or self.quality_flagged
 
     def checkpoint(self):
         out = {"diagnostics_E0_H0": np.array([self.E0, self.H0], dtype=float)}
-        if self.area0 is not None:
-            out["diagnostics_loop_area0"] = self.area0
-            out["diagnostics_loop_seen"] = self.loop_seen
-            out["diagnostics_loop_events"] = np.array(json.dumps(self.loop_events))
-        if self.quality0 is not None:
-            out["diagnostics_quality0"] = np.array(json.dumps(self.quality0))
-            out["diagnostics_quality_events"] = np.array(json.dumps(self.quality_events))
+        if self.health is not None:
+            out.update(self.health.checkpoint())
         return out
 
     def restore(self, data):
         self.E0, self.H0 = (float(v) for v in data["diagnostics_E0_H0"])
-        if "diagnostics_loop_area0" in data:
-            self.area0 = np.array(data["diagnostics_loop_area0"], float)
-            self.loop_seen = np.array(data["diagnostics_loop_seen"], dtype="i4")
-            self.loop_events = list(json.loads(str(data["diagnostics_loop_events"])))
-        if "diagnostics_quality0" in data:
-            self.quality0 = dict(json.loads(str(data["diagnostics_quality0"])))
-            self.quality_events = list(json.loads(str(data["diagnostics_quality_events"])))
 
 
 class Frame:
@@ -284,26 +177,6 @@ class EnergyCheck:
             raise Stop("unstable", f"the relative change of {self.key} reached {err:.3g} at "
                                    f"step {frame.step} (t = {frame.state.t:.6g}), past "
                                    f"diagnostics.energy_tolerance={self.tolerance:g}")
-
-
-class LoopHealth:
-    """Tells ``warn`` (a callable taking a message) of each loop that newly reaches its
-    point limit, folds or changes its area too much, and of each quality measure that
-    crosses its tolerance, as ``diagnostics`` (a :class:`Diagnostics`) finds them; due with
-    the diagnostics. What ``diagnostics`` holds when this is made (a resumed run's
-    earlier findings) was told already."""
-
-    def __init__(self, schedule, warn, diagnostics):
-        self.schedule, self.warn = schedule, warn
-        self.told = len(diagnostics.quality_events), len(diagnostics.loop_events)
-
-    def __call__(self, sim, frame):
-        frame.diagnostics  # noqa: B018 (computes the loop status)
-        d = sim.diagnostics
-        quality, loops = d.quality_events[self.told[0]:], d.loop_events[self.told[1]:]
-        for text in [e["text"] for e in quality] + loops:  # in the order a record finds them
-            self.warn(text)
-        self.told = len(d.quality_events), len(d.loop_events)
 
 
 class Remesh:

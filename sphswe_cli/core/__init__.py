@@ -63,7 +63,15 @@ from .loops import (
     Tracers,
     circulation,
 )
-from .model import EVALUATIONS, MOMENTUM_FORMS, PRECISIONS, Model, State
+from .model import (
+    EVALUATIONS,
+    MOMENTUM_DEPTH,
+    MOMENTUM_FORMS,
+    MOMENTUM_MASS,
+    PRECISIONS,
+    Model,
+    State,
+)
 from .neighbours import check_support
 from .stability import LatticeModes, StabilityEstimate, step_error
 from .sums import ParticleSums
@@ -89,7 +97,8 @@ def diagnostics(stepper):
 __all__ = [
     "DEFAULT_ORDER", "DEFAULT_PERIODIC_WIDTH", "DEFAULT_SUPPORT", "EVALUATIONS",
     "KERNEL_PARAMETERS", "KERNELS", "LOOP_KINDS", "PARTICLES", "TRACER",
-    "GAUSSIAN_KINDS", "MOMENTUM_FORMS", "ORDERS", "PERIODIC", "PRECISIONS", "SCHEMES",
+    "GAUSSIAN_KINDS", "MOMENTUM_DEPTH", "MOMENTUM_FORMS", "MOMENTUM_MASS", "ORDERS",
+    "PERIODIC", "PRECISIONS", "SCHEMES",
     "Kernel", "step_error",
     "LatticeModes", "LoopSet",
     "Model", "ParticleChains", "ParticleSums", "StabilityEstimate", "State", "Stepper", "Sums",

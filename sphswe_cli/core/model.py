@@ -14,7 +14,9 @@ from .kernels import Kernel
 from .neighbours import check_support, reorder
 from .spectral import DEFAULT_TOLERANCE, Modes
 
-MOMENTUM_FORMS = ("3.6", "3.7")
+#: the momentum equation's two forms: (3.6), which conserves E, and (3.7), which conserves H
+MOMENTUM_MASS, MOMENTUM_DEPTH = "3.6", "3.7"
+MOMENTUM_FORMS = (MOMENTUM_MASS, MOMENTUM_DEPTH)
 PRECISIONS = ("float64", "float32")
 #: how the sums over the particles are evaluated: over the neighbours in cells, or by the
 #: periodic kernel's Fourier series (:mod:`.spectral`)

@@ -21,8 +21,10 @@ from ..core import (
     KERNEL_PARAMETERS,
     LOOP_KINDS,
     MOMENTUM_FORMS,
+    MOMENTUM_MASS,
     PERIODIC,
     PRECISIONS,
+    TRACER,
 )
 from ..core import KERNELS as _KERNEL_REGISTRY
 from ..core import ORDERS as _ORDERS
@@ -417,7 +419,7 @@ class Loop(Section):
 
     name: str = Field("", description="A label for the loop.")
     kind: Literal[LOOP_KINDS] = Field(
-        LOOP_KINDS[0], description="'tracer': massless points moving in the field U of (3.6) "
+        TRACER, description="'tracer': massless points moving in the field U of (3.6) "
         "(needs momentum '3.6'); 'particles': the SPH particles nearest the curve at t = 0.")
     shape: Literal["circle", "ellipse", "rectangle", "points"] = Field(
         "circle", description="Curve at t = 0.")
@@ -536,7 +538,7 @@ class Scenario(Section):
     particles: Particles = Field(default_factory=Particles, description="Particles.")
     kernel: Kernel = Field(default_factory=Kernel, description="Smoothing kernel.")
     momentum: Literal[MOMENTUM_FORMS] = Field(
-        MOMENTUM_FORMS[0], description="Momentum equation of the paper: '3.6' conserves E and "
+        MOMENTUM_MASS, description="Momentum equation of the paper: '3.6' conserves E and "
         "Kelvin circulation, '3.7' conserves H.")
     precision: Literal[PRECISIONS] = Field(
         PRECISIONS[0], description="Arithmetic and storage of the particles and their sums: "

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from .conftest import SMALL, cli, wait_for_records
+from tests.helpers import SMALL, cli, wait_for_records
 
 ROOT = Path(__file__).resolve().parents[2]
 

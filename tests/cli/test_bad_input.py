@@ -3,7 +3,7 @@ traceback, and no run directory created or changed."""
 
 import pytest
 
-from .conftest import SMALL, cli, tree
+from tests.helpers import SMALL, cli, tree
 
 NOT_A_MAPPING = "- a\n- b\n"
 

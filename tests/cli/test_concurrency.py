@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import xarray as xr
 
-from .conftest import cli, wait_for_records
+from tests.helpers import cli, wait_for_records
 
 LONG = """\
 particles:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from .conftest import cli
+from tests.helpers import cli
 
 LONG = """\
 particles:

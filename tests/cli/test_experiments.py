@@ -5,7 +5,7 @@ import pathlib
 import pytest
 import xarray as xr
 
-from .conftest import cli
+from tests.helpers import cli
 
 EXPERIMENTS = pathlib.Path(__file__).resolve().parents[2] / "experiments"
 PRESET_FILES = sorted(EXPERIMENTS.glob("*.yaml"))

@@ -11,8 +11,7 @@ import xarray as xr
 from matplotlib.colors import to_rgb
 
 from sphswe_cli import analyze as an
-
-from .conftest import SMALL, cli
+from tests.helpers import SMALL, cli
 
 VORTEX = SMALL + """\
 initial:

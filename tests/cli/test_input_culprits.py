@@ -8,8 +8,7 @@ import pytest
 import yaml
 
 from sphswe_cli.scenario import yaml12
-
-from .conftest import SMALL, cli
+from tests.helpers import SMALL, cli
 
 EXPRESSIONS = SMALL + "initial:\n  preset: null\n  depth: '1 + 0.1*sin(2*pi*x)'\n"
 LOOPS = """\

@@ -4,8 +4,7 @@ followed across the periodic edges."""
 import numpy as np
 
 import sphswe_cli
-
-from .conftest import cli
+from tests.helpers import cli
 
 DRIFT = """\
 particles:

@@ -9,8 +9,7 @@ import xarray as xr
 
 from sphswe_cli.scenario import yaml12
 from sphswe_cli.scenario.resolve import load, resolve
-
-from .conftest import cli
+from tests.helpers import cli
 
 
 def resolved(path, *overrides):

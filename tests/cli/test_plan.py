@@ -11,7 +11,7 @@ import pytest
 from sphswe_cli import core, layout
 from sphswe_cli.plan import Accuracy, RunPlan, Stability, make_plan
 from sphswe_cli.scenario.resolve import resolve
-from tests.cli.conftest import cli
+from tests.helpers import cli
 
 SCENARIO = """\
 particles:

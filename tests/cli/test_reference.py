@@ -8,8 +8,8 @@ import netCDF4
 import numpy as np
 import pytest
 
-from sphswe_cli.reference import fourier_interpolate, spectral_curl, time_weights
-from tests.cli.conftest import cli
+from sphswe_cli.solution_error import fourier_interpolate, spectral_curl, time_weights
+from tests.helpers import cli
 
 WAVE = """\
 particles:
@@ -86,8 +86,8 @@ def test_a_run_against_itself_is_exact(wave_run):
 
 def test_the_analytic_wave_and_a_gridded_file_of_it_agree(wave_run, tmp_path):
     from sphswe_cli.presets import PRESETS
-    from sphswe_cli.reference import _namespace, analytic_fields
     from sphswe_cli.scenario import yaml12
+    from sphswe_cli.solution_error import _namespace, analytic_fields
 
     with netCDF4.Dataset(wave_run / "RUN" / "grid.nc") as ds:
         scenario = yaml12.load(ds.getncattr("scenario"))

@@ -5,8 +5,7 @@ as a table of the varied keys and the headline figures, each line within 100 cha
 import pytest
 
 from sphswe_cli.analyze import REPORT_WIDTH
-
-from .conftest import cli
+from tests.helpers import cli
 
 SCENARIO = """\
 particles:

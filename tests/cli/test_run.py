@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from .conftest import cli, cli_subprocess, wait_for_records
+from tests.helpers import cli, cli_subprocess, wait_for_records
 
 FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc")
 DIMENSIONLESS = ["--set", "domain.length_unit=1", "--set", "domain.time_unit=1", "--set",
@@ -258,7 +258,7 @@ def test_the_default_thread_count_follows_the_environment(tmp_path, small_yaml, 
 
 
 def test_the_default_thread_count_is_the_cores_this_process_may_use(monkeypatch):
-    from sphswe_cli.cli import default_threads
+    from sphswe_cli.commands.common import default_threads
 
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS"):
         monkeypatch.delenv(var, raising=False)

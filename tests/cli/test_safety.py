@@ -14,8 +14,7 @@ import pytest
 
 from sphswe_cli import checkpoint, layout, rundir
 from sphswe_cli.sweep import folder_name
-
-from .conftest import cli
+from tests.helpers import cli
 
 SCENE = """\
 particles:

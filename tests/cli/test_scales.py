@@ -4,7 +4,7 @@ the periodic edges (docs/running.md)."""
 
 import json
 
-from .conftest import cli
+from tests.helpers import cli
 
 VORTEX = """\
 domain:

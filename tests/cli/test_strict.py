@@ -7,8 +7,7 @@ ripple, lattice instability, cut-off or width earn on every preset (docs/model.m
 import pytest
 
 from sphswe_cli.presets import PRESETS
-
-from .conftest import cli
+from tests.helpers import cli
 
 CLEAN = ("periodic_gaussian", "periodic_imq", "gaussian")
 #: the warnings a compact or cut kernel may draw at its defaults, each a measured fact

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import cli
+from tests.helpers import cli
 
 pytest.importorskip("distributed")
 

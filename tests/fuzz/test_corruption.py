@@ -22,8 +22,7 @@ from hypothesis import strategies as st
 
 from sphswe_cli import checkpoint, layout
 from sphswe_cli.io import netcdf
-
-from .conftest import check_result, fuzz_settings, sandbox
+from tests.fuzz.harness import check_result, fuzz_settings, sandbox
 
 SCENARIO = """\
 particles:

@@ -4,7 +4,7 @@ Random YAML documents, mutated valid scenarios, random ``--set`` strings and ran
 expressions must never give a traceback, run code, write a file other than the named output,
 hang or allocate without bound: every example exits 0 or 2 (3 for a run that goes unstable),
 exit 2 with a one-line message. Each example runs in its own empty working directory, in a
-worker process under a watchdog and an address-space cap (see ``conftest.py``): ``sphswe
+worker process under a watchdog and an address-space cap (see ``harness.py``): ``sphswe
 validate`` must leave that directory exactly as it was, ``sphswe run`` may only create its
 ``-o`` directory.
 
@@ -21,8 +21,7 @@ import yaml
 from hypothesis import currently_in_test_context, event, example, given, note
 from hypothesis import strategies as st
 
-from ..cli.conftest import SMALL, tree
-from .conftest import (
+from tests.fuzz.harness import (
     ALL_FIELD_NAMES,
     DOTTED_KEYS,
     FIELD_CHOICES,
@@ -37,6 +36,7 @@ from .conftest import (
     fuzz_settings,
     sandbox,
 )
+from tests.helpers import SMALL, tree
 
 # the strategies' reprs (which hypothesis builds for its reports) are long, and harmless
 pytestmark = pytest.mark.filterwarnings("ignore:Generating overly large repr")
@@ -180,7 +180,7 @@ YAML_DOCUMENTS = st.one_of(
 
 def _validate(worker, text, extra=(), build=False):
     """``sphswe validate`` on ``text`` in a fresh directory: the checks of every example and
-    no file written at all; returns the :class:`~.conftest.Outcome`."""
+    no file written at all; returns the :class:`~tests.fuzz.harness.Outcome`."""
     with sandbox() as d:
         (d / "s.yaml").write_text(text, encoding="utf-8")
         before = tree(d)

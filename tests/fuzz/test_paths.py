@@ -17,7 +17,7 @@ import pytest
 from hypothesis import assume, example, given, note
 from hypothesis import strategies as st
 
-from .conftest import check_result, fuzz_settings, sandbox
+from tests.fuzz.harness import check_result, fuzz_settings, sandbox
 
 SCENARIO = """\
 particles:

@@ -11,7 +11,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from tests.cli.conftest import cli
+from tests.helpers import cli
 
 ROOT = Path(__file__).resolve().parents[2]
 VORTEX = ROOT / "experiments" / "tradeoff" / "vortex.yaml"

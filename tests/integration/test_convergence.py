@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from sphswe_cli import core
-
-from ..conftest import make_scene, periodic_diff, swirl
+from tests.helpers import make_scene, periodic_diff, swirl
 
 T = 2.0
 

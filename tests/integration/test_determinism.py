@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from ..cli.conftest import cli
+from tests.helpers import cli
 
 SCENARIO = """\
 particles:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from ..cli.conftest import cli
+from tests.helpers import cli
 
 # Verlet: the time-step extremes are measured against its known limit, omega_max dt = 2
 BASE = """\

@@ -170,7 +170,7 @@ def test_the_balance_keeps_a_band_that_holds_the_series():
 
 
 def test_a_composed_state_has_no_analytic_reference():
-    from sphswe_cli.reference import analytic_solution
+    from sphswe_cli.solution_error import analytic_solution
 
     for extra in ({"balance": "geostrophic"},
                   {"superpose": [{"preset": "gaussian_bump", "params": {}}]}):

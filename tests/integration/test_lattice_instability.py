@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphswe_cli import core
-from tests.cli.conftest import cli
+from tests.helpers import cli
 
 
 def observed_growth(lattice, kernel, support, n=24, efolds=12.0, seed=3):

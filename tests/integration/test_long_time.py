@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from sphswe_cli import core
-
-from ..conftest import bumpy_mass, make_scene, swirl
+from tests.helpers import bumpy_mass, make_scene, swirl
 
 
 def energy_error(kernel, support, momentum, key, records, steps_per_record, dt=0.05):

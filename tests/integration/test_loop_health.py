@@ -9,8 +9,7 @@ import numpy as np
 import xarray as xr
 
 from sphswe_cli import layout
-
-from ..cli.conftest import cli
+from tests.helpers import cli
 
 ROOT = Path(__file__).resolve().parents[2]
 

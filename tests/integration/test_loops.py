@@ -9,9 +9,7 @@ import xarray as xr
 
 from sphswe_cli import core
 from sphswe_cli.core.loops import TracerLoop, Tracers, circulation
-
-from ..cli.conftest import cli
-from ..conftest import make_scene, swirl
+from tests.helpers import cli, make_scene, swirl
 
 
 def tracer_run(npts, f0, steps=20):

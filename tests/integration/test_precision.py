@@ -13,8 +13,7 @@ import xarray as xr
 
 from sphswe_cli import core
 from sphswe_cli.core import forces
-
-from ..cli.conftest import cli
+from tests.helpers import cli
 
 LX, LY = 10.0, 7.0
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import netCDF4
 
-from tests.cli.conftest import cli
+from tests.helpers import cli
 
 ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "experiments" / "demo.yaml"

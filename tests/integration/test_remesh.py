@@ -10,8 +10,7 @@ import xarray as xr
 
 from sphswe_cli import core, initial, layout
 from sphswe_cli.remesh import Remesher, RemeshError
-
-from ..cli.conftest import cli_subprocess
+from tests.helpers import cli_subprocess
 
 N = 32  # a 32 x 32 square lattice in the unit box
 

@@ -8,8 +8,7 @@ import pytest
 
 from sphswe_cli import core
 from sphswe_cli.core.stability import LatticeModes
-
-from ..conftest import make_scene, periodic_diff
+from tests.helpers import make_scene, periodic_diff
 
 NX = 24
 

@@ -15,8 +15,7 @@ import xarray as xr
 
 from sphswe_cli import core
 from sphswe_cli.core import forces, spectral
-
-from ..cli.conftest import cli
+from tests.helpers import cli
 
 
 def _random_state(n, L, seed=1):

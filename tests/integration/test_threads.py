@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from sphswe_cli import core
-
-from ..conftest import bumpy_mass, make_scene, swirl
+from tests.helpers import bumpy_mass, make_scene, swirl
 
 
 def run(threads, momentum):

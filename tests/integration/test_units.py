@@ -11,8 +11,7 @@ import pytest
 import xarray as xr
 
 from sphswe_cli import layout
-
-from ..cli.conftest import cli_subprocess
+from tests.helpers import cli_subprocess
 
 SCENARIO = """\
 name: unit test of the paper's kernel

@@ -16,8 +16,7 @@ import pytest
 
 from sphswe_cli import core
 from sphswe_cli.core import stability
-
-from ..conftest import periodic_diff
+from tests.helpers import periodic_diff
 
 NX, NY, MODE = 48, 56, 2
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphswe_cli import core
-from tests.conftest import bumpy_mass, make_scene, swirl
+from tests.helpers import bumpy_mass, make_scene, swirl
 
 
 def brute_sums(model, state, px, py):
