@@ -60,34 +60,113 @@ def _all_finite(a):
 
 def all_finite(*arrays):
     """Whether every value of every (1-D float) array is finite; compiled without fastmath,
-    so a NaN is always seen, and without temporaries."""
+    so a NaN is always seen, and without temporaries.
+
+    Parameters
+    ----------
+    *arrays : array_like
+        Float arrays of any shape (flattened here).
+
+    Returns
+    -------
+    bool
+        True when no value is NaN or infinite (also for no arrays at all).
+    """
     return all(_all_finite(np.ascontiguousarray(a).ravel()) for a in arrays)
 
 
 def energy_E(model, state, depth):
-    """Mass-weighted energy ``E`` given the depth at the particles (storage order)."""
+    """Mass-weighted energy ``E`` given the depth at the particles (storage order).
+
+    Parameters
+    ----------
+    model : Model
+        Its ``c0``.
+    state : State
+        The particles' masses and velocities.
+    depth : ndarray
+        (N,) the depth (3.2) at the particles, in storage order.
+
+    Returns
+    -------
+    float
+        ``E``, summed in float64 in identity order.
+    """
     s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return 0.5 * s[0] + 0.5 * model.c0 * s[1]
 
 
 def energy_H(model, state, depth):
-    """The paper's ``H`` given the depth at the particles (storage order)."""
+    """The paper's ``H`` given the depth at the particles (storage order).
+
+    Parameters
+    ----------
+    model : Model
+        Its ``c0``.
+    state : State
+        The particles' masses and velocities.
+    depth : ndarray
+        (N,) the depth (3.2) at the particles, in storage order.
+
+    Returns
+    -------
+    float
+        ``H``, summed in float64 in identity order.
+    """
     s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return 0.5 * s[2] + 0.5 * model.c0 * s[3]
 
 
 def momentum_mass(state):
-    """``sum_k m_k U_k`` as a length-2 array."""
+    """``sum_k m_k U_k`` as a length-2 array.
+
+    Parameters
+    ----------
+    state : State
+        The particles' masses and velocities.
+
+    Returns
+    -------
+    ndarray
+        (2,) float64, summed in identity order.
+    """
     return _sums(state.mass, state.u, state.v, state.u, state.ident)[4:6].copy()
 
 
 def momentum_plain(state):
-    """``sum_k U_k`` as a length-2 array."""
+    """``sum_k U_k`` as a length-2 array.
+
+    Parameters
+    ----------
+    state : State
+        The particles' velocities.
+
+    Returns
+    -------
+    ndarray
+        (2,) float64, summed in identity order.
+    """
     return _sums(state.mass, state.u, state.v, state.u, state.ident)[6:8].copy()
 
 
 def summary(model, state, depth):
-    """All the state functions of this module as a dict of floats (and 2-arrays)."""
+    """All the state functions of this module as a dict of floats (and 2-arrays).
+
+    Parameters
+    ----------
+    model : Model
+        Its ``c0``.
+    state : State
+        The particles' masses and velocities.
+    depth : ndarray
+        (N,) the depth (3.2) at the particles, in storage order.
+
+    Returns
+    -------
+    dict
+        ``t`` and ``step`` of the state, ``E``, ``H``, ``momentum_mass`` and ``momentum``
+        ((2,) float64), ``mass``, and the depth's range ``depth_min`` and ``depth_max``.
+    """
     s = _sums(state.mass, state.u, state.v, depth, state.ident)
     return {
         "t": state.t,
@@ -103,7 +182,18 @@ def summary(model, state, depth):
 
 
 def enstrophy(state):
-    """``(Q_q, Q_q2)``: ``sum m q`` and ``sum m q^2``."""
+    """``(Q_q, Q_q2)``: ``sum m q`` and ``sum m q^2``.
+
+    Parameters
+    ----------
+    state : State
+        The particles' masses and PV labels ``q``.
+
+    Returns
+    -------
+    Q_q, Q_q2 : float
+        ``sum_k m_k q_k`` and ``sum_k m_k q_k**2``.
+    """
     return float(np.sum(state.mass * state.pv)), float(np.sum(state.mass * state.pv**2))
 
 
@@ -118,7 +208,22 @@ def quality(*, sums, grid_x, grid_y, f0):
     relative to the rms relative vorticity ``curl u`` it should follow (absolute when that
     is below :data:`VORTICITY_FLOOR`). Relative to ``curl u`` and not to ``hq``, which holds
     ``f0``: under strong rotation a mismatch relative to ``hq`` would look small however
-    wrong the vorticity is."""
+    wrong the vorticity is.
+
+    Parameters
+    ----------
+    sums : ParticleSums
+        The sums over the state (its ``state`` and :meth:`~.sums.ParticleSums.fields_at`).
+    grid_x, grid_y : array_like
+        The grid points, of one size.
+    f0 : float
+        Coriolis parameter, 1/time.
+
+    Returns
+    -------
+    u_U_rms_rel, hq_rms_rel : float
+        The two mismatches, relative (or absolute, as above).
+    """
     st = sums.state
     at = sums.fields_at(st.x, st.y)
     mismatch = np.sqrt(np.mean((st.u - at["u"]) ** 2 + (st.v - at["v"]) ** 2))

@@ -31,6 +31,20 @@ def rotation_coefficients(f0, t):
 
     The exact flow is ``u' = cos u + sin v``, ``v' = cos v - sin u``,
     ``x' = x + a u + b v``, ``y' = y + a v - b u``, with ``a = t S`` and ``b = t C``.
+
+    Parameters
+    ----------
+    f0 : float
+        Coriolis parameter, 1/time.
+    t : float
+        The drift's duration.
+
+    Returns
+    -------
+    cos, sin : float
+        ``cos(f0 t)`` and ``sin(f0 t)``.
+    a, b : float
+        ``t S`` and ``t C``, in units of time.
     """
     theta = f0 * t
     if abs(theta) < _SERIES_THETA:
@@ -45,7 +59,20 @@ def rotation_coefficients(f0, t):
 
 @nb.njit(cache=True, inline="always")
 def wrap(x, L):
-    """Fold ``x`` into ``[0, L)``."""
+    """Fold ``x`` into ``[0, L)``.
+
+    Parameters
+    ----------
+    x : float
+        A coordinate, anywhere.
+    L : float
+        The side's length (> 0).
+
+    Returns
+    -------
+    float
+        ``x`` modulo ``L``, in ``[0, L)``.
+    """
     x = x - L * math.floor(x / L)
     if x >= L:  # a tiny negative x rounds up to L
         x -= L
@@ -72,7 +99,23 @@ def _store(x, y, i, xi, yi, Lx, Ly):
 @nb.njit(cache=True, parallel=True)
 def drift(x, y, u, v, t, Lx, Ly, cell_of=None, ncx=1, ncy=1):
     """Plain drift ``X += t U`` (the A flow for ``f0 = 0``), folded into the box; with
-    ``cell_of`` also each particle's cell of an ``ncx`` x ``ncy`` grid, in the same pass."""
+    ``cell_of`` also each particle's cell of an ``ncx`` x ``ncy`` grid, in the same pass.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        (N,) positions, float64 or float32, updated in place.
+    u, v : ndarray
+        (N,) velocities.
+    t : float
+        The drift's duration.
+    Lx, Ly : float
+        Sides of the periodic box.
+    cell_of : ndarray, optional
+        (N,) int64: each particle's cell index (row-major), written when given.
+    ncx, ncy : int
+        Cells along x and y of the grid of ``cell_of``.
+    """
     fx = ncx / Lx
     fy = ncy / Ly
     for i in nb.prange(x.size):
@@ -84,7 +127,23 @@ def drift(x, y, u, v, t, Lx, Ly, cell_of=None, ncx=1, ncy=1):
 @nb.njit(cache=True, parallel=True)
 def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly, cell_of=None, ncx=1, ncy=1):
     """Exact drift with rotation (the A flow for ``f0 != 0``); see :func:`rotation_coefficients`
-    (and :func:`drift` for ``cell_of``)."""
+    (and :func:`drift` for ``cell_of``).
+
+    Parameters
+    ----------
+    x, y : ndarray
+        (N,) positions, float64 or float32, updated in place.
+    u, v : ndarray
+        (N,) velocities, rotated in place.
+    cos_t, sin_t, a, b : float
+        The drift's constants from :func:`rotation_coefficients`.
+    Lx, Ly : float
+        Sides of the periodic box.
+    cell_of : ndarray, optional
+        (N,) int64: each particle's cell index (row-major), written when given.
+    ncx, ncy : int
+        Cells along x and y of the grid of ``cell_of``.
+    """
     fx = ncx / Lx
     fy = ncy / Ly
     for i in nb.prange(x.size):
@@ -100,7 +159,17 @@ def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly, cell_of=None, ncx=1, 
 
 @nb.njit(cache=True, parallel=True)
 def kick(u, v, ax, ay, t):
-    """Kick ``U += t F`` (the B flow)."""
+    """Kick ``U += t F`` (the B flow).
+
+    Parameters
+    ----------
+    u, v : ndarray
+        (N,) velocities, updated in place.
+    ax, ay : ndarray
+        (N,) accelerations ``F``.
+    t : float
+        The kick's duration.
+    """
     for i in nb.prange(u.size):
         u[i] += t * ax[i]
         v[i] += t * ay[i]
@@ -108,7 +177,20 @@ def kick(u, v, ax, ay, t):
 
 @nb.njit(cache=True, parallel=True)
 def wrap_array(x, L):
-    """A copy of ``x`` folded into ``[0, L)``."""
+    """A copy of ``x`` folded into ``[0, L)``.
+
+    Parameters
+    ----------
+    x : ndarray
+        (N,) coordinates, float64 or float32.
+    L : float
+        The side's length (> 0).
+
+    Returns
+    -------
+    ndarray
+        (N,) of the dtype of ``x``, in ``[0, L)``.
+    """
     out = np.empty_like(x)
     for i in nb.prange(x.size):
         out[i] = wrap(x[i], L)

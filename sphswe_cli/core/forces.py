@@ -68,7 +68,22 @@ def block_coordinate(x, offset, sigma):
     ``offset`` (in the buffers' float type, like ``x`` and ``sigma``). The sum is of nearly
     opposite numbers (exact by Sterbenz's lemma but near the origin, where the numbers are
     small), and a particle's own image in the buffer gets exactly the coordinate this gives
-    the particle."""
+    the particle.
+
+    Parameters
+    ----------
+    x : float
+        A coordinate of the cell list's sorted copies (``xs`` or ``ys``).
+    offset : float
+        The offset ``ox`` or ``oy`` that :func:`copy_block` returned for the cell.
+    sigma : float
+        The inverse support, 1/length.
+
+    Returns
+    -------
+    float
+        The coordinate relative to the cell's lower left corner, in units of the support.
+    """
     return (x + offset) * sigma
 
 
@@ -82,7 +97,34 @@ def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F
     Returns how many were copied and the offsets ``ox, oy`` that bring the cell's own points
     to that frame (:func:`block_coordinate`). Block order, then cell-list order: the same
     every time. (In the type ``F`` throughout: a float32 copy done in float64 made float32
-    runs 15 % slower.)"""
+    runs 15 % slower.)
+
+    Parameters
+    ----------
+    c : int
+        The centre cell (row-major, ``cy * ncx + cx``).
+    ncx, ncy : int
+        Cells along x and y.
+    Lx, Ly : float
+        Sides of the periodic box.
+    cell_start : ndarray
+        (ncx * ncy + 1,) int64, the cell list's offsets.
+    xs, ys, ms : ndarray
+        (N,) the cell list's positions and masses in cell order.
+    bx, by, bm : ndarray
+        Buffers of the type ``F``, at least as long as the block's particles, written.
+    sigma : float
+        The inverse support, 1/length.
+    F : type
+        ``np.float64`` or ``np.float32``.
+
+    Returns
+    -------
+    n : int
+        The particles copied into ``bx[:n], by[:n], bm[:n]``.
+    ox, oy : float
+        Of the type ``F``: the offsets for :func:`block_coordinate` of the cell's own points.
+    """
     cy = c // ncx
     cx = c - cy * ncx
     x0 = cx * (Lx / ncx)
@@ -107,7 +149,21 @@ def copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F
 @nb.njit(cache=True, inline="always")
 def copy_block_values(c, ncx, ncy, cell_start, u, v, w, z, bu, bv, bw, bz):
     """Copy four more arrays (cell-list order) of the block of cell ``c`` into buffers, in
-    the order of :func:`copy_block`."""
+    the order of :func:`copy_block`.
+
+    Parameters
+    ----------
+    c : int
+        The centre cell (row-major).
+    ncx, ncy : int
+        Cells along x and y.
+    cell_start : ndarray
+        (ncx * ncy + 1,) int64, the cell list's offsets.
+    u, v, w, z : ndarray
+        (N,) per-particle values in cell-list order.
+    bu, bv, bw, bz : ndarray
+        Buffers at least as long as the block's particles, written.
+    """
     cy = c // ncx
     cx = c - cy * ncx
     n = 0
@@ -168,7 +224,22 @@ def particle_gather(kind, form, precision="float64"):
     Lx, Ly``, then ``support, kp, c0, mass, ax, ay, depth, ndens``. Results go to storage
     order: ``ax, ay`` the acceleration (ignored for :data:`DEPTH`), ``depth`` the depth
     (``None``: not wanted, except for :data:`DEPTH`), ``ndens`` the number density
-    ``sum_j W_kj`` (``None``: not wanted). ``mass`` is the storage-order mass of (3.7)."""
+    ``sum_j W_kj`` (``None``: not wanted). ``mass`` is the storage-order mass of (3.7).
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`~.kernels.Kernel.kind`).
+    form : int
+        :data:`DEPTH`, :data:`FORCE_36` or :data:`FORCE_37`.
+    precision : {"float64", "float32"}
+        The arithmetic precision.
+
+    Returns
+    -------
+    callable
+        The numba function described above; it returns nothing and writes its outputs.
+    """
     force = form != DEPTH
     symmetric = form == FORCE_37
     F = FLOAT_TYPES[precision]
@@ -236,7 +307,28 @@ def particle_gather(kind, form, precision="float64"):
 def accelerations(cells, kernel, c0, momentum, mass, ax, ay, depth=None, ndens=None):
     """The acceleration of momentum form ``momentum`` ("3.6" or "3.7") at the particles of
     the built cell list ``cells`` into ``ax, ay`` (storage order); with ``depth`` also the
-    depth, and with ``ndens`` as well the number density, in the same pass."""
+    depth, and with ``ndens`` as well the number density, in the same pass.
+
+    Parameters
+    ----------
+    cells : CellList
+        Built on the current positions (:meth:`~.neighbours.CellList.build`).
+    kernel : Kernel
+        The smoothing kernel (not a periodic one).
+    c0 : float
+        Gravity-like constant.
+    momentum : {"3.6", "3.7"}
+        The momentum equation.
+    mass : ndarray
+        (N,) masses in storage order, of the cell list's precision (read by (3.7)).
+    ax, ay : ndarray
+        (N,) of the cell list's precision: the acceleration, written.
+    depth : ndarray, optional
+        (N,) of the cell list's precision: the depth (3.2), written when given.
+    ndens : ndarray, optional
+        (N,) of the cell list's precision: the number density ``sum_j W_kj`` (1/length**2),
+        written when given with ``depth``.
+    """
     form = FORCE_36 if momentum == "3.6" else FORCE_37
     precision = cells.precision
     particle_gather(kernel.kind, form, precision)(
@@ -246,7 +338,19 @@ def accelerations(cells, kernel, c0, momentum, mass, ax, ay, depth=None, ndens=N
 
 def depth_at_particles(cells, kernel, mass, out):
     """The depth (3.2) at the particles of the built cell list ``cells`` into ``out``
-    (storage order), with ``cells.ms`` as the masses."""
+    (storage order), with ``cells.ms`` as the masses.
+
+    Parameters
+    ----------
+    cells : CellList
+        Built on the current positions, its ``ms`` the masses (or weights) summed.
+    kernel : Kernel
+        The smoothing kernel (not a periodic one).
+    mass : ndarray
+        (N,) storage-order masses, passed on to the gather (which does not read them here).
+    out : ndarray
+        (N,) of the cell list's precision: the depth, written.
+    """
     precision = cells.precision
     particle_gather(kernel.kind, DEPTH, precision)(
         *cells.args(), kernel.support, kernel.params_in(precision), 0.0, mass, out, out, out,
@@ -257,7 +361,27 @@ def depth_at_particles(cells, kernel, mass, out):
 # kernels from kernels.py, whose edits numba's cache of this file would not notice
 @nb.njit(parallel=True)
 def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
-    """All-pairs O(N^2) reference: (3.6) if ``symmetric`` is False, else (3.7)."""
+    """All-pairs O(N^2) reference: (3.6) if ``symmetric`` is False, else (3.7).
+
+    Parameters
+    ----------
+    x, y, mass : ndarray
+        (N,) float64 positions in the box and masses.
+    Lx, Ly : float
+        Sides of the periodic box.
+    support : float
+        The kernel's support radius (below ``min(Lx, Ly) / 2``).
+    kind : int
+        The kernel's formula (:attr:`~.kernels.Kernel.kind`).
+    kp : tuple of float
+        The kernel's constants (:attr:`~.kernels.Kernel.params`).
+    c0 : float
+        Gravity-like constant.
+    symmetric : bool
+        (3.7) if true, else (3.6).
+    ax, ay : ndarray
+        (N,) float64: the acceleration, written.
+    """
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support
@@ -280,7 +404,23 @@ def accel_direct(x, y, mass, Lx, Ly, support, kind, kp, c0, symmetric, ax, ay):
 
 @nb.njit(parallel=True)
 def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
-    """All-pairs O(N^2) reference for the depth at the particles."""
+    """All-pairs O(N^2) reference for the depth at the particles.
+
+    Parameters
+    ----------
+    x, y, mass : ndarray
+        (N,) float64 positions in the box and masses.
+    Lx, Ly : float
+        Sides of the periodic box.
+    support : float
+        The kernel's support radius (below ``min(Lx, Ly) / 2``).
+    kind : int
+        The kernel's formula (:attr:`~.kernels.Kernel.kind`).
+    kp : tuple of float
+        The kernel's constants (:attr:`~.kernels.Kernel.params`).
+    out : ndarray
+        (N,) float64: the depth (3.2), written.
+    """
     hx = 0.5 * Lx
     hy = 0.5 * Ly
     s2 = support * support

@@ -45,7 +45,15 @@ class PointBins:
     in buffers kept from one call to the next (fresh pages cost more than the sort: a point
     set of 1e5 binned into new arrays took 1.75 ms, into these 0.7 ms). After :meth:`bin`,
     ``xs, ys, order, cell_start`` are as a :class:`~.neighbours.CellList` has them
-    (``order[k]`` the input index of sorted point ``k``)."""
+    (``order[k]`` the input index of sorted point ``k``).
+
+    Parameters
+    ----------
+    ncx, ncy : int
+        Cells along x and y (those of the particles' cell list).
+    Lx, Ly : float
+        Sides of the periodic box.
+    """
 
     def __init__(self, ncx, ncy, Lx, Ly):
         self.ncx, self.ncy, self.Lx, self.Ly = ncx, ncy, Lx, Ly
@@ -53,6 +61,20 @@ class PointBins:
         self._size = -1
 
     def bin(self, px, py):
+        """Fold the points into the box and sort them into the grid's cells (stable).
+
+        Parameters
+        ----------
+        px, py : ndarray
+            (P,) float64 points, anywhere.
+
+        Returns
+        -------
+        PointBins
+            Itself: ``xs, ys`` (P,) float64 the folded points in cell order, ``order``
+            (P,) int64 the input index of each, ``cell_start`` (ncx * ncy + 1,) int64;
+            views of its buffers, valid until the next call.
+        """
         n = px.size
         if n > self._size or n < self._size // 4:
             self._size = n
@@ -116,11 +138,24 @@ def point_gather(kind, form):
     """The gather at points for kernel ``kind`` and sum ``form`` (:data:`GRAD` or
     :data:`FIELDS`), built like :func:`.forces.particle_gather`: parallel over blocks of
     cells, each cell's 3x3 block of particles copied once into float64 buffers, and every
-    point of the cell (points binned by :func:`bin_points`) run over them in one branch-free
+    point of the cell (points binned by :meth:`PointBins.bin`) run over them in one branch-free
     loop. Arguments: the binned points ``pxs, pys, porder, pstart``, the particles' cell
     list ``xs, ys, ms, cell_start, ncx, ncy, Lx, Ly`` with ``us, vs, qs, vols`` in cell
     order (unused for :data:`GRAD`), ``support, kp`` (float64), and ``out`` of shape
-    (2 or 9, points) in input order."""
+    (2 or 9, points) in input order.
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`~.kernels.Kernel.kind`).
+    form : int
+        :data:`GRAD` or :data:`FIELDS`.
+
+    Returns
+    -------
+    callable
+        The numba function described above; it returns nothing and writes ``out``.
+    """
     stamp = SOURCE_STAMP
     fields = form == FIELDS
 
@@ -193,7 +228,20 @@ def _gather_at_points(form, cells, bins, kernel, px, py, us, vs, qs, vols, rows)
 
 def pair_into(out, a, b):
     """``(a, b)``, or copied into the pair of arrays ``out`` when given (and ``out``
-    returned): the ``out=`` convention of the sums' methods (direct and spectral)."""
+    returned): the ``out=`` convention of the sums' methods (direct and spectral).
+
+    Parameters
+    ----------
+    out : pair of ndarray or None
+        Where to copy ``a`` and ``b``.
+    a, b : ndarray
+        The two results.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(a, b)``, or ``out`` holding their values.
+    """
     if out is None:
         return a, b
     out[0][:] = a
@@ -204,7 +252,24 @@ def pair_into(out, a, b):
 def grad_depth_at_points(cells, bins, kernel, px, py):
     """``(d_x h, d_y h)`` of the SPH depth (3.2) at points ``px, py`` (float64, anywhere:
     folded into the box here), from the built cell list ``cells``; ``bins`` a
-    :class:`PointBins` of its grid."""
+    :class:`PointBins` of its grid.
+
+    Parameters
+    ----------
+    cells : CellList
+        Built on the current positions; its ``ms`` the masses.
+    bins : PointBins
+        Bins of the cell list's grid, reused from call to call.
+    kernel : Kernel
+        The smoothing kernel (not a periodic one).
+    px, py : array_like
+        The points, of one size ``P``.
+
+    Returns
+    -------
+    dx_h, dy_h : ndarray
+        (P,) float64, the depth's gradient (depth per unit length), in the points' order.
+    """
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()
     g = _gather_at_points(GRAD, cells, bins, kernel, px, py, cells.ms, cells.ms, cells.ms,
@@ -220,6 +285,28 @@ def fields_at_points(cells, bins, state, px, py, kernel, volumes=None):
     ``cells`` is a :class:`~.neighbours.CellList` built on the current ``state``, ``bins``
     a :class:`PointBins` of its grid.
     Returns a dict of flat arrays.
+
+    Parameters
+    ----------
+    cells : CellList
+        Built on the current positions of ``state``.
+    bins : PointBins
+        Bins of the cell list's grid, reused from call to call.
+    state : State
+        The particles' velocities and PV labels.
+    px, py : array_like
+        The points, anywhere (folded into the box here), of one size ``P``.
+    kernel : Kernel
+        The smoothing kernel (not a periodic one).
+    volumes : ndarray, optional
+        (N,) the particle volumes ``V_j``, storage order.
+
+    Returns
+    -------
+    dict of str to ndarray
+        (P,) float64 in the points' order: ``depth``, ``u``, ``v``, ``vorticity`` (1/time)
+        and ``hq``, with ``volumes`` also ``depth_shepard``; NaN or infinite where the depth
+        is 0.
     """
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()

@@ -94,7 +94,20 @@ def exp_neg(x, F):
     Taylor's degree 16; below 1e-13 overall for ``x <= EXP_NEG_MAX`` = 64, the squarings
     doubling the error each time), degree 5 in float32 (1.3e-8 on ``[0, 1/2]``, below float32
     rounding). Beyond 64 the value stays ``exp(-64)``, a tail 1.6e-28 below the peak that no
-    sum resolves."""
+    sum resolves.
+
+    Parameters
+    ----------
+    x : float
+        The argument, ``>= 0``, of the type ``F``.
+    F : type
+        ``np.float64`` or ``np.float32``: the float type of every constant and of the result.
+
+    Returns
+    -------
+    float
+        ``exp(-min(x, EXP_NEG_MAX))`` in the type ``F``.
+    """
     y = min(x, F(EXP_NEG_MAX)) * F(1.0 / 128.0)
     if F(0.1) == 0.1:  # float64 (folds away at compile time)
         e = F(2.1489623463155237e-07)
@@ -134,7 +147,22 @@ def reciprocal_half_1(s, F, sign):
     steps of third order ``y (1 + e + e^2)``, ``e = 1 - s y``, which cube the error: two
     in float64 (1e-18), one of fourth order ``y (1 + e + e^2 + e^3)`` in float32 (1e-8).
     The result is the rounded quotient to within an ulp or two, in eight multiply-adds
-    (float64); the sign rides on the estimate's coefficients at no cost."""
+    (float64); the sign rides on the estimate's coefficients at no cost.
+
+    Parameters
+    ----------
+    s : float
+        The divisor, ``1/2 <= s <= 1``, of the type ``F``.
+    F : type
+        ``np.float64`` or ``np.float32``.
+    sign : float
+        +1 or -1, of the type ``F``.
+
+    Returns
+    -------
+    float
+        ``sign / s`` in the type ``F``.
+    """
     one = F(1.0)
     y = sign * F(420.0 / 99.0) - s * (sign * F(576.0 / 99.0) - s * (sign * F(256.0 / 99.0)))
     e = one - sign * s * y
@@ -152,7 +180,22 @@ def laguerre(kind, t, F):
     """``(P(t), P'(t) - P(t))`` of a high-order Gaussian ``g = exp(-t) P(t)``: ``P`` the
     generalised Laguerre polynomial ``L^(1)_{m-1}``, and ``P' - P = -L^(2)_{m-1}`` (so that
     ``dg/dt = exp(-t) (P' - P)``), for the order ``2m`` of ``kind`` (folds away at compile
-    time)."""
+    time).
+
+    Parameters
+    ----------
+    kind : int
+        :data:`GAUSSIAN_4`, :data:`GAUSSIAN_6` or :data:`GAUSSIAN_8`.
+    t : float
+        ``r^2 / l^2`` (dimensionless, ``l`` the width), of the type ``F``.
+    F : type
+        ``np.float64`` or ``np.float32``.
+
+    Returns
+    -------
+    P, dP : float
+        ``P(t)`` and ``P'(t) - P(t)``, of the type ``F``.
+    """
     if kind == GAUSSIAN_4:
         return F(2.0) - t, t - F(3.0)
     if kind == GAUSSIAN_6:
@@ -167,7 +210,24 @@ def laguerre(kind, t, F):
 def cut_polynomial(kind, u, p, F):
     """``(C(u), C'(u))``: the polynomial in ``u = q**2`` that a high-order Gaussian's cut
     subtracts, of degree ``m`` (order ``2m``), coefficients ``p[2:3+m]`` from the constant
-    up (:func:`_gaussian_high`)."""
+    up (:func:`_gaussian_high`).
+
+    Parameters
+    ----------
+    kind : int
+        :data:`GAUSSIAN_4`, :data:`GAUSSIAN_6` or :data:`GAUSSIAN_8`.
+    u : float
+        ``q**2``, of the type ``F``.
+    p : tuple of float
+        The kernel's constants (:attr:`Kernel.params`), of the type ``F``.
+    F : type
+        ``np.float64`` or ``np.float32``.
+
+    Returns
+    -------
+    C, dC : float
+        ``C(u)`` and ``dC/du``, of the type ``F``.
+    """
     if kind == GAUSSIAN_4:
         return (p[2] + u * (p[3] + u * p[4]),
                 p[3] + u * (F(2.0) * p[4]))
@@ -182,7 +242,24 @@ def cut_polynomial(kind, u, p, F):
 def kernel_w(kind, q2, p, F):
     """Dimensionless kernel value ``w(q)`` at ``q2 = q**2`` (exactly 0 for ``q2 >= 1``), in
     the float type ``F`` (``np.float64`` or ``np.float32``: every constant is cast, so a
-    float32 sum stays in float32; ``q2`` and ``p`` are of type ``F``)."""
+    float32 sum stays in float32; ``q2`` and ``p`` are of type ``F``).
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`Kernel.kind`); folds away at compile time.
+    q2 : float
+        ``(r / s)**2 >= 0``, ``s`` the support, of the type ``F``.
+    p : tuple of float
+        The kernel's constants in the type ``F`` (:meth:`Kernel.params_in`).
+    F : type
+        ``np.float64`` or ``np.float32``.
+
+    Returns
+    -------
+    float
+        ``w(q)``, dimensionless (``W(r) = w(r/s) / s**2``), of the type ``F``.
+    """
     one = F(1.0)
     if kind == WENDLAND_C2:
         q = math.sqrt(q2)
@@ -221,7 +298,24 @@ def kernel_w(kind, q2, p, F):
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def kernel_f(kind, q2, p, F):
     """``w'(q) / q`` at ``q2 = q**2``, finite at the origin (exactly 0 for ``q2 >= 1``), in
-    the float type ``F`` (see :func:`kernel_w`)."""
+    the float type ``F`` (see :func:`kernel_w`).
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`Kernel.kind`); folds away at compile time.
+    q2 : float
+        ``(r / s)**2 >= 0``, ``s`` the support, of the type ``F``.
+    p : tuple of float
+        The kernel's constants in the type ``F`` (:meth:`Kernel.params_in`).
+    F : type
+        ``np.float64`` or ``np.float32``.
+
+    Returns
+    -------
+    float
+        ``w'(q) / q``, dimensionless (``grad W(x)`` is it times ``x / s**4``), of the type ``F``.
+    """
     one = F(1.0)
     if kind == WENDLAND_C2:
         t = one - math.sqrt(q2)
@@ -262,7 +356,22 @@ def kernel_f(kind, q2, p, F):
 
 @nb.njit(cache=True)
 def kernel_w_array(kind, q, p):
-    """Vectorised :func:`kernel_w` over an array of ``q >= 0`` (zero beyond the support)."""
+    """Vectorised :func:`kernel_w` over an array of ``q >= 0`` (zero beyond the support).
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`Kernel.kind`).
+    q : ndarray
+        Dimensionless radii ``r / s``, float64, any shape.
+    p : tuple of float
+        The kernel's constants (:attr:`Kernel.params`, float64).
+
+    Returns
+    -------
+    ndarray
+        ``w(q)``, float64, of the shape of ``q``.
+    """
     out = np.empty(q.size)
     for i in range(q.size):
         qi = q.flat[i]
@@ -272,7 +381,22 @@ def kernel_w_array(kind, q, p):
 
 @nb.njit(cache=True)
 def kernel_f_array(kind, q, p):
-    """Vectorised :func:`kernel_f` over an array of ``q >= 0`` (zero beyond the support)."""
+    """Vectorised :func:`kernel_f` over an array of ``q >= 0`` (zero beyond the support).
+
+    Parameters
+    ----------
+    kind : int
+        The kernel's formula (:attr:`Kernel.kind`).
+    q : ndarray
+        Dimensionless radii ``r / s``, float64, any shape.
+    p : tuple of float
+        The kernel's constants (:attr:`Kernel.params`, float64).
+
+    Returns
+    -------
+    ndarray
+        ``w'(q) / q``, float64, of the shape of ``q``.
+    """
     out = np.empty(q.size)
     for i in range(q.size):
         qi = q.flat[i]
@@ -285,6 +409,22 @@ class Kernel:
 
     Build one with :func:`make_kernel`. ``params`` is the tuple of constants the numba
     functions take; ``kind`` the integer that selects the formula.
+
+    Parameters
+    ----------
+    name : str
+        Its key in :data:`KERNELS`.
+    kind : int
+        The integer that selects its formula (:data:`WENDLAND_C2`, ...).
+    support : float
+        Support or cut-off radius ``s`` (> 0), in box units.
+    params : sequence of float
+        The constants of its formula; stored as the float tuple :attr:`params`, padded with
+        zeros to :data:`PARAMS` entries.
+    compact : bool
+        Whether it vanishes beyond ``support`` by its formula (not by a cut-off).
+    description : str
+        A line or two for the kernel's listing.
     """
 
     #: a global kernel on the periodic box, defined by its Fourier series: it has no
@@ -309,7 +449,18 @@ class Kernel:
 
     def params_in(self, precision):
         """:attr:`params` as a tuple of the float type of ``precision`` (what a gather of
-        that precision takes)."""
+        that precision takes).
+
+        Parameters
+        ----------
+        precision : {"float64", "float32"}
+            The arithmetic precision of the gather.
+
+        Returns
+        -------
+        tuple of float
+            :data:`PARAMS` constants, ``float`` for "float64", ``np.float32`` for "float32".
+        """
         if precision == "float64":
             return self.params
         F = FLOAT_TYPES[precision]
@@ -321,14 +472,46 @@ class Kernel:
                              "periodic box: it has no value at a distance (see spectral)")
 
     def value(self, r):
-        """``W(r)`` for an array of distances."""
+        """``W(r)`` for an array of distances.
+
+        Parameters
+        ----------
+        r : array_like
+            Distances ``>= 0``, in box units, any shape.
+
+        Returns
+        -------
+        ndarray
+            ``W(r)``, float64, of the shape of ``r``, in 1/length**2 (0 beyond the support).
+
+        Raises
+        ------
+        ValueError
+            For a periodic kernel, which has no real-space formula.
+        """
         self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
         return kernel_w_array(self.kind, r / s, self.params) / (s * s)
 
     def dvalue(self, r):
-        """Radial derivative ``W'(r)``."""
+        """Radial derivative ``W'(r)``.
+
+        Parameters
+        ----------
+        r : array_like
+            Distances ``>= 0``, in box units, any shape.
+
+        Returns
+        -------
+        ndarray
+            ``W'(r)``, float64, of the shape of ``r``, in 1/length**3 (0 beyond the support).
+
+        Raises
+        ------
+        ValueError
+            For a periodic kernel, which has no real-space formula.
+        """
         self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
@@ -336,7 +519,24 @@ class Kernel:
         return kernel_f_array(self.kind, q, self.params) * q / s**3
 
     def grad_factor(self, r):
-        """``W'(r) / r``, so that ``grad W(x) = grad_factor(|x|) * x``."""
+        """``W'(r) / r``, so that ``grad W(x) = grad_factor(|x|) * x``.
+
+        Parameters
+        ----------
+        r : array_like
+            Distances ``>= 0``, in box units, any shape.
+
+        Returns
+        -------
+        ndarray
+            ``W'(r) / r``, float64, of the shape of ``r``, in 1/length**4 (finite at ``r = 0``,
+            0 beyond the support).
+
+        Raises
+        ------
+        ValueError
+            For a periodic kernel, which has no real-space formula.
+        """
         self._real_space()
         r = np.asarray(r, dtype=np.float64)
         s = self.support
@@ -488,12 +688,20 @@ def _imq(support, R=None, c=1.0):
 class PeriodicKernel(Kernel):
     """A global kernel on the doubly periodic box, given by its 2-D Fourier transform
     ``What(k)`` (:func:`.spectral.transform`); its ``support`` is nominal (it sets the time
-    step from a CFL number and the default width), not a cut-off."""
+    step from a CFL number and the default width), not a cut-off.
+
+    Parameters
+    ----------
+    name, kind, support, params, compact, description
+        As for :class:`Kernel`; ``params`` is ``(width, order)`` for the periodic Gaussian and
+        ``(R, c)`` for the periodic IMQ (lengths in box units).
+    """
 
     periodic = True
 
     @property
     def truncation(self):
+        """0: a periodic kernel is summed whole, with no cut-off."""
         return 0.0
 
 

@@ -25,7 +25,20 @@ import numpy as np
 
 
 def check_support(support, Lx, Ly):
-    """Raise ``ValueError`` unless ``0 < support < min(Lx, Ly)/2``."""
+    """Raise ``ValueError`` unless ``0 < support < min(Lx, Ly)/2``.
+
+    Parameters
+    ----------
+    support : float
+        The kernel's support (cut-off) radius, in box units.
+    Lx, Ly : float
+        Sides of the periodic box.
+
+    Raises
+    ------
+    ValueError
+        When the support is not positive or not below half the shorter side.
+    """
     if not (support > 0.0):
         raise ValueError(f"kernel support must be positive, got {support!r}")
     half = 0.5 * min(Lx, Ly)
@@ -38,12 +51,43 @@ def check_support(support, Lx, Ly):
 
 def axis_cells(support, L):
     """Cells along a side of length ``L``: as many as fit with a width of at least
-    ``support`` (at least 2, since ``support < L/2``)."""
+    ``support`` (at least 2, since ``support < L/2``).
+
+    Parameters
+    ----------
+    support : float
+        The kernel's support radius, the least width of a cell.
+    L : float
+        The side's length, in the support's units.
+
+    Returns
+    -------
+    int
+        ``floor(L / support)``, at least 1.
+    """
     return max(1, int(math.floor(L / support)))
 
 
 def grid_shape(support, Lx, Ly):
-    """``(ncx, ncy)`` of the cell grid for this support and box."""
+    """``(ncx, ncy)`` of the cell grid for this support and box.
+
+    Parameters
+    ----------
+    support : float
+        The kernel's support radius.
+    Lx, Ly : float
+        Sides of the periodic box.
+
+    Returns
+    -------
+    ncx, ncy : int
+        Cells along x and y (:func:`axis_cells`).
+
+    Raises
+    ------
+    ValueError
+        From :func:`check_support`, when the support is out of range.
+    """
     check_support(support, Lx, Ly)
     return axis_cells(support, Lx), axis_cells(support, Ly)
 
@@ -60,7 +104,22 @@ def _index(v, n):
 
 @nb.njit(cache=True, inline="always")
 def cell_index(x, y, fx, fy, ncx, ncy):
-    """The cell of a position folded into the box, ``fx = ncx / Lx``, ``fy = ncy / Ly``."""
+    """The cell of a position folded into the box, ``fx = ncx / Lx``, ``fy = ncy / Ly``.
+
+    Parameters
+    ----------
+    x, y : float
+        A position in ``[0, Lx) x [0, Ly)`` (out of range or non-finite: an edge cell).
+    fx, fy : float
+        ``ncx / Lx`` and ``ncy / Ly``, cells per unit length.
+    ncx, ncy : int
+        Cells along x and y.
+
+    Returns
+    -------
+    int
+        The row-major cell index ``cy * ncx + cx``, in ``[0, ncx * ncy)``.
+    """
     return _index(y * fy, ncy) * ncx + _index(x * fx, ncx)
 
 
@@ -115,6 +174,17 @@ class CellList:
     ``c`` (row-major, ``c = cy * ncx + cx``) in the sorted copies ``xs, ys, ms``;
     ``order[k]`` is the storage index of sorted slot ``k``; ``cell_of[i]`` is the cell of
     storage index ``i``.
+
+    Parameters
+    ----------
+    n : int
+        The number of particles.
+    support : float
+        The kernel's support radius (cells are at least this wide; :func:`check_support`).
+    Lx, Ly : float
+        Sides of the periodic box.
+    precision : {"float64", "float32"}
+        The float type of the sorted copies ``xs, ys, ms``.
     """
 
     #: chunks of the parallel counting sort: enough for the threads of this machine, and
@@ -138,14 +208,32 @@ class CellList:
 
     def build(self, x, y, mass, ids_ready=False):
         """Sort the particles into cells and fill the sorted copies; ``ids_ready``: the
-        drift has already written :attr:`cell_of` (:func:`.flows.drift`)."""
+        drift has already written :attr:`cell_of` (:func:`.flows.drift`).
+
+        Parameters
+        ----------
+        x, y : ndarray
+            Positions folded into the box, (n,), in storage order.
+        mass : ndarray
+            Masses, (n,), in storage order, of the list's precision.
+        ids_ready : bool
+            Whether :attr:`cell_of` already holds the cells of ``x, y``.
+        """
         if not ids_ready:
             _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_of)
         _counting_sort(self.cell_of, self.cell_start, self.order, self.hist, x, y, mass,
                        self.xs, self.ys, self.ms)
 
     def args(self):
-        """The arrays and sizes the gather loops take, in their order."""
+        """The arrays and sizes the gather loops take, in their order.
+
+        Returns
+        -------
+        tuple
+            ``(xs, ys, ms, order, cell_start, ncx, ncy, Lx, Ly)``: the sorted copies (n,) of the
+            list's precision, ``order`` (n,) int64, ``cell_start`` (ncx * ncy + 1,) int64, the
+            grid's shape and the box's sides.
+        """
         return (self.xs, self.ys, self.ms, self.order, self.cell_start, self.ncx, self.ncy,
                 self.Lx, self.Ly)
 
@@ -161,6 +249,18 @@ def reorder(order, arrays):
 
     One scratch buffer serves all arrays (items of at most 8 bytes), so reordering costs 8
     bytes per particle of extra memory, not a copy of the whole state.
+
+    Parameters
+    ----------
+    order : ndarray
+        (N,) int64, a permutation of ``range(N)`` (:attr:`CellList.order`).
+    arrays : iterable of ndarray
+        Arrays of shape (N,) and items of at most 8 bytes, each permuted in place.
+
+    Raises
+    ------
+    TypeError
+        For an array of another size or of wider items.
     """
     scratch = np.empty(8 * order.size, np.uint8)
     for a in arrays:
@@ -174,7 +274,25 @@ def reorder(order, arrays):
 @nb.njit(cache=True, inline="always")
 def block_cell(j, n, L):
     """Cell ``j`` of a block along a side of ``n`` cells (``-1 <= j <= n``): its index, and
-    the shift that brings its particles' image next to the block's centre cell."""
+    the shift that brings its particles' image next to the block's centre cell.
+
+    Parameters
+    ----------
+    j : int
+        The cell's index along the side, ``-1 <= j <= n`` (-1 and ``n`` the periodic
+        neighbours across the edges).
+    n : int
+        Cells along the side.
+    L : float
+        The side's length (0.0 where only the index is wanted).
+
+    Returns
+    -------
+    index : int
+        The cell's index in ``[0, n)``.
+    shift : float
+        ``-L``, 0 or ``L``, to add to its particles' coordinate.
+    """
     if j < 0:
         return j + n, -L
     if j >= n:
@@ -185,14 +303,46 @@ def block_cell(j, n, L):
 @nb.njit(cache=True, inline="always")
 def point_cell(x, L, n):
     """Cell index along a side for a coordinate ``x`` of any size (folded into the box;
-    0 also for a non-finite one) and the coordinate folded."""
+    0 also for a non-finite one) and the coordinate folded.
+
+    Parameters
+    ----------
+    x : float
+        The coordinate, anywhere.
+    L : float
+        The side's length.
+    n : int
+        Cells along the side.
+
+    Returns
+    -------
+    index : int
+        The cell's index in ``[0, n)``.
+    xf : float
+        ``x`` folded into ``[0, L)`` (up to rounding at the edge).
+    """
     xf = x - L * math.floor(x / L)
     return _index(xf * (n / L), n), xf
 
 
 @nb.njit(cache=True, inline="always")
 def min_image(d, L, half):
-    """Minimum-image separation for ``|d| < L`` (the all-pairs references)."""
+    """Minimum-image separation for ``|d| < L`` (the all-pairs references).
+
+    Parameters
+    ----------
+    d : float
+        A coordinate difference, ``|d| < L``.
+    L : float
+        The side's length.
+    half : float
+        ``L / 2``.
+
+    Returns
+    -------
+    float
+        ``d`` shifted by ``-L``, 0 or ``L`` into ``[-L/2, L/2]``.
+    """
     if d > half:
         return d - L
     if d < -half:
