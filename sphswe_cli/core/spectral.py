@@ -583,7 +583,7 @@ class SpectralSums:
                     0.49 * min(model.Lx, model.Ly))
         self._cells = CellList(state.n, width, model.Lx, model.Ly, state.precision)
         self._ids_ready = False
-        self._mass_coef = None
+        self._mass_coef = self._number_coef = None
         self._scaled = None  # the particles' positions as the NUFFTs take them
         self._factors = None  # What / A and its i kappa multiples, made on first use
         self._scaled_finite = True
@@ -647,10 +647,12 @@ class SpectralSums:
         """
         s = self.state
         out = np.empty(s.n, s.precision) if out is None else out
-        if weights is None:
-            coef = self._masses()
-        else:
-            coef = self._type1([np.asarray(weights, dtype=np.float64)])[0]
+        if weights is None:  # as the force's pass computes it (:meth:`acceleration`)
+            cm = self._masses()
+            out[:] = self._type2_packed(self._particles(),
+                                        [(cm, None), (self._number_coef, None)])[0].real
+            return out
+        coef = self._type1([np.asarray(weights, dtype=np.float64)])[0]
         out[:] = self._type2(self._particles(), [(coef, None)])[0]
         return out
 
@@ -674,26 +676,18 @@ class SpectralSums:
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
         symmetric = m.momentum == "3.7"
-        need_n = symmetric or ndens is not None
-        if need_n:
-            cm, cn = self._type1([s.mass, np.ones(s.n)])
-            self._mass_coef = cm
-        else:
-            cm = self._masses()
+        cm = self._masses()
+        cn = self._number_coef
         fields = [(cm, "x"), (cm, "y")]
         if symmetric:
             fields += [(cn, "x"), (cn, "y")]
-        if depth is not None:
-            fields.append((cm, None))
-            if ndens is not None:
-                fields.append((cn, None))
         sums = self._type2_packed(self._particles(), fields)
         if symmetric:
             _unpack_symmetric(sums[0], sums[1], s.mass, -0.5 * m.c0, ax, ay)
         else:
             _unpack(sums[0], -m.c0, ax, ay)
-        if depth is not None:
-            rest = sums[2 if symmetric else 1]
+        if depth is not None:  # its own transform: the force's bits stay the same
+            rest = self._type2_packed(self._particles(), [(cm, None), (cn, None)])[0]
             depth[:] = rest.real
             if ndens is not None:
                 ndens[:] = rest.imag
@@ -740,7 +734,10 @@ class SpectralSums:
         ndarray
             The number density at each storage slot.
         """
-        return self.depth_at_particles(weights=np.ones(self.state.n))
+        self._masses()
+        rest = self._type2_packed(self._particles(),
+                                  [(self._mass_coef, None), (self._number_coef, None)])[0]
+        return np.ascontiguousarray(rest.imag)
 
     def fields_at(self, x, y, *, shepard=False, ndens=None):
         """Depth, u, v, vorticity (the exact curl of the interpolant) and hq at points, as
@@ -787,11 +784,17 @@ class SpectralSums:
     # -- transforms ----------------------------------------------------------------------
 
     def _masses(self):
+        """The masses' coefficients, and the unit weights' (``_number_coef``), from one
+        complex transform of ``m + i``, kept until the particles move. Every sum at the
+        particles takes them from here, and the force is never packed with anything else,
+        so a force comes out the same bits whether or not the depth is asked with it: a
+        resumed run recomputes the force its checkpoint left, and goes on bit for bit."""
         if self._mass_coef is None:
             if self._complex_mass is None:  # (kept until the storage is permuted)
-                self._complex_mass = np.asarray(self.state.mass, dtype=np.complex128)
-            self._mass_coef = self._type1([self._complex_mass],
-                                          out=self._buffer("masses", self.modes.shape))[0]
+                self._complex_mass = np.asarray(self.state.mass, dtype=np.float64) + 1j
+            self._mass_coef, self._number_coef = self._type1(
+                [self.state.mass, None], packed=[self._complex_mass],
+                out=self._buffer("masses", self.modes.shape))
         return self._mass_coef
 
     def _buffer(self, key, shape):
@@ -856,18 +859,20 @@ class SpectralSums:
             self._points_of[key] = points
         return plan
 
-    def _type1(self, strengths, out=None):
+    def _type1(self, strengths, out=None, packed=None):
         """``c(kappa) = sum_j w_j e^{-i kappa.X_j}`` for each strength vector, on the modes.
 
         The strengths are real, so each ``c`` is Hermitian (``c(-kappa) = conj c(kappa)``, on
         the grid's symmetric modes): two of them go through one complex transform as
         ``w_1 + i w_2`` and are parted by that symmetry, which halves the transforms. ``out``:
-        where a single strength's transform is written (it is returned as is)."""
+        where a single strength's transform is written (it is returned as is); ``packed``:
+        the complex rows of the first pairs, made already (their strengths are not read)."""
         points = self._particles()
         if not self._scaled_finite:
             return [np.full(self.modes.shape, np.nan + 0j) for _ in strengths]
-        pairs = [np.asarray(strengths[i], dtype=np.float64) + 1j * strengths[i + 1]
-                 for i in range(0, len(strengths) - 1, 2)]
+        done = list(packed or ())
+        pairs = done + [np.asarray(strengths[i], dtype=np.float64) + 1j * strengths[i + 1]
+                        for i in range(2 * len(done), len(strengths) - 1, 2)]
         if len(strengths) % 2:
             pairs.append(np.asarray(strengths[-1], dtype=np.complex128))
         plan = self._plan(1, len(pairs), points)

@@ -69,8 +69,8 @@ def stop_after(proc, path, n, sig, timeout=120.0):
     return proc.communicate(timeout=120)
 
 
-def assert_same_data(a_dir, b_dir):
-    for name in FILES:
+def assert_same_data(a_dir, b_dir, files=FILES):
+    for name in files:
         with xr.open_dataset(a_dir / name, decode_times=False) as a, \
                 xr.open_dataset(b_dir / name, decode_times=False) as b:
             assert a.sizes == b.sizes, name
@@ -194,3 +194,37 @@ def test_a_finished_run_is_extended(reference, scenario, tmp_path):
     bad = sphswe("run", "--resume", run, "--set", "physics.f0=2")
     out, err = bad.communicate(timeout=600)
     assert bad.returncode == 2 and "physics.f0" in err and "Traceback" not in err
+
+
+SPECTRAL = """\
+particles:
+  count: 400
+initial:
+  preset: random_balanced
+time:
+  scheme: verlet
+  steps: 100
+output:
+  every_steps: 10
+diagnostics:
+  every_steps: 1
+checkpoint:
+  every_steps: 10
+"""
+
+
+def test_a_spectral_run_resumed_is_bitwise_the_uninterrupted_run(tmp_path):
+    """The periodic kernel's sums (NUFFT): the force a resume recomputes is the one the
+    uninterrupted run had with the depth fused into it. (Before the force was kept out of
+    the depth's transform, the first step after a resume differed by 1e-16, which this
+    noisy flow amplified to 2e-5 in E by step 1,000.)"""
+    scene = tmp_path / "spectral.yaml"
+    scene.write_text(SPECTRAL)
+    whole, part = tmp_path / "WHOLE", tmp_path / "PART"
+    for args in (("run", scene, "-o", whole), ("run", scene, "-o", part, "--set",
+                                               "time.steps=20"),
+                 ("run", "--resume", part, "--set", "time.steps=100")):
+        proc = sphswe(*args, "-q", "--threads", 1)
+        _, err = proc.communicate(timeout=600)
+        assert proc.returncode == 0, err
+    assert_same_data(whole, part, files=FILES[:3])
