@@ -355,9 +355,11 @@ class Stepper:
         """Everything the next step depends on, as a flat dict of arrays: the state in
         storage order and the loops. A stepper rebuilt by :meth:`restore` continues bit for
         bit as this one would: the force cached for the next kick is not saved but
-        recomputed, and it comes out identical because the cell list is a stable sort of
-        the storage order and every particle's sum runs in that order. The arrays are the
-        stepper's own, not copies: save them before the next step.
+        recomputed by :meth:`restore` at once, in the saved storage order (a step that
+        begins by reordering the storage permutes the cached force; a force computed after
+        the reorder would sum in another order, and the spectral sums would differ in the
+        last bits). The arrays are the stepper's own, not copies: save them before the
+        next step.
 
         Returns
         -------
@@ -400,6 +402,7 @@ class Stepper:
         out = cls(model, state, float(data["stepper_dt"]), scheme=scheme,
                   reorder_every=reorder_every, tracers=tracers, chains=chains)
         out.force_evaluations = int(data["stepper_force_evaluations"])
+        out.prime()  # the cached force, before the next step may reorder the storage
         return out
 
     # -- stepping ------------------------------------------------------------------------

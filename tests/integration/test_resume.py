@@ -213,16 +213,18 @@ checkpoint:
 """
 
 
-def test_a_spectral_run_resumed_is_bitwise_the_uninterrupted_run(tmp_path):
-    """The periodic kernel's sums (NUFFT): the force a resume recomputes is the one the
-    uninterrupted run had with the depth fused into it. (Before the force was kept out of
-    the depth's transform, the first step after a resume differed by 1e-16, which this
-    noisy flow amplified to 2e-5 in E by step 1,000.)"""
+@pytest.mark.parametrize("at", [20, 80])
+def test_a_spectral_run_resumed_is_bitwise_the_uninterrupted_run(tmp_path, at):
+    """The periodic kernel's sums (NUFFT) depend on the storage order: the force a resume
+    recomputes is the one the uninterrupted run had with the depth fused into it, and it
+    is computed before the first step reorders the storage (step 80: the particles are
+    put in cell order every 16 steps). Before, the first step after a resume differed by
+    1e-16, which this noisy flow amplified to 2e-5 in E by step 1,000."""
     scene = tmp_path / "spectral.yaml"
     scene.write_text(SPECTRAL)
     whole, part = tmp_path / "WHOLE", tmp_path / "PART"
     for args in (("run", scene, "-o", whole), ("run", scene, "-o", part, "--set",
-                                               "time.steps=20"),
+                                               f"time.steps={at}"),
                  ("run", "--resume", part, "--set", "time.steps=100")):
         proc = sphswe(*args, "-q", "--threads", 1)
         _, err = proc.communicate(timeout=600)
