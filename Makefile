@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow fuzz bench precision lint docs demo tradeoff clean
+.PHONY: test test-fast slow fuzz bench bench-sweep precision lint docs demo tradeoff clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,11 @@ fuzz: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --output benchmarks/results.json --readme docs/performance.md
+
+# What a sweep of 1,000 short runs costs beyond the runs (about 8 minutes on 2 cores):
+# benchmarks/sweep_results.json and the table in docs/sweeps.md.
+bench-sweep: $(STAMP)
+	$(PY) benchmarks/bench_sweep.py --runs 1000 --workers 2 --docs docs/sweeps.md
 
 # What precision: float32 costs in accuracy and gains in speed (about 70 s):
 # the table in experiments/precision/results.md and docs/performance.md.

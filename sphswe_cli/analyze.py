@@ -429,6 +429,8 @@ def rows(reports):
     for r in reports:
         flat = _flatten(r["scenario"])
         row = {"run": r["path"], "status": r["status"]}
+        if r.get("sweep"):  # a sweep's summary: the run's name, key and whether it resumed
+            row.update({f"sweep_{k}": r["sweep"][k] for k in ("name", "key", "resumed")})
         for k in varied:
             row[k] = flat.get(k)
         for e in ("E", "H"):

@@ -103,6 +103,26 @@ def run_lock(run_dir):
         f.close()
 
 
+def locked_by(run_dir):
+    """Who holds the lock of ``run_dir`` (the text :func:`run_lock` wrote), or None when no
+    live process does."""
+    p = rundir.strip_partial(run_dir)
+    path = p.parent / f".{p.name}.lock"
+    if path.is_symlink() or not path.is_file():
+        return None
+    try:
+        f = open(path)
+    except OSError:
+        return None
+    with f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return f.read(200).strip() or "another process"
+        fcntl.flock(f, fcntl.LOCK_UN)
+        return None
+
+
 def find_resumable(path):
     """``(run_dir, directory holding the files)`` for ``RUN`` or ``RUN.partial``."""
     if not str(path).strip():

@@ -14,32 +14,41 @@ A sweep file (YAML) names a base scenario, a grid of overrides and a run-name te
     set: ["time.t_end=2.0"]      # overrides for every run (optional)
 
 Every run is validated (resolved and planned) before any starts, so a bad key stops the
-sweep with exit 2 and nothing written. Each run is ``sphswe run`` in a subprocess on a
-worker (one thread unless ``--threads-per-run``), writing ``DIR/NAME`` exactly as the
-command would: a complete run is skipped, a stopped one resumed; a failed run does not stop
-the others; a lost worker's task is retried. The sweep ends with ``DIR/summary.json`` and
-``DIR/summary.csv`` (the analyze report of every run, failures with their messages).
+sweep with exit 2 and nothing written. Each run is one task, run in the worker's own
+process (one thread unless ``--threads-per-run``), writing ``DIR/NAME`` exactly as ``sphswe
+run`` would: a complete run is skipped, a stopped one resumed; a failed run does not stop
+the others; a lost worker's task is retried, and resumes the run from its checkpoint. A
+worker serves many runs, so a short run pays no interpreter start, import or compiled-code
+load of its own (docs/sweeps.md has the overhead measured).
+
+Where: a LocalCluster, a running scheduler, or batch jobs through dask-jobqueue
+(``--cluster slurm|pbs|lsf|sge``), whose runs pause with a checkpoint a little before the
+job's walltime and resume in the next job. The sweep ends with ``DIR/summary.json`` and
+``DIR/summary.csv``: the analyze report of every run keyed by its name and a stable hash
+of its grid values (a sweep run again or extended updates and appends, never duplicates),
+and the failures with their messages.
 """
 
-import ctypes
 import hashlib
 import itertools
 import json
 import math
 import os
 import re
-import signal
-import subprocess
-import sys
+import shlex
 import time
+import warnings
 from pathlib import Path
 
+import numba
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from . import analyze, rundir, runner
 from ._version import __version__
-from .errors import InputError
+from .destination import locked_by
+from .errors import InputError, SphsweError
 from .plan import make_plan
+from .progress import NullProgress
 from .scenario import yaml12
 from .scenario.resolve import format_validation_error, parse_yaml, resolve
 from .section import Section
@@ -187,78 +196,16 @@ def load(path):
     return base_text, where, runs
 
 
-def check(base_text, where, runs):
-    """Resolve and plan every run (no state is built): the first bad one is an
-    :class:`InputError` naming the run."""
-    data = parse_yaml(base_text, where)
-    for name, overrides, _ in runs:
-        try:
-            sc, params = resolve(data, overrides, where)
-            make_plan(sc, params)
-        except InputError as exc:
-            raise InputError(f"sweep run {name!r}: {exc}") from None
-
-
-def _die_with_parent():
-    """In the child, before exec: the kernel kills it (SIGKILL) when its parent, the worker,
-    dies, so that a lost worker leaves no run writing behind it (Linux; elsewhere a no-op)."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
-def run_one(scenario_path, run_dir, overrides, threads):
-    """One run of the sweep (on a worker): skip it if complete, resume it if stopped (from
-    its last checkpoint), else start it afresh. Returns ``{"run", "status", "message",
-    "seconds"}``."""
+def plan_one(base_text, where, name, overrides):
+    """Resolve and plan one run of the sweep (no state is built), in a worker: returns
+    ``(scenario, params, plan, None, seconds)``, or ``(None, None, None, message,
+    seconds)`` naming the run and what is wrong with it."""
     t0 = time.perf_counter()
-    run_dir = Path(run_dir)
-    if rundir.completed(run_dir):
-        return {"run": str(run_dir), "status": "skipped", "message": "complete already",
-                "seconds": 0.0}
-    cmd = [sys.executable, "-m", "sphswe_cli.cli", "run"]
-    if runner.resumable(run_dir):
-        cmd += ["--resume", str(run_dir)]
-    else:  # nothing, or files without a checkpoint (stopped before its first): start again
-        cmd += [str(scenario_path), "-o", str(run_dir), "--overwrite"]
-        for item in overrides:
-            cmd += ["--set", item]
-    cmd += ["-q", "--threads", str(threads)]
-    env = dict(os.environ, NUMBA_NUM_THREADS=str(max(threads, 1)))
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env,
-                          preexec_fn=_die_with_parent)
-    errors = [ln.removeprefix("sphswe: error: ") for ln in proc.stderr.splitlines()
-              if ln.startswith("sphswe: error")]
-    if proc.returncode != 0 and not errors:
-        errors = proc.stderr.strip().splitlines()[-1:] or [f"killed by signal "
-                                                            f"{-proc.returncode}"]
-    return {"run": str(run_dir),
-            "status": "done" if proc.returncode == 0 else f"failed (exit {proc.returncode})",
-            "message": errors[0] if errors else "", "seconds": time.perf_counter() - t0}
-
-
-def summarize(out, outcomes):
-    """Write ``summary.json`` and ``summary.csv`` in ``out``: the analyze report of every
-    run that has files, and every failure with its message."""
-    reports, failures = [], []
-    for o in outcomes:
-        if o["status"].startswith("failed"):
-            failures.append(o)
-        if analyze.is_run(o["run"]):
-            try:
-                reports.append(analyze.summarize(o["run"]))
-            except InputError as exc:
-                failures.append(dict(o, message=str(exc)))
-    tmp = Path(out) / ".summary.json.tmp"
-    tmp.write_text(json.dumps({"runs": reports, "varied": analyze.varied_keys(reports),
-                               "failures": failures}, indent=2) + "\n")
-    os.replace(tmp, Path(out) / "summary.json")
-    if reports:
-        tmp = Path(out) / ".summary.csv.tmp"
-        tmp.write_text(analyze.as_csv(reports))
-        os.replace(tmp, Path(out) / "summary.csv")
-    return reports, failures
+    try:
+        sc, params = resolve(parse_yaml(base_text, where), overrides, where)
+        return sc, params, make_plan(sc, params), None, time.perf_counter() - t0
+    except InputError as exc:
+        return None, None, None, f"sweep run {name!r}: {exc}", time.perf_counter() - t0
 
 
 def _sweep_directory(out):
@@ -285,10 +232,363 @@ def _sweep_directory(out):
     return out
 
 
-def sweep(path, out, *, workers=None, scheduler=None, threads_per_run=1, echo=print):
-    """Run the sweep file ``path`` into ``out``; returns ``(reports, failures)``."""
+#: the schedulers ``--cluster`` takes, and their dask-jobqueue cluster classes
+CLUSTERS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "lsf": "LSFCluster",
+            "sge": "SGECluster"}
+#: the worker resource that keeps one run at a time on a batch job's worker
+RUN_RESOURCE = "sphswe_run"
+#: how long before the job's walltime a run pauses: this fraction of the walltime, at
+#: least MARGIN_MIN_S, at most half of it (time to write the checkpoint and close)
+MARGIN_FRACTION, MARGIN_MIN_S = 0.05, 60.0
+#: how often the sweep's progress line is printed (a failure is told at once)
+PROGRESS_SECONDS = 5.0
+#: how often the batch jobs are checked, and lost ones submitted again
+SUPERVISE_SECONDS = 5.0
+#: a paused run is submitted again; this many pauses in a row without a step stop it
+STALLED_PAUSES = 2
+#: how long a run's task waits for an earlier attempt that still holds the run (a worker
+#: the scheduler gave up on, still finishing its block before it closes)
+LOCK_WAIT_S = 600.0
+
+
+def run_key(values):
+    """A stable hash (16 hex digits) of a run's grid values: the same values give the same
+    key in every sweep, whatever the order of the keys or the run's name."""
+    text = json.dumps({k: values[k] for k in sorted(values)}, sort_keys=True,
+                      separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class _Collect(NullProgress):
+    """A run's progress in a sweep: nothing shown, its warnings kept for the summary."""
+
+    def __init__(self):
+        self.warnings = []
+
+    def warn(self, message):
+        self.warnings.append(message)
+
+
+def _time_left(walltime_s):
+    """Minutes a run may take on this worker before its job's walltime (less the margin),
+    counted from the worker process's start; None without a walltime."""
+    if walltime_s is None:
+        return None
+    import psutil  # with dask.distributed, which runs this
+
+    margin = min(max(MARGIN_FRACTION * walltime_s, MARGIN_MIN_S), 0.5 * walltime_s)
+    elapsed = time.time() - psutil.Process().create_time()
+    return max(walltime_s - margin - elapsed, 1.0) / 60.0
+
+
+def _command_line(scenario_path, run_dir, overrides, resume):
+    words = (["sphswe", "run", "--resume", str(run_dir)] if resume else
+             ["sphswe", "run", str(scenario_path), "-o", str(run_dir), "--overwrite",
+              *[w for item in overrides for w in ("--set", item)]])
+    return " ".join(shlex.quote(w) for w in words) + " (sphswe sweep)"
+
+
+def run_one(planned, scenario_path, run_dir, overrides, threads, walltime_s=None):
+    """One run of the sweep, in the worker's process: skip it if complete, resume it if
+    stopped (from its last checkpoint), else start it afresh from ``planned`` (what
+    :func:`plan_one` gave; ``scenario_path`` and ``overrides`` for the command line the
+    files record), exactly as ``sphswe run`` would; then its analyze report.
+    ``walltime_s``: the batch job's walltime, so that the run pauses (checkpointed) before
+    the job ends.
+
+    Returns ``{"run", "status" (done, skipped, paused or "failed (exit N)"), "message",
+    "resumed", "steps", "warnings", "report", "run_seconds", "report_seconds",
+    "seconds"}``; never raises for a run that fails."""
+    t0 = time.perf_counter()
+    run_dir = Path(run_dir)
+    out = {"run": str(run_dir), "status": "done", "message": "", "resumed": False,
+           "steps": None, "warnings": [], "report": None}
+    progress = _Collect()
+    waited = _wait_for_lock(run_dir)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            if rundir.completed(run_dir):
+                out.update(status="done" if waited else "skipped",
+                           message="completed by an earlier attempt" if waited else
+                           "complete already")
+            else:
+                numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+                max_wall = _time_left(walltime_s)
+                if runner.resumable(run_dir):
+                    out["resumed"] = True
+                    result = runner.resume(
+                        run_dir, progress=progress, max_wall=max_wall,
+                        command_line=_command_line(scenario_path, run_dir, overrides, True))
+                else:  # nothing, or files without a checkpoint: start again
+                    sc, params, plan = planned
+                    prepared = runner.prepare(sc, params, run_dir, overwrite=True,
+                                              plan=runner.check_space(run_dir, plan))
+                    progress.warnings += list(prepared.plan.warnings)
+                    result = runner.start_prepared(
+                        prepared, progress=progress, max_wall=max_wall,
+                        command_line=_command_line(scenario_path, run_dir, overrides, False))
+                out.update(status="paused" if result.status == "paused" else "done",
+                           steps=result.steps)
+    except SphsweError as exc:
+        out.update(status=f"failed (exit {exc.exit_code})", message=_one_line(exc))
+    except Exception as exc:  # a bug: told in the summary, and the other runs go on
+        out.update(status="failed (exit 1)", message=f"{type(exc).__name__}: "
+                   f"{_one_line(exc)}")
+    out["run_seconds"] = time.perf_counter() - t0
+    out["warnings"] = progress.warnings
+    if out["status"] != "paused" and analyze.is_run(run_dir):
+        try:
+            out["report"] = analyze.summarize(run_dir)
+        except InputError as exc:
+            out.update(status="failed (exit 2)", message=_one_line(exc))
+    out["seconds"] = time.perf_counter() - t0
+    out["report_seconds"] = out["seconds"] - out["run_seconds"]
+    return out
+
+
+def _wait_for_lock(run_dir):
+    """Wait (up to :data:`LOCK_WAIT_S`) while another process holds the run: an earlier
+    attempt on a worker the scheduler has given up on may still be ending its block.
+    Returns whether it waited."""
+    deadline, waited = time.monotonic() + LOCK_WAIT_S, False
+    while locked_by(run_dir) is not None and time.monotonic() < deadline:
+        waited = True
+        time.sleep(0.5)
+    return waited
+
+
+def _one_line(exc):
+    return str(exc).replace("\n", "\\n")
+
+
+def _read_summary(out):
+    try:
+        data = json.loads((Path(out) / "summary.json").read_text())
+        return [r for r in data.get("runs", []) if isinstance(r, dict) and "sweep" in r]
+    except (OSError, ValueError, AttributeError):
+        return []
+
+
+def summarize(out, outcomes):
+    """Write ``summary.json`` and ``summary.csv`` in ``out``: the analyze report of every
+    run that has files, keyed by its name and :func:`run_key` (``sweep`` in each report),
+    and this sweep's failures with their messages.
+
+    A summary already there is kept and updated: a run met again replaces its entry (and
+    stays marked ``resumed`` if it ever was), a new one is appended, so a sweep run again
+    or extended never lists a run twice. Returns ``(reports, failures)``."""
+    entries = {r["sweep"]["key"]: r for r in _read_summary(out)}
+    failures = []
+    for o in outcomes:
+        if o["status"].startswith("failed"):
+            failures.append({k: o[k] for k in ("run", "name", "key", "status", "message")})
+        if o.get("report") is None:
+            continue
+        old = entries.get(o["key"], {}).get("sweep", {})
+        entries[o["key"]] = dict(o["report"], sweep={
+            "name": o["name"], "key": o["key"], "values": o["values"],
+            "resumed": bool(o["resumed"] or old.get("resumed")),
+            "pauses": int(o.get("pauses", 0) + (old.get("pauses", 0) if
+                                                 o["status"] == "skipped" else 0)),
+            "warnings": o["warnings"] or old.get("warnings", []),
+            # where its time went in the workers: its planning, the run (as sphswe run
+            # would spend it, files and checks included) and its analyze report; a run
+            # skipped keeps the times of the sweep that ran it
+            "seconds": old.get("seconds", {}) if o["status"] == "skipped" else
+            {k: round(o.get(f"{k}_seconds", 0.0), 6) for k in ("plan", "run", "report")}})
+    reports = list(entries.values())
+    tmp = Path(out) / ".summary.json.tmp"
+    tmp.write_text(json.dumps({"runs": reports, "varied": analyze.varied_keys(reports),
+                               "failures": failures}, indent=2) + "\n")
+    os.replace(tmp, Path(out) / "summary.json")
+    if reports:
+        tmp = Path(out) / ".summary.csv.tmp"
+        tmp.write_text(analyze.as_csv(reports))
+        os.replace(tmp, Path(out) / "summary.csv")
+    return reports, failures
+
+
+def walltime_seconds(text, kind):
+    """A batch system's walltime text in seconds: ``[D-]HH:MM:SS`` everywhere; two fields
+    are ``HH:MM`` for LSF and ``MM:SS`` elsewhere; one is minutes for SLURM and LSF,
+    seconds for PBS and SGE. Raises :class:`InputError`."""
+    s = str(text).strip()
+    days = 0
+    if "-" in s:
+        d, _, s = s.partition("-")
+        days = d
+    try:
+        parts = [float(p) for p in s.split(":")]
+        days = float(days)
+    except ValueError:
+        raise InputError(f"--cluster {kind}: walltime {text!r} is not [D-]HH:MM:SS") from None
+    if len(parts) == 3:
+        h, m, sec = parts
+    elif len(parts) == 2:
+        (h, m), sec = (parts, 0.0) if kind == "lsf" else ((0.0, parts[0]), parts[1])
+    elif len(parts) == 1:
+        h, m, sec = (0.0, parts[0], 0.0) if kind in ("slurm", "lsf") else (0.0, 0.0, parts[0])
+    else:
+        raise InputError(f"--cluster {kind}: walltime {text!r} is not [D-]HH:MM:SS")
+    total = ((days * 24 + h) * 60 + m) * 60 + sec
+    if not total > 0:
+        raise InputError(f"--cluster {kind}: walltime {text!r} must be positive")
+    return total
+
+
+def cluster_options(items):
+    """``--cluster-option KEY=VALUE`` items as keyword arguments (each value read as YAML:
+    ``cores=4`` an integer, ``job_extra_directives=[--qos=low]`` a list)."""
+    out = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip().isidentifier():
+            raise InputError(f"--cluster-option {item!r}: give KEY=VALUE, e.g. queue=short")
+        try:
+            out[key.strip()] = yaml12.load(value) if value.strip() else ""
+        except Exception:
+            out[key.strip()] = value
+    return out
+
+
+def job_cluster(kind, options, threads_per_run):
+    """The dask-jobqueue cluster of ``kind`` (no job submitted yet) and its walltime in
+    seconds. Its settings are dask's jobqueue configuration (``jobqueue.<kind>.*``) with
+    ``options`` over them; each worker runs one run at a time (the
+    :data:`RUN_RESOURCE`) and retires a little before the walltime, so that the next job
+    takes its place."""
+    if kind not in CLUSTERS:
+        raise InputError(f"--cluster {kind!r}: choose among {', '.join(CLUSTERS)}")
+    try:
+        import dask
+        import dask_jobqueue
+    except ImportError:
+        raise InputError("--cluster needs dask-jobqueue: pip install 'sphswe[cluster]'") \
+            from None
+    kwargs = dict(options)
+    walltime = kwargs.get("walltime", dask.config.get(f"jobqueue.{kind}.walltime", None))
+    if walltime is None:
+        raise InputError(f"--cluster {kind}: no walltime; set jobqueue.{kind}.walltime in "
+                         "dask's configuration or give --cluster-option walltime=HH:MM:SS")
+    wall_s = walltime_seconds(walltime, kind)
+    margin = min(max(MARGIN_FRACTION * wall_s, MARGIN_MIN_S), 0.5 * wall_s)
+    extra = list(kwargs.pop("worker_extra_args", None) or
+                 dask.config.get(f"jobqueue.{kind}.worker-extra-args", None) or [])
+    if "--lifetime" not in extra:
+        extra += ["--lifetime", f"{max(wall_s - margin / 2, 1.0):.0f}s"]
+    extra += ["--resources", f"{RUN_RESOURCE}=1"]
+    kwargs.setdefault("processes", max(1, int(kwargs.get(
+        "cores", dask.config.get(f"jobqueue.{kind}.cores", None) or 1)) // threads_per_run))
+    try:
+        cluster = getattr(dask_jobqueue, CLUSTERS[kind])(worker_extra_args=extra, **kwargs)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"--cluster {kind}: dask-jobqueue's {CLUSTERS[kind]} refused the "
+                         f"settings: {_one_line(exc)} (from --cluster-option or "
+                         f"jobqueue.{kind} in dask's configuration)") from None
+    return cluster, wall_s
+
+
+def _usable_cores():
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+class _Tally:
+    """The sweep's counts, rate and ETA, told on ``echo`` at most every
+    :data:`PROGRESS_SECONDS` (and at once for a failure, and at the end)."""
+
+    def __init__(self, total, echo):
+        self.total, self.echo = total, echo
+        self.counts = {"done": 0, "skipped": 0, "failed": 0}
+        self.t0 = self.last = time.perf_counter()
+        self.ran = 0
+
+    def add(self, o, running, force=False):
+        """Count the outcome ``o``; ``running()`` the runs going now (asked only to tell)."""
+        status = "failed" if o["status"].startswith("failed") else o["status"]
+        if status in self.counts:
+            self.counts[status] += 1
+        if status != "skipped":
+            self.ran += 1
+        now = time.perf_counter()
+        if force or status == "failed" or now - self.last >= PROGRESS_SECONDS:
+            self.tell(running(), o if status == "failed" else None)
+
+    def tell(self, running, failed=None):
+        self.last = now = time.perf_counter()
+        c = self.counts
+        ended = sum(c.values())
+        left = self.total - ended
+        rate = self.ran / (now - self.t0) if now > self.t0 else 0.0
+        eta = f"ETA {left / rate:.0f} s" if rate > 0 and left else "ETA –"
+        self.echo(f"sphswe: sweep {ended}/{self.total}: {c['done']} done, {c['skipped']} "
+                  f"skipped, {c['failed']} failed, {min(running, left)} running, "
+                  f"{left} to go; {rate:.3g} runs/s, {eta}"
+                  + (f" ({failed['name']}: {failed['message']})" if failed else ""))
+
+
+def sweep(path, out, *, workers=None, scheduler=None, cluster=None, cluster_option=(),
+          max_jobs=None, threads_per_run=1, echo=print):
+    """Run the sweep file ``path`` into ``out``; returns ``(reports, failures)``.
+
+    Where: a LocalCluster of ``workers`` processes (default: the usable cores over
+    ``threads_per_run``), the dask scheduler at ``scheduler``, or batch jobs of ``cluster``
+    (``slurm``, ``pbs``, ``lsf``, ``sge``; :func:`job_cluster`, ``cluster_option`` its
+    ``KEY=VALUE`` settings), as many as there are runs to do, at most ``max_jobs``."""
+    if cluster is not None and scheduler is not None:
+        raise InputError("--cluster and --scheduler: give one of them")
+    if cluster is None and (cluster_option or max_jobs is not None):
+        raise InputError("--cluster-option and --max-jobs need --cluster")
+    options = cluster_options(cluster_option)
     base_text, where, runs = load(path)
-    check(base_text, where, runs)
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError("sphswe sweep needs dask.distributed: pip install 'sphswe[sweep]'") \
+            from None
+    walltime_s, resources = None, None
+    if cluster is not None:
+        deployed, walltime_s = job_cluster(cluster, options, threads_per_run)
+        resources = {RUN_RESOURCE: 1}
+    elif scheduler is None:
+        n = workers or max(1, _usable_cores() // max(threads_per_run, 1))
+        deployed = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                dashboard_address=None, silence_logs=50)
+    else:
+        deployed = None
+    try:
+        client = Client(deployed if deployed is not None else scheduler)
+    except BaseException:
+        if deployed is not None:
+            deployed.close()
+        raise
+    try:
+        return _run_sweep(client, deployed, as_completed, base_text, where, runs, out,
+                          cluster=cluster, max_jobs=max_jobs, walltime_s=walltime_s,
+                          resources=resources, threads_per_run=threads_per_run, echo=echo)
+    finally:
+        client.close()
+        if deployed is not None:
+            deployed.close()
+
+
+def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, cluster,
+               max_jobs, walltime_s, resources, threads_per_run, echo):
+    jobs = None
+    if cluster is not None:
+        todo = sum(not rundir.completed(Path(out) / name) for name, _, _ in runs)
+        jobs = max(1, min(todo, max_jobs or todo))
+        deployed.scale(jobs=jobs)
+    # every run planned before any starts (in the workers, once: each run takes its plan)
+    plans = client.gather(client.map(plan_one, [base_text] * len(runs), [where] * len(runs),
+                                     [name for name, _, _ in runs],
+                                     [overrides for _, overrides, _ in runs],
+                                     pure=False, resources=resources))
+    bad = next((plan[3] for plan in plans if plan[3] is not None), None)
+    if bad is not None:
+        raise InputError(bad)
     out = _sweep_directory(out)
     for name, _, _ in runs:  # the naming rule makes this so; checked all the same
         if (out / name).resolve().parent != out.resolve() or (out / name).is_symlink():
@@ -296,42 +596,71 @@ def sweep(path, out, *, workers=None, scheduler=None, threads_per_run=1, echo=pr
     scenario_path = out / "base.yaml"
     if not scenario_path.exists() or scenario_path.read_text() != base_text:
         scenario_path.write_text(base_text)
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise InputError("sphswe sweep needs dask.distributed: pip install 'sphswe[sweep]'") \
-            from None
-    cluster = None
-    if scheduler is None:
-        n = workers or max(1, (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                               else os.cpu_count() or 1) // max(threads_per_run, 1))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=50)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
-        futures = [client.submit(run_one, scenario_path.resolve(), (out / name).resolve(),
-                                 overrides, threads_per_run, key=f"sphswe-run-{name}",
-                                 pure=False, retries=2)
-                   for name, overrides, _ in runs]
-        outcomes, counts = [], {"done": 0, "skipped": 0, "failed": 0}
-        for fut in as_completed(futures):
+    meta = {str((out / name).resolve()): (name, run_key(values), values, overrides, plan[:3])
+            for (name, overrides, values), plan in zip(runs, plans)}
+    plan_seconds = {run: plan[4] for run, plan in zip(meta, plans)}
+
+    def submit(run, attempt):
+        name, _, _, overrides, planned = meta[run]
+        return client.submit(run_one, planned, scenario_path.resolve(), Path(run), overrides,
+                             threads_per_run, walltime_s, key=f"sphswe-run-{name}-{attempt}",
+                             pure=False, retries=2, resources=resources)
+
+    futures = {submit(run, 0): (run, 0) for run in meta}
+    tally, outcomes = _Tally(len(meta), echo), []
+    pauses, stalled, last_steps = {}, {}, {}
+    pool = as_completed(futures)
+    threads = lambda: max(1, sum(client.nthreads().values()))  # noqa: E731
+    pending = len(futures)
+    while pending:
+        try:
+            batch = pool.next_batch(block=True) if cluster is None else \
+                _next_or_none(pool, SUPERVISE_SECONDS)
+        except StopIteration:
+            break
+        if cluster is not None:
+            deployed.scale(jobs=jobs)  # a lost or retired job is submitted again
+        for fut in batch:
+            run, attempt = futures.pop(fut)
+            pending -= 1
             try:
                 o = fut.result()
-            except Exception as exc:  # the task itself failed (its worker died, retries spent)
-                o = {"run": "?", "status": "failed (lost)", "message": str(exc), "seconds": 0}
+            except Exception as exc:  # the task itself failed (its worker lost, retries
+                o = {"run": run, "status": "failed (lost)", "message": _one_line(exc),
+                     "resumed": False, "warnings": [], "report": None}  # spent)
+            name, key, values, _, _ = meta[run]
+            o.update(name=name, key=key, values=values, plan_seconds=plan_seconds[run])
+            if o["status"] == "paused":
+                pauses[run] = pauses.get(run, 0) + 1
+                progressed = (o["steps"] or 0) > last_steps.get(run, 0)
+                last_steps[run] = o["steps"] or 0
+                stalled[run] = 0 if progressed else stalled.get(run, 0) + 1
+                if stalled[run] < STALLED_PAUSES:
+                    nxt = submit(run, attempt + 1)
+                    futures[nxt] = (run, attempt + 1)
+                    pool.add(nxt)
+                    pending += 1
+                    continue
+                o.update(status="failed (paused)", message="paused twice without a "
+                         "step: the job's walltime leaves it no time to run")
+            o["pauses"] = pauses.get(run, 0)
+            o["resumed"] = o["resumed"] or o["pauses"] > 0
             outcomes.append(o)
-            counts["failed" if o["status"].startswith("failed") else o["status"]] += 1
-            running = len(futures) - len(outcomes)
-            echo(f"sphswe: sweep {len(outcomes)}/{len(futures)}: {counts['done']} done, "
-                 f"{counts['skipped']} skipped, {counts['failed']} failed, {running} to go"
-                 + (f" ({Path(o['run']).name}: {o['message']})"
-                    if o["status"].startswith("failed") else ""))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    order = {str((out / name).resolve()): i for i, (name, _, _) in enumerate(runs)}
+            tally.add(o, threads)
+    tally.tell(0)
+    order = {run: i for i, run in enumerate(meta)}
     outcomes.sort(key=lambda o: order.get(o["run"], math.inf))
     return summarize(out, outcomes)
+
+
+def _next_or_none(pool, seconds):
+    """The futures done within ``seconds`` (perhaps none), so that the caller can look after
+    its batch jobs meanwhile; StopIteration when none is left."""
+    if pool.is_empty() and not pool.count():
+        raise StopIteration
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if pool.has_ready():
+            return pool.next_batch(block=False)
+        time.sleep(0.1)
+    return []

@@ -113,6 +113,13 @@ def _cmdline(pid):
         return ""
 
 
+def _open_files(pid):
+    try:
+        return [os.readlink(f) for f in (Path("/proc") / str(pid) / "fd").iterdir()]
+    except OSError:
+        return []
+
+
 @pytest.mark.slow
 def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
     sweep = _files(tmp_path, steps=1500)
@@ -124,14 +131,11 @@ def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
         deadline = time.time() + 120
         victim = None
         while victim is None and time.time() < deadline:
-            # a worker with a run going: the parent of a `sphswe_cli.cli run` process of this
-            # sweep (its output under `out`: make test's other workers run the CLI too)
+            # a worker with a run going: a process with a file of this sweep's runs open
+            # (make test's other workers run sweeps too)
             for pid in [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()]:
-                line = _cmdline(pid)
-                if ("sphswe_cli.cli run" in line and str(out) in line
-                        and list(out.glob("*.partial"))):
-                    stat = (Path("/proc") / str(pid) / "stat").read_text()
-                    victim = int(stat.rsplit(")", 1)[1].split()[1])
+                if pid != proc.pid and any(str(out) in t for t in _open_files(pid)):
+                    victim = pid
                     break
             time.sleep(0.2)
         assert victim is not None, "no run started"
@@ -168,3 +172,28 @@ def test_bad_sweep_files_are_refused_naming_the_problem(tmp_path, text, words):
     for w in words:
         assert w in res.stderr, (w, res.stderr)
     assert not (tmp_path / "OUT").exists()
+
+
+def test_an_extended_sweep_appends_its_new_runs_and_lists_none_twice(tmp_path):
+    small = SWEEP.replace("[1.0, 2.0, 3.0]", "[1.0]").replace(
+        "kernel.support: [5, 6]", "kernel.support: [5]").replace(
+        "kernel.min_neighbours: [6, 7]", "kernel.min_neighbours: [6]")
+    sweep = _files(tmp_path, sweep=small)
+    res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 1)
+    assert res.returncode == 0, res.stderr
+    first = json.loads((tmp_path / "OUT" / "summary.json").read_text())["runs"]
+    # progress: the counts, the rate and the time to go
+    assert "1 done, 0 skipped, 0 failed, 0 running, 0 to go;" in res.stderr
+    assert "runs/s, ETA" in res.stderr
+    sweep.write_text(sweep.read_text().replace("physics.f0: [1.0]", "physics.f0: [1.0, 2.0]"))
+    res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 1)
+    assert res.returncode == 0, res.stderr
+    assert "1 done, 1 skipped, 0 failed" in res.stderr
+    runs = json.loads((tmp_path / "OUT" / "summary.json").read_text())["runs"]
+    keys = [r["sweep"]["key"] for r in runs]
+    assert len(runs) == 2 and len(set(keys)) == 2
+    assert runs[0] == first[0]  # the old entry kept as it was, the new one appended
+    assert runs[1]["sweep"]["values"]["physics.f0"] == 2.0
+    assert [r["sweep"]["name"] for r in runs] == ["f0=1.0_s=5", "f0=2.0_s=5"]
+    rows = (tmp_path / "OUT" / "summary.csv").read_text().splitlines()
+    assert len(rows) == 3 and "sweep_key" in rows[0] and keys[1] in rows[2]

@@ -6,7 +6,7 @@ import pathlib
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "sphswe_cli"
 #: imported where they are used: optional, or heavy and needed by one path only
-LAZY = ("finufft", "matplotlib", "dask", "distributed")
+LAZY = ("finufft", "matplotlib", "dask", "distributed", "dask_jobqueue", "psutil")
 #: the package's own ``open_run`` loads the run readers on first use, so that importing the
 #: package (and the core with it) loads neither netCDF4 nor xarray
 EXCEPTIONS = {("__init__.py", "sphswe_cli.runs")}
