@@ -150,9 +150,8 @@ def balanced_velocity(depth, kind, Lx, Ly, c0, f0):
                          "there is no geostrophic balance; a round vortex at f0 = 0 is the "
                          "balanced_vortex preset's cyclostrophic one)")
     h_hat, (nx, ny), tail = _grid(depth, Lx, Ly)
-    # the samples' rounding (1e-16 of h in each, sqrt(n) of it in each coefficient) is
-    # what the derivatives would amplify by k^2: coefficients below ROUNDING of the mean's
-    # are that, not the field
+    # coefficients below ROUNDING of the mean's are the samples' rounding, which the
+    # derivatives would amplify by k^2, not the field
     h_hat[np.abs(h_hat) < ROUNDING * abs(h_hat[0, 0])] = 0.0
     h_hat[0, 0] = 0.0
     psi = c0 / f0 * h_hat

@@ -345,7 +345,9 @@ def build_particles(plan, scenario, depth, velocity):
     h_sph = core.make_sums(model=model, state=state).depth_at_particles()
     zeta = velocity.curl(state.x, state.y) if hasattr(velocity, "curl") else \
         curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
-    state.pv = (zeta + sc.physics.f0) / h_sph
+    # the particles again, now with their PV labels (a State is not changed from outside)
+    state = core.State.from_arrays(pos, vel, m, pv=(zeta + sc.physics.f0) / h_sph,
+                                   box=(Lx, Ly))
     if sc.precision != "float64":  # built in float64, rounded once
         state = state.astype(sc.precision, box=(Lx, Ly))
     return InitialState(model=model, state=state, spacing=plan.spacing,

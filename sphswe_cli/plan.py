@@ -626,9 +626,8 @@ def _time_error(sc, kernel, fields, dt, steps, spacing):
     keep = amp**2 > 1e-30 * norm
     if not keep.any():
         return 0.0
-    # the step's error depends on |k| alone: on TIME_ERROR_BINS shells of |k|, each at
-    # the power-weighted mean |k| of its wave vectors
-    # (beyond 2 pi / spacing the particles resolve nothing: those shells are merged)
+    # the step's error depends on |k| alone: TIME_ERROR_BINS shells of |k| at their
+    # power-weighted mean |k| (merged beyond 2 pi / spacing, which the particles miss)
     k, power = np.minimum(np.sqrt(k2[keep]), 2.0 * math.pi / spacing), amp[keep] ** 2
     edges = np.linspace(0.0, float(k.max()) * (1.0 + 1e-12), TIME_ERROR_BINS + 1)
     shell = np.clip(np.searchsorted(edges, k, side="right") - 1, 0, TIME_ERROR_BINS - 1)

@@ -392,9 +392,8 @@ def summarize(out, outcomes):
             "pauses": int(o.get("pauses", 0) + (old.get("pauses", 0) if
                                                  o["status"] == "skipped" else 0)),
             "warnings": o["warnings"] or old.get("warnings", []),
-            # where its time went in the workers: its planning, the run (as sphswe run
-            # would spend it, files and checks included) and its analyze report; a run
-            # skipped keeps the times of the sweep that ran it
+            # its time in the workers: planning, the run (files and checks included), its
+            # analyze report; a skipped run keeps those of the sweep that ran it
             "seconds": old.get("seconds", {}) if o["status"] == "skipped" else
             {k: round(o.get(f"{k}_seconds", 0.0), 6) for k in ("plan", "run", "report")}})
     reports = list(entries.values())

@@ -179,10 +179,8 @@ def copy_block_values(c, ncx, ncy, cell_start, u, v, w, z, bu, bv, bw, bz):
                 n += 1
 
 
-# One loop per sum, each its own function: a sum then comes out bit for bit the same
-# whichever others are computed with it (the vectoriser would lay a fused loop out
-# differently), so a force computed with the depth equals one computed without, and a run
-# resumed from a checkpoint repeats the uninterrupted one exactly.
+# One loop per sum: a force comes out the same bits with or without the depth beside it, so
+# resumes are bitwise (tests/unit/test_force_paths.py)
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def _force_sum(bx, by, bm, n, xi, yi, mi, kind, kp, F):
@@ -274,9 +272,8 @@ def particle_gather(kind, form, precision="float64"):
                     continue
                 n, ox, oy = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by,
                                        bm, sigma, F)
-                # pad to whole vectors with candidates far from every particle (mass 0,
-                # beyond the support: each adds an exact zero), so that no particle's loop
-                # ends in a long scalar remainder (:data:`PAD`)
+                # pad to whole vectors with far, massless candidates (each adds an exact
+                # zero), so that no loop ends in a long scalar remainder (:data:`PAD`)
                 while n % lanes:
                     bx[n] = far
                     by[n] = far

@@ -326,14 +326,8 @@ def kernel_f(kind, q2, p, F):
         t2 = t * t
         f = F(-56.0 / 3.0) * p[0] * t2 * t2 * t * (one + F(5.0) * q)
     elif kind == CUBIC_SPLINE:
-        # p = (N, sqrt(6 N), 0, ...): w'(q)/q = 4 N M'(2q) / (2q) = -6 N (2 - 3q) inside
-        # q < 1/2 (no division, so finite at the origin) and -6 N (1 - q)^2 / q beyond, as
-        # (sqrt(6N) (1 - q))^2 times -1/q from :func:`reciprocal_half_1` (finite, and
-        # discarded, for q < 1/2); q2 clamped at 1 so the outer piece vanishes beyond the
-        # support. Every constant is in a multiply-add, and the choice is written as "outer
-        # where q >= 1/2" so that it folds into outer's last product (one masked multiply
-        # with AVX-512; written the other way round it was a compare, the product and a
-        # masked move, and the loop 6 % slower): 13 operations and the square root
+        # p = (N, sqrt(6 N)): -6 N (2 - 3q) inside q < 1/2, -6 N (1 - q)^2 / q beyond, in
+        # multiply-adds (docs/performance.md, "The cubic spline's gather", has the why)
         q = math.sqrt(min(q2, one))
         t = p[1] - p[1] * q
         inner = F(-12.0) * p[0] + F(18.0) * p[0] * q
