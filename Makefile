@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow fuzz bench bench-sweep precision lint docs demo tradeoff clean
+.PHONY: test test-fast slow fuzz bench bench-sweep precision lint format docs demo tradeoff clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -79,8 +79,14 @@ tradeoff: $(STAMP)
 docs: $(STAMP)
 	$(VENV)/bin/sphswe reference > docs/scenario.md
 
+# Lint and the formatter's check (ruff); make format applies the formatter.
+LINTED := sphswe_cli tests benchmarks experiments
 lint: $(STAMP)
-	$(PY) -m ruff check sphswe_cli tests benchmarks experiments
+	$(PY) -m ruff check $(LINTED)
+	$(PY) -m ruff format --check $(LINTED)
+
+format: $(STAMP)
+	$(PY) -m ruff format $(LINTED)
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

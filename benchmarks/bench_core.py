@@ -44,8 +44,17 @@ ROOT = Path(__file__).resolve().parents[1]
 SUPPORT_SPACINGS = 2.5
 
 
-def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, support=None,
-          precision="float64", evaluation=None, tolerance=None):
+def scene(
+    n_target,
+    seed=0,
+    kernel="wendland_c2",
+    momentum="3.6",
+    f0=0.0,
+    support=None,
+    precision="float64",
+    evaluation=None,
+    tolerance=None,
+):
     """A jittered hexagonal lattice of about ``n_target`` particles with a gentle flow;
     ``support`` in mean spacings (default: the benchmark's 2.5 for Wendland C2, else the
     kernel's default), the state in ``precision``; ``evaluation`` (default: spectral for a
@@ -67,8 +76,16 @@ def scene(n_target, seed=0, kernel="wendland_c2", momentum="3.6", f0=0.0, suppor
     k = core.make_kernel(kernel, support * core.mean_spacing(n, Lx, Ly))
     if evaluation is None:
         evaluation = "spectral" if k.periodic else "direct"
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=f0, momentum=momentum,
-                       evaluation=evaluation, tolerance=tolerance)
+    model = core.Model(
+        Lx=Lx,
+        Ly=Ly,
+        kernel=k,
+        c0=1.0,
+        f0=f0,
+        momentum=momentum,
+        evaluation=evaluation,
+        tolerance=tolerance,
+    )
     mass = np.full(n, Lx * Ly / n) * (1.0 + 0.1 * rng.uniform(-1, 1, n))
     state = core.State.from_arrays(pos, vel, mass, box=(Lx, Ly))
     if precision != "float64":
@@ -82,8 +99,7 @@ def warm_stepper(n_target, **config):
     from sphswe_cli import core
 
     model, state = scene(n_target, **config)
-    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
-                                                                    model.Ly))
+    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx, model.Ly))
     stepper.step(2)
     t0 = time.perf_counter()
     stepper.step(2)
@@ -94,7 +110,6 @@ def core_rate(n_target, threads, seconds=3.0, **config):
     """Median particle-steps per second of the numba core (a scene of :func:`scene`)."""
     import numba
 
-
     numba.set_num_threads(threads)
     model, state, stepper, per_step = warm_stepper(n_target, **config)
     block = max(1, int(0.3 / per_step))
@@ -104,8 +119,13 @@ def core_rate(n_target, threads, seconds=3.0, **config):
         t0 = time.perf_counter()
         stepper.step(block)
         rates.append(block * state.n / (time.perf_counter() - t0))
-    out = {"n": state.n, "threads": threads, "particle_steps_per_s": float(np.median(rates)),
-           "blocks": len(rates), "steps_per_block": block}
+    out = {
+        "n": state.n,
+        "threads": threads,
+        "particle_steps_per_s": float(np.median(rates)),
+        "blocks": len(rates),
+        "steps_per_block": block,
+    }
     if model.evaluation == "spectral":
         out["modes"] = list(model.spectral_modes(state.n).shape)
     else:
@@ -125,8 +145,12 @@ def reference_script():
 
 def reference_rate(script, n_target, threads, seconds=3.0):
     """The reference loop's median particle-steps per second, in a fresh process."""
-    out = subprocess.run([sys.executable, str(script), str(n_target), str(threads),
-                          str(seconds)], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, str(script), str(n_target), str(threads), str(seconds)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -140,10 +164,14 @@ def pysph_rate(python, n_target, threads, seconds=3.0, check=None):
     """PySPH's median particle-steps per second for the same step (``pysph_rate.py``), in
     a fresh process of ``python``; with ``check`` (a path) it also saves its first
     accelerations there."""
-    cmd = [python, str(ROOT / "benchmarks" / "pysph_rate.py"), str(n_target), str(threads),
-           str(seconds)] + ([str(check)] if check else [])
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True,
-                         cwd=tempfile.gettempdir())
+    cmd = [
+        python,
+        str(ROOT / "benchmarks" / "pysph_rate.py"),
+        str(n_target),
+        str(threads),
+        str(seconds),
+    ] + ([str(check)] if check else [])
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -157,14 +185,14 @@ def check_pysph_agrees(python, n_target=4000):
         pysph_rate(python, n_target, 1, 0.1, check=path)
         data = np.load(path)
         Lx, Ly = float(data["Lx"]), float(data["Ly"])
-        model = core.Model(Lx=Lx, Ly=Ly, kernel=core.make_kernel(
-            "wendland_c2", float(data["support"])), c0=1.0)
+        model = core.Model(
+            Lx=Lx, Ly=Ly, kernel=core.make_kernel("wendland_c2", float(data["support"])), c0=1.0
+        )
         pos = np.column_stack([data["x"], data["y"]])
         state = core.State.from_arrays(pos, np.zeros_like(pos), data["m"], box=(Lx, Ly))
         ax, ay = core.acceleration(model=model, state=state)
         scale = max(np.abs(ax).max(), np.abs(ay).max())
-        return float(max(np.abs(ax - data["au"]).max(), np.abs(ay - data["av"]).max())
-                     / scale)
+        return float(max(np.abs(ax - data["au"]).max(), np.abs(ay - data["av"]).max()) / scale)
 
 
 def versus_reference(sizes, seconds, rounds=None):
@@ -184,8 +212,12 @@ def versus_reference(sizes, seconds, rounds=None):
                 if python is not None:
                     pysph_runs.append(pysph_rate(python, n, threads, seconds))
             c = core_runs[-1]
-            row = {"n": c["n"], "threads": threads, "mean_neighbours": c["mean_neighbours"],
-                   "core": float(np.median([r["particle_steps_per_s"] for r in core_runs]))}
+            row = {
+                "n": c["n"],
+                "threads": threads,
+                "mean_neighbours": c["mean_neighbours"],
+                "core": float(np.median([r["particle_steps_per_s"] for r in core_runs])),
+            }
             if ref_runs:
                 row["reference"] = float(np.median([r["median"] for r in ref_runs]))
                 row["reference_n"] = ref_runs[-1]["n"]
@@ -193,19 +225,30 @@ def versus_reference(sizes, seconds, rounds=None):
             if pysph_runs:
                 row["pysph"] = float(np.median([r["median"] for r in pysph_runs]))
                 row["pysph_ratio"] = row["core"] / row["pysph"]
-            print(f"N={row['n']} threads={threads}: core {row['core']:.3g}"
-                  + (f", reference {row['reference']:.3g}, ratio {row['ratio']:.2f}"
-                     if ref_runs else " (no reference loop: ratio skipped)")
-                  + (f", PySPH {row['pysph']:.3g}, core / PySPH {row['pysph_ratio']:.1f}"
-                     if pysph_runs else ""), file=sys.stderr)
+            print(
+                f"N={row['n']} threads={threads}: core {row['core']:.3g}"
+                + (
+                    f", reference {row['reference']:.3g}, ratio {row['ratio']:.2f}"
+                    if ref_runs
+                    else " (no reference loop: ratio skipped)"
+                )
+                + (
+                    f", PySPH {row['pysph']:.3g}, core / PySPH {row['pysph_ratio']:.1f}"
+                    if pysph_runs
+                    else ""
+                ),
+                file=sys.stderr,
+            )
             out.append(row)
     return out, script is not None
 
 
 #: every kernel (at its default support), both momentum forms, with and without rotation
-VARIANTS = [dict(kernel=k, momentum=m, f0=f0)
-            for k in ("wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq")
-            for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))]
+VARIANTS = [
+    dict(kernel=k, momentum=m, f0=f0)
+    for k in ("wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq")
+    for m, f0 in (("3.6", 0.0), ("3.7", 0.0), ("3.6", 1.0))
+]
 
 
 #: how many times over the comparisons that run whole configurations (the reference loop,
@@ -230,7 +273,6 @@ def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25)
     fastest of many short blocks is what each configuration does undisturbed."""
     import numba
 
-
     numba.set_num_threads(threads)
     runs = []
     for config in configs:
@@ -239,8 +281,16 @@ def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25)
         # caches that the other one emptied, which at 1e6 particles and two threads, 4 or
         # 5 steps a block, cost float32 / float64 from 1.37 down to 1.0-1.29)
         block = max(8, int(block_seconds / per_step))
-        runs.append({"stepper": stepper, "block": block, "n": state.n, "best": 0.0,
-                     "model": model, "state": state})
+        runs.append(
+            {
+                "stepper": stepper,
+                "block": block,
+                "n": state.n,
+                "best": 0.0,
+                "model": model,
+                "state": state,
+            }
+        )
     for _ in range(passes):
         for r in runs:
             t0 = time.perf_counter()
@@ -248,9 +298,17 @@ def interleaved_rates(n_target, threads, configs, passes=16, block_seconds=0.25)
             r["best"] = max(r["best"], r["block"] * r["n"] / (time.perf_counter() - t0))
     # (counted at the end, as core_rate counts them: the jittered lattice's count drifts by
     # a neighbour or so in the first steps)
-    return [{"n": r["n"], "threads": threads, "particle_steps_per_s": r["best"],
-             "blocks": passes, "steps_per_block": r["block"],
-             "mean_neighbours": neighbour_count(r["model"], r["state"])} for r in runs]
+    return [
+        {
+            "n": r["n"],
+            "threads": threads,
+            "particle_steps_per_s": r["best"],
+            "blocks": passes,
+            "steps_per_block": r["block"],
+            "mean_neighbours": neighbour_count(r["model"], r["state"]),
+        }
+        for r in runs
+    ]
 
 
 def pair_throughput(n_target, threads, passes=16):
@@ -268,10 +326,12 @@ def pair_throughput(n_target, threads, passes=16):
     rows = [best[(v["kernel"], v["momentum"], v["f0"])] for v in VARIANTS]
     for r in rows:
         r["relative_pair_throughput"] = r["pairs_per_s"] / yard
-        print(f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
-              f"{r['particle_steps_per_s']:.3g} particle-steps/s x {r['mean_neighbours']:.0f} "
-              f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
-              file=sys.stderr)
+        print(
+            f"{r['kernel']:13s} {r['momentum']} f0={r['f0']:g}: "
+            f"{r['particle_steps_per_s']:.3g} particle-steps/s x {r['mean_neighbours']:.0f} "
+            f"neighbours = {r['relative_pair_throughput']:.2f} of Wendland C2 (3.6)",
+            file=sys.stderr,
+        )
     return rows
 
 
@@ -283,14 +343,22 @@ def precision_ratio(sizes, passes=16):
     out = []
     for n in sizes:
         for threads in (1, 2):
-            r64, r32 = interleaved_rates(n, threads, [dict(precision="float64"),
-                                                      dict(precision="float32")], passes)
-            row = {"n": r64["n"], "threads": threads, "blocks": passes,
-                   "float64": r64["particle_steps_per_s"],
-                   "float32": r32["particle_steps_per_s"]}
+            r64, r32 = interleaved_rates(
+                n, threads, [dict(precision="float64"), dict(precision="float32")], passes
+            )
+            row = {
+                "n": r64["n"],
+                "threads": threads,
+                "blocks": passes,
+                "float64": r64["particle_steps_per_s"],
+                "float32": r32["particle_steps_per_s"],
+            }
             row["ratio"] = row["float32"] / row["float64"]
-            print(f"N={row['n']} threads={threads}: float64 {row['float64']:.3g}, float32 "
-                  f"{row['float32']:.3g}, ratio {row['ratio']:.2f}", file=sys.stderr)
+            print(
+                f"N={row['n']} threads={threads}: float64 {row['float64']:.3g}, float32 "
+                f"{row['float32']:.3g}, ratio {row['ratio']:.2f}",
+                file=sys.stderr,
+            )
             out.append(row)
     return out
 
@@ -313,20 +381,33 @@ def spectral_rates(sizes, seconds, rounds=None, sweep_n=100_000):
             best = {}
             for _ in range(rounds or ROUNDS):
                 for tol in (None,) + SPECTRAL_TOLERANCES:
-                    cfg = ({} if tol is None else
-                           dict(kernel="periodic_gaussian", support=4 * SPECTRAL_WIDTH,
-                                tolerance=tol))
+                    cfg = (
+                        {}
+                        if tol is None
+                        else dict(
+                            kernel="periodic_gaussian", support=4 * SPECTRAL_WIDTH, tolerance=tol
+                        )
+                    )
                     r = core_rate(n, threads, seconds, **cfg)
                     keep_fastest(best, tol, r)
             direct = best.pop(None)["particle_steps_per_s"]
             for tol, r in best.items():
-                row = {"n": r["n"], "threads": threads, "tolerance": tol, "modes": r["modes"],
-                       "spectral": r["particle_steps_per_s"], "direct_wendland_c2": direct,
-                       "cost_in_direct_steps": direct / r["particle_steps_per_s"]}
-                print(f"spectral N={row['n']} threads={threads} tol={tol:g} modes "
-                      f"{row['modes'][0]} x {row['modes'][1]}: {row['spectral']:.3g} "
-                      f"particle-steps/s, {row['cost_in_direct_steps']:.2f} direct Wendland "
-                      "C2 steps", file=sys.stderr)
+                row = {
+                    "n": r["n"],
+                    "threads": threads,
+                    "tolerance": tol,
+                    "modes": r["modes"],
+                    "spectral": r["particle_steps_per_s"],
+                    "direct_wendland_c2": direct,
+                    "cost_in_direct_steps": direct / r["particle_steps_per_s"],
+                }
+                print(
+                    f"spectral N={row['n']} threads={threads} tol={tol:g} modes "
+                    f"{row['modes'][0]} x {row['modes'][1]}: {row['spectral']:.3g} "
+                    f"particle-steps/s, {row['cost_in_direct_steps']:.2f} direct Wendland "
+                    "C2 steps",
+                    file=sys.stderr,
+                )
                 table.append(row)
     widths = []
     for threads in (1, 2):
@@ -334,24 +415,40 @@ def spectral_rates(sizes, seconds, rounds=None, sweep_n=100_000):
         for _ in range(rounds or ROUNDS):
             for w in SPECTRAL_WIDTHS:
                 for engine in ("spectral", "direct"):
-                    cfg = (dict(kernel="periodic_gaussian", tolerance=1e-6)
-                           if engine == "spectral" else dict(kernel="gaussian"))
+                    cfg = (
+                        dict(kernel="periodic_gaussian", tolerance=1e-6)
+                        if engine == "spectral"
+                        else dict(kernel="gaussian")
+                    )
                     r = core_rate(sweep_n, threads, seconds, support=4 * w, **cfg)
                     keep_fastest(best, (w, engine), r)
         for w in SPECTRAL_WIDTHS:
             sp, di = best[(w, "spectral")], best[(w, "direct")]
-            row = {"n": sp["n"], "threads": threads, "width_spacings": w,
-                   "modes": sp["modes"], "modes_per_particle": math.prod(sp["modes"]) / sp["n"],
-                   "spectral": sp["particle_steps_per_s"], "direct": di["particle_steps_per_s"],
-                   "direct_neighbours": di["mean_neighbours"]}
-            print(f"width {w:g} spacings, threads={threads}: spectral {row['spectral']:.3g} "
-                  f"({row['modes_per_particle']:.2f} modes a particle), direct "
-                  f"{row['direct']:.3g} ({row['direct_neighbours']:.0f} neighbours)",
-                  file=sys.stderr)
+            row = {
+                "n": sp["n"],
+                "threads": threads,
+                "width_spacings": w,
+                "modes": sp["modes"],
+                "modes_per_particle": math.prod(sp["modes"]) / sp["n"],
+                "spectral": sp["particle_steps_per_s"],
+                "direct": di["particle_steps_per_s"],
+                "direct_neighbours": di["mean_neighbours"],
+            }
+            print(
+                f"width {w:g} spacings, threads={threads}: spectral {row['spectral']:.3g} "
+                f"({row['modes_per_particle']:.2f} modes a particle), direct "
+                f"{row['direct']:.3g} ({row['direct_neighbours']:.0f} neighbours)",
+                file=sys.stderr,
+            )
             widths.append(row)
-    return {"kernel": "periodic_gaussian", "width_spacings": SPECTRAL_WIDTH,
-            "momentum": "3.6", "rounds": rounds or ROUNDS, "by_tolerance": table,
-            "by_width": widths}
+    return {
+        "kernel": "periodic_gaussian",
+        "width_spacings": SPECTRAL_WIDTH,
+        "momentum": "3.6",
+        "rounds": rounds or ROUNDS,
+        "by_tolerance": table,
+        "by_width": widths,
+    }
 
 
 def point_rates(n_target, threads, seconds=3.0, rounds=3):
@@ -365,19 +462,21 @@ def point_rates(n_target, threads, seconds=3.0, rounds=3):
 
     numba.set_num_threads(threads)
     model, state = scene(n_target)
-    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx,
-                                                                    model.Ly))
+    stepper = core.Stepper(model, state, dt=0.1 * core.mean_spacing(state.n, model.Lx, model.Ly))
     stepper.step(16)  # into cell order, as a run is
     sums = stepper.sums
     nx = int(round(math.sqrt(state.n * model.Lx / model.Ly)))
     ny = int(round(state.n / nx))
-    gx, gy = np.meshgrid((np.arange(nx) + 0.5) * model.Lx / nx,
-                         (np.arange(ny) + 0.5) * model.Ly / ny)
+    gx, gy = np.meshgrid(
+        (np.arange(nx) + 0.5) * model.Lx / nx, (np.arange(ny) + 0.5) * model.Ly / ny
+    )
     px, py = gx.ravel(), gy.ravel()
     out = (np.empty(state.n), np.empty(state.n))
-    jobs = {"force": (state.n, lambda: sums.acceleration(out=out)),
-            "grad_at_points": (px.size, lambda: sums.grad_depth_at(px, py)),
-            "fields_at_points": (px.size, lambda: sums.fields_at(px, py, shepard=True))}
+    jobs = {
+        "force": (state.n, lambda: sums.acceleration(out=out)),
+        "grad_at_points": (px.size, lambda: sums.grad_depth_at(px, py)),
+        "fields_at_points": (px.size, lambda: sums.fields_at(px, py, shepard=True)),
+    }
     times = {k: [] for k in jobs}
     for f in jobs.values():
         f[1]()
@@ -394,9 +493,11 @@ def point_rates(n_target, threads, seconds=3.0, rounds=3):
     row = {"n": state.n, "points": px.size, "threads": threads}
     for k, (count, _) in jobs.items():
         row[k] = count / float(np.median(times[k]))
-    print(f"N={state.n} threads={threads}: force {row['force']:.3g}/s, grad at points "
-          f"{row['grad_at_points']:.3g}/s, fields at points {row['fields_at_points']:.3g}/s",
-          file=sys.stderr)
+    print(
+        f"N={state.n} threads={threads}: force {row['force']:.3g}/s, grad at points "
+        f"{row['grad_at_points']:.3g}/s, fields at points {row['fields_at_points']:.3g}/s",
+        file=sys.stderr,
+    )
     return row
 
 
@@ -442,11 +543,14 @@ def baseline_rate(n_target, steps):
     times = []
     for _ in range(steps):
         t0 = time.perf_counter()
-        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1,
-                                 force)
+        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1, force)
         times.append(time.perf_counter() - t0)
-    return {"n": x.size, "threads": 1, "particle_steps_per_s": float(x.size / np.median(times)),
-            "steps": steps}
+    return {
+        "n": x.size,
+        "threads": 1,
+        "particle_steps_per_s": float(x.size / np.median(times)),
+        "steps": steps,
+    }
 
 
 def check_baseline_agrees(n_target=4000):
@@ -459,8 +563,7 @@ def check_baseline_agrees(n_target=4000):
     force = stepper.accelerations()
     force = (force[0].copy(), force[1].copy())
     for _ in range(5):
-        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1,
-                                 force)
+        force = numpy_scipy_step(x, y, u, v, m, model.Lx, model.Ly, model.kernel, 1.0, 0.1, force)
     stepper.step(5)
     return float(max(np.abs(state.u - u).max(), np.abs(state.v - v).max()))
 
@@ -521,15 +624,44 @@ def _run_rate(n, steps, extra, directory):
     run = Path(directory) / f"run-{n}-{'-'.join(extra) or 'default'}"
     scenario = Path(directory) / "empty.yaml"
     scenario.write_text("{}\n")
-    subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "run", str(scenario), "-o",
-                    str(run), "-q",
-                    "--overwrite", *extra,
-                    "--set", "initial.preset=gaussian_bump", "--set", f"particles.count={n}",
-                    "--set", "particles.masses=lattice", "--set", "kernel.type=wendland_c2",
-                    "--set", "kernel.support=2.5", "--set", f"time.steps={steps}",
-                    "--set", "time.scheme=verlet", "--set", "diagnostics.quality=false",
-                    "--set", "output.trajectories=false", "--set", "output.grid=false"],
-                   capture_output=True, text=True, check=True, cwd=ROOT)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "run",
+            str(scenario),
+            "-o",
+            str(run),
+            "-q",
+            "--overwrite",
+            *extra,
+            "--set",
+            "initial.preset=gaussian_bump",
+            "--set",
+            f"particles.count={n}",
+            "--set",
+            "particles.masses=lattice",
+            "--set",
+            "kernel.type=wendland_c2",
+            "--set",
+            "kernel.support=2.5",
+            "--set",
+            f"time.steps={steps}",
+            "--set",
+            "time.scheme=verlet",
+            "--set",
+            "diagnostics.quality=false",
+            "--set",
+            "output.trajectories=false",
+            "--set",
+            "output.grid=false",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
     with xr.open_dataset(run / "diagnostics.nc") as ds:
         return float(ds.attrs["particle_steps_per_second"]), int(ds.attrs["threads"])
 
@@ -545,13 +677,19 @@ def oversubscribed(sizes=(20_000, 200_000), particle_steps=1.5e8):
             for n in sizes:
                 steps = int(particle_steps / n)
                 row = {"n": n, "steps": steps}
-                for label, extra in (("default", []), ("two", ["--threads", "2"]),
-                                     ("one", ["--threads", "1"])):
+                for label, extra in (
+                    ("default", []),
+                    ("two", ["--threads", "2"]),
+                    ("one", ["--threads", "1"]),
+                ):
                     row[label], row[f"{label}_threads"] = _run_rate(n, steps, extra, d)
                 row["default_ratio"] = row["default"] / row["one"]
                 row["two_ratio"] = row["two"] / row["one"]
-                print(f"one core busy, N={n}: default / one thread = {row['default_ratio']:.2f}"
-                      f", two threads / one = {row['two_ratio']:.2f}", file=sys.stderr)
+                print(
+                    f"one core busy, N={n}: default / one thread = {row['default_ratio']:.2f}"
+                    f", two threads / one = {row['two_ratio']:.2f}",
+                    file=sys.stderr,
+                )
                 out.append(row)
     finally:
         spinner.kill()
@@ -560,8 +698,9 @@ def oversubscribed(sizes=(20_000, 200_000), particle_steps=1.5e8):
 
 def memory_per_particle(n_target):
     code = _SUBPROCESS_MEMORY.format(bench=str(Path(__file__).parent), n=n_target)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    )
     r = json.loads(out.stdout.strip().splitlines()[-1])
     r["bytes_per_particle"] = (r["peak_kib"] - r["baseline_kib"]) * 1024.0 / r["n"]
     return r
@@ -576,8 +715,14 @@ def start_times():
             for f0, scene_name in ((0.0, "no_rotation"), (0.5, "rotation")):
                 code = _SUBPROCESS_START.format(f0=f0)
                 t0 = time.perf_counter()
-                res = subprocess.run([sys.executable, "-c", code], capture_output=True,
-                                     text=True, check=True, cwd=ROOT, env=env)
+                res = subprocess.run(
+                    [sys.executable, "-c", code],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                    cwd=ROOT,
+                    env=env,
+                )
                 wall = time.perf_counter() - t0
                 r = json.loads(res.stdout.strip().splitlines()[-1])
                 r["process_wall_s"] = wall
@@ -595,85 +740,133 @@ def run_overhead(n=100_000, steps=100, repeats=2):
     # (Verlet) and the settings of the earlier results (float32 output, no quality
     # measures), so that the figure compares with the core's rates above and with them;
     # the cadences are the defaults
-    sc, params = resolve({"initial": {"preset": "gaussian_bump"},
-                          "particles": {"count": n, "masses": "lattice"},
-                          "kernel": {"type": "wendland_c2", "support": 2.5},
-                          "time": {"steps": steps, "scheme": "verlet"},
-                          "output": {"dtype": "float32"},
-                          "diagnostics": {"quality": False}})
+    sc, params = resolve(
+        {
+            "initial": {"preset": "gaussian_bump"},
+            "particles": {"count": n, "masses": "lattice"},
+            "kernel": {"type": "wendland_c2", "support": 2.5},
+            "time": {"steps": steps, "scheme": "verlet"},
+            "output": {"dtype": "float32"},
+            "diagnostics": {"quality": False},
+        }
+    )
     for _ in range(repeats):
         plan = make_plan(sc, params)
         with tempfile.TemporaryDirectory() as d:
             res = runner.start(sc, params, Path(d) / "RUN", plan=plan)
     b = dict(res.breakdown)
-    b.update(n=plan.particles, steps=steps, output_every=plan.output_every,
-             diagnostics_every=plan.diagnostics_every, grid=list(plan.grid_shape),
-             outside_core_fraction=1.0 - b["core_s"] / b["total_s"])
+    b.update(
+        n=plan.particles,
+        steps=steps,
+        output_every=plan.output_every,
+        diagnostics_every=plan.diagnostics_every,
+        grid=list(plan.grid_shape),
+        outside_core_fraction=1.0 - b["core_s"] / b["total_s"],
+    )
     return b
 
 
 def readme_table(res):
-    rows = ["| N | threads | sphswe core (particle-steps/s) | reference loop | core / reference "
-            "| PySPH | core / PySPH | NumPy/cKDTree baseline | core / baseline |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| N | threads | sphswe core (particle-steps/s) | reference loop | core / reference "
+        "| PySPH | core / PySPH | NumPy/cKDTree baseline | core / baseline |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     base = {b["n"]: b["particle_steps_per_s"] for b in res["baseline"]}
     for r in res["core"]:
         b = base.get(r["n"])
-        ref = (f"{r['reference']:.3g} | {r['ratio']:.2f} |" if "ratio" in r
-               else "skipped (no reference loop) | – |")
-        pysph = (f"{r['pysph']:.3g} | {r['pysph_ratio']:.1f}x |" if "pysph" in r
-                 else "skipped (no `PYSPH_PY`) | – |")
-        rows.append(f"| {r['n']:,} | {r['threads']} | {r['core']:.3g} | {ref} {pysph} "
-                    + (f"{b:.3g} | {r['core'] / b:.0f}x |" if b else "– | – |"))
+        ref = (
+            f"{r['reference']:.3g} | {r['ratio']:.2f} |"
+            if "ratio" in r
+            else "skipped (no reference loop) | – |"
+        )
+        pysph = (
+            f"{r['pysph']:.3g} | {r['pysph_ratio']:.1f}x |"
+            if "pysph" in r
+            else "skipped (no `PYSPH_PY`) | – |"
+        )
+        rows.append(
+            f"| {r['n']:,} | {r['threads']} | {r['core']:.3g} | {ref} {pysph} "
+            + (f"{b:.3g} | {r['core'] / b:.0f}x |" if b else "– | – |")
+        )
     if res.get("pysph_max_rel_difference") is not None:
-        rows += ["", f"PySPH ({res['pysph_version']}, `benchmarks/pysph_rate.py`, "
-                 "OpenMP threads) computes the same accelerations: largest difference "
-                 f"{res['pysph_max_rel_difference']:.1e} of the largest."]
-    rows += ["", "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
-             f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
-             "at its default support (all built at once and timed in turn, a quarter-second "
-             f"block each, {res['variants']['1'][0]['blocks']} times over; each keeps its "
-             "fastest block):", "",
-             "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
-             "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
-             "|---|---|---|---|---|---|---|---|"]
+        rows += [
+            "",
+            f"PySPH ({res['pysph_version']}, `benchmarks/pysph_rate.py`, "
+            "OpenMP threads) computes the same accelerations: largest difference "
+            f"{res['pysph_max_rel_difference']:.1e} of the largest.",
+        ]
+    rows += [
+        "",
+        "Pair throughput (particle-steps/s x mean neighbours) relative to Wendland C2 "
+        f"under (3.6) without rotation, N = {res['variants']['1'][0]['n']:,}, each kernel "
+        "at its default support (all built at once and timed in turn, a quarter-second "
+        f"block each, {res['variants']['1'][0]['blocks']} times over; each keeps its "
+        "fastest block):",
+        "",
+        "| kernel | neighbours | (3.6) 1 thread | (3.7) 1 thread | (3.6) + rotation "
+        "1 thread | (3.6) 2 threads | (3.7) 2 threads | (3.6) + rotation 2 threads |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for i in range(0, len(res["variants"]["1"]), 3):
-        one, two = res["variants"]["1"][i:i + 3], res["variants"]["2"][i:i + 3]
-        rows.append(f"| {one[0]['kernel']} | {one[0]['mean_neighbours']:.0f} | "
-                    + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
-                    + " |")
+        one, two = res["variants"]["1"][i : i + 3], res["variants"]["2"][i : i + 3]
+        rows.append(
+            f"| {one[0]['kernel']} | {one[0]['mean_neighbours']:.0f} | "
+            + " | ".join(f"{r['relative_pair_throughput']:.2f}" for r in one + two)
+            + " |"
+        )
     refs = {(r["n"], r["threads"]): r.get("reference") for r in res["core"]}
-    rows += ["", "Gathers at points (a regular grid of as many points as particles, row-major "
-             "as the grid file has them; points per second, the particle gather's (3.6) force "
-             "timed alternately with them; the reference loop's particle-steps/s from the "
-             "first table):", "",
-             "| N | threads | (3.6) force at the particles | grad h at points (tracers) | "
-             "grad h / reference loop | fields at points (9 sums, grid) |",
-             "|---|---|---|---|---|---|"]
+    rows += [
+        "",
+        "Gathers at points (a regular grid of as many points as particles, row-major "
+        "as the grid file has them; points per second, the particle gather's (3.6) force "
+        "timed alternately with them; the reference loop's particle-steps/s from the "
+        "first table):",
+        "",
+        "| N | threads | (3.6) force at the particles | grad h at points (tracers) | "
+        "grad h / reference loop | fields at points (9 sums, grid) |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in res["points"]:
         ref = refs.get((r["n"], r["threads"]))
-        rows.append(f"| {r['n']:,} | {r['threads']} | {r['force']:.3g} | "
-                    f"{r['grad_at_points']:.3g} | "
-                    + (f"{r['grad_at_points'] / ref:.2f}" if ref else "–")
-                    + f" | {r['fields_at_points']:.3g} |")
-    rows += ["", "`precision: float32` against float64 (same scene, timed in turn, a "
-             "quarter-second block (8 steps at least) each, "
-             f"{res['precision'][0].get('blocks', 2)} times over; each keeps its fastest "
-             "block):", "",
-             "| N | threads | float64 | float32 | float32 / float64 |", "|---|---|---|---|---|"]
-    rows += [f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
-             f"{r['ratio']:.2f} |" for r in res["precision"]]
+        rows.append(
+            f"| {r['n']:,} | {r['threads']} | {r['force']:.3g} | "
+            f"{r['grad_at_points']:.3g} | "
+            + (f"{r['grad_at_points'] / ref:.2f}" if ref else "–")
+            + f" | {r['fields_at_points']:.3g} |"
+        )
+    rows += [
+        "",
+        "`precision: float32` against float64 (same scene, timed in turn, a "
+        "quarter-second block (8 steps at least) each, "
+        f"{res['precision'][0].get('blocks', 2)} times over; each keeps its fastest "
+        "block):",
+        "",
+        "| N | threads | float64 | float32 | float32 / float64 |",
+        "|---|---|---|---|---|",
+    ]
+    rows += [
+        f"| {r['n']:,} | {r['threads']} | {r['float64']:.3g} | {r['float32']:.3g} | "
+        f"{r['ratio']:.2f} |"
+        for r in res["precision"]
+    ]
     if "spectral" in res:
         rows += [""] + spectral_table(res["spectral"])
     rows.append("")
     over = res["oversubscribed"]
-    rows += ["With one of the two cores kept busy by another process, `sphswe run` (Wendland "
-             "C2, diagnostics only) with its default threads (two here, adapted by the thread "
-             "governor) and with two threads given, against one thread (core particle-steps/s "
-             "ratio; below 1 is slower):", "",
-             "| N | steps | default threads / one | `--threads 2` / one |", "|---|---|---|---|"]
-    rows += [f"| {r['n']:,} | {r['steps']} | {r['default_ratio']:.2f} | {r['two_ratio']:.2f} |"
-             for r in over]
+    rows += [
+        "With one of the two cores kept busy by another process, `sphswe run` (Wendland "
+        "C2, diagnostics only) with its default threads (two here, adapted by the thread "
+        "governor) and with two threads given, against one thread (core particle-steps/s "
+        "ratio; below 1 is slower):",
+        "",
+        "| N | steps | default threads / one | `--threads 2` / one |",
+        "|---|---|---|---|",
+    ]
+    rows += [
+        f"| {r['n']:,} | {r['steps']} | {r['default_ratio']:.2f} | {r['two_ratio']:.2f} |"
+        for r in over
+    ]
     rows.append("")
     mem = res["memory"]
     st = res["start"]
@@ -705,33 +898,58 @@ def spectral_table(sp):
     """The README's rows of :func:`spectral_rates`."""
     from sphswe_cli.core.spectral import POINTS_PER_THREAD
 
-    rows = [f"The spectral engine (`kernel.evaluation: spectral`, a `periodic_gaussian` of width "
-            f"{sp['width_spacings']:g} mean spacings, (3.6); finufft's OpenMP threads one "
-            f"per {POINTS_PER_THREAD:,} particles, up to the thread count) against the direct "
-            "Wendland C2 "
-            "step of the first table's scene, timed alternately with it, each the fastest of "
-            f"{sp.get('rounds', 2)} rounds (cost: how many direct steps one spectral step "
-            "takes):", "",
-            "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "
-            "C2 | cost in direct steps |", "|---|---|---|---|---|---|---|"]
-    rows += [f"| {r['n']:,} | {r['threads']} | {r['tolerance']:g} | {r['modes'][0]} x "
-             f"{r['modes'][1]} | {r['spectral']:.3g} | {r['direct_wendland_c2']:.3g} | "
-             f"{r['cost_in_direct_steps']:.2f} |" for r in sp["by_tolerance"]]
+    rows = [
+        f"The spectral engine (`kernel.evaluation: spectral`, a `periodic_gaussian` of width "
+        f"{sp['width_spacings']:g} mean spacings, (3.6); finufft's OpenMP threads one "
+        f"per {POINTS_PER_THREAD:,} particles, up to the thread count) against the direct "
+        "Wendland C2 "
+        "step of the first table's scene, timed alternately with it, each the fastest of "
+        f"{sp.get('rounds', 2)} rounds (cost: how many direct steps one spectral step "
+        "takes):",
+        "",
+        "| N | threads | tolerance | modes | spectral (particle-steps/s) | direct Wendland "
+        "C2 | cost in direct steps |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    rows += [
+        f"| {r['n']:,} | {r['threads']} | {r['tolerance']:g} | {r['modes'][0]} x "
+        f"{r['modes'][1]} | {r['spectral']:.3g} | {r['direct_wendland_c2']:.3g} | "
+        f"{r['cost_in_direct_steps']:.2f} |"
+        for r in sp["by_tolerance"]
+    ]
     n = sp["by_width"][0]["n"]
-    rows += ["", f"Against the kernel's width (N = {n:,}, tolerance 1e-6): the spectral "
-             "periodic Gaussian beside the direct Gaussian cut at four widths (support = 4 x "
-             "width), particle-steps/s:", "",
-             "| width (spacings) | threads | modes per particle | spectral | direct | direct "
-             "neighbours | spectral / direct |", "|---|---|---|---|---|---|---|"]
-    rows += [f"| {r['width_spacings']:g} | {r['threads']} | {r['modes_per_particle']:.2f} | "
-             f"{r['spectral']:.3g} | {r['direct']:.3g} | {r['direct_neighbours']:.0f} | "
-             f"{r['spectral'] / r['direct']:.2f} |" for r in sp["by_width"]]
+    rows += [
+        "",
+        f"Against the kernel's width (N = {n:,}, tolerance 1e-6): the spectral "
+        "periodic Gaussian beside the direct Gaussian cut at four widths (support = 4 x "
+        "width), particle-steps/s:",
+        "",
+        "| width (spacings) | threads | modes per particle | spectral | direct | direct "
+        "neighbours | spectral / direct |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    rows += [
+        f"| {r['width_spacings']:g} | {r['threads']} | {r['modes_per_particle']:.2f} | "
+        f"{r['spectral']:.3g} | {r['direct']:.3g} | {r['direct_neighbours']:.0f} | "
+        f"{r['spectral'] / r['direct']:.2f} |"
+        for r in sp["by_width"]
+    ]
     return rows
 
 
 #: the parts of the benchmark ``--only`` can name (the others keep their last results)
-SECTIONS = ("start", "core", "variants", "points", "precision", "baseline", "spectral",
-            "oversubscribed", "run", "memory")
+SECTIONS = (
+    "start",
+    "core",
+    "variants",
+    "points",
+    "precision",
+    "baseline",
+    "spectral",
+    "oversubscribed",
+    "run",
+    "memory",
+)
 
 
 def main(argv=None):
@@ -740,12 +958,20 @@ def main(argv=None):
     ap.add_argument("--readme", default=None, help="README to update between the markers")
     ap.add_argument("--sizes", default="1e4,1e5,1e6")
     ap.add_argument("--seconds", type=float, default=3.0, help="timing per configuration")
-    ap.add_argument("--variants-n", type=float, default=1e5,
-                    help="particles of the kernel / momentum / rotation comparison")
-    ap.add_argument("--only", default=None,
-                    help="comma-separated parts to measure again (" + ", ".join(SECTIONS)
-                    + "), the others kept from --output ('' measures nothing: the README "
-                    "table is rewritten from the results file)")
+    ap.add_argument(
+        "--variants-n",
+        type=float,
+        default=1e5,
+        help="particles of the kernel / momentum / rotation comparison",
+    )
+    ap.add_argument(
+        "--only",
+        default=None,
+        help="comma-separated parts to measure again ("
+        + ", ".join(SECTIONS)
+        + "), the others kept from --output ('' measures nothing: the README "
+        "table is rewritten from the results file)",
+    )
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     only = set(SECTIONS if args.only is None else filter(None, args.only.split(",")))
@@ -755,15 +981,26 @@ def main(argv=None):
     import numba
 
     res = json.loads(Path(args.output).read_text()) if args.only is not None else {}
-    res.update({
-        "date": time.strftime("%Y-%m-%d"),
-        "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or
-                    platform.machine(), "python": platform.python_version(),
-                    "numpy": np.__version__, "numba": numba.__version__},
-        "config": {"kernel": "wendland_c2", "support_mean_spacings": SUPPORT_SPACINGS,
-                   "momentum": "3.6", "scheme": "verlet", "dtype": "float64",
-                   "lattice": "hex, jitter 0.05 spacing"},
-    })
+    res.update(
+        {
+            "date": time.strftime("%Y-%m-%d"),
+            "machine": {
+                "cpus": os.cpu_count(),
+                "processor": platform.processor() or platform.machine(),
+                "python": platform.python_version(),
+                "numpy": np.__version__,
+                "numba": numba.__version__,
+            },
+            "config": {
+                "kernel": "wendland_c2",
+                "support_mean_spacings": SUPPORT_SPACINGS,
+                "momentum": "3.6",
+                "scheme": "verlet",
+                "dtype": "float64",
+                "lattice": "hex, jitter 0.05 spacing",
+            },
+        }
+    )
     res.setdefault("measured_on", {}).update({part: res["date"] for part in only})
     if "start" in only:
         print("start-up times (fresh processes) ...", file=sys.stderr)
@@ -771,20 +1008,26 @@ def main(argv=None):
     if "core" in only:
         res["core"], res["reference_found"] = versus_reference(sizes, args.seconds)
     if "variants" in only:
-        res["variants"] = {str(t): pair_throughput(args.variants_n, t)
-                           for t in (1, 2)}
+        res["variants"] = {str(t): pair_throughput(args.variants_n, t) for t in (1, 2)}
     if "points" in only:
-        res["points"] = [point_rates(n, t, args.seconds) for n in sizes if n >= 100_000
-                         for t in (1, 2)]
+        res["points"] = [
+            point_rates(n, t, args.seconds) for n in sizes if n >= 100_000 for t in (1, 2)
+        ]
     if "precision" in only:
         res["precision"] = precision_ratio([n for n in sizes if n >= 100_000] or sizes)
     if "baseline" in only:
         res["baseline_max_velocity_difference"] = check_baseline_agrees()
         python = pysph_interpreter()
         res["pysph_max_rel_difference"] = check_pysph_agrees(python) if python else None
-        res["pysph_version"] = subprocess.run(
-            [python, "-c", "import pysph; print('PySPH', pysph.__version__)"],
-            capture_output=True, text=True).stdout.strip() if python else None
+        res["pysph_version"] = (
+            subprocess.run(
+                [python, "-c", "import pysph; print('PySPH', pysph.__version__)"],
+                capture_output=True,
+                text=True,
+            ).stdout.strip()
+            if python
+            else None
+        )
         res["baseline"] = []
         for n in sizes:
             r = baseline_rate(n, steps=5 if n <= 100_000 else 2)

@@ -47,20 +47,26 @@ BEGIN, END = "<!-- sweepbench:begin -->", "<!-- sweepbench:end -->"
 
 def sweep_file(runs):
     """A grid of ``runs`` points (``physics.f0`` by ``physics.c0``)."""
-    a = max(1, int(round(runs ** 0.5)))
+    a = max(1, int(round(runs**0.5)))
     while runs % a:
         a -= 1
     b = runs // a
     f0 = [round(0.5 + 1.5 * i / max(a - 1, 1), 6) for i in range(a)]
     c0 = [round(0.8 + 0.4 * j / max(b - 1, 1), 6) for j in range(b)]
-    return ("base: base.yaml\ngrid:\n  product:\n"
-            f"    physics.f0: {json.dumps(f0)}\n    physics.c0: {json.dumps(c0)}\n"
-            'name: "f0={physics.f0}_c0={physics.c0}"\n')
+    return (
+        "base: base.yaml\ngrid:\n  product:\n"
+        f"    physics.f0: {json.dumps(f0)}\n    physics.c0: {json.dumps(c0)}\n"
+        'name: "f0={physics.f0}_c0={physics.c0}"\n'
+    )
 
 
 def sphswe(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
-                          capture_output=True, text=True, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        **kw,
+    )
 
 
 def measure_sweep(work, runs, workers):
@@ -81,12 +87,20 @@ def measure_sweep(work, runs, workers):
     run_mean = sum(walls) / len(walls)
     share = wall * workers / runs
     own = mean("plan") + mean("run")
-    return {"runs": runs, "workers": workers, "wall_s": wall, "runs_per_s": runs / wall,
-            "run_wall_mean_s": run_mean, "plan_mean_s": mean("plan"),
-            "run_mean_s": mean("run"), "report_mean_s": mean("report"),
-            "share_per_run_s": share, "overhead_per_run_s": share - own,
-            "scheduler_per_run_s": share - own - mean("report"),
-            "progress_last": [ln for ln in res.stderr.splitlines() if "sweep " in ln][-1]}
+    return {
+        "runs": runs,
+        "workers": workers,
+        "wall_s": wall,
+        "runs_per_s": runs / wall,
+        "run_wall_mean_s": run_mean,
+        "plan_mean_s": mean("plan"),
+        "run_mean_s": mean("run"),
+        "report_mean_s": mean("report"),
+        "share_per_run_s": share,
+        "overhead_per_run_s": share - own,
+        "scheduler_per_run_s": share - own - mean("report"),
+        "progress_last": [ln for ln in res.stderr.splitlines() if "sweep " in ln][-1],
+    }
 
 
 def measure_processes(work, count):
@@ -103,37 +117,43 @@ def measure_processes(work, count):
         walls.append(json.loads(out.stdout)["runs"][0]["cost"]["wall_seconds"])
     process_mean = sum(spent) / count
     run_mean = sum(walls) / count
-    return {"processes": count, "process_wall_mean_s": process_mean,
-            "run_wall_mean_s": run_mean, "overhead_per_process_s": process_mean - run_mean}
+    return {
+        "processes": count,
+        "process_wall_mean_s": process_mean,
+        "run_wall_mean_s": run_mean,
+        "overhead_per_process_s": process_mean - run_mean,
+    }
 
 
 def table(res):
     s, p = res["sweep"], res["processes"]
-    return "\n".join([
-        f"Measured {res['date']} on {res['machine']} (`make bench-sweep`: "
-        f"`python benchmarks/bench_sweep.py --runs {s['runs']} --workers {s['workers']}`).",
-        "",
-        f"| mean per run of {s['runs']} | seconds |",
-        "|---|---|",
-        f"| its share of the sweep ({s['wall_s']:.0f} s x {s['workers']} workers / "
-        f"{s['runs']} runs) | {s['share_per_run_s']:.3f} |",
-        f"| what `sphswe run` spends on it: planning | {s['plan_mean_s']:.3f} |",
-        f"| ... and the run (build, steps, files; the files' `wall_time_s`: "
-        f"{s['run_wall_mean_s']:.3f}) | {s['run_mean_s']:.3f} |",
-        f"| **the sweep's overhead** | **{s['overhead_per_run_s']:.3f}** |",
-        f"| ... of which the run's analyze report | {s['report_mean_s']:.3f} |",
-        f"| ... and the scheduler, transfers, workers' start, summary | "
-        f"{s['scheduler_per_run_s']:.3f} |",
-        f"| a `sphswe run` process's own overhead (interpreter, imports, loading the "
-        f"compiled core; mean of {p['processes']}) | {p['overhead_per_process_s']:.3f} |",
-        "",
-        f"The sweep ran {s['runs_per_s']:.2f} runs per second on {s['workers']} workers. "
-        f"Its overhead per run, {s['overhead_per_run_s']:.3f} s, is "
-        f"{s['overhead_per_run_s'] / s['run_wall_mean_s']:.2f} of the runs' own mean wall "
-        f"time ({s['run_wall_mean_s']:.3f} s). One process per run would add "
-        f"{p['overhead_per_process_s']:.2f} s to each: the sweep runs many runs in each "
-        "worker's process instead, and plans each run once, in the workers.",
-    ])
+    return "\n".join(
+        [
+            f"Measured {res['date']} on {res['machine']} (`make bench-sweep`: "
+            f"`python benchmarks/bench_sweep.py --runs {s['runs']} --workers {s['workers']}`).",
+            "",
+            f"| mean per run of {s['runs']} | seconds |",
+            "|---|---|",
+            f"| its share of the sweep ({s['wall_s']:.0f} s x {s['workers']} workers / "
+            f"{s['runs']} runs) | {s['share_per_run_s']:.3f} |",
+            f"| what `sphswe run` spends on it: planning | {s['plan_mean_s']:.3f} |",
+            f"| ... and the run (build, steps, files; the files' `wall_time_s`: "
+            f"{s['run_wall_mean_s']:.3f}) | {s['run_mean_s']:.3f} |",
+            f"| **the sweep's overhead** | **{s['overhead_per_run_s']:.3f}** |",
+            f"| ... of which the run's analyze report | {s['report_mean_s']:.3f} |",
+            f"| ... and the scheduler, transfers, workers' start, summary | "
+            f"{s['scheduler_per_run_s']:.3f} |",
+            f"| a `sphswe run` process's own overhead (interpreter, imports, loading the "
+            f"compiled core; mean of {p['processes']}) | {p['overhead_per_process_s']:.3f} |",
+            "",
+            f"The sweep ran {s['runs_per_s']:.2f} runs per second on {s['workers']} workers. "
+            f"Its overhead per run, {s['overhead_per_run_s']:.3f} s, is "
+            f"{s['overhead_per_run_s'] / s['run_wall_mean_s']:.2f} of the runs' own mean wall "
+            f"time ({s['run_wall_mean_s']:.3f} s). One process per run would add "
+            f"{p['overhead_per_process_s']:.2f} s to each: the sweep runs many runs in each "
+            "worker's process instead, and plans each run once, in the workers.",
+        ]
+    )
 
 
 def main():
@@ -146,11 +166,18 @@ def main():
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="sphswe-sweepbench-") as tmp:
         work = Path(tmp)
-        procs = measure_processes(work / "proc", args.process_runs) if \
-            (work / "proc").mkdir() is None else None
+        procs = (
+            measure_processes(work / "proc", args.process_runs)
+            if (work / "proc").mkdir() is None
+            else None
+        )
         sweep = measure_sweep(work, args.runs, args.workers)
-    res = {"date": time.strftime("%Y-%m-%d"), "machine": f"{platform.machine()}, "
-           f"{len(os.sched_getaffinity(0))} cores", "sweep": sweep, "processes": procs}
+    res = {
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": f"{platform.machine()}, {len(os.sched_getaffinity(0))} cores",
+        "sweep": sweep,
+        "processes": procs,
+    }
     Path(args.output).write_text(json.dumps(res, indent=2) + "\n")
     text = table(res)
     print(text)

@@ -79,11 +79,14 @@ def main():
     xs, ys = rng.uniform(-0.5, 0.5, (2, N_PARTICLES))
     out = np.empty(N_PARTICLES)
     nb.set_num_threads(1)
-    cases = [(name, _kernel(core.make_kernel(name, 1.0).kind), name)
-             for name in ("wendland_c2", "cubic_spline")]
-    cases += [("wendland_c2 with 1 - q2 (no square root)", _wendland_c2_without_sqrt,
-               "wendland_c2"),
-              ("cubic_spline with a division", _cubic_spline_dividing, "cubic_spline")]
+    cases = [
+        (name, _kernel(core.make_kernel(name, 1.0).kind), name)
+        for name in ("wendland_c2", "cubic_spline")
+    ]
+    cases += [
+        ("wendland_c2 with 1 - q2 (no square root)", _wendland_c2_without_sqrt, "wendland_c2"),
+        ("cubic_spline with a division", _cubic_spline_dividing, "cubic_spline"),
+    ]
     for label, f, name in cases:
         kp = core.make_kernel(name, 1.0).params
         run = _loop(f)

@@ -79,15 +79,23 @@ def main():
     spacing = math.sqrt(Lx * Ly / n)
     kernel = WendlandQuintic(dim=2)
     h = 2.5 * spacing / kernel.radius_scale
-    pa = get_particle_array(name="fluid", x=pos[:, 0], y=pos[:, 1], u=vel[:, 0],
-                            v=vel[:, 1], m=mass, h=np.full(n, h))
+    pa = get_particle_array(
+        name="fluid", x=pos[:, 0], y=pos[:, 1], u=vel[:, 0], v=vel[:, 1], m=mass, h=np.full(n, h)
+    )
     eqs = [Group(equations=[Gravity36(dest="fluid", sources=["fluid"])])]
     a_eval = AccelerationEval([pa], eqs, kernel=kernel)
     SPHCompiler(a_eval, integrator=None).compile()
-    domain = DomainManager(xmin=0.0, xmax=Lx, ymin=0.0, ymax=Ly, periodic_in_x=True,
-                           periodic_in_y=True)
-    nnps = LinkedListNNPS(dim=2, particles=[pa], radius_scale=kernel.radius_scale,
-                          domain=domain, cache=True, fixed_h=True)
+    domain = DomainManager(
+        xmin=0.0, xmax=Lx, ymin=0.0, ymax=Ly, periodic_in_x=True, periodic_in_y=True
+    )
+    nnps = LinkedListNNPS(
+        dim=2,
+        particles=[pa],
+        radius_scale=kernel.radius_scale,
+        domain=domain,
+        cache=True,
+        fixed_h=True,
+    )
     a_eval.set_nnps(nnps)
     dt = 0.1 * spacing
 
@@ -110,8 +118,17 @@ def main():
     forces()
     if len(sys.argv) > 4:  # a check: the first acceleration, for bench_core to compare
         real = pa.get_number_of_particles(real=True)
-        np.savez(sys.argv[4], x=pa.x[:real], y=pa.y[:real], m=pa.m[:real], Lx=Lx, Ly=Ly,
-                 support=2.5 * spacing, au=pa.au[:real], av=pa.av[:real])
+        np.savez(
+            sys.argv[4],
+            x=pa.x[:real],
+            y=pa.y[:real],
+            m=pa.m[:real],
+            Lx=Lx,
+            Ly=Ly,
+            support=2.5 * spacing,
+            au=pa.au[:real],
+            av=pa.av[:real],
+        )
     step()
     t0 = time.perf_counter()
     step()
@@ -124,8 +141,17 @@ def main():
         for _ in range(block):
             step()
         rates.append(block * n / (time.perf_counter() - t0))
-    print(json.dumps({"n": n, "threads": threads, "median": float(np.median(rates)),
-                      "blocks": len(rates), "steps_per_block": block}))
+    print(
+        json.dumps(
+            {
+                "n": n,
+                "threads": threads,
+                "median": float(np.median(rates)),
+                "blocks": len(rates),
+                "steps_per_block": block,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -27,10 +27,17 @@ def scene(nx):
     pos = core.hex_lattice(nx, nx, Lx, Ly)
     n = pos.shape[0]
     kernel = core.make_kernel("periodic_gaussian", 12.0 * core.mean_spacing(n, Lx, Ly))
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, f0=1.0, momentum="3.6",
-                       evaluation="spectral", tolerance=1e-6)
-    state = core.State.from_arrays(pos, np.zeros((n, 2)), np.full(n, Lx * Ly / n),
-                                   box=(Lx, Ly))
+    model = core.Model(
+        Lx=Lx,
+        Ly=Ly,
+        kernel=kernel,
+        c0=1.0,
+        f0=1.0,
+        momentum="3.6",
+        evaluation="spectral",
+        tolerance=1e-6,
+    )
+    state = core.State.from_arrays(pos, np.zeros((n, 2)), np.full(n, Lx * Ly / n), box=(Lx, Ly))
     return model, state
 
 
@@ -51,8 +58,15 @@ def main():
     stepper.step(10)
     core.diagnostics(stepper)
     peak = status("VmHWM")
-    print(json.dumps({"n": state.n, "modes": list(stepper.sums.modes.shape),
-                      "bytes_per_particle": round((peak - base) * 1024 / state.n)}))
+    print(
+        json.dumps(
+            {
+                "n": state.n,
+                "modes": list(stepper.sums.modes.shape),
+                "bytes_per_particle": round((peak - base) * 1024 / state.n),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

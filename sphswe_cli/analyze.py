@@ -115,22 +115,32 @@ def expand_runs(args, strict=False):
             if is_run(p):
                 add(p)
                 continue
-            inner = [c for c in sorted(p.iterdir()) if c.is_dir() and is_run(c)] \
-                if p.is_dir() else []
-            inner = [c for c in inner if not (c.name.endswith(layout.PARTIAL_SUFFIX) and
-                                              (c.with_name(c.name[:-len(
-                                                  layout.PARTIAL_SUFFIX)])).is_dir())]
+            inner = (
+                [c for c in sorted(p.iterdir()) if c.is_dir() and is_run(c)] if p.is_dir() else []
+            )
+            inner = [
+                c
+                for c in inner
+                if not (
+                    c.name.endswith(layout.PARTIAL_SUFFIX)
+                    and (c.with_name(c.name[: -len(layout.PARTIAL_SUFFIX)])).is_dir()
+                )
+            ]
             if inner:
                 for c in inner:
                     add(c)
             else:
-                notes.append(f"skipped {m}: not a sphswe run (no {layout.DIAGNOSTICS}) nor a "
-                             "folder of runs")
+                notes.append(
+                    f"skipped {m}: not a sphswe run (no {layout.DIAGNOSTICS}) nor a folder of runs"
+                )
     if strict and notes:
         raise InputError("--strict: " + "; ".join(notes))
     if not runs:
-        raise InputError("no sphswe run among " + ", ".join(args) +
-                         (" (" + "; ".join(notes) + ")" if notes else ""))
+        raise InputError(
+            "no sphswe run among "
+            + ", ".join(args)
+            + (" (" + "; ".join(notes) + ")" if notes else "")
+        )
     return runs, notes
 
 
@@ -141,7 +151,7 @@ def figure_stems(paths):
     for path in paths:
         p = Path(path)
         if p.name.endswith(layout.PARTIAL_SUFFIX):
-            p = p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+            p = p.with_name(p.name[: -len(layout.PARTIAL_SUFFIX)])
         parts.append([x for x in p.resolve().parts if x not in ("/", "")] or ["run"])
     depth = [1] * len(parts)
     while True:
@@ -158,17 +168,29 @@ def _series(values, t):
     ok = np.isfinite(v)
     v, tt = v[ok], np.asarray(t, float)[ok]
     if v.size == 0:
-        return {"initial": None, "max_rel_change": None, "final_rel_change": None,
-                "drift_rate": None, "max_abs_change": None}
+        return {
+            "initial": None,
+            "max_rel_change": None,
+            "final_rel_change": None,
+            "drift_rate": None,
+            "max_abs_change": None,
+        }
     v0 = v[0]
     change = v - v0
-    out = {"initial": float(v0), "max_abs_change": float(np.max(np.abs(change))),
-           "max_rel_change": None, "final_rel_change": None, "drift_rate": None}
+    out = {
+        "initial": float(v0),
+        "max_abs_change": float(np.max(np.abs(change))),
+        "max_rel_change": None,
+        "final_rel_change": None,
+        "drift_rate": None,
+    }
     if v0 != 0:  # a relative change only where there is something to be relative to
         rel = change / abs(v0)
-        out.update(max_rel_change=float(np.max(np.abs(rel))), final_rel_change=float(rel[-1]),
-                   drift_rate=float(np.polyfit(tt, rel, 1)[0])
-                   if v.size >= 3 and np.ptp(tt) > 0 else 0.0)
+        out.update(
+            max_rel_change=float(np.max(np.abs(rel))),
+            final_rel_change=float(rel[-1]),
+            drift_rate=float(np.polyfit(tt, rel, 1)[0]) if v.size >= 3 and np.ptp(tt) > 0 else 0.0,
+        )
     return out
 
 
@@ -176,12 +198,12 @@ def _momentum(ds, prefix, f0, t):
     """The momentum's change as an invariant: on the f-plane the total momentum turns at
     the rate f0 (dP/dt = -f0 P_perp: the forces between particles cancel), so it is
     turned back by f0 t before it is compared with its start."""
-    p = np.asarray(ds[f"{prefix}_x"].values, float) + 1j * np.asarray(ds[f"{prefix}_y"].values,
-                                                                       float)
+    p = np.asarray(ds[f"{prefix}_x"].values, float) + 1j * np.asarray(
+        ds[f"{prefix}_y"].values, float
+    )
     back = p * np.exp(1j * f0 * np.asarray(t, float))
     change = np.abs(back - back[0])
-    return {"initial": [float(p[0].real), float(p[0].imag)],
-            "max_abs_change": float(change.max())}
+    return {"initial": [float(p[0].real), float(p[0].imag)], "max_abs_change": float(change.max())}
 
 
 def _quality_crossings(series, t, steps, scenario, recorded=None):
@@ -201,8 +223,11 @@ def _quality_crossings(series, t, steps, scenario, recorded=None):
             past = np.flatnonzero(values - values[0] > tol)
             if past.size:
                 i = int(past[0])
-                crossed[key] = {"step": int(steps[i]), "time": float(t[i]),
-                                "value": float(values[i])}
+                crossed[key] = {
+                    "step": int(steps[i]),
+                    "time": float(t[i]),
+                    "value": float(values[i]),
+                }
     else:
         tol = None
     return {"tolerance": tol, "crossed": crossed}
@@ -219,8 +244,11 @@ def summarize(path, reference=None):
         t = np.asarray(ds["time"].values, float)
         if t.size == 0:
             raise InputError(f"{path}: the run has written no diagnostics yet")
-        out = {"path": str(path), "files": str(run),
-               "status": attrs.get(layout.STATUS_ATTR, "unknown")}
+        out = {
+            "path": str(path),
+            "files": str(run),
+            "status": attrs.get(layout.STATUS_ATTR, "unknown"),
+        }
         if run.name.endswith(layout.PARTIAL_SUFFIX) and out["status"] == "running":
             out["status"] = "partial"
         try:
@@ -233,24 +261,36 @@ def summarize(path, reference=None):
             out["plan"] = None
         out["energy"] = {k: _series(ds[k].values, t) for k in ("E", "H")}
         f0 = float((out["scenario"].get("physics") or {}).get("f0", 0.0) or 0.0)
-        out["momentum"] = {"mass_weighted": _momentum(ds, "momentum_mass", f0, t),
-                           "plain": _momentum(ds, "momentum", f0, t)}
+        out["momentum"] = {
+            "mass_weighted": _momentum(ds, "momentum_mass", f0, t),
+            "plain": _momentum(ds, "momentum", f0, t),
+        }
         m = _series(ds["mass"].values, t)
         out["mass"] = {"initial": m["initial"], "max_rel_change": m["max_rel_change"]}
-        out["enstrophy"] = ({"q": _series(ds["enstrophy_q"].values, t),
-                             "q2": _series(ds["enstrophy_q2"].values, t)}
-                            if "enstrophy_q" in ds else None)
+        out["enstrophy"] = (
+            {"q": _series(ds["enstrophy_q"].values, t), "q2": _series(ds["enstrophy_q2"].values, t)}
+            if "enstrophy_q" in ds
+            else None
+        )
         out["quality"] = None
         if "u_U_rms_rel" in ds:
             uU = np.asarray(ds["u_U_rms_rel"].values, float)
             hq = np.asarray(ds["hq_rms_rel"].values, float)
-            out["quality"] = {"u_U_rms_rel": float(uU[-1]), "hq_rms_rel": float(hq[-1]),
-                              "u_U_rms_rel_initial": float(uU[0]),
-                              "hq_rms_rel_initial": float(hq[0])}
-            out["quality"].update(_quality_crossings(
-                {"u_U_rms_rel": uU, "hq_rms_rel": hq}, t,
-                np.asarray(ds["step"].values), out["scenario"],
-                attrs.get(layout.QUALITY_CROSSED_ATTR)))
+            out["quality"] = {
+                "u_U_rms_rel": float(uU[-1]),
+                "hq_rms_rel": float(hq[-1]),
+                "u_U_rms_rel_initial": float(uU[0]),
+                "hq_rms_rel_initial": float(hq[0]),
+            }
+            out["quality"].update(
+                _quality_crossings(
+                    {"u_U_rms_rel": uU, "hq_rms_rel": hq},
+                    t,
+                    np.asarray(ds["step"].values),
+                    out["scenario"],
+                    attrs.get(layout.QUALITY_CROSSED_ATTR),
+                )
+            )
         out["circulation"] = []
         if "circulation_trapezoid" in ds:
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
@@ -259,30 +299,42 @@ def summarize(path, reference=None):
             names = layout.decode_loop_names(attrs.get(layout.LOOP_NAMES_ATTR), trap.shape[1])
             meaning = layout.decode_flags(ds[layout.LOOP_KIND])
             kinds = [meaning.get(int(k), "unknown") for k in ds[layout.LOOP_KIND].values]
-            status = np.asarray(ds[layout.LOOP_STATUS].values, dtype=np.int64) \
-                if layout.LOOP_STATUS in ds else np.zeros(trap.shape, dtype=np.int64)
+            status = (
+                np.asarray(ds[layout.LOOP_STATUS].values, dtype=np.int64)
+                if layout.LOOP_STATUS in ds
+                else np.zeros(trap.shape, dtype=np.int64)
+            )
             for j in range(trap.shape[1]):
                 s = _series(trap[:, j], t)
                 seen = int(np.bitwise_or.reduce(status[:, j])) if status.shape[0] else 0
-                entry = {"index": j, "name": names[j], "kind": kinds[j],
-                         "initial": s["initial"], "max_rel_change": s["max_rel_change"],
-                         "final_rel_change": s["final_rel_change"],
-                         "max_abs_change": s["max_abs_change"], "trapezoid": s,
-                         "left": _series(left[:, j], t),
-                         "final_points": int(npts[-1, j]),
-                         "health": "+".join(layout.loop_flag_names(seen)) or "healthy",
-                         "health_events": [line for line in str(attrs.get(
-                             layout.LOOP_HEALTH_ATTR, "")).splitlines()
-                             if line.startswith(f"loop {j} ")]}
+                entry = {
+                    "index": j,
+                    "name": names[j],
+                    "kind": kinds[j],
+                    "initial": s["initial"],
+                    "max_rel_change": s["max_rel_change"],
+                    "final_rel_change": s["final_rel_change"],
+                    "max_abs_change": s["max_abs_change"],
+                    "trapezoid": s,
+                    "left": _series(left[:, j], t),
+                    "final_points": int(npts[-1, j]),
+                    "health": "+".join(layout.loop_flag_names(seen)) or "healthy",
+                    "health_events": [
+                        line
+                        for line in str(attrs.get(layout.LOOP_HEALTH_ATTR, "")).splitlines()
+                        if line.startswith(f"loop {j} ")
+                    ],
+                }
                 out["circulation"].append(entry)
         steps = attrs.get("steps")
         if steps is None and "step" in ds:
             steps = int(np.asarray(ds["step"].values)[-1])
-        out["cost"] = {"wall_seconds": _num(attrs.get("wall_time_s")),
-                       "steps": int(steps) if steps is not None else None,
-                       "particle_steps_per_second": _num(attrs.get(
-                           "particle_steps_per_second")),
-                       "particles": _int(attrs.get("particles"))}
+        out["cost"] = {
+            "wall_seconds": _num(attrs.get("wall_time_s")),
+            "steps": int(steps) if steps is not None else None,
+            "particle_steps_per_second": _num(attrs.get("particle_steps_per_second")),
+            "particles": _int(attrs.get("particles")),
+        }
         out["time"] = {"final": float(t[-1]) if t.size else None, "records": int(t.size)}
     finally:
         ds.close()
@@ -323,16 +375,18 @@ def reference_quality(reference, report):
         if "u_U_rms_rel" not in ds:
             out["warnings"].append(
                 f"reference {reference} records no quality measure (its "
-                "diagnostics.quality was off): its own accuracy is unchecked")
+                "diagnostics.quality was off): its own accuracy is unchecked"
+            )
             return out
         t = np.asarray(ds["time"].values, float)
         if t.size == 0:
-            out["warnings"].append(f"reference {reference} has written no diagnostics yet: "
-                                   "its own accuracy is unchecked")
+            out["warnings"].append(
+                f"reference {reference} has written no diagnostics yet: "
+                "its own accuracy is unchecked"
+            )
             return out
         end = (report.get("time") or {}).get("final")
-        keep = np.ones(t.size, bool) if end is None else \
-            t <= end + 1e-9 * max(1.0, abs(end))
+        keep = np.ones(t.size, bool) if end is None else t <= end + 1e-9 * max(1.0, abs(end))
         keep[0] = True
         t = t[keep]
         series = {k: np.asarray(ds[k].values, float)[keep] for k in QUALITY_MEASURES}
@@ -343,9 +397,9 @@ def reference_quality(reference, report):
         own = isinstance(tol, (int, float)) and not isinstance(tol, bool)
         if not own:
             tol, recorded = REFERENCE_QUALITY_TOLERANCE, None
-        crossed = _quality_crossings(series, t, steps,
-                                     {"diagnostics": {"quality_tolerance": tol}},
-                                     recorded)["crossed"]
+        crossed = _quality_crossings(
+            series, t, steps, {"diagnostics": {"quality_tolerance": tol}}, recorded
+        )["crossed"]
     finally:
         ds.close()
     out["time"] = float(t[-1])
@@ -353,40 +407,58 @@ def reference_quality(reference, report):
         out[key] = float(series[key][-1])
         out[f"{key}_initial"] = float(series[key][0])
     out["tolerance"] = tol
-    out["crossed"] = {k: c for k, c in crossed.items()
-                      if c.get("time", 0.0) <= t[-1] + 1e-9 * max(1.0, abs(t[-1]))}
+    out["crossed"] = {
+        k: c
+        for k, c in crossed.items()
+        if c.get("time", 0.0) <= t[-1] + 1e-9 * max(1.0, abs(t[-1]))
+    }
     ours = report.get("quality") or {}
-    worse = [f"{k} {out[k]:.3g} against the run's {ours[k]:.3g}" for k in QUALITY_MEASURES
-             if ours.get(k) is not None and out[k] > ours[k] * (1 + 1e-9)]
+    worse = [
+        f"{k} {out[k]:.3g} against the run's {ours[k]:.3g}"
+        for k in QUALITY_MEASURES
+        if ours.get(k) is not None and out[k] > ours[k] * (1 + 1e-9)
+    ]
     if worse:
         out["warnings"].append(
             f"reference {reference} is of worse quality than the run it judges (at "
             f"t = {out['time']:.4g}: {'; '.join(worse)}): its errors are not the run's "
-            "alone; use a finer reference")
+            "alone; use a finer reference"
+        )
     for k, c in out["crossed"].items():
         start = out[f"{k}_initial"]
         out["warnings"].append(
             f"reference {reference}: its quality {k} grew by {c['value'] - start:.3g} over "
             f"its start ({start:.6g} to {c['value']:.6g}) at t = {c['time']:.6g}, within the "
-            "run's time, past " + (f"its diagnostics.quality_tolerance={tol:g}" if own else
-                                   f"the default tolerance {tol:g} (it sets none)")
-            + ": its particles are noisy there, and its errors are not the run's alone")
+            "run's time, past "
+            + (
+                f"its diagnostics.quality_tolerance={tol:g}"
+                if own
+                else f"the default tolerance {tol:g} (it sets none)"
+            )
+            + ": its particles are noisy there, and its errors are not the run's alone"
+        )
     return out
 
 
 def reference_warnings(reports):
     """One line per warning on each run's reference (:func:`reference_quality`), for
     stderr."""
-    return [f"{r['path']}: {w}" for r in reports
-            for w in ((r.get("error") or {}).get("reference_quality") or {}).get("warnings",
-                                                                               [])]
+    return [
+        f"{r['path']}: {w}"
+        for r in reports
+        for w in ((r.get("error") or {}).get("reference_quality") or {}).get("warnings", [])
+    ]
 
 
 def health_warnings(reports):
     """One line per flagged loop of each run, for stderr."""
-    return [f"{r['path']}: loop {c['index']} ({c['name']}) is flagged: {c['health']}; "
-            + ("; ".join(c["health_events"]) if c["health_events"] else "see loop_status")
-            for r in reports for c in r["circulation"] if c["health"] != "healthy"]
+    return [
+        f"{r['path']}: loop {c['index']} ({c['name']}) is flagged: {c['health']}; "
+        + ("; ".join(c["health_events"]) if c["health_events"] else "see loop_status")
+        for r in reports
+        for c in r["circulation"]
+        if c["health"] != "healthy"
+    ]
 
 
 def _int(v):
@@ -473,8 +545,11 @@ def rows(reports):
 
 def _change(row, name, series):
     """``NAME_max_rel_change``, or ``NAME_max_abs_change`` where the series starts at 0."""
-    if series is not None and series.get("max_rel_change") is None and \
-            series.get("max_abs_change") is not None:
+    if (
+        series is not None
+        and series.get("max_rel_change") is None
+        and series.get("max_abs_change") is not None
+    ):
         row[f"{name}_max_abs_change"] = series["max_abs_change"]
     else:
         row[f"{name}_max_rel_change"] = series["max_rel_change"] if series else None
@@ -509,8 +584,16 @@ REPORT_WIDTH = 100
 #: the table's default figures, after the run, the varied keys and the status, in the order
 #: in which they are dropped last (the width allowing): the conserved energy, the quality,
 #: the errors against the reference beside persistence, the cost
-HEADLINE = ("E_max_rel_change", "H_max_rel_change", "u_U_rms_rel", "hq_rms_rel", "depth_err",
-            "depth_err_persistence", "velocity_err", "wall_s")
+HEADLINE = (
+    "E_max_rel_change",
+    "H_max_rel_change",
+    "u_U_rms_rel",
+    "hq_rms_rel",
+    "depth_err",
+    "depth_err_persistence",
+    "velocity_err",
+    "wall_s",
+)
 
 
 def _lay_out(table, cols):
@@ -526,11 +609,18 @@ def _headline(table, varied, reports):
     """The default columns: run, varied keys, status, and the headline figures that fit in
     :data:`REPORT_WIDTH` (the conserved energy of each run's momentum form first)."""
     forms = {str((r["scenario"] or {}).get("momentum", "3.6")) for r in reports}
-    wanted = [c for c in HEADLINE if any(r.get(c) is not None for r in table) and
-              not (c == "E_max_rel_change" and forms == {"3.7"}) and
-              not (c == "H_max_rel_change" and forms == {"3.6"})]
-    loops = [c for c in dict.fromkeys(k for row in table for k in row)
-             if re.fullmatch(r"loop\d+_max_(rel|abs)_change", c)]
+    wanted = [
+        c
+        for c in HEADLINE
+        if any(r.get(c) is not None for r in table)
+        and not (c == "E_max_rel_change" and forms == {"3.7"})
+        and not (c == "H_max_rel_change" and forms == {"3.6"})
+    ]
+    loops = [
+        c
+        for c in dict.fromkeys(k for row in table for k in row)
+        if re.fullmatch(r"loop\d+_max_(rel|abs)_change", c)
+    ]
     n = sum(c in ("E_max_rel_change", "H_max_rel_change") for c in wanted)
     wanted[n:n] = loops  # after the energies: the circulation the tool is there to prove
     cols = ["run", *varied, "status"]
@@ -551,8 +641,11 @@ def as_table(reports, wanted=None):
         return "\n".join(_lay_out(table, columns(table, wanted))) + "\n"
     # the runs by the part of their paths that differs, under a line naming the rest
     paths = [str(r["run"]) for r in table]
-    common = os.path.commonpath(paths) if len(paths) > 1 and \
-        len({os.path.isabs(p) for p in paths}) == 1 else ""
+    common = (
+        os.path.commonpath(paths)
+        if len(paths) > 1 and len({os.path.isabs(p) for p in paths}) == 1
+        else ""
+    )
     head = []
     if common and common not in paths:
         head = [f"runs in {common}/"]
@@ -575,51 +668,88 @@ def as_report(r):
     form = str(sc.get("momentum", "3.6"))
     kept, other = ("E", "H") if form == "3.6" else ("H", "E")
     e, o = r["energy"][kept], r["energy"][other]
-    items = [("run", r["path"]), ("status", r["status"]),
-             (f"energy {kept}", f"conserved by ({form}): changed {_g(e['max_rel_change'])} at "
-                                f"most, drift {_g(e['drift_rate'])} per unit time; {other} "
-                                f"{_g(o['max_rel_change'])}"),
-             ("momenta", f"mass-weighted {_g(r['momentum']['mass_weighted']['max_abs_change'])}"
-                         f", plain {_g(r['momentum']['plain']['max_abs_change'])} (largest "
-                         "change, turned back by f0 t)"),
-             ("mass", f"changed {_g(r['mass']['max_rel_change'])}")]
+    items = [
+        ("run", r["path"]),
+        ("status", r["status"]),
+        (
+            f"energy {kept}",
+            f"conserved by ({form}): changed {_g(e['max_rel_change'])} at "
+            f"most, drift {_g(e['drift_rate'])} per unit time; {other} "
+            f"{_g(o['max_rel_change'])}",
+        ),
+        (
+            "momenta",
+            f"mass-weighted {_g(r['momentum']['mass_weighted']['max_abs_change'])}"
+            f", plain {_g(r['momentum']['plain']['max_abs_change'])} (largest "
+            "change, turned back by f0 t)",
+        ),
+        ("mass", f"changed {_g(r['mass']['max_rel_change'])}"),
+    ]
     if r.get("enstrophy"):
         items.append(("Casimir Q2", f"changed {_g(r['enstrophy']['q2']['max_rel_change'])}"))
     for c in r["circulation"]:
-        change = c["max_rel_change"] if c["max_rel_change"] is not None else \
-            c["max_abs_change"]
-        items.append((f"loop {c['name']}",
-                      f"circulation {_g(c['initial'])}, changed {_g(change)} (left sum "
-                      f"{_g(c['left']['max_rel_change'])}), {c['final_points']} points, "
-                      f"{c['health']}"))
+        change = c["max_rel_change"] if c["max_rel_change"] is not None else c["max_abs_change"]
+        items.append(
+            (
+                f"loop {c['name']}",
+                f"circulation {_g(c['initial'])}, changed {_g(change)} (left sum "
+                f"{_g(c['left']['max_rel_change'])}), {c['final_points']} points, "
+                f"{c['health']}",
+            )
+        )
     q = r.get("quality")
     if q:
         crossed = q.get("crossed") or {}
         when = min((c["time"] for c in crossed.values()), default=None)
-        items.append(("quality", f"u_U_rms_rel {_g(q['u_U_rms_rel'])}, hq_rms_rel "
-                                 f"{_g(q['hq_rms_rel'])}; " +
-                      (f"past its tolerance {_g(q.get('tolerance'))} at t = {when:.4g}"
-                       if when is not None else
-                       f"within its tolerance {_g(q.get('tolerance'))}")))
+        items.append(
+            (
+                "quality",
+                f"u_U_rms_rel {_g(q['u_U_rms_rel'])}, hq_rms_rel "
+                f"{_g(q['hq_rms_rel'])}; "
+                + (
+                    f"past its tolerance {_g(q.get('tolerance'))} at t = {when:.4g}"
+                    if when is not None
+                    else f"within its tolerance {_g(q.get('tolerance'))}"
+                ),
+            )
+        )
     err = r.get("error")
     if err:
         ref = Path(str(err.get("reference", "the reference"))).name
-        parts = [f"{f} {_g(err[f]['rel_l2'])} ({_g(err['persistence'][f]['rel_l2'])})"
-                 for f in ("depth", "velocity", "vorticity") if err.get(f)]
+        parts = [
+            f"{f} {_g(err[f]['rel_l2'])} ({_g(err['persistence'][f]['rel_l2'])})"
+            for f in ("depth", "velocity", "vorticity")
+            if err.get(f)
+        ]
         items.append((f"error vs {ref}", "relative L2 (persistence): " + ", ".join(parts)))
         rq = err.get("reference_quality") or {}
         if rq.get("kind") == "run":
-            items.append(("reference", f"its own quality: u_U_rms_rel "
-                                       f"{_g(rq.get('u_U_rms_rel'))}, hq_rms_rel "
-                                       f"{_g(rq.get('hq_rms_rel'))}"))
+            items.append(
+                (
+                    "reference",
+                    f"its own quality: u_U_rms_rel "
+                    f"{_g(rq.get('u_U_rms_rel'))}, hq_rms_rel "
+                    f"{_g(rq.get('hq_rms_rel'))}",
+                )
+            )
     cost = r["cost"]
-    items.append(("cost", f"{cost['steps']} steps in {_g(cost['wall_seconds'], ' s')}, "
-                          f"{_g(cost['particle_steps_per_second'])} particle-steps/s"))
+    items.append(
+        (
+            "cost",
+            f"{cost['steps']} steps in {_g(cost['wall_seconds'], ' s')}, "
+            f"{_g(cost['particle_steps_per_second'])} particle-steps/s",
+        )
+    )
     width = max(len(k) for k, _ in items) + 2
     lines = []
     for key, text in items:
-        lines += textwrap.wrap(str(text), REPORT_WIDTH, initial_indent=key.ljust(width),
-                               subsequent_indent=" " * width, break_on_hyphens=False) or [key]
+        lines += textwrap.wrap(
+            str(text),
+            REPORT_WIDTH,
+            initial_indent=key.ljust(width),
+            subsequent_indent=" " * width,
+            break_on_hyphens=False,
+        ) or [key]
     return "\n".join(lines) + "\n"
 
 
@@ -627,8 +757,9 @@ def as_markdown(reports, wanted=None):
     table, _ = rows(reports)
     cols = columns(table, wanted)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(_fmt(r.get(c)).replace("|", "\\|") for c in cols) + " |"
-              for r in table]
+    lines += [
+        "| " + " | ".join(_fmt(r.get(c)).replace("|", "\\|") for c in cols) + " |" for r in table
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -716,8 +847,9 @@ def _field_panels(plt, g, field, label, frames, difference=None, decorate=None):
     times = np.asarray(g["time"].values, float)
     values = [np.asarray(g[field].isel(time=i).values, float) for i in frames]
     n = len(values) + (difference is not None)
-    fig, axes = plt.subplots(1, n, figsize=(PANEL_SIZE[0] * n + 0.8, PANEL_SIZE[1]),
-                             squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        1, n, figsize=(PANEL_SIZE[0] * n + 0.8, PANEL_SIZE[1]), squeeze=False, layout="constrained"
+    )
     axes = list(axes[0])
     kw = _scale(*values)
     unit = _unit(g, "time").strip(" []")
@@ -726,7 +858,7 @@ def _field_panels(plt, g, field, label, frames, difference=None, decorate=None):
         ax.set_title(f"t = {times[i]:.4g} {unit}".strip())
         if decorate is not None:
             decorate(ax, float(times[i]))
-    fig.colorbar(im, ax=axes[:len(values)], label=label + _unit(g, field), shrink=0.9)
+    fig.colorbar(im, ax=axes[: len(values)], label=label + _unit(g, field), shrink=0.9)
     if difference is not None:
         d, dlabel = difference
         ax = axes[-1]
@@ -762,35 +894,41 @@ def _error_figures(plt, run, report, reference, stem, save, ref=None):
 
     for name, colour in (("depth", "C0"), ("velocity", "C1"), ("vorticity", "C2")):
         if err.get(name):
-            ax.semilogy(t, positive(err[name]["rel_l2_series"]), "-o", ms=3,
-                        color=colour, label=f"{name} ({err[name]['where']})")
+            ax.semilogy(
+                t,
+                positive(err[name]["rel_l2_series"]),
+                "-o",
+                ms=3,
+                color=colour,
+                label=f"{name} ({err[name]['where']})",
+            )
             kept = np.asarray(err["persistence"][name]["rel_l2_series"], float)
             if np.any(kept > 0):
-                ax.semilogy(t, positive(kept), ":", color=colour,
-                            label=f"{name}, persistence")
+                ax.semilogy(t, positive(kept), ":", color=colour, label=f"{name}, persistence")
             else:
                 exact.append(name)
     unit = ((report.get("scenario") or {}).get("domain") or {}).get("time_unit")
     ax.set_xlabel(f"time [{unit}]" if unit else "time")
     ax.set_ylabel("relative L2 error")
-    ax.set_title(f"{stem}: error against {Path(str(reference)).name}" +
-                 (f"\n(persistence is exact for {', '.join(exact)}: a steady state)"
-                  if exact else ""))
+    ax.set_title(
+        f"{stem}: error against {Path(str(reference)).name}"
+        + (f"\n(persistence is exact for {', '.join(exact)}: a steady state)" if exact else "")
+    )
     ax.legend(fontsize="small")
     save(fig, "error")
     grid = run / layout.GRID
     if not grid.exists():
         return
-    when, fields = ref if ref is not None else \
-        grid_reference(run, report["scenario"], reference)
+    when, fields = ref if ref is not None else grid_reference(run, report["scenario"], reference)
     g = _open(grid)
     try:
         last = g.isel(time=-1)
         diff = last["depth"] - fields["depth"]
         g = g.assign(depth_difference=diff)
         g["depth_difference"].attrs.update(g["depth"].attrs)
-        fig, ax = _field_figure(plt, g, g.isel(time=-1), "depth_difference",
-                                "depth - reference", stem)
+        fig, ax = _field_figure(
+            plt, g, g.isel(time=-1), "depth_difference", "depth - reference", stem
+        )
         ax.set_title(f"{stem}: depth minus the reference at t = {when:.4g}")
         save(fig, "depth_difference")
     finally:
@@ -804,8 +942,7 @@ def _scenario_of(ds):
         return {}
 
 
-def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
-         loops=True):
+def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None, loops=True):
     """Figures of one run into ``outdir``, named ``STEM_*.png`` (and ``.pdf``/``.svg`` if
     asked; default stem: the run's folder name); returns the files written.
 
@@ -848,8 +985,7 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
         if "circulation_trapezoid" in ds:
             trap = np.asarray(ds["circulation_trapezoid"].values, float)
             left = np.asarray(ds["circulation_left"].values, float)
-            names = layout.decode_loop_names(ds.attrs.get(layout.LOOP_NAMES_ATTR),
-                                             trap.shape[1])
+            names = layout.decode_loop_names(ds.attrs.get(layout.LOOP_NAMES_ATTR), trap.shape[1])
             fig, ax = plt.subplots(figsize=FIGURE_SIZE)
             relative = True
             for j in range(trap.shape[1]):
@@ -857,11 +993,19 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
                     g = series[:, j]
                     relative = relative and g[0] != 0
                     scale = abs(g[0]) if g[0] != 0 else 1.0
-                    ax.plot(t, (g - g[0]) / scale, style, color=f"C{j % 10}",
-                            label=f"{names[j]} ({label})")
+                    ax.plot(
+                        t,
+                        (g - g[0]) / scale,
+                        style,
+                        color=f"C{j % 10}",
+                        label=f"{names[j]} ({label})",
+                    )
             ax.set_xlabel(tlabel)
-            ax.set_ylabel("relative change of the circulation" if relative else
-                          "change of the circulation (relative where it starts non-zero)")
+            ax.set_ylabel(
+                "relative change of the circulation"
+                if relative
+                else "change of the circulation (relative where it starts non-zero)"
+            )
             ax.set_title(f"{stem}: Kelvin circulation")
             ax.legend(fontsize="small")
             save(fig, "circulation")
@@ -885,17 +1029,27 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
                     # the potential vorticity q = hq / h, h the SPH depth the sum of hq uses
                     h = g["depth_sph"] if "depth_sph" in g else g["depth"]
                     g = g.assign(q=g["hq"] / h)
-                    g["q"].attrs["units"] = \
+                    g["q"].attrs["units"] = (
                         f"{h.attrs.get('units', '')}-1 {g['hq'].attrs.get('units', '')}".strip()
+                    )
                 frames = sorted({0, g.sizes["time"] - 1})
-                names = layout.decode_loop_names(lp.attrs.get(layout.LOOP_NAMES_ATTR),
-                                                 lp.sizes.get("loop", 0)) \
-                    if lp is not None else []
+                names = (
+                    layout.decode_loop_names(
+                        lp.attrs.get(layout.LOOP_NAMES_ATTR), lp.sizes.get("loop", 0)
+                    )
+                    if lp is not None
+                    else []
+                )
                 for field, label, name, short in (
-                        ("depth", "depth h", "depth", "depth h"),
-                        ("vorticity", "relative vorticity curl u", "vorticity", "curl u"),
-                        ("q", "potential vorticity q = hq / h (as the particles carry it)",
-                         "pv", "q = hq / h")):
+                    ("depth", "depth h", "depth", "depth h"),
+                    ("vorticity", "relative vorticity curl u", "vorticity", "curl u"),
+                    (
+                        "q",
+                        "potential vorticity q = hq / h (as the particles carry it)",
+                        "pv",
+                        "q = hq / h",
+                    ),
+                ):
                     if field not in g:
                         continue
                     difference = _reference_difference(g, field, ref, f0)
@@ -906,8 +1060,7 @@ def plot(path, outdir, stem=None, formats=("png",), report=None, reference=None,
                         if lp is not None:
                             _draw_loops(ax, lp, g, when, names)
 
-                    fig, _ = _field_panels(plt, g, field, short, frames, difference,
-                                           decorate)
+                    fig, _ = _field_panels(plt, g, field, short, frames, difference, decorate)
                     fig.suptitle(f"{stem}: {label}")
                     save(fig, name)
             finally:
@@ -931,8 +1084,7 @@ def _reference_difference(g, field, ref, f0):
     if field == "q":
         if "vorticity" not in fields or "depth" not in fields:
             return None
-        theirs = (np.asarray(fields["vorticity"], float) + f0) / \
-            np.asarray(fields["depth"], float)
+        theirs = (np.asarray(fields["vorticity"], float) + f0) / np.asarray(fields["depth"], float)
     elif field in fields:
         theirs = np.asarray(fields[field], float)
     else:
@@ -1020,9 +1172,15 @@ def movie(path, outdir, field, stem=None, fps=MOVIE_RATES[0]):
             lo, hi = float(np.nanmin(data)), float(np.nanmax(data))
             signed = lo < 0 < hi
             m = max(-lo, hi)
-            art = ax.pcolormesh(ds["x"].values, ds["y"].values, data[0], shading="auto",
-                                cmap="RdBu_r" if signed else "viridis",
-                                vmin=-m if signed else lo, vmax=m if signed else hi)
+            art = ax.pcolormesh(
+                ds["x"].values,
+                ds["y"].values,
+                data[0],
+                shading="auto",
+                cmap="RdBu_r" if signed else "viridis",
+                vmin=-m if signed else lo,
+                vmax=m if signed else hi,
+            )
             fig.colorbar(art, ax=ax, label=field + _unit(ds, field))
 
             def frame(i):
@@ -1031,19 +1189,30 @@ def movie(path, outdir, field, stem=None, fps=MOVIE_RATES[0]):
                 return (art,)
 
         rate, hold = movie_timing(len(times), fps)
-        anim = animation.FuncAnimation(fig, frame, frames=np.repeat(np.arange(len(times)),
-                                                                    hold),
-                                       blit=False, cache_frame_data=False)
-        timing = (f"{len(times)} frames at {rate} a second"
-                  + (f", each shown {hold} times" if hold > 1 else "")
-                  + f": {len(times) * hold / rate:.3g} s")
+        anim = animation.FuncAnimation(
+            fig,
+            frame,
+            frames=np.repeat(np.arange(len(times)), hold),
+            blit=False,
+            cache_frame_data=False,
+        )
+        timing = (
+            f"{len(times)} frames at {rate} a second"
+            + (f", each shown {hold} times" if hold > 1 else "")
+            + f": {len(times) * hold / rate:.3g} s"
+        )
         if animation.writers.is_available("ffmpeg"):
-            target, writer, note = outdir / f"{stem}_{field}.mp4", \
-                animation.FFMpegWriter(fps=rate), f"ffmpeg; {timing}"
+            target, writer, note = (
+                outdir / f"{stem}_{field}.mp4",
+                animation.FFMpegWriter(fps=rate),
+                f"ffmpeg; {timing}",
+            )
         else:
-            target, writer, note = outdir / f"{stem}_{field}.gif", \
-                animation.PillowWriter(fps=rate), \
-                f"no ffmpeg here: a GIF instead of an MP4; {timing}"
+            target, writer, note = (
+                outdir / f"{stem}_{field}.gif",
+                animation.PillowWriter(fps=rate),
+                f"no ffmpeg here: a GIF instead of an MP4; {timing}",
+            )
         anim.save(target, writer=writer, dpi=100)
         plt.close(fig)
     finally:
@@ -1082,8 +1251,8 @@ def _draw_loops(ax, lp, grid, when=None, names=None):
     for j in range(n.size):
         if n[j] < 1:
             continue
-        x = np.mod(np.append(xs[j, :n[j]], xs[j, 0]), Lx)
-        y = np.mod(np.append(ys[j, :n[j]], ys[j, 0]), Ly)
+        x = np.mod(np.append(xs[j, : n[j]], xs[j, 0]), Lx)
+        y = np.mod(np.append(ys[j, : n[j]], ys[j, 0]), Ly)
         # break the line where it wraps round the box
         jump = (np.abs(np.diff(x)) > Lx / 2) | (np.abs(np.diff(y)) > Ly / 2)
         x = np.insert(x.astype(float), np.flatnonzero(jump) + 1, np.nan)
@@ -1092,10 +1261,18 @@ def _draw_loops(ax, lp, grid, when=None, names=None):
         lines.append(line)
         top = int(np.nanargmax(y))
         # (a faint light edge keeps the dark name legible on a dark part of the map)
-        ax.annotate(names[j], (x[top], y[top]), xytext=(0, 2), textcoords="offset points",
-                    ha="center", va="bottom", fontsize="x-small", color=LOOP_COLOUR,
-                    annotation_clip=True, path_effects=[
-                        patheffects.withStroke(linewidth=1.5, foreground="w", alpha=0.6)])
+        ax.annotate(
+            names[j],
+            (x[top], y[top]),
+            xytext=(0, 2),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize="x-small",
+            color=LOOP_COLOUR,
+            annotation_clip=True,
+            path_effects=[patheffects.withStroke(linewidth=1.5, foreground="w", alpha=0.6)],
+        )
     return lines
 
 

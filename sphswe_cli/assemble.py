@@ -36,30 +36,44 @@ def output_spec(sc, plan, *, command_line, run_id, resumed=False):
     or (``resumed``) those a resumed run sets over its files'."""
     scenario_yaml = to_yaml(sc)
     if resumed:
-        attrs = resumed_attributes(plan, command_line=command_line,
-                                   scenario_yaml=scenario_yaml, run_id=run_id)
+        attrs = resumed_attributes(
+            plan, command_line=command_line, scenario_yaml=scenario_yaml, run_id=run_id
+        )
     else:
-        attrs = global_attributes(sc, plan, command_line=command_line,
-                                  scenario_yaml=scenario_yaml, run_id=run_id)
-    return OutputSpec(units=netcdf.units(sc.domain.length_unit, sc.domain.time_unit,
-                                         calendar=sc.output.time_coordinate == "calendar"),
-                      attrs=attrs, run_id=run_id,
-                      dtype="f4" if sc.output.dtype == "float32" else "f8",
-                      compress=sc.output.compress)
+        attrs = global_attributes(
+            sc, plan, command_line=command_line, scenario_yaml=scenario_yaml, run_id=run_id
+        )
+    return OutputSpec(
+        units=netcdf.units(
+            sc.domain.length_unit,
+            sc.domain.time_unit,
+            calendar=sc.output.time_coordinate == "calendar",
+        ),
+        attrs=attrs,
+        run_id=run_id,
+        dtype="f4" if sc.output.dtype == "float32" else "f8",
+        compress=sc.output.compress,
+    )
 
 
 def _writers(sc, plan, stepper, loops, spec, grid, diagnostics):
     """The run's writers, the diagnostics writer first."""
     st = stepper.state
     diag_every, out_every = Every(plan.diagnostics_every), Every(plan.output_every)
-    writers = [DiagnosticsWriter(diag_every, spec, optional=diagnostics.optional,
-                                 loops=plan.loops)]
+    writers = [DiagnosticsWriter(diag_every, spec, optional=diagnostics.optional, loops=plan.loops)]
     if loops is not None:
         writers.append(LoopsWriter(out_every, spec, loops=loops, specs=plan.loops))
     if sc.output.trajectories:
-        writers.append(TrajectoryWriter(out_every, spec, fields=sc.output.particle_fields,
-                                        ids=np.arange(st.n), mass=st.masses(),
-                                        pv=st.pv_labels()))
+        writers.append(
+            TrajectoryWriter(
+                out_every,
+                spec,
+                fields=sc.output.particle_fields,
+                ids=np.arange(st.n),
+                mass=st.masses(),
+                pv=st.pv_labels(),
+            )
+        )
     if sc.output.grid:
         writers.append(GridWriter(out_every, spec, grid=grid, fields=sc.output.grid_fields))
     return writers
@@ -71,16 +85,21 @@ def _callbacks(sc, plan, stepper, loops, health, *, progress, max_wall, adaptive
     last (its checkpoint must hold the remeshed state)."""
     diag_every = Every(plan.diagnostics_every)
     energy = "E" if sc.momentum == core.MOMENTUM_MASS else "H"
-    callbacks = [EnergyCheck(diag_every, energy, sc.diagnostics.energy_tolerance),
-                 ProgressReport(progress)]
+    callbacks = [
+        EnergyCheck(diag_every, energy, sc.diagnostics.energy_tolerance),
+        ProgressReport(progress),
+    ]
     if loops is not None or health.quality_tolerance is not None:
         callbacks.append(health)
     if plan.remesh_every is not None:
         # not at the start, nor at a stop step between multiples (so a run extended from
         # its end remeshes where the longer run would)
-        callbacks.append(Remesh(Every(plan.remesh_every, at_start=False, at_stop=False),
-                                Remesher(stepper.model, plan.lattice, plan.lattice_shape,
-                                         plan.remesh_masses)))
+        callbacks.append(
+            Remesh(
+                Every(plan.remesh_every, at_start=False, at_stop=False),
+                Remesher(stepper.model, plan.lattice, plan.lattice_shape, plan.remesh_masses),
+            )
+        )
     if max_wall is not None:
         callbacks.append(WallClockLimit(60.0 * max_wall))
     if adaptive_threads:
@@ -88,8 +107,20 @@ def _callbacks(sc, plan, stepper, loops, health, *, progress, max_wall, adaptive
     return callbacks
 
 
-def simulation(sc, plan, stepper, loops, spec, *, files, progress, started, max_wall=None,
-               adaptive_threads=False, restored=None):
+def simulation(
+    sc,
+    plan,
+    stepper,
+    loops,
+    spec,
+    *,
+    files,
+    progress,
+    started,
+    max_wall=None,
+    adaptive_threads=False,
+    restored=None,
+):
     """The simulation of a plan, its files to go in ``files`` (nothing opened yet).
 
     ``progress``: the display, whose ``warn`` also gets the loops' health warnings;
@@ -98,31 +129,64 @@ def simulation(sc, plan, stepper, loops, spec, *, files, progress, started, max_
     :class:`~.simulation.ThreadGovernor` may change the thread count; ``restored``: the
     checkpoint a resumed run continues from."""
     grid = Grid(sc.domain.Lx, sc.domain.Ly, plan.grid_shape)
-    health = HealthWatch(Every(plan.diagnostics_every), progress.warn, model=stepper.model,
-                         depth_ref=plan.depth_max0, grid=grid, loops=loops,
-                         loop_names=[name for _, name in plan.loops],
-                         area_tolerance=[lp.area_tolerance for lp in sc.loops],
-                         quality=sc.diagnostics.quality,
-                         quality_tolerance=sc.diagnostics.quality_tolerance,
-                         restored=restored)
-    diagnostics = Diagnostics(stepper.model, depth_ref=plan.depth_max0,
-                              omega_max_dt=plan.stability.omega_max_dt,
-                              enstrophy=sc.diagnostics.enstrophy,
-                              quality=sc.diagnostics.quality, grid=grid, loops=loops,
-                              health=health, restored=restored)
+    health = HealthWatch(
+        Every(plan.diagnostics_every),
+        progress.warn,
+        model=stepper.model,
+        depth_ref=plan.depth_max0,
+        grid=grid,
+        loops=loops,
+        loop_names=[name for _, name in plan.loops],
+        area_tolerance=[lp.area_tolerance for lp in sc.loops],
+        quality=sc.diagnostics.quality,
+        quality_tolerance=sc.diagnostics.quality_tolerance,
+        restored=restored,
+    )
+    diagnostics = Diagnostics(
+        stepper.model,
+        depth_ref=plan.depth_max0,
+        omega_max_dt=plan.stability.omega_max_dt,
+        enstrophy=sc.diagnostics.enstrophy,
+        quality=sc.diagnostics.quality,
+        grid=grid,
+        loops=loops,
+        health=health,
+        restored=restored,
+    )
     writers = _writers(sc, plan, stepper, loops, spec, grid, diagnostics)
-    callbacks = _callbacks(sc, plan, stepper, loops, health, progress=progress,
-                           max_wall=max_wall, adaptive_threads=adaptive_threads)
+    callbacks = _callbacks(
+        sc,
+        plan,
+        stepper,
+        loops,
+        health,
+        progress=progress,
+        max_wall=max_wall,
+        adaptive_threads=adaptive_threads,
+    )
     ck, specs = sc.checkpoint, (loops.specs if loops else [])
     checkpointer = checkpoint.Checkpointer(
-        files, every_steps=ck.every_steps, every_minutes=ck.every_minutes, keep=ck.keep,
-        extra={"scenario": to_yaml(sc), "plan": plan.to_json(), "run_id": spec.run_id,
-               "loop_specs_kind": [k for k, _ in specs],
-               "loop_specs_index": [j for _, j in specs]},
+        files,
+        every_steps=ck.every_steps,
+        every_minutes=ck.every_minutes,
+        keep=ck.keep,
+        extra={
+            "scenario": to_yaml(sc),
+            "plan": plan.to_json(),
+            "run_id": spec.run_id,
+            "loop_specs_kind": [k for k, _ in specs],
+            "loop_specs_index": [j for _, j in specs],
+        },
         last_step=None if restored is None else int(restored["state_nstep"]),
         started=started,
-        wall_offset=0.0 if restored is None else float(restored.get("timers_wall_s", 0.0)))
-    return Simulation(stepper, stop_step=plan.steps, diagnostics=diagnostics,
-                      writers=writers, callbacks=callbacks, checkpointer=checkpointer,
-                      restored=restored)
-
+        wall_offset=0.0 if restored is None else float(restored.get("timers_wall_s", 0.0)),
+    )
+    return Simulation(
+        stepper,
+        stop_step=plan.steps,
+        diagnostics=diagnostics,
+        writers=writers,
+        callbacks=callbacks,
+        checkpointer=checkpointer,
+        restored=restored,
+    )

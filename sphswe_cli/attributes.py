@@ -25,9 +25,11 @@ def threads():
 def library_versions(spectral=False):
     """The versions of the libraries a run's numbers depend on (finufft's and scipy's for
     a spectral run)."""
-    out = (f"python {platform.python_version()}, numpy {np.__version__}, "
-           f"numba {numba.__version__}, netCDF4 {netCDF4.__version__}, "
-           f"netcdf-c {netCDF4.__netcdf4libversion__}")
+    out = (
+        f"python {platform.python_version()}, numpy {np.__version__}, "
+        f"numba {numba.__version__}, netCDF4 {netCDF4.__version__}, "
+        f"netcdf-c {netCDF4.__netcdf4libversion__}"
+    )
     if spectral:
         import finufft
 
@@ -40,9 +42,12 @@ def _summing(plan):
     tolerance."""
     if plan.evaluation != "spectral":
         return {"evaluation": "direct"}
-    return {"evaluation": "spectral", "spectral_tolerance": plan.tolerance,
-            "spectral_modes": f"{plan.modes[0]} x {plan.modes[1]}",
-            "nufft_tolerance": plan.nufft_tolerance}
+    return {
+        "evaluation": "spectral",
+        "spectral_tolerance": plan.tolerance,
+        "spectral_modes": f"{plan.modes[0]} x {plan.modes[1]}",
+        "nufft_tolerance": plan.nufft_tolerance,
+    }
 
 
 def _history_line(command_line):
@@ -56,15 +61,18 @@ def global_attributes(sc, plan, *, command_line, scenario_yaml, run_id):
         "title": sc.name or f"sphswe run ({sc.initial.preset or 'expressions'})",
         "institution": "sphswe",
         "source": f"sphswe {__version__}: SPH for the rotating shallow water equations "
-                  f"(momentum {sc.momentum}, kernel {sc.kernel.type}, scheme "
-                  f"{sc.time.scheme}, {sc.precision})",
+        f"(momentum {sc.momentum}, kernel {sc.kernel.type}, scheme "
+        f"{sc.time.scheme}, {sc.precision})",
         "history": _history_line(command_line),
         "references": "J. Frank and S. Reich, Conservation properties of smoothed particle "
-                      "hydrodynamics applied to the shallow water equations, CWI "
-                      "MAS-R0111 (2001)",
-        "comment": "Doubly periodic box; model time starts at 0" + (
+        "hydrodynamics applied to the shallow water equations, CWI "
+        "MAS-R0111 (2001)",
+        "comment": "Doubly periodic box; model time starts at 0"
+        + (
             " (the time origin 2000-01-01 is nominal)."
-            if sc.output.time_coordinate == "calendar" else "."),
+            if sc.output.time_coordinate == "calendar"
+            else "."
+        ),
         "sphswe_version": __version__,
         "command_line": command_line,
         "library_versions": library_versions(plan.evaluation == "spectral"),
@@ -85,6 +93,11 @@ def global_attributes(sc, plan, *, command_line, scenario_yaml, run_id):
 def resumed_attributes(plan, *, command_line, scenario_yaml, run_id):
     """What a resumed run sets over its files' attributes: ``history`` is the line to
     append to theirs."""
-    return {layout.STATUS_ATTR: "running", layout.PLAN_ATTR: plan.to_json(),
-            layout.SCENARIO_ATTR: scenario_yaml, "steps_planned": plan.steps,
-            layout.RUN_ID_ATTR: run_id, "history": _history_line(command_line)}
+    return {
+        layout.STATUS_ATTR: "running",
+        layout.PLAN_ATTR: plan.to_json(),
+        layout.SCENARIO_ATTR: scenario_yaml,
+        "steps_planned": plan.steps,
+        layout.RUN_ID_ATTR: run_id,
+        "history": _history_line(command_line),
+    }

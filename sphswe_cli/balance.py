@@ -64,12 +64,18 @@ class BalancedVelocity:
         nx, ny = psi_hat.shape
         kx = 2 * np.pi * np.fft.fftfreq(nx, Lx / nx)[:, None]
         ky = 2 * np.pi * np.fft.fftfreq(ny, Ly / ny)[None, :]
-        coeffs = {"u": -1j * ky * psi_hat, "v": 1j * kx * psi_hat,
-                  "curl": -(kx**2 + ky**2) * psi_hat}
+        coeffs = {
+            "u": -1j * ky * psi_hat,
+            "v": 1j * kx * psi_hat,
+            "curl": -(kx**2 + ky**2) * psi_hat,
+        }
         # keep the band that holds the series (a smaller band: a lower rounding floor)
         top = max(float(np.max(np.abs(c))) for c in coeffs.values())
-        keep = np.zeros(psi_hat.shape, bool) if top == 0 else \
-            np.any([np.abs(c) > DROP * top for c in coeffs.values()], axis=0)
+        keep = (
+            np.zeros(psi_hat.shape, bool)
+            if top == 0
+            else np.any([np.abs(c) > DROP * top for c in coeffs.values()], axis=0)
+        )
         mx = np.abs(np.fft.fftfreq(nx, 1.0 / nx))[:, None] * keep
         my = np.abs(np.fft.fftfreq(ny, 1.0 / ny))[None, :] * keep
         self._half = (min(int(mx.max()) + 1, nx // 2), min(int(my.max()) + 1, ny // 2))
@@ -101,10 +107,10 @@ def _band(c, hx, hy):
     ``(2 hx, 2 hy)`` modes in FFT order (the Nyquist row and column zero)."""
     nx, ny = c.shape
     out = np.zeros((2 * hx, 2 * hy), complex)
-    ix = np.r_[0:hx, nx - hx + 1:nx] if hx > 1 else np.r_[0:1]
-    iy = np.r_[0:hy, ny - hy + 1:ny] if hy > 1 else np.r_[0:1]
-    ox = np.r_[0:hx, 2 * hx - hx + 1:2 * hx] if hx > 1 else np.r_[0:1]
-    oy = np.r_[0:hy, 2 * hy - hy + 1:2 * hy] if hy > 1 else np.r_[0:1]
+    ix = np.r_[0:hx, nx - hx + 1 : nx] if hx > 1 else np.r_[0:1]
+    iy = np.r_[0:hy, ny - hy + 1 : ny] if hy > 1 else np.r_[0:1]
+    ox = np.r_[0:hx, 2 * hx - hx + 1 : 2 * hx] if hx > 1 else np.r_[0:1]
+    oy = np.r_[0:hy, 2 * hy - hy + 1 : 2 * hy] if hy > 1 else np.r_[0:1]
     out[np.ix_(ox, oy)] = c[np.ix_(ix, iy)]
     return out
 
@@ -126,8 +132,9 @@ def _grid(depth, Lx, Ly):
         top = float(a.max())
         mx = np.abs(np.fft.fftfreq(nx, 1.0 / nx))[:, None]
         my = np.abs(np.fft.fftfreq(ny, 1.0 / ny))[None, :]
-        tail = float(np.max(np.where((mx > nx / 3) | (my > ny / 3), a, 0.0))) / top \
-            if top > 0 else 0.0
+        tail = (
+            float(np.max(np.where((mx > nx / 3) | (my > ny / 3), a, 0.0))) / top if top > 0 else 0.0
+        )
         if tail <= SPECTRAL_TAIL:
             return h_hat, (nx, ny), tail
         if 2 * side > GRID_MAX or 4 * nx * ny > 2**22:
@@ -138,7 +145,8 @@ def _grid(depth, Lx, Ly):
                 f"a {nx} x {ny} grid its Fourier coefficients past a third of the band are "
                 f"still {tail:.2g} of the largest (at most {SPECTRAL_ACCEPT:g} is needed); "
                 "a depth that jumps at the box's edges or has features far below the grid "
-                "spacing cannot be balanced; write it periodic and smooth, or give u and v")
+                "spacing cannot be balanced; write it periodic and smooth, or give u and v"
+            )
         side *= 2
 
 
@@ -146,9 +154,11 @@ def balanced_velocity(depth, kind, Lx, Ly, c0, f0):
     """The velocity ``initial.balance=kind`` derives from ``depth(x, y)``, as a
     :class:`BalancedVelocity`; an InputError says why there is none."""
     if f0 == 0:
-        raise InputError(f"initial.balance={kind!r} needs physics.f0 != 0 (without rotation "
-                         "there is no geostrophic balance; a round vortex at f0 = 0 is the "
-                         "balanced_vortex preset's cyclostrophic one)")
+        raise InputError(
+            f"initial.balance={kind!r} needs physics.f0 != 0 (without rotation "
+            "there is no geostrophic balance; a round vortex at f0 = 0 is the "
+            "balanced_vortex preset's cyclostrophic one)"
+        )
     h_hat, (nx, ny), tail = _grid(depth, Lx, Ly)
     # coefficients below ROUNDING of the mean's are the samples' rounding, which the
     # derivatives would amplify by k^2, not the field
@@ -178,8 +188,11 @@ def _nonlinear_balance(h_hat, Lx, Ly, c0, f0):
     k2[0, 0] = 1.0
 
     def hessian(a_hat):
-        return (np.fft.ifft2(-kx**2 * a_hat).real, np.fft.ifft2(-ky**2 * a_hat).real,
-                np.fft.ifft2(-kx * ky * a_hat).real)
+        return (
+            np.fft.ifft2(-(kx**2) * a_hat).real,
+            np.fft.ifft2(-(ky**2) * a_hat).real,
+            np.fft.ifft2(-kx * ky * a_hat).real,
+        )
 
     forcing = c0 * np.fft.ifft2(-k2 * h_hat).real  # c0 lap(h), zero mean
 
@@ -213,8 +226,9 @@ def _nonlinear_balance(h_hat, Lx, Ly, c0, f0):
 
             op = LinearOperator((nx * ny, nx * ny), matvec=apply, dtype=float)
             try:
-                w, info = gmres(op, -r.ravel(), rtol=1e-6, atol=GMRES_FLOOR * scale,
-                                restart=60, maxiter=3)
+                w, info = gmres(
+                    op, -r.ravel(), rtol=1e-6, atol=GMRES_FLOOR * scale, restart=60, maxiter=3
+                )
             except _OutOfWork:
                 return None, step
             if info < 0 or not np.all(np.isfinite(w)):
@@ -234,8 +248,9 @@ def _nonlinear_balance(h_hat, Lx, Ly, c0, f0):
         if found is None:
             ds /= 2
             if ds < MIN_CONTINUATION_STEP or work[0] > MAX_PRODUCTS:
-                raise InputError(_no_balance(s, f0 * f0 + 2.0 * forcing,
-                                              np.fft.ifft2(h_hat).real, Lx, Ly))
+                raise InputError(
+                    _no_balance(s, f0 * f0 + 2.0 * forcing, np.fft.ifft2(h_hat).real, Lx, Ly)
+                )
             continue
         psi, s, ds = found, target, min(1.0, 2 * ds)
     return psi, total
@@ -246,18 +261,26 @@ def _no_balance(reached, ellipticity, anomaly, Lx, Ly):
     ``ellipticity`` is ``f0^2 + 2 c0 lap(h)`` and ``anomaly`` is ``h - mean h`` on the grid."""
     nx, ny = ellipticity.shape
     worst = np.unravel_index(np.argmin(ellipticity), ellipticity.shape)
-    where = (f"f0^2 + 2 c0 lap(h) is {ellipticity[worst]:.3g} at x={worst[0] * Lx / nx:.4g}, "
-             f"y={worst[1] * Ly / ny:.4g}")
+    where = (
+        f"f0^2 + 2 c0 lap(h) is {ellipticity[worst]:.3g} at x={worst[0] * Lx / nx:.4g}, "
+        f"y={worst[1] * Ly / ny:.4g}"
+    )
     if ellipticity[worst] > 0 or anomaly[worst] > 0:
-        why = (f"{where}, on a high: a high too strong for physics.f0 has no gradient-wind "
-               "balance (a round Gaussian of amplitude A and radius R needs f0^2 > "
-               "8 c0 A / R^2)")
+        why = (
+            f"{where}, on a high: a high too strong for physics.f0 has no gradient-wind "
+            "balance (a round Gaussian of amplitude A and radius R needs f0^2 > "
+            "8 c0 A / R^2)"
+        )
     else:
-        why = (f"{where}: where it is negative the balance equation is not elliptic, and "
-               "strong lows there (a geostrophic Rossby number of a few: 2.1 is solved, "
-               "8.6 is not) are beyond this solver; "
-               "for one round vortex use the balanced_vortex preset, whose gradient wind "
-               "is exact")
-    return (f"initial.balance='gradient_wind': the nonlinear balance could be followed "
-            f"from a weak anomaly only to {reached:.3g} of the given one; {why}; weaken the "
-            "anomaly, or use 'geostrophic'")
+        why = (
+            f"{where}: where it is negative the balance equation is not elliptic, and "
+            "strong lows there (a geostrophic Rossby number of a few: 2.1 is solved, "
+            "8.6 is not) are beyond this solver; "
+            "for one round vortex use the balanced_vortex preset, whose gradient wind "
+            "is exact"
+        )
+    return (
+        f"initial.balance='gradient_wind': the nonlinear balance could be followed "
+        f"from a weak anomaly only to {reached:.3g} of the given one; {why}; weaken the "
+        "anomaly, or use 'geostrophic'"
+    )

@@ -35,17 +35,20 @@ def _mass_spread(plan, scenario, ini):
     """The warning of interpolated masses spread past :data:`MASS_SPREAD_WARNING`."""
     if plan.masses != "interpolate":
         return ()
-    share = ini.state.masses() / (ini.depth0 * (scenario.domain.Lx * scenario.domain.Ly
-                                                / ini.state.n))
+    share = ini.state.masses() / (
+        ini.depth0 * (scenario.domain.Lx * scenario.domain.Ly / ini.state.n)
+    )
     spread = float(share.max() / share.min())
     if not spread > MASS_SPREAD_WARNING:
         return ()
-    return (f"particles.masses 'interpolate': the masses range from {share.min():.3g} to "
-            f"{share.max():.3g} times the lattice masses (depth times area per particle), "
-            f"a spread of {spread:.3g}, more than {MASS_SPREAD_WARNING:g}: they fit the "
-            "kernel's structure below the spacing (on a jittered lattice, more than its "
-            "cells' areas vary); use masses 'lattice', less particles.jitter or a wider "
-            "kernel",)
+    return (
+        f"particles.masses 'interpolate': the masses range from {share.min():.3g} to "
+        f"{share.max():.3g} times the lattice masses (depth times area per particle), "
+        f"a spread of {spread:.3g}, more than {MASS_SPREAD_WARNING:g}: they fit the "
+        "kernel's structure below the spacing (on a jittered lattice, more than its "
+        "cells' areas vary); use masses 'lattice', less particles.jitter or a wider "
+        "kernel",
+    )
 
 
 def build(plan, scenario, params):
@@ -63,5 +66,10 @@ def build(plan, scenario, params):
     except ValueError as exc:
         raise InputError(f"cannot build the initial state: {exc}") from None
     loops = loopbuild.build(scenario, ini.state, plan.spacing, velocity)
-    return Scene(model=ini.model, state=ini.state, loops=loops, initial=ini,
-                 warnings=_mass_spread(plan, scenario, ini))
+    return Scene(
+        model=ini.model,
+        state=ini.state,
+        loops=loops,
+        initial=ini,
+        warnings=_mass_spread(plan, scenario, ini),
+    )

@@ -106,18 +106,25 @@ def load_verified(path):
     saying what is wrong."""
     try:
         data = load(path)
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
-            RuntimeError, UnicodeDecodeError) as exc:
+    except (
+        OSError,
+        ValueError,
+        EOFError,
+        KeyError,
+        zipfile.BadZipFile,
+        zlib.error,
+        RuntimeError,
+        UnicodeDecodeError,
+    ) as exc:
         raise BadCheckpoint(f"it cannot be read ({type(exc).__name__}: {exc})") from None
     if DIGEST not in data:
-        raise BadCheckpoint("it has no digest (written by an older sphswe, or not a "
-                            "checkpoint)")
+        raise BadCheckpoint("it has no digest (written by an older sphswe, or not a checkpoint)")
     if text(data, DIGEST) != digest(data):
-        raise BadCheckpoint("its contents do not match its digest (changed or damaged since "
-                            "it was written)")
+        raise BadCheckpoint(
+            "its contents do not match its digest (changed or damaged since it was written)"
+        )
     for key, a in data.items():
-        if a.dtype.kind in "fc" and not key.endswith(_NAN_ALLOWED) and \
-                not np.all(np.isfinite(a)):
+        if a.dtype.kind in "fc" and not key.endswith(_NAN_ALLOWED) and not np.all(np.isfinite(a)):
             raise BadCheckpoint(f"its {key} holds non-finite values")
     if "state_nstep" not in data or "plan" not in data or "scenario" not in data:
         raise BadCheckpoint("it lacks the state, the scenario or the plan")
@@ -136,8 +143,10 @@ def resumed_scenario(data, overrides, where):
     keys = [item.split("=", 1)[0].strip() for item in overrides]
     for key in keys:
         if not resumable_key(key):
-            raise InputError(f"--set {key}: a resumed run keeps its scenario; only "
-                             "time.t_end, time.steps and checkpoint.* may change")
+            raise InputError(
+                f"--set {key}: a resumed run keeps its scenario; only "
+                "time.t_end, time.steps and checkpoint.* may change"
+            )
     stored = parse_yaml(text(data, "scenario"), where)
     if "time.t_end" in keys:
         stored.setdefault("time", {})["steps"] = None
@@ -155,7 +164,7 @@ def _comparable_scenario(scenario_text):
     flat = {}
 
     def walk(d, prefix):
-        for k, v in (d.items() if isinstance(d, dict) else ()):
+        for k, v in d.items() if isinstance(d, dict) else ():
             key = f"{prefix}{k}"
             if isinstance(v, dict):
                 walk(v, key + ".")
@@ -170,14 +179,17 @@ def _check_run(data, run_id, scenario_text):
     if run_id is not None:
         mine = text(data, "run_id") if "run_id" in data else None
         if mine != run_id:
-            raise BadCheckpoint(f"it belongs to another run (run_id {mine}, where this run "
-                                f"is {run_id})")
+            raise BadCheckpoint(
+                f"it belongs to another run (run_id {mine}, where this run is {run_id})"
+            )
     if scenario_text is not None:
         a, b = _comparable_scenario(text(data, "scenario")), _comparable_scenario(scenario_text)
         if a != b:
             key = next(k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
-            raise BadCheckpoint(f"its scenario differs from the run's files at {key} "
-                                f"({a.get(key)!r} against {b.get(key)!r})")
+            raise BadCheckpoint(
+                f"its scenario differs from the run's files at {key} "
+                f"({a.get(key)!r} against {b.get(key)!r})"
+            )
 
 
 def _check_records(data, files, cache):
@@ -187,7 +199,7 @@ def _check_records(data, files, cache):
     for key in sorted(data):
         if not key.startswith("records_"):
             continue
-        name = key[len("records_"):]
+        name = key[len("records_") :]
         n = int(data[key])
         path = Path(files) / name
         if n == 0:
@@ -213,15 +225,15 @@ def _check_records(data, files, cache):
                             cache[name, n] = "its time axis is not increasing"
                         else:
                             cache[name, n] = ("digest", netcdf.record_digest(ds, n - 1))
-            except (OSError, RuntimeError, ValueError, KeyError, IndexError,
-                    StopIteration) as exc:
+            except (OSError, RuntimeError, ValueError, KeyError, IndexError, StopIteration) as exc:
                 cache[name, n] = f"it cannot be read ({exc})"
         got = cache[name, n]
         if isinstance(got, str):
             raise BadCheckpoint(f"{path} is damaged: {got}")
         if want is not None and got[1] != want:
-            raise BadCheckpoint(f"record {n - 1} of {path} differs from the one the "
-                                "checkpoint saw written")
+            raise BadCheckpoint(
+                f"record {n - 1} of {path} differs from the one the checkpoint saw written"
+            )
 
 
 def choose(files, *, run_id=None, scenario_text=None):
@@ -241,10 +253,13 @@ def choose(files, *, run_id=None, scenario_text=None):
             continue
         return path, data, rejected
     if not rejected:
-        raise InputError(f"{files} has no checkpoint to resume from (it stopped before its "
-                         "first one); start it again")
-    raise InputError("no checkpoint of the run can be trusted, so it is not resumed: " +
-                     "; ".join(rejected))
+        raise InputError(
+            f"{files} has no checkpoint to resume from (it stopped before its "
+            "first one); start it again"
+        )
+    raise InputError(
+        "no checkpoint of the run can be trusted, so it is not resumed: " + "; ".join(rejected)
+    )
 
 
 def trusted(path, files, warn):
@@ -255,13 +270,15 @@ def trusted(path, files, warn):
     marker = rundir.read_marker(files)
     if marker is not None and marker["sealed"]:
         rundir.verify(files)
-    scenario_text = rundir.run_attribute(Path(files) / layout.DIAGNOSTICS,
-                                         layout.SCENARIO_ATTR)
+    scenario_text = rundir.run_attribute(Path(files) / layout.DIAGNOSTICS, layout.SCENARIO_ATTR)
     if scenario_text is None:
-        raise InputError(f"--resume {path}: {Path(files) / layout.DIAGNOSTICS} cannot be read "
-                         "(missing or damaged), so the run cannot be continued")
+        raise InputError(
+            f"--resume {path}: {Path(files) / layout.DIAGNOSTICS} cannot be read "
+            "(missing or damaged), so the run cannot be continued"
+        )
     ck_path, data, passed_over = choose(
-        files, run_id=marker["run_id"] if marker else None, scenario_text=scenario_text)
+        files, run_id=marker["run_id"] if marker else None, scenario_text=scenario_text
+    )
     for why in passed_over:
         warn(f"checkpoint {why}; it is passed over")
     if passed_over:
@@ -314,8 +331,18 @@ class Checkpointer:
     the wall time of its earlier sessions.
     """
 
-    def __init__(self, run_dir, *, every_steps=None, every_minutes=None, keep=2, extra=None,
-                 last_step=None, started=None, wall_offset=0.0):
+    def __init__(
+        self,
+        run_dir,
+        *,
+        every_steps=None,
+        every_minutes=None,
+        keep=2,
+        extra=None,
+        last_step=None,
+        started=None,
+        wall_offset=0.0,
+    ):
         self.directory = checkpoint_dir(run_dir)
         parts = []
         if every_steps:
@@ -349,6 +376,6 @@ class Checkpointer:
         path = self.directory / f"step-{step:010d}.npz"
         write_atomic(path, data)
         self.last_step = step
-        for old in list_checkpoints(self.directory.parent)[:-self.keep]:
+        for old in list_checkpoints(self.directory.parent)[: -self.keep]:
             old.unlink(missing_ok=True)
         return path

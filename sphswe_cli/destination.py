@@ -43,17 +43,22 @@ def check_space(run_dir, plan):
     except OSError:
         return plan
     need = plan.output_bytes
-    what = (f"the run would write about {need / 2**30:.3g} GiB ({plan.steps // plan.output_every}"
-            f" output frames of {plan.particles:,} particles and a {plan.grid_shape[0]} x "
-            f"{plan.grid_shape[1]} grid, and its checkpoints) and {parent} has "
-            f"{free / 2**30:.3g} GiB free")
+    what = (
+        f"the run would write about {need / 2**30:.3g} GiB ({plan.steps // plan.output_every}"
+        f" output frames of {plan.particles:,} particles and a {plan.grid_shape[0]} x "
+        f"{plan.grid_shape[1]} grid, and its checkpoints) and {parent} has "
+        f"{free / 2**30:.3g} GiB free"
+    )
     if need > DISK_REFUSE * free:
-        raise InputError(f"{what}; write less (a larger output.every_steps, fewer "
-                         "output.particle_fields, output.trajectories or output.grid false, "
-                         "output.dtype float32) or write elsewhere")
+        raise InputError(
+            f"{what}; write less (a larger output.every_steps, fewer "
+            "output.particle_fields, output.trajectories or output.grid false, "
+            "output.dtype float32) or write elsewhere"
+        )
     if need > DISK_WARN * free:
-        return dataclasses.replace(plan, warnings=plan.warnings + (
-            f"{what}: more than half of it",))
+        return dataclasses.replace(
+            plan, warnings=plan.warnings + (f"{what}: more than half of it",)
+        )
     return plan
 
 
@@ -69,8 +74,9 @@ def run_lock(run_dir):
     p = rundir.strip_partial(run_dir)
     path = p.parent / f".{p.name}.lock"
     if path.is_symlink() or (path.exists() and not path.is_file()):
-        raise InputError(f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is "
-                         "left alone")
+        raise InputError(
+            f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is left alone"
+        )
     try:
         f = open(path, "a+")
     except OSError as exc:
@@ -79,17 +85,20 @@ def run_lock(run_dir):
     held = f.read(200)
     if held and not held.startswith(_LOCK_TEXT):  # a file of the user's by that name
         f.close()
-        raise InputError(f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is "
-                         "left alone (rename it, or write the run elsewhere)")
+        raise InputError(
+            f"cannot lock {p}: {path} is not a lock file sphswe wrote; it is "
+            "left alone (rename it, or write the run elsewhere)"
+        )
     try:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             f.seek(0)
             holder = f.read().strip() or "another process"
-            raise InputError(f"{p} is being written by {holder} (lock {path}); wait for it to "
-                             "end, or stop it (SIGINT or SIGTERM), before writing there") \
-                from None
+            raise InputError(
+                f"{p} is being written by {holder} (lock {path}); wait for it to "
+                "end, or stop it (SIGINT or SIGTERM), before writing there"
+            ) from None
         f.seek(0)
         f.truncate()
         f.write(f"{_LOCK_TEXT}{os.getpid()} on {platform.node()}")
@@ -131,11 +140,11 @@ def find_resumable(path):
     partial = rundir.partial_of(p)
     for q in (p, partial):
         if q.is_symlink():
-            raise InputError(f"--resume {path}: {q} is a symbolic link; give the run "
-                             "directory it points to")
+            raise InputError(
+                f"--resume {path}: {q} is a symbolic link; give the run directory it points to"
+            )
     if partial.is_dir() and p.exists():
-        raise InputError(f"both {p} and {partial} exist; remove the one you do not want to "
-                         "resume")
+        raise InputError(f"both {p} and {partial} exist; remove the one you do not want to resume")
     if partial.is_dir():
         return p, partial
     if p.is_dir():
@@ -151,5 +160,8 @@ def resumable(run_dir):
         run, files = find_resumable(run_dir)
     except InputError:
         return False
-    return (files / layout.MARKER).is_file() and checkpoint.latest(files) is not None \
+    return (
+        (files / layout.MARKER).is_file()
+        and checkpoint.latest(files) is not None
         and (files == rundir.partial_of(run) or not rundir.completed(files))
+    )

@@ -28,8 +28,21 @@ class HealthWatch:
     ``warn`` (a callable taking a message) what it found since it last told. ``restored``:
     a resumed run's checkpoint, whose findings were told already."""
 
-    def __init__(self, schedule, warn, *, model, depth_ref, grid, loops=None, loop_names=(),
-                 area_tolerance=(), quality=False, quality_tolerance=None, restored=None):
+    def __init__(
+        self,
+        schedule,
+        warn,
+        *,
+        model,
+        depth_ref,
+        grid,
+        loops=None,
+        loop_names=(),
+        area_tolerance=(),
+        quality=False,
+        quality_tolerance=None,
+        restored=None,
+    ):
         self.schedule, self.warn = schedule, warn
         self.model, self.depth_ref, self.grid = model, float(depth_ref), grid
         self.loops, self.quality = loops, bool(quality)
@@ -44,8 +57,8 @@ class HealthWatch:
 
     def __call__(self, sim, frame):
         frame.diagnostics  # noqa: B018 (computes the record, and with it the findings)
-        quality = self.quality_events[self.told[0]:]
-        loops = self.loop_events[self.told[1]:]
+        quality = self.quality_events[self.told[0] :]
+        loops = self.loop_events[self.told[1] :]
         for text in [e["text"] for e in quality] + loops:  # in the order a record finds them
             self.warn(text)
         self.told = len(self.quality_events), len(self.loop_events)
@@ -65,12 +78,15 @@ class HealthWatch:
         status = status.astype("i4")
         for j in np.flatnonzero(status & ~self.loop_seen):
             for name in layout.loop_flag_names(status[j] & ~self.loop_seen[j]):
-                detail = {"point_limit_reached": f" ({row[layout.LOOP_NPOINTS][j]} points)",
-                          "area_changed": f" (now {area[j] / self.area0[j]:.3g} times the "
-                                          "initial area)"}.get(name, "")
-                text = (f"loop {j} ({self.loop_names[j] if j < len(self.loop_names) else j}) "
-                        f"{layout.LOOP_FLAG_TEXT[name]}{detail}, at step {st.nstep} (t = "
-                        f"{st.t:.6g})")
+                detail = {
+                    "point_limit_reached": f" ({row[layout.LOOP_NPOINTS][j]} points)",
+                    "area_changed": f" (now {area[j] / self.area0[j]:.3g} times the initial area)",
+                }.get(name, "")
+                text = (
+                    f"loop {j} ({self.loop_names[j] if j < len(self.loop_names) else j}) "
+                    f"{layout.LOOP_FLAG_TEXT[name]}{detail}, at step {st.nstep} (t = "
+                    f"{st.t:.6g})"
+                )
                 self.loop_events.append(text)
         self.loop_seen |= status
         return status
@@ -96,20 +112,34 @@ class HealthWatch:
         if tol is None:
             return
         if self.quality0 is None:
-            self.quality0 = {key: float(row[key]) for key, on in zip(
-                ("u_U_rms_rel", "hq_rms_rel"), self._quality_resolved(stepper, st)) if on}
+            self.quality0 = {
+                key: float(row[key])
+                for key, on in zip(
+                    ("u_U_rms_rel", "hq_rms_rel"), self._quality_resolved(stepper, st)
+                )
+                if on
+            }
         crossed = {e["measure"] for e in self.quality_events}
         for key, start in self.quality0.items():
             value = float(row[key])
             if key in crossed or not value - start > tol:
                 continue
-            text = (f"the flow's quality {key} grew from {start:.3g} to {value:.3g}, past "
-                    f"diagnostics.quality_tolerance={tol:g}, at step {st.nstep} (t = "
-                    f"{st.t:.6g}): the SPH fields no longer follow the particles "
-                    "(particle noise, or scales the kernel does not resolve; docs/model.md "
-                    "§10)")
-            self.quality_events.append({"measure": key, "value": value, "step": int(st.nstep),
-                                        "time": float(st.t), "text": text})
+            text = (
+                f"the flow's quality {key} grew from {start:.3g} to {value:.3g}, past "
+                f"diagnostics.quality_tolerance={tol:g}, at step {st.nstep} (t = "
+                f"{st.t:.6g}): the SPH fields no longer follow the particles "
+                "(particle noise, or scales the kernel does not resolve; docs/model.md "
+                "§10)"
+            )
+            self.quality_events.append(
+                {
+                    "measure": key,
+                    "value": value,
+                    "step": int(st.nstep),
+                    "time": float(st.t),
+                    "text": text,
+                }
+            )
 
     def attrs(self):
         """``(attrs, flagged)``: the files' closing attributes of the loops' health and the
@@ -120,10 +150,12 @@ class HealthWatch:
             attrs[layout.LOOP_HEALTH_ATTR] = "\n".join(self.loop_events) or "healthy"
         if self.quality:
             events = self.quality_events
-            attrs[layout.QUALITY_HEALTH_ATTR] = "\n".join(e["text"] for e in events) or \
-                "within tolerance"
+            attrs[layout.QUALITY_HEALTH_ATTR] = (
+                "\n".join(e["text"] for e in events) or "within tolerance"
+            )
             attrs[layout.QUALITY_CROSSED_ATTR] = json.dumps(
-                {e["measure"]: {k: e[k] for k in ("step", "time", "value")} for e in events})
+                {e["measure"]: {k: e[k] for k in ("step", "time", "value")} for e in events}
+            )
         return attrs, bool(self.loop_events or self.quality_events)
 
     def checkpoint(self):

@@ -54,8 +54,9 @@ def lattice_shape(kind, Lx, Ly, count=None, spacing=None):
 
 
 def lattice_points(kind, nx, ny, Lx, Ly):
-    return core.hex_lattice(nx, ny, Lx, Ly) if kind == "hex" else \
-        core.square_lattice(nx, ny, Lx, Ly)
+    return (
+        core.hex_lattice(nx, ny, Lx, Ly) if kind == "hex" else core.square_lattice(nx, ny, Lx, Ly)
+    )
 
 
 def box_integral(f, Lx, Ly, n=QUADRATURE_POINTS):
@@ -85,15 +86,15 @@ def transport_map(uniform, depth, Lx, Ly, n=QUADRATURE_POINTS // 2, chunk=4096):
     y = np.empty_like(x)
     edges_y = np.linspace(0.0, Ly, n + 1)
     for s in range(0, x.size, chunk):
-        xs = x[s:s + chunk]
+        xs = x[s : s + chunk]
         rows = depth(np.repeat(xs[:, None], n, axis=1), np.broadcast_to(yg, (xs.size, n)))
         cdf = np.concatenate([np.zeros((xs.size, 1)), np.cumsum(rows, axis=1)], axis=1)
         cdf /= cdf[:, -1:]
-        e = eta[s:s + chunk]
+        e = eta[s : s + chunk]
         j = np.clip((cdf < e[:, None]).sum(axis=1) - 1, 0, n - 1)
         c0, c1 = cdf[np.arange(xs.size), j], cdf[np.arange(xs.size), j + 1]
         t = np.where(c1 > c0, (e - c0) / np.where(c1 > c0, c1 - c0, 1.0), 0.0)
-        y[s:s + chunk] = edges_y[j] + t * (edges_y[j + 1] - edges_y[j])
+        y[s : s + chunk] = edges_y[j] + t * (edges_y[j + 1] - edges_y[j])
     return np.column_stack([x, y])
 
 
@@ -108,8 +109,9 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
     move, so the cell list is built once and only the weights change. Returns ``(m,
     iterations, relative residual)``, the residual recomputed from ``m``.
     """
-    state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(pos.shape[0]),
-                                   box=(model.Lx, model.Ly))
+    state = core.State.from_arrays(
+        pos, np.zeros_like(pos), np.ones(pos.shape[0]), box=(model.Lx, model.Ly)
+    )
     sums = core.make_sums(model=model, state=state)
     out = np.empty(state.n)
 
@@ -118,9 +120,11 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
 
     norm = float(np.linalg.norm(target))
     if not (math.isfinite(norm) and norm > 0):
-        raise InitialStateError(f"particles.masses 'interpolate': the initial depth's norm at "
-                                f"the particles is {norm:g} (a depth so small it underflows, "
-                                "or overflows); bring the depth to a physical range")
+        raise InitialStateError(
+            f"particles.masses 'interpolate': the initial depth's norm at "
+            f"the particles is {norm:g} (a depth so small it underflows, "
+            "or overflows); bring the depth to a physical range"
+        )
     m = start.copy()
     r1 = target - A(m)
     beta1 = float(np.linalg.norm(r1))
@@ -161,12 +165,14 @@ def interpolated_masses(model, pos, target, start, tol, maxiter=2000):
             f"stopped at the relative residual {res:.2e} after {it} iterations, the rounding "
             f"floor of float64 arithmetic on {target.size:,} particles, and cannot reach "
             f"{tol:g}; raise particles.interpolate_tolerance to {reachable:g} or more (the "
-            "default is 1e-10)")
+            "default is 1e-10)"
+        )
     raise InitialStateError(
         f"particles.masses 'interpolate': MINRES did not reach the relative residual "
         f"particles.interpolate_tolerance={tol:g} in {it} iterations (reached {res:.2e}): "
         "the kernel matrix is nearly singular on this lattice; use another kernel.support or "
-        "masses 'lattice'")
+        "masses 'lattice'"
+    )
 
 
 def lattice_mass_solve(model, lattice, nx, ny, pos, target, systems=None):
@@ -185,15 +191,18 @@ def lattice_mass_solve(model, lattice, nx, ny, pos, target, systems=None):
     ``systems``: ``(a, conditioning)`` of :func:`lattice_systems` for this lattice and
     model, to solve for several targets at the cost of their FFTs alone."""
     classes = 2 if lattice == "hex" else 1
-    a, conditioning = systems if systems is not None else \
-        lattice_systems(model, lattice, nx, ny, pos)
+    a, conditioning = (
+        systems if systems is not None else lattice_systems(model, lattice, nx, ny, pos)
+    )
     grid = np.asarray(target, dtype=float).reshape(ny, nx)
     h = np.stack([np.fft.fft2(grid[p::classes]) for p in range(classes)], axis=-1)
     if not conditioning > 0.0:
-        raise InitialStateError("particles.masses 'interpolate': the kernel matrix is "
-                                "singular on this lattice (a lattice sum of the kernel's "
-                                "transform vanishes); use another kernel.support or width, "
-                                "or masses 'lattice'")
+        raise InitialStateError(
+            "particles.masses 'interpolate': the kernel matrix is "
+            "singular on this lattice (a lattice sum of the kernel's "
+            "transform vanishes); use another kernel.support or width, "
+            "or masses 'lattice'"
+        )
     mhat = np.linalg.solve(a, h[..., None])[..., 0]
     m = np.empty((ny, nx))
     for p in range(classes):
@@ -226,8 +235,9 @@ def _lattice_systems(model, lattice, nx, ny, pos):
         for i, block in enumerate(blocks):
             a[:, :, i // classes, i % classes] = block
     for q in range(classes if not model.kernel.periodic else 0):
-        src = core.State.from_arrays(pos[q * nx:q * nx + 1], np.zeros((1, 2)), np.ones(1),
-                                     box=(model.Lx, model.Ly))
+        src = core.State.from_arrays(
+            pos[q * nx : q * nx + 1], np.zeros((1, 2)), np.ones(1), box=(model.Lx, model.Ly)
+        )
         col = core.make_sums(model=model, state=src).depth_at(pos[:, 0], pos[:, 1])
         col = np.asarray(col, dtype=float).reshape(ny, nx)
         for p in range(classes):
@@ -305,12 +315,19 @@ def build_particles(plan, scenario, depth, velocity):
     h0 = depth(pos[:, 0], pos[:, 1])
     if not np.all(h0 > 0):
         k = int(np.argmin(h0))
-        raise InitialStateError(f"initial depth must be positive; it is {h0[k]:.3g} at "
-                                f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})")
+        raise InitialStateError(
+            f"initial depth must be positive; it is {h0[k]:.3g} at "
+            f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})"
+        )
     model = plan.model(sc)
     total = box_integral(depth, Lx, Ly)
-    info = {"integral_h0": total, "solve_iterations": 0, "solve_residual": 0.0,
-            "solve_method": "minres", "solve_conditioning": None}
+    info = {
+        "integral_h0": total,
+        "solve_iterations": 0,
+        "solve_residual": 0.0,
+        "solve_method": "minres",
+        "solve_conditioning": None,
+    }
     if plan.masses == "lattice":
         m = h0 * (Lx * Ly / n)
     elif plan.masses == "alternating":
@@ -323,7 +340,8 @@ def build_particles(plan, scenario, depth, velocity):
         tol = p.interpolate_tolerance
         if not p.jitter and p.placement == "lattice":  # the exact solve, then its residual
             start, info["solve_conditioning"] = lattice_mass_solve(
-                model, plan.lattice, nx, ny, pos, h0)
+                model, plan.lattice, nx, ny, pos, h0
+            )
             info["solve_method"] = "fft"
             if model.kernel.periodic:
                 # the solve used the exact transform; the spectral sums that measure its
@@ -336,23 +354,33 @@ def build_particles(plan, scenario, depth, velocity):
             raise InitialStateError(
                 f"particles.masses 'interpolate' gives a non-positive mass ({m[k]:.3g} at "
                 f"(x, y) = ({pos[k, 0]:.4g}, {pos[k, 1]:.4g})): the depth varies too fast for "
-                "this kernel; use masses 'lattice' or a smoother initial depth")
+                "this kernel; use masses 'lattice' or a smoother initial depth"
+            )
     u0, v0 = velocity(pos[:, 0], pos[:, 1])
     vel = np.column_stack([u0 * np.ones(n), v0 * np.ones(n)])
     if not np.all(np.isfinite(vel)):
         raise InitialStateError("initial velocity is not finite everywhere")
     state = core.State.from_arrays(pos, vel, m, box=(Lx, Ly))
     h_sph = core.make_sums(model=model, state=state).depth_at_particles()
-    zeta = velocity.curl(state.x, state.y) if hasattr(velocity, "curl") else \
-        curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
+    zeta = (
+        velocity.curl(state.x, state.y)
+        if hasattr(velocity, "curl")
+        else curl(velocity, state.x, state.y, 1e-5 * min(Lx, Ly))
+    )
     # the particles again, now with their PV labels (a State is not changed from outside)
-    state = core.State.from_arrays(pos, vel, m, pv=(zeta + sc.physics.f0) / h_sph,
-                                   box=(Lx, Ly))
+    state = core.State.from_arrays(pos, vel, m, pv=(zeta + sc.physics.f0) / h_sph, box=(Lx, Ly))
     if sc.precision != "float64":  # built in float64, rounded once
         state = state.astype(sc.precision, box=(Lx, Ly))
-    return InitialState(model=model, state=state, spacing=plan.spacing,
-                        lattice_shape=plan.lattice_shape, depth0=h0, sph_depth=h_sph,
-                        zeta0=zeta, **info)
+    return InitialState(
+        model=model,
+        state=state,
+        spacing=plan.spacing,
+        lattice_shape=plan.lattice_shape,
+        depth0=h0,
+        sph_depth=h_sph,
+        zeta0=zeta,
+        **info,
+    )
 
 
 def _perfect_lattice(kernel, lattice, spacing, n=24, evaluation="direct", tolerance=None):
@@ -366,10 +394,12 @@ def _perfect_lattice(kernel, lattice, spacing, n=24, evaluation="direct", tolera
         Lx, Ly = core.hex_box(nx, ny, side / nx)
     pos = lattice_points(lattice, nx, ny, Lx, Ly)
     area = Lx * Ly / pos.shape[0]
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, evaluation=evaluation,
-                       tolerance=tolerance)
-    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], area),
-                                   box=(Lx, Ly))
+    model = core.Model(
+        Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, evaluation=evaluation, tolerance=tolerance
+    )
+    state = core.State.from_arrays(
+        pos, np.zeros_like(pos), np.full(pos.shape[0], area), box=(Lx, Ly)
+    )
     return model, state, (nx, ny)
 
 
@@ -407,21 +437,33 @@ def initial_fields(scenario, params):
     :class:`~.errors.InputError` names a bad parameter."""
     init = scenario.initial
     if init.preset is not None:
-        depth, velocity = _preset_fields(PRESETS[init.preset], params, scenario,
-                                         "initial.preset", init.preset, "initial.params")
+        depth, velocity = _preset_fields(
+            PRESETS[init.preset], params, scenario, "initial.preset", init.preset, "initial.params"
+        )
     else:
         depth, velocity = _expression_fields(init, initial_constants(scenario))
     for i, item in enumerate(init.superpose):
         module = PRESETS[item.preset]
         p = module.Params.model_validate(item.params)
-        d, vel = _preset_fields(module, p, scenario, f"initial.superpose[{i}].preset",
-                                item.preset, f"initial.superpose[{i}].params")
+        d, vel = _preset_fields(
+            module,
+            p,
+            scenario,
+            f"initial.superpose[{i}].preset",
+            item.preset,
+            f"initial.superpose[{i}].params",
+        )
         depth, velocity = _added(depth, velocity, d, vel, p.H)
     if init.balance is not None:
         with np.errstate(all="ignore"):
-            velocity = balance.balanced_velocity(depth, init.balance, scenario.domain.Lx,
-                                                 scenario.domain.Ly, scenario.physics.c0,
-                                                 scenario.physics.f0)
+            velocity = balance.balanced_velocity(
+                depth,
+                init.balance,
+                scenario.domain.Lx,
+                scenario.domain.Ly,
+                scenario.physics.c0,
+                scenario.physics.f0,
+            )
     return depth, velocity
 
 
@@ -430,18 +472,17 @@ def _preset_fields(module, params, scenario, what, name, params_key):
         with np.errstate(all="ignore"):
             return module.fields(params, scenario)
     except (ValueError, ArithmeticError, MemoryError) as exc:
-        msg = str(exc) if not isinstance(exc, MemoryError) else \
-            "it needs more memory than there is"
+        msg = str(exc) if not isinstance(exc, MemoryError) else "it needs more memory than there is"
         msg = msg.replace("initial.params", params_key)
         if params_key not in msg:  # name the parameter most likely at fault
-            keys = culprits.name(scenario, (params_key, "physics", "domain"),
-                                 fallback=params_key)
+            keys = culprits.name(scenario, (params_key, "physics", "domain"), fallback=params_key)
             msg = f"{what} {name} with {keys}: {msg}"
         raise InputError(msg) from None
 
 
 def _added(depth, velocity, d, vel, background):
     """The fields plus a preset's anomaly: its depth less its background, its velocity."""
+
     def total_depth(x, y):
         return depth(x, y) + (d(x, y) - background)
 
@@ -469,5 +510,7 @@ def _expression_fields(init, consts):
         except expressions.ExpressionError as exc:
             raise InputError(f"initial.{key}: {exc}") from None
 
-    return (lambda x, y: checked("depth", x, y),
-            lambda x, y: (checked("u", x, y), checked("v", x, y)))
+    return (
+        lambda x, y: checked("depth", x, y),
+        lambda x, y: (checked("u", x, y), checked("v", x, y)),
+    )

@@ -36,55 +36,94 @@ GRID_FIELDS = ("depth", "depth_sph", "u", "v", "vorticity", "hq")
 
 #: run_status attribute values ("complete_with_warnings": complete, with a flagged loop or
 #: a quality measure past its tolerance)
-STATUS = ("running", "complete", "complete_with_warnings", "unstable", "interrupted",
-          "paused", "failed")
+STATUS = (
+    "running",
+    "complete",
+    "complete_with_warnings",
+    "unstable",
+    "interrupted",
+    "paused",
+    "failed",
+)
 
 # name: (attributes, netCDF type); "units" names a key of io.netcdf.units()
 DIAGNOSTIC_VARIABLES = {
-    "E": ({"long_name": "mass-weighted energy E = sum m|U|^2/2 + (c0/2) sum m h",
-           "units": "energy"}, "f8"),
-    "H": ({"long_name": "the paper's H = sum |U|^2/2 + (c0/2) sum h", "units": "energy_H"},
-          "f8"),
+    "E": (
+        {"long_name": "mass-weighted energy E = sum m|U|^2/2 + (c0/2) sum m h", "units": "energy"},
+        "f8",
+    ),
+    "H": ({"long_name": "the paper's H = sum |U|^2/2 + (c0/2) sum h", "units": "energy_H"}, "f8"),
     "E_rel_change": ({"long_name": "relative change of E since t = 0", "units": "1"}, "f8"),
     "H_rel_change": ({"long_name": "relative change of H since t = 0", "units": "1"}, "f8"),
     "momentum_mass_x": ({"long_name": "sum m U, x", "units": "momentum"}, "f8"),
     "momentum_mass_y": ({"long_name": "sum m U, y", "units": "momentum"}, "f8"),
     "momentum_x": ({"long_name": "sum U, x", "units": "momentum_plain"}, "f8"),
     "momentum_y": ({"long_name": "sum U, y", "units": "momentum_plain"}, "f8"),
-    "mass": ({"long_name": "total mass sum m (the integral of the depth)",
-              "units": "volume"}, "f8"),
-    "depth_min": ({"long_name": "smallest SPH depth at the particles", "units": "length"},
-                  "f8"),
-    "depth_max": ({"long_name": "largest SPH depth at the particles", "units": "length"},
-                  "f8"),
-    "omega_max_dt": ({"long_name": "highest lattice frequency times dt (stable below about "
-                      "2 for Verlet without rotation)", "units": "1"}, "f8"),
+    "mass": (
+        {"long_name": "total mass sum m (the integral of the depth)", "units": "volume"},
+        "f8",
+    ),
+    "depth_min": ({"long_name": "smallest SPH depth at the particles", "units": "length"}, "f8"),
+    "depth_max": ({"long_name": "largest SPH depth at the particles", "units": "length"}, "f8"),
+    "omega_max_dt": (
+        {
+            "long_name": "highest lattice frequency times dt (stable below about "
+            "2 for Verlet without rotation)",
+            "units": "1",
+        },
+        "f8",
+    ),
 }
 
 # the optional groups, each switched on by the diagnostics section key of the same name
 OPTIONAL_DIAGNOSTICS = {
     "enstrophy": {
-        "enstrophy_q": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q",
-                         "units": "volume_pv"}, "f8"),
-        "enstrophy_q2": ({"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q^2",
-                          "units": "volume_pv2"}, "f8"),
+        "enstrophy_q": (
+            {"long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q", "units": "volume_pv"},
+            "f8",
+        ),
+        "enstrophy_q2": (
+            {
+                "long_name": "generalised enstrophy Q_f = sum m f(q), f(q) = q^2",
+                "units": "volume_pv2",
+            },
+            "f8",
+        ),
     },
     "quality": {
-        "u_U_rms_rel": ({"long_name": "rms of U_k - u(X_k) relative to rms U (the quality of "
-                         "the SPH simulation, paper section 4)", "units": "1"}, "f8"),
-        "hq_rms_rel": ({"long_name": "rms over the grid of hq - (curl u + f0) relative to the "
-                        "rms relative vorticity curl u", "units": "1"}, "f8"),
+        "u_U_rms_rel": (
+            {
+                "long_name": "rms of U_k - u(X_k) relative to rms U (the quality of "
+                "the SPH simulation, paper section 4)",
+                "units": "1",
+            },
+            "f8",
+        ),
+        "hq_rms_rel": (
+            {
+                "long_name": "rms over the grid of hq - (curl u + f0) relative to the "
+                "rms relative vorticity curl u",
+                "units": "1",
+            },
+            "f8",
+        ),
     },
 }
 
 # per loop and time, in the diagnostics file
 LOOP_DIAGNOSTICS = {
-    "circulation_left": {"long_name": "circulation, the paper's left sum: sum (U_l + f0/2 "
-                         "X_l,perp) . (X_l+1 - X_l)", "units": "circulation"},
-    "circulation_trapezoid": {"long_name": "circulation, trapezoidal: sum (Ubar + f0/2 "
-                              "Xbar_perp) . dX", "units": "circulation"},
-    "relative_circulation": {"long_name": "relative circulation, trapezoidal sum Ubar . dX "
-                             "(no rotation term)", "units": "circulation"},
+    "circulation_left": {
+        "long_name": "circulation, the paper's left sum: sum (U_l + f0/2 X_l,perp) . (X_l+1 - X_l)",
+        "units": "circulation",
+    },
+    "circulation_trapezoid": {
+        "long_name": "circulation, trapezoidal: sum (Ubar + f0/2 Xbar_perp) . dX",
+        "units": "circulation",
+    },
+    "relative_circulation": {
+        "long_name": "relative circulation, trapezoidal sum Ubar . dX (no rotation term)",
+        "units": "circulation",
+    },
     "loop_area": {"long_name": "signed area enclosed by the loop", "units": "area"},
 }
 STEP = "step"  # every file's integer coordinate beside time: the record's time step
@@ -94,7 +133,7 @@ LOOP_STATUS = "loop_status"
 LOOP_FLAGS = {"point_limit_reached": 1, "folded": 2, "area_changed": 4}
 LOOP_FLAG_TEXT = {
     "point_limit_reached": "reached its point limit (loops[].max_points): segments grow "
-                           "unrefined, so its circulation is no longer resolved",
+    "unrefined, so its circulation is no longer resolved",
     "folded": "crosses itself: it no longer encloses one region of fluid",
     "area_changed": "changed its enclosed area by more than loops[].area_tolerance",
 }
@@ -111,6 +150,8 @@ QUALITY_CROSSED_ATTR = "quality_crossed"
 def loop_flag_names(mask):
     """The flag names set in ``mask`` (``[]`` when healthy)."""
     return [name for name, bit in LOOP_FLAGS.items() if int(mask) & bit]
+
+
 LOOP_KIND = "loop_kind"
 LOOP_NAMES_ATTR = "loop_names"
 

@@ -51,11 +51,11 @@ def nearest_chain(x, y, px, py, Lx, Ly, chunk=256):
     each once, and the curve point that picked each."""
     ids = np.empty(x.size, dtype=np.int64)
     for s in range(0, x.size, chunk):
-        dx = px[None, :] - x[s:s + chunk, None]
-        dy = py[None, :] - y[s:s + chunk, None]
+        dx = px[None, :] - x[s : s + chunk, None]
+        dy = py[None, :] - y[s : s + chunk, None]
         dx -= Lx * np.round(dx / Lx)
         dy -= Ly * np.round(dy / Ly)
-        ids[s:s + chunk] = np.argmin(dx * dx + dy * dy, axis=1)
+        ids[s : s + chunk] = np.argmin(dx * dx + dy * dy, axis=1)
     _, first = np.unique(ids, return_index=True)
     keep = np.sort(first)
     return ids[keep], x[keep], y[keep]
@@ -81,8 +81,9 @@ def build(scenario, state, spacing, velocity):
                 x, y = x[::-1].copy(), y[::-1].copy()
             u, v = velocity(np.mod(x, Lx), np.mod(y, Ly))
             refine = lp.refine_length * spacing if lp.refine else None
-            tracer_loops.append(core.TracerLoop(x, y, u, v, refine_length=refine,
-                                                max_points=lp.max_points))
+            tracer_loops.append(
+                core.TracerLoop(x, y, u, v, refine_length=refine, max_points=lp.max_points)
+            )
             specs.append((lp.kind, len(tracer_loops) - 1))
         else:
             perimeter_points = max(64, int(8 * _perimeter(lp, Lx, Ly) / spacing))
@@ -91,13 +92,13 @@ def build(scenario, state, spacing, velocity):
                 x, y = x[::-1].copy(), y[::-1].copy()
             ids, nx, ny = nearest_chain(x, y, pos[:, 0], pos[:, 1], Lx, Ly)
             if ids.size < 3:
-                raise InputError(f"{where}: the curve is too small; fewer than three particles "
-                                 "lie along it")
+                raise InputError(
+                    f"{where}: the curve is too small; fewer than three particles lie along it"
+                )
             chains.append(ids)
             near.append((nx, ny))
             specs.append((lp.kind, len(chains) - 1))
-    tracers = core.Tracers(tracer_loops, sc.physics.c0, sc.physics.f0) if tracer_loops \
-        else None
+    tracers = core.Tracers(tracer_loops, sc.physics.c0, sc.physics.f0) if tracer_loops else None
     chain_set = core.ParticleChains(chains, state, Lx, Ly, near) if chains else None
     return core.LoopSet(tracers, chain_set, specs)
 

@@ -190,18 +190,27 @@ class RunPlan:
     def model(self, scenario):
         """The :class:`core.Model` the plan's scenario asks for."""
         kernel = core.make_kernel(self.kernel, self.support, **self.kernel_params)
-        return core.Model(Lx=scenario.domain.Lx, Ly=scenario.domain.Ly, kernel=kernel,
-                          c0=scenario.physics.c0, f0=scenario.physics.f0,
-                          momentum=scenario.momentum, evaluation=self.evaluation,
-                          tolerance=self.tolerance)
+        return core.Model(
+            Lx=scenario.domain.Lx,
+            Ly=scenario.domain.Ly,
+            kernel=kernel,
+            c0=scenario.physics.c0,
+            f0=scenario.physics.f0,
+            momentum=scenario.momentum,
+            evaluation=self.evaluation,
+            tolerance=self.tolerance,
+        )
 
     def lines(self):
         """The plan as ``key: value`` lines, for people."""
         out = []
         for key, value in self.to_dict().items():
             if key == "scales":
-                out += [f"scales.{k}: {_show(v[0])}" + (f" {v[1]}" if v[1] else "")
-                        for k, v in value.items() if v[0] is not None]
+                out += [
+                    f"scales.{k}: {_show(v[0])}" + (f" {v[1]}" if v[1] else "")
+                    for k, v in value.items()
+                    if v[0] is not None
+                ]
             elif isinstance(value, dict) and key != "kernel_params":
                 out += [f"{key}.{k}: {_show(v)}" for k, v in value.items()]
             elif key == "warnings":
@@ -226,8 +235,10 @@ def whole_steps(value, dt, key):
         raise InputError(f"{key}={value!r} is not a finite number of steps of dt={dt!r}")
     k = int(round(n))
     if k < 1 or abs(n - k) > WHOLE_STEP_TOL * max(1.0, n):
-        raise InputError(f"{key}={value!r} is not a whole number of steps of dt={dt!r} "
-                         f"({n:.6g} steps); the step is never shortened to land on it")
+        raise InputError(
+            f"{key}={value!r} is not a whole number of steps of dt={dt!r} "
+            f"({n:.6g} steps); the step is never shortened to land on it"
+        )
     return k
 
 
@@ -236,22 +247,31 @@ def _kernel_keys(sc, support_spacings):
     width or R follows from the support)."""
     k = sc.kernel
     own = core.KERNEL_PARAMETERS[k.type]
-    out = [f"kernel.type={k.type}",
-           f"kernel.support={support_spacings:g}" + ("" if k.support is not None else
-                                                      " (default)")]
+    out = [
+        f"kernel.type={k.type}",
+        f"kernel.support={support_spacings:g}" + ("" if k.support is not None else " (default)"),
+    ]
     if "width" in own:
-        out.append(f"kernel.width={k.width:g}" if k.width is not None else
-                   f"kernel.width={k.resolved_width:g} (default" +
-                   (f" of order {k.resolved_order})" if k.type == "periodic_gaussian" and
-                    core.DEFAULT_PERIODIC_WIDTH[k.resolved_order] else " support/4)"))
+        out.append(
+            f"kernel.width={k.width:g}"
+            if k.width is not None
+            else f"kernel.width={k.resolved_width:g} (default"
+            + (
+                f" of order {k.resolved_order})"
+                if k.type == "periodic_gaussian" and core.DEFAULT_PERIODIC_WIDTH[k.resolved_order]
+                else " support/4)"
+            )
+        )
     if "R" in own:
-        out.append(f"kernel.R={k.R:g}" if k.R is not None else
-                   f"kernel.R={support_spacings / 2.5:g} (default support/2.5)")
+        out.append(
+            f"kernel.R={k.R:g}"
+            if k.R is not None
+            else f"kernel.R={support_spacings / 2.5:g} (default support/2.5)"
+        )
     if "c" in own:
         out.append(f"kernel.c={k.c:g}")
     if k.resolved_order is not None:
-        out.append(f"kernel.order={k.resolved_order}" + (" (default)" if k.order is None
-                                                          else ""))
+        out.append(f"kernel.order={k.resolved_order}" + (" (default)" if k.order is None else ""))
     return ", ".join(out)
 
 
@@ -276,9 +296,11 @@ def _kernel(sc, spacing, support):
     except ValueError as exc:
         raise InputError(f"kernel: {exc}") from None
     except (ArithmeticError, FloatingPointError) as exc:
-        raise InputError(f"{_kernel_keys(sc, support_spacings)}: the {k.type} kernel cannot "
-                         f"be computed in floating point with these ({exc}); bring them to "
-                         "a moderate range") from None
+        raise InputError(
+            f"{_kernel_keys(sc, support_spacings)}: the {k.type} kernel cannot "
+            f"be computed in floating point with these ({exc}); bring them to "
+            "a moderate range"
+        ) from None
     _check_kernel(sc, kernel, spacing, support_spacings)
     return kernel, params
 
@@ -294,55 +316,78 @@ def _check_kernel(sc, kernel, spacing, support_spacings):
     eps = float(np.finfo(sc.precision).eps)
     try:
         with np.errstate(all="ignore"):
-            w0, w1 = (float(v) * kernel.support**2 for v in
-                      kernel.value(np.array([0.0, min(spacing, 0.999 * kernel.support)])))
+            w0, w1 = (
+                float(v) * kernel.support**2
+                for v in kernel.value(np.array([0.0, min(spacing, 0.999 * kernel.support)]))
+            )
             truncation = float(kernel.truncation)
             integral = _kernel_integral(kernel)
     except ArithmeticError:  # numba's division by zero, an overflow
         w0 = w1 = truncation = integral = math.nan
-    if not (all(math.isfinite(v) for v in kernel.params) and math.isfinite(w0) and
-            math.isfinite(w1) and math.isfinite(truncation)):
-        raise InputError(f"{keys}: the {kernel.name} kernel cannot be computed in floating "
-                         "point with these (its constants over- or underflow); bring them to "
-                         "a moderate range")
+    if not (
+        all(math.isfinite(v) for v in kernel.params)
+        and math.isfinite(w0)
+        and math.isfinite(w1)
+        and math.isfinite(truncation)
+    ):
+        raise InputError(
+            f"{keys}: the {kernel.name} kernel cannot be computed in floating "
+            "point with these (its constants over- or underflow); bring them to "
+            "a moderate range"
+        )
     variation = 1.0 - truncation
-    flat = (f"the {kernel.name} kernel is flat across its support (it varies by "
-            f"{variation:.3g} of its value)")
-    flat_hint = {"gaussian": "a smaller kernel.width (or a larger kernel.support)",
-                 "imq": "a smaller kernel.c (or a smaller kernel.R)"}.get(
-                     kernel.name, "other kernel settings")
-    if variation < KERNEL_ROUNDING_LIMIT and eps / max(variation, 1e-300) > \
-            KERNEL_ROUNDING_LIMIT:
-        raise InputError(f"{keys}: {flat}, so {sc.precision} rounding ({eps:.2g}) would be "
-                         f"{eps / max(variation, 1e-300):.3g} of that variation and every SPH "
-                         f"sum noise; use {flat_hint}")
+    flat = (
+        f"the {kernel.name} kernel is flat across its support (it varies by "
+        f"{variation:.3g} of its value)"
+    )
+    flat_hint = {
+        "gaussian": "a smaller kernel.width (or a larger kernel.support)",
+        "imq": "a smaller kernel.c (or a smaller kernel.R)",
+    }.get(kernel.name, "other kernel settings")
+    if variation < KERNEL_ROUNDING_LIMIT and eps / max(variation, 1e-300) > KERNEL_ROUNDING_LIMIT:
+        raise InputError(
+            f"{keys}: {flat}, so {sc.precision} rounding ({eps:.2g}) would be "
+            f"{eps / max(variation, 1e-300):.3g} of that variation and every SPH "
+            f"sum noise; use {flat_hint}"
+        )
     if variation > 0.5 and spacing < kernel.support and not w1 >= eps * abs(w0):
         hint = {"gaussian": "a larger kernel.width", "imq": "a larger kernel.c"}.get(
-            kernel.name, "a larger kernel.support")
+            kernel.name, "a larger kernel.support"
+        )
         raise InputError(
             f"{keys}: the {kernel.name} kernel is so narrow that a neighbour one mean "
             f"spacing away weighs {max(w1 / w0, 0.0):.3g} of a particle's own weight, below "
             f"{sc.precision} rounding ({eps:.2g}): the particles would not feel each other; "
-            f"use {hint}")
+            f"use {hint}"
+        )
     if not (kernel.params[0] > 0 and w0 > 0 and abs(integral - 1.0) <= KERNEL_ROUNDING_LIMIT):
-        why = (f"its normalisation constant comes out {kernel.params[0]:.3g}"
-               if not kernel.params[0] > 0 else
-               f"its value at the centre comes out {w0:.3g}" if not w0 > 0 else
-               f"its integral over the plane comes out {integral:.6g}, not 1"
-               if math.isfinite(integral) else "its integral is not finite")
+        why = (
+            f"its normalisation constant comes out {kernel.params[0]:.3g}"
+            if not kernel.params[0] > 0
+            else f"its value at the centre comes out {w0:.3g}"
+            if not w0 > 0
+            else f"its integral over the plane comes out {integral:.6g}, not 1"
+            if math.isfinite(integral)
+            else "its integral is not finite"
+        )
         if variation < 0.01:
-            raise InputError(f"{keys}: {flat}, so much that its normalisation is lost to "
-                             f"float64 rounding ({why}); use {flat_hint}")
-        raise InputError(f"{keys}: the {kernel.name} kernel cannot be normalised in floating "
-                         f"point with these ({why}); bring them to a moderate range")
+            raise InputError(
+                f"{keys}: {flat}, so much that its normalisation is lost to "
+                f"float64 rounding ({why}); use {flat_hint}"
+            )
+        raise InputError(
+            f"{keys}: the {kernel.name} kernel cannot be normalised in floating "
+            f"point with these ({why}); bring them to a moderate range"
+        )
 
 
 def _kernel_integral(kernel, panels=64, nodes=16):
     """``int W 2 pi r dr`` of a real-space kernel by Gauss–Legendre panels (uniform, and
     refined geometrically towards the centre, where a narrow kernel lives): 1 for a kernel
     whose normalisation survived floating point."""
-    edges = np.unique(np.concatenate([np.linspace(0.0, 1.0, panels + 1),
-                                      np.geomspace(1e-6, 1.0 / panels, 24)]))
+    edges = np.unique(
+        np.concatenate([np.linspace(0.0, 1.0, panels + 1), np.geomspace(1e-6, 1.0 / panels, 24)])
+    )
     xg, wg = np.polynomial.legendre.leggauss(nodes)
     half = 0.5 * np.diff(edges)
     mid = 0.5 * (edges[1:] + edges[:-1])
@@ -362,11 +407,13 @@ def _check_periodic_kernel(sc, kernel, keys):
     with np.errstate(all="ignore"):
         w = float(np.abs(core.spectral.transform(kernel, np.array([2.0 * math.pi / L])))[0])
     if not (all(math.isfinite(v) for v in kernel.params) and math.isfinite(w) and w > eps):
-        raise InputError(f"{keys}: the {kernel.name} kernel is flat across the box: its "
-                         f"Fourier transform at the longest wave (2 pi/{L:g}) is {w:.3g}, "
-                         f"below {sc.precision} rounding ({eps:.2g}), so the sums would be "
-                         "the mean depth alone and the particles would feel no force; make "
-                         "it narrower")
+        raise InputError(
+            f"{keys}: the {kernel.name} kernel is flat across the box: its "
+            f"Fourier transform at the longest wave (2 pi/{L:g}) is {w:.3g}, "
+            f"below {sc.precision} rounding ({eps:.2g}), so the sums would be "
+            "the mean depth alone and the particles would feel no force; make "
+            "it narrower"
+        )
 
 
 def _initial_keys(sc):
@@ -374,8 +421,9 @@ def _initial_keys(sc):
     suspect parameter (or a physical constant, or the box, that the preset uses)."""
     init = sc.initial
     if init.preset is None:
-        return ", ".join(f"initial.{k}" for k in ("depth", "u", "v")
-                         if getattr(init, k) is not None)
+        return ", ".join(
+            f"initial.{k}" for k in ("depth", "u", "v") if getattr(init, k) is not None
+        )
     keys = culprits.name(sc, ("initial.params", "physics", "domain"), fallback="")
     return f"initial.preset {init.preset}" + (f" with {keys}" if keys else "")
 
@@ -393,15 +441,21 @@ def _check_energy(sc, n, depth_min, depth_max, speed):
     c0 = sc.physics.c0
     lo, hi = ENERGY_RANGE
     with np.errstate(all="ignore"):
-        big = np.float64(0.5) * area * depth_max * (c0 * np.float64(depth_max) +
-                                                     np.float64(speed) ** 2)
+        big = (
+            np.float64(0.5)
+            * area
+            * depth_max
+            * (c0 * np.float64(depth_max) + np.float64(speed) ** 2)
+        )
         small = np.float64(0.5) * area / n * depth_min * (c0 * np.float64(depth_min))
     if not (np.isfinite(big) and big < hi and small > lo):
         what = "overflows" if not (np.isfinite(big) and big < hi) else "underflows"
-        raise InputError(f"{_initial_keys(sc)}: the initial state's energy {what} float64 "
-                         f"(c0={c0:g}, depth from {depth_min:.3g} to {depth_max:.3g}, speed "
-                         f"up to {speed:.3g}, a box of area {area:.3g} shared by {n:,} "
-                         "particles); bring the depth, c0 or the box to a physical range")
+        raise InputError(
+            f"{_initial_keys(sc)}: the initial state's energy {what} float64 "
+            f"(c0={c0:g}, depth from {depth_min:.3g} to {depth_max:.3g}, speed "
+            f"up to {speed:.3g}, a box of area {area:.3g} shared by {n:,} "
+            "particles); bring the depth, c0 or the box to a physical range"
+        )
 
 
 def _sample_fields(sc, depth, velocity):
@@ -413,17 +467,25 @@ def _sample_fields(sc, depth, velocity):
         u, v = velocity(X, Y)
         speed = np.hypot(u * np.ones_like(X), v * np.ones_like(X))
     if not np.all(np.isfinite(h)):
-        raise InputError(f"{_initial_keys(sc)}: the initial depth is not finite everywhere in "
-                         "the box")
+        raise InputError(
+            f"{_initial_keys(sc)}: the initial depth is not finite everywhere in the box"
+        )
     if not np.all(np.isfinite(speed)):
-        raise InputError(f"{_initial_keys(sc)}: the initial velocity is not finite everywhere "
-                         "in the box")
+        raise InputError(
+            f"{_initial_keys(sc)}: the initial velocity is not finite everywhere in the box"
+        )
     if not np.min(h) > 0:
         k = np.unravel_index(int(np.argmin(h)), h.shape)
-        raise InputError(f"{_initial_keys(sc)}: initial depth must be positive; it is "
-                         f"{h[k]:.3g} at (x, y) = ({X[k]:.4g}, {Y[k]:.4g})")
-    return (float(np.min(h)), float(np.max(h)), float(np.max(speed)),
-            float(np.ptp(h) / np.mean(h))), (h, u * np.ones_like(X), v * np.ones_like(X))
+        raise InputError(
+            f"{_initial_keys(sc)}: initial depth must be positive; it is "
+            f"{h[k]:.3g} at (x, y) = ({X[k]:.4g}, {Y[k]:.4g})"
+        )
+    return (
+        float(np.min(h)),
+        float(np.max(h)),
+        float(np.max(speed)),
+        float(np.ptp(h) / np.mean(h)),
+    ), (h, u * np.ones_like(X), v * np.ones_like(X))
 
 
 #: the kernel resolves a feature of length L when its transform is within this of 1 at
@@ -454,8 +516,11 @@ def _feature(sc, fields):
     h, u, v = fields
     best = (None, None)
     speed = max(float(np.max(np.hypot(u, v))), 0.0)
-    for name, a, floor in (("depth", h, 1e-9 * float(np.mean(h))), ("u", u, 1e-9 * speed),
-                           ("v", v, 1e-9 * speed)):
+    for name, a, floor in (
+        ("depth", h, 1e-9 * float(np.mean(h))),
+        ("u", u, 1e-9 * speed),
+        ("v", v, 1e-9 * speed),
+    ):
         half = 0.5 * float(np.ptp(a))
         if not half > floor:
             continue
@@ -508,7 +573,8 @@ def _scales(sc, fields, kernel, spacing, speed, check_feature=True):
             f"{resolved:.3g} {L} ({resolved / spacing:.2g} spacings) at which "
             f"{_kernel_keys(sc, kernel.support / spacing)} still holds a feature to "
             f"{100 * RESOLVED_BIAS:g}%: the SPH fields will smooth it; use more particles "
-            "or a narrower kernel")
+            "or a narrower kernel"
+        )
     if (L, T) != ("m", "s") and abs(c0 / GRAVITY - 1.0) < GRAVITY_MATCH:
         try:
             g = cf_units.Unit("m s-2").convert(GRAVITY, cf_units.Unit(f"{L} {T}-2"))
@@ -519,7 +585,8 @@ def _scales(sc, fields, kernel, spacing, speed, check_feature=True):
                 f"physics.c0={c0:g} looks like g in m s-2, but the scenario's lengths are in "
                 f"{L} and its times in {T} (domain.length_unit, domain.time_unit), where g is "
                 f"{g:.4g} {L} {T}-2: the waves would run at {c:.3g} {L} {T}-1, "
-                f"{math.sqrt(c0 / g):.3g} times too fast; give c0 in the scenario's units")
+                f"{math.sqrt(c0 / g):.3g} times too fast; give c0 in the scenario's units"
+            )
     return out, warnings
 
 
@@ -533,9 +600,11 @@ def _periodicity(sc, depth, velocity):
     t = (np.arange(n) + 0.5) / n
     eps = 1e-6
     out = []
-    for key, f in (("initial.depth", depth),
-                   ("initial.u", lambda x, y: velocity(x, y)[0]),
-                   ("initial.v", lambda x, y: velocity(x, y)[1])):
+    for key, f in (
+        ("initial.depth", depth),
+        ("initial.u", lambda x, y: velocity(x, y)[0]),
+        ("initial.v", lambda x, y: velocity(x, y)[1]),
+    ):
         if getattr(sc.initial, key.split(".")[1]) is None:
             continue
 
@@ -555,8 +624,9 @@ def _periodicity(sc, depth, velocity):
 
             f0_, f1_ = line(0.0), line(1.0)
             jump = float(np.max(np.abs(f1_ - f0_)))
-            slope = float(np.max(np.abs((line(eps) - f0_) - (f1_ - line(1.0 - eps))))) / \
-                (eps * side)
+            slope = float(np.max(np.abs((line(eps) - f0_) - (f1_ - line(1.0 - eps))))) / (
+                eps * side
+            )
             if jump > PERIODICITY_JUMP * span or slope * side > 10 * PERIODICITY_JUMP * span:
                 out.append(
                     f"{key}: the expression does not join across the box's {edge} edges: it "
@@ -564,7 +634,8 @@ def _periodicity(sc, depth, velocity):
                     f"{slope:.3g} between {edge} = 0 and {edge} = "
                     f"{Lx if edge == 'x' else Ly:g}; the box is periodic, so the particles "
                     "meet a step there: write it periodic (sin, cos, mod, or a sum over "
-                    "images)")
+                    "images)"
+                )
                 break
     return out
 
@@ -600,13 +671,18 @@ def _time_error(sc, kernel, fields, dt, steps, spacing):
     if not norm > 0.0:
         return None
     state = np.stack([hh, np.fft.fft2(u), np.fft.fft2(v)])
-    tend = np.stack([np.fft.fft2(-(dx(h * u) + dy(h * v))),
-                     np.fft.fft2(-(u * dx(u) + v * dy(u)) + f0 * v - c0 * dx(h)),
-                     np.fft.fft2(-(u * dx(v) + v * dy(v)) - f0 * u - c0 * dy(h))])
+    tend = np.stack(
+        [
+            np.fft.fft2(-(dx(h * u) + dy(h * v))),
+            np.fft.fft2(-(u * dx(u) + v * dy(u)) + f0 * v - c0 * dx(h)),
+            np.fft.fft2(-(u * dx(v) + v * dy(v)) - f0 * u - c0 * dy(h)),
+        ]
+    )
     # the steady (vortical) mode of the linear equations at each k, and the energy inner
     # product in which the modes are orthogonal: c0 h h* + H (u u* + v v*)
-    g = np.stack([np.full_like(hh, f0), -1j * c0 * ky * np.ones_like(hh),
-                  1j * c0 * kx * np.ones_like(hh)])
+    g = np.stack(
+        [np.full_like(hh, f0), -1j * c0 * ky * np.ones_like(hh), 1j * c0 * kx * np.ones_like(hh)]
+    )
     weight = np.array([c0, H, H])[:, None, None]
     gg = np.sum(weight * np.abs(g) ** 2, axis=0)
 
@@ -641,29 +717,36 @@ def _time_error(sc, kernel, fields, dt, steps, spacing):
 
 def _instability_message(sc, dt, est, modes):
     # no composition is stable past omega_max dt = 4: the search need not go further
-    limit = modes.largest_stable_dt(sc.physics.f0, sc.time.scheme,
-                                    dt_max=min(dt, 4.0 / modes.omega_max))
+    limit = modes.largest_stable_dt(
+        sc.physics.f0, sc.time.scheme, dt_max=min(dt, 4.0 / modes.omega_max)
+    )
     where = ""
     if sc.physics.f0 and est.omega_max_dt < 2.0:
         n_pi = round(est.f0_dt / math.pi)
-        where = (f" (f0*dt = {est.f0_dt:.4g}: inside the rotation resonance band just "
-                 f"below f0*dt = {n_pi}*pi)" if n_pi >= 1 and
-                 abs(est.f0_dt - n_pi * math.pi) < 0.5 else
-                 f" (f0*dt = {est.f0_dt:.4g}: rotation lowers the stable range there)")
+        where = (
+            f" (f0*dt = {est.f0_dt:.4g}: inside the rotation resonance band just "
+            f"below f0*dt = {n_pi}*pi)"
+            if n_pi >= 1 and abs(est.f0_dt - n_pi * math.pi) < 0.5
+            else f" (f0*dt = {est.f0_dt:.4g}: rotation lowers the stable range there)"
+        )
     source = "time.dt" if sc.time.dt is not None else f"from time.cfl={sc.time.cfl:g}"
-    return (f"time step dt={dt:.6g} ({source}) is unstable for scheme {sc.time.scheme!r}: "
-            f"omega_max*dt "
-            f"= {est.omega_max_dt:.4g}, growth {est.growth:.6g} per step{where}; the largest "
-            f"stable dt for this scene is {limit:.6g}"
-            + (" (set time.dt or lower time.cfl)" if sc.time.dt is None else ""))
+    return (
+        f"time step dt={dt:.6g} ({source}) is unstable for scheme {sc.time.scheme!r}: "
+        f"omega_max*dt "
+        f"= {est.omega_max_dt:.4g}, growth {est.growth:.6g} per step{where}; the largest "
+        f"stable dt for this scene is {limit:.6g}"
+        + (" (set time.dt or lower time.cfl)" if sc.time.dt is None else "")
+    )
 
 
 def _loops(sc):
     """The loops' ``(kind, name)`` and the lengths of their curves at t = 0."""
     specs, lengths = [], []
     if sc.loops and not core.get_scheme(sc.time.scheme).splitting:
-        raise InputError(f"loops: circulation loops move under the split flows, so they need a "
-                         f"splitting scheme; time.scheme {sc.time.scheme!r} has none")
+        raise InputError(
+            f"loops: circulation loops move under the split flows, so they need a "
+            f"splitting scheme; time.scheme {sc.time.scheme!r} has none"
+        )
     for i, lp in enumerate(sc.loops):
         where = f"loops[{i}]" + (f" ({lp.name})" if lp.name else "")
         if lp.kind == core.TRACER and sc.momentum != core.MOMENTUM_MASS:
@@ -671,7 +754,8 @@ def _loops(sc):
                 f"{where}: a tracer loop needs momentum '3.6', not '{sc.momentum}': tracers "
                 "move in the field U whose acceleration is -c0 grad h, which is the "
                 "particles' acceleration only under (3.6); under (3.7) the loop would not "
-                "follow the fluid. Use kind 'particles' to see (3.7)'s circulation")
+                "follow the fluid. Use kind 'particles' to see (3.7)'s circulation"
+            )
         lengths.append(_check_loop_extent(lp, where, sc.domain.Lx, sc.domain.Ly))
         specs.append((lp.kind, lp.name))
     return tuple(specs), lengths
@@ -686,25 +770,29 @@ LOOP_CENTER_LIMIT = 1e3
 def _check_loop_extent(lp, where, Lx, Ly):
     """Refuse a loop too large or too far out to be a curve; returns its length."""
     box = max(Lx, Ly)
-    if lp.center is not None and not max(abs(c) for c in lp.center) <= \
-            LOOP_CENTER_LIMIT * box:
-        raise InputError(f"{where}: center {lp.center} lies more than "
-                         f"{LOOP_CENTER_LIMIT:g} box sides away; the box is periodic, so put "
-                         "it inside")
+    if lp.center is not None and not max(abs(c) for c in lp.center) <= LOOP_CENTER_LIMIT * box:
+        raise InputError(
+            f"{where}: center {lp.center} lies more than "
+            f"{LOOP_CENTER_LIMIT:g} box sides away; the box is periodic, so put "
+            "it inside"
+        )
     x, y = loopbuild.curve(lp, Lx, Ly, 1024)
     with np.errstate(over="ignore", invalid="ignore"):
         extent = float(np.hypot(np.ptp(x), np.ptp(y)))
         length = float(np.sum(np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)))
     if not extent <= LOOP_EXTENT_LIMIT * box:
         size = f"{extent:.3g}" if math.isfinite(extent) else "beyond floating point"
-        key = {"circle": "radius", "ellipse": "semi_axes", "rectangle": "size",
-               "points": "points"}[lp.shape]
+        key = {"circle": "radius", "ellipse": "semi_axes", "rectangle": "size", "points": "points"}[
+            lp.shape
+        ]
         value = getattr(lp, key)
         if value is not None:
             where += f": {where.split(' ')[0]}.{key}={culprits.show(value)}"
-        raise InputError(f"{where}: the curve spans {size}, more than "
-                         f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
-                         "a loop is a curve in the fluid: make it smaller")
+        raise InputError(
+            f"{where}: the curve spans {size}, more than "
+            f"{LOOP_EXTENT_LIMIT:g} box sides ({LOOP_EXTENT_LIMIT * box:g}); "
+            "a loop is a curve in the fluid: make it smaller"
+        )
     return length
 
 
@@ -727,9 +815,11 @@ def _check_memory(parts):
     if memory is None or total <= memory:
         return total
     key, (b, what) = max(parts.items(), key=lambda kv: kv[1][0])
-    raise InputError(f"{key}: {what} need about {_gib(b)} of memory"
-                     + (f" (the run about {_gib(total)} in all)" if total > 1.05 * b else "")
-                     + f", more than this machine's {_gib(memory)}; make it smaller")
+    raise InputError(
+        f"{key}: {what} need about {_gib(b)} of memory"
+        + (f" (the run about {_gib(total)} in all)" if total > 1.05 * b else "")
+        + f", more than this machine's {_gib(memory)}; make it smaller"
+    )
 
 
 def _loop_points(lp, length, spacing, n):
@@ -746,15 +836,21 @@ def _sizes(sc, n, grid_shape, spacing, steps, out_every, loop_lengths):
     out = sc.output
     size = 4 if out.dtype == "float32" else 8
     grid_points = grid_shape[0] * grid_shape[1] if out.grid else 0
-    loop_points = [_loop_points(lp, length, spacing, n)
-                   for lp, length in zip(sc.loops, loop_lengths)]
-    parts = {("particles.count" if sc.particles.count is not None else "particles.spacing"):
-             (n * BYTES_PER_PARTICLE, f"{n:,} particles"),
-             "output.grid_size": (grid_points * BYTES_PER_GRID_POINT,
-                                  f"{grid_shape[0]} x {grid_shape[1]} grid points")}
+    loop_points = [
+        _loop_points(lp, length, spacing, n) for lp, length in zip(sc.loops, loop_lengths)
+    ]
+    parts = {
+        ("particles.count" if sc.particles.count is not None else "particles.spacing"): (
+            n * BYTES_PER_PARTICLE,
+            f"{n:,} particles",
+        ),
+        "output.grid_size": (
+            grid_points * BYTES_PER_GRID_POINT,
+            f"{grid_shape[0]} x {grid_shape[1]} grid points",
+        ),
+    }
     for i, pts in enumerate(loop_points):
-        key = f"loops[{i}].max_points" if sc.loops[i].kind == core.TRACER else \
-            f"loops[{i}]"
+        key = f"loops[{i}].max_points" if sc.loops[i].kind == core.TRACER else f"loops[{i}]"
         parts[key] = (pts * BYTES_PER_LOOP_POINT, f"{pts:,} loop points")
     memory = _check_memory(parts)
     frames = steps // out_every + 2  # the first, every cadence, a last one
@@ -775,8 +871,10 @@ _NUMERIC_FAILURES = (ArithmeticError, FloatingPointError, MemoryError, ValueErro
 def _failure(exc):
     """What a failed computation's exception says, for a message."""
     text = str(exc) or type(exc).__name__
-    return {"(34, 'Numerical result out of range')": "a result beyond floating point",
-            "math range error": "a result beyond floating point"}.get(text, text)
+    return {
+        "(34, 'Numerical result out of range')": "a result beyond floating point",
+        "math range error": "a result beyond floating point",
+    }.get(text, text)
 
 
 @contextlib.contextmanager
@@ -834,9 +932,11 @@ def _lattice(sc):
     what = f"{n:,} particles" if n < 1e15 else f"{n:.3g} particles"
     if p.count is not None and n > 2 * p.count:
         # the lattice needs two rows and two columns: a thin box takes more than asked
-        what += (f" (not the {p.count:,} of particles.count: a lattice of at least 2 x 2 "
-                 f"fitted to the {Lx:g} x {Ly:g} box of domain.Lx and domain.Ly, whose sides "
-                 "are too unequal)")
+        what += (
+            f" (not the {p.count:,} of particles.count: a lattice of at least 2 x 2 "
+            f"fitted to the {Lx:g} x {Ly:g} box of domain.Lx and domain.Ly, whose sides "
+            "are too unequal)"
+        )
         key = "domain.Lx" if Lx > Ly else "domain.Ly"
     elif p.count is None:
         what += f" (particles.spacing={p.spacing:g} in the {Lx:g} x {Ly:g} box)"
@@ -853,19 +953,25 @@ def _time_step(sc, support, depth_max, speed, omega_max):
     """``(dt, dt_from)``: time.dt, or the CFL rule's; refused unless positive and finite."""
     if sc.time.dt is not None:
         return float(sc.time.dt), "time.dt"
-    with _numbers(sc, "the time step is derived from time.cfl",
-                  ("time.cfl", "kernel.support", "physics.c0", "initial")):
+    with _numbers(
+        sc,
+        "the time step is derived from time.cfl",
+        ("time.cfl", "kernel.support", "physics.c0", "initial"),
+    ):
         if sc.kernel.type == "periodic_imq":  # by its fastest wave, and the flow's speed
-            dt = sc.time.cfl * min(OMEGA_CFL / omega_max,
-                                   support / speed if speed > 0 else math.inf)
+            dt = sc.time.cfl * min(
+                OMEGA_CFL / omega_max, support / speed if speed > 0 else math.inf
+            )
         else:
             dt = sc.time.cfl * support / (math.sqrt(sc.physics.c0 * depth_max) + speed)
     if not (math.isfinite(dt) and dt > 0):
-        raise InputError(f"time.cfl={sc.time.cfl:g}: gives the time step dt={dt!r} (cfl * "
-                         f"support {support:.4g} / (sqrt(c0 max h) + max|U|) = {sc.time.cfl:g} "
-                         f"* {support:.4g} / {math.sqrt(sc.physics.c0 * depth_max) + speed:.4g}"
-                         "), not a positive finite number; bring time.cfl to a physical range "
-                         "(or set time.dt)")
+        raise InputError(
+            f"time.cfl={sc.time.cfl:g}: gives the time step dt={dt!r} (cfl * "
+            f"support {support:.4g} / (sqrt(c0 max h) + max|U|) = {sc.time.cfl:g} "
+            f"* {support:.4g} / {math.sqrt(sc.physics.c0 * depth_max) + speed:.4g}"
+            "), not a positive finite number; bring time.cfl to a physical range "
+            "(or set time.dt)"
+        )
     return dt, "time.cfl"
 
 
@@ -878,8 +984,9 @@ def _stable_setting(sc, spacing, depth_max, vectors, duration):
     the run (the same kernel at another support, else the default kernel), as advice."""
     k = sc.kernel
     here = k.support if k.support is not None else core.DEFAULT_SUPPORT[k.type]
-    tries = [(k.type, s) for s in sorted(CANDIDATE_SUPPORTS, key=lambda s: abs(s - here))
-             if s != here]
+    tries = [
+        (k.type, s) for s in sorted(CANDIDATE_SUPPORTS, key=lambda s: abs(s - here)) if s != here
+    ]
     default = Kernel()
     tries.append((default.type, None))
     for kind, support in tries:
@@ -896,10 +1003,15 @@ def _stable_setting(sc, spacing, depth_max, vectors, duration):
         except (InputError, ValueError, ArithmeticError, np.linalg.LinAlgError):
             continue
         if rate * duration <= LATTICE_EFOLDINGS_WARNING:
-            what = f"kernel.support={spacings:g}" if kind == k.type else \
-                f"the default kernel ({kind} at {spacings:g} spacings)"
-            return (f"{what} is stable on this lattice (checked: its fastest lattice mode "
-                    f"grows {rate * duration:.2g} e-foldings over the run)")
+            what = (
+                f"kernel.support={spacings:g}"
+                if kind == k.type
+                else f"the default kernel ({kind} at {spacings:g} spacings)"
+            )
+            return (
+                f"{what} is stable on this lattice (checked: its fastest lattice mode "
+                f"grows {rate * duration:.2g} e-foldings over the run)"
+            )
     return "no support of this kernel tried was stable; choose another kernel"
 
 
@@ -916,8 +1028,10 @@ def _fitted_step(sc, dt, dt_from):
     fitted = every / k
     if fitted == dt:
         return dt, ""
-    return fitted, (f"the CFL step {dt:.6g} shortened by {100 * (1 - fitted / dt):.3g} % to "
-                    f"{fitted:.6g}, so that output.every_time={every:g} is {k} steps")
+    return fitted, (
+        f"the CFL step {dt:.6g} shortened by {100 * (1 - fitted / dt):.3g} % to "
+        f"{fitted:.6g}, so that output.every_time={every:g} is {k} steps"
+    )
 
 
 def _steps(sc, dt, dt_from):
@@ -926,9 +1040,11 @@ def _steps(sc, dt, dt_from):
     n = sc.time.t_end / dt - WHOLE_STEP_TOL
     if not (math.isfinite(n) and n < MAX_STEPS):
         value = sc.time.dt if dt_from == "time.dt" else sc.time.cfl
-        raise InputError(f"time.t_end={sc.time.t_end:g}: is {n:.3g} steps of dt={dt:.6g} "
-                         f"(from {dt_from}={value:g}), more than the {MAX_STEPS:,} a run may "
-                         "have; shorten time.t_end or lengthen the step")
+        raise InputError(
+            f"time.t_end={sc.time.t_end:g}: is {n:.3g} steps of dt={dt:.6g} "
+            f"(from {dt_from}={value:g}), more than the {MAX_STEPS:,} a run may "
+            "have; shorten time.t_end or lengthen the step"
+        )
     return int(math.ceil(n))
 
 
@@ -944,22 +1060,30 @@ def _remesh(sc, dt, steps, conditioning, loops):
         key = f"remesh.every_time={r.every_time:g}"
         n = r.every_time / dt
         if not n < MAX_STEPS:
-            raise InputError(f"{key}: is {n:.3g} steps of dt={dt:.6g}, more than the "
-                             f"{MAX_STEPS:,} a run may have; shorten it")
+            raise InputError(
+                f"{key}: is {n:.3g} steps of dt={dt:.6g}, more than the "
+                f"{MAX_STEPS:,} a run may have; shorten it"
+            )
         every = max(1, int(round(n)))  # a cadence, not a record time: the nearest step
     if sc.output.trajectories:
-        raise InputError(f"{key}: a remesh replaces the particles by new ones on the "
-                         "lattice, so trajectories.nc would join unrelated particles under "
-                         "one identity; set output.trajectories: false (the grid and the "
-                         "tracer loops follow the flow across remeshes)")
+        raise InputError(
+            f"{key}: a remesh replaces the particles by new ones on the "
+            "lattice, so trajectories.nc would join unrelated particles under "
+            "one identity; set output.trajectories: false (the grid and the "
+            "tracer loops follow the flow across remeshes)"
+        )
     chains = [i for i, (kind, _) in enumerate(loops) if kind == core.PARTICLES]
     if chains:
-        raise InputError(f"{key}: loops[{chains[0]}] is a chain of particles "
-                         f"(kind '{core.PARTICLES}'), which a remesh replaces; use kind "
-                         f"'{core.TRACER}', whose points the SPH velocity carries")
+        raise InputError(
+            f"{key}: loops[{chains[0]}] is a chain of particles "
+            f"(kind '{core.PARTICLES}'), which a remesh replaces; use kind "
+            f"'{core.TRACER}', whose points the SPH velocity carries"
+        )
     if every >= steps:
-        raise InputError(f"{key}: is {every} steps, not fewer than the run's {steps}: the "
-                         "run would never remesh; shorten it or set remesh.every_* to null")
+        raise InputError(
+            f"{key}: is {every} steps, not fewer than the run's {steps}: the "
+            "run would never remesh; shorten it or set remesh.every_* to null"
+        )
     masses = r.masses
     if masses == "auto":
         masses = "interpolate" if conditioning >= MASS_CONDITIONING_MIN else "corrected"
@@ -971,24 +1095,31 @@ def _make_plan(scenario, params, force=False):
     p = sc.particles
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     nx, ny, n, spacing = _lattice(sc)
-    support_spacings = sc.kernel.support if sc.kernel.support is not None else \
-        core.DEFAULT_SUPPORT[sc.kernel.type]
+    support_spacings = (
+        sc.kernel.support if sc.kernel.support is not None else core.DEFAULT_SUPPORT[sc.kernel.type]
+    )
     support = support_spacings * spacing
     evaluation = sc.kernel.resolved_evaluation
     if evaluation == "direct" and not support < 0.5 * min(Lx, Ly):
-        raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
-                         f"{support:.4g} long, not below half the shorter box side "
-                         f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles")
+        raise InputError(
+            f"kernel.support={support_spacings:g} mean spacings is "
+            f"{support:.4g} long, not below half the shorter box side "
+            f"({0.5 * min(Lx, Ly):.4g}); use fewer spacings or more particles"
+        )
     if evaluation == "spectral" and not support <= SPECTRAL_SUPPORT_LIMIT * max(Lx, Ly):
-        raise InputError(f"kernel.support={support_spacings:g} mean spacings is "
-                         f"{support:.4g} long, more than {SPECTRAL_SUPPORT_LIMIT:g} times the "
-                         f"box's longer side ({max(Lx, Ly):.4g}): the kernel would smooth over "
-                         "the whole box; use fewer spacings")
+        raise InputError(
+            f"kernel.support={support_spacings:g} mean spacings is "
+            f"{support:.4g} long, more than {SPECTRAL_SUPPORT_LIMIT:g} times the "
+            f"box's longer side ({max(Lx, Ly):.4g}): the kernel would smooth over "
+            "the whole box; use fewer spacings"
+        )
     neighbours = math.pi * support_spacings**2 - 1.0
     if neighbours < sc.kernel.min_neighbours:
-        raise InputError(f"kernel.support={support_spacings:g} mean spacings holds about "
-                         f"{neighbours:.1f} neighbours, fewer than kernel.min_neighbours="
-                         f"{sc.kernel.min_neighbours:g}; the SPH sums would be meaningless")
+        raise InputError(
+            f"kernel.support={support_spacings:g} mean spacings holds about "
+            f"{neighbours:.1f} neighbours, fewer than kernel.min_neighbours="
+            f"{sc.kernel.min_neighbours:g}; the SPH sums would be meaningless"
+        )
     kernel, kernel_params = _kernel(sc, spacing, support)
     tolerance = sc.kernel.resolved_tolerance
     summing = dict(evaluation=evaluation, tolerance=tolerance)
@@ -998,27 +1129,34 @@ def _make_plan(scenario, params, force=False):
             try:
                 spectral = core.spectral.Modes(kernel, Lx, Ly, tolerance, n)
             except ValueError as exc:
-                raise InputError(f"kernel.tolerance={tolerance:g} with "
-                                 f"{_kernel_keys(sc, support_spacings)}: {exc}") from None
+                raise InputError(
+                    f"kernel.tolerance={tolerance:g} with "
+                    f"{_kernel_keys(sc, support_spacings)}: {exc}"
+                ) from None
     # (after the spectral modes, which refuse a kernel too narrow to sum)
-    with _numbers(sc, "the mass solve's conditioning on the lattice is measured",
-                  ("kernel",)):
+    with _numbers(sc, "the mass solve's conditioning on the lattice is measured", ("kernel",)):
         conditioning = initial.lattice_conditioning(kernel, p.lattice, spacing, **summing)
     masses = p.masses
     if masses == "auto":
         # (the periodic IMQ's transform is far from 1 at resolved scales: only interpolated
         # masses give its depth the initial one, jittered or not)
-        masses = "equal" if p.placement == "equal_mass" else \
-            "lattice" if conditioning < MASS_CONDITIONING_MIN or \
-            (p.jitter and sc.kernel.type != "periodic_imq") else "interpolate"
+        masses = (
+            "equal"
+            if p.placement == "equal_mass"
+            else "lattice"
+            if conditioning < MASS_CONDITIONING_MIN
+            or (p.jitter and sc.kernel.type != "periodic_imq")
+            else "interpolate"
+        )
     if masses == "alternating" and ny % 2:
-        raise InputError(f"particles.masses 'alternating' needs an even number of lattice "
-                         f"rows, and this {p.lattice} lattice has {ny}; change "
-                         "particles.count or particles.spacing")
+        raise InputError(
+            f"particles.masses 'alternating' needs an even number of lattice "
+            f"rows, and this {p.lattice} lattice has {ny}; change "
+            "particles.count or particles.spacing"
+        )
     with _numbers(sc, "the initial fields are sampled", ("initial", "physics", "domain")):
         depth_of, velocity_of = initial.initial_fields(sc, params)
-        (depth_min, depth_max, speed, variation), fields = _sample_fields(sc, depth_of,
-                                                                          velocity_of)
+        (depth_min, depth_max, speed, variation), fields = _sample_fields(sc, depth_of, velocity_of)
     _check_energy(sc, n, depth_min, depth_max, speed)
     loops, loop_lengths = _loops(sc)
 
@@ -1028,18 +1166,23 @@ def _make_plan(scenario, params, force=False):
     dt, dt_from = _time_step(sc, support, depth_max, speed, float(modes.omega_max))
     dt, dt_fitted = _fitted_step(sc, dt, dt_from)
     steps = _steps(sc, dt, dt_from)
-    out_every = sc.output.every_steps if sc.output.every_steps is not None else \
-        whole_steps(sc.output.every_time, dt, "output.every_time")
+    out_every = (
+        sc.output.every_steps
+        if sc.output.every_steps is not None
+        else whole_steps(sc.output.every_time, dt, "output.every_time")
+    )
 
     remesh_every, remesh_masses = _remesh(sc, dt, steps, conditioning, loops)
 
     # inf/NaN in the step matrices (LinAlgError, a ValueError), a math domain error: named
-    with _numbers(sc, f"the stability of the step dt={dt:.6g} is estimated",
-                  (dt_from, "physics.c0", "physics.f0", "initial", "kernel")):
+    with _numbers(
+        sc,
+        f"the stability of the step dt={dt:.6g} is estimated",
+        (dt_from, "physics.c0", "physics.f0", "initial", "kernel"),
+    ):
         scale = (sc.physics.c0 * depth_max * dt**2 / spacing**2, sc.physics.f0 * dt)
         if not all(math.isfinite(v) for v in scale):  # the step matrices would hold inf/NaN
-            raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = "
-                                f"{scale[1]:g}")
+            raise OverflowError(f"c0 H dt^2 / spacing^2 = {scale[0]:g}, f0 dt = {scale[1]:g}")
         est = modes.estimate(dt, sc.physics.f0, sc.time.scheme)
         forced = []
         if not est.stable:
@@ -1047,18 +1190,23 @@ def _make_plan(scenario, params, force=False):
                 raise InputError(_instability_message(sc, dt, est, modes))
             forced.append("--force: " + _instability_message(sc, dt, est, modes))
         lattice_rate = float(modes.growth_rate(sc.physics.f0))
-    with _numbers(sc, "the composition's time error is estimated",
-                  (dt_from, "time.scheme", "initial")):
+    with _numbers(
+        sc, "the composition's time error is estimated", (dt_from, "time.scheme", "initial")
+    ):
         time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
     with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
         # (an expression that jumps at the edges has no feature length but the jump's)
         periodicity = _periodicity(sc, depth_of, velocity_of)
-        scales, scale_warnings = _scales(sc, fields, kernel, spacing, speed,
-                                         check_feature=not periodicity)
+        scales, scale_warnings = _scales(
+            sc, fields, kernel, spacing, speed, check_feature=not periodicity
+        )
         scale_warnings += periodicity
 
-    with _numbers(sc, "the run's memory and output are estimated",
-                  ("output", "loops", "time", "particles", "diagnostics", "checkpoint")):
+    with _numbers(
+        sc,
+        "the run's memory and output are estimated",
+        ("output", "loops", "time", "particles", "diagnostics", "checkpoint"),
+    ):
         if sc.output.grid_size is not None:
             gnx, gny = sc.output.grid_size
         else:
@@ -1066,13 +1214,15 @@ def _make_plan(scenario, params, force=False):
             # the kernel (2.5 spacings by default), which is all the SPH fields resolve
             gnx = max(2, int(round(math.sqrt(0.5 * n * Lx / Ly))))
             gny = max(2, int(round(0.5 * n / gnx)))
-        memory_bytes, output_bytes = _sizes(sc, n, (gnx, gny), spacing, int(steps),
-                                            int(out_every), loop_lengths)
+        memory_bytes, output_bytes = _sizes(
+            sc, n, (gnx, gny), spacing, int(steps), int(out_every), loop_lengths
+        )
 
     with _numbers(sc, "the kernel's ripple on the lattice is measured", ("kernel",)):
         ripple = initial.lattice_ripple(kernel, p.lattice, spacing, **summing)
-        depth_ripple, depth_bias = initial.lattice_depth_ripple(kernel, p.lattice, spacing,
-                                                                **summing)
+        depth_ripple, depth_bias = initial.lattice_depth_ripple(
+            kernel, p.lattice, spacing, **summing
+        )
     efoldings = lattice_rate * int(steps) * dt
     warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:
@@ -1080,7 +1230,8 @@ def _make_plan(scenario, params, force=False):
             f"the {p.lattice} lattice with {sc.kernel.type} at {support_spacings:g} spacings is "
             f"linearly unstable: its fastest lattice mode grows at {lattice_rate:.3g} per unit "
             f"time, {efoldings:.3g} e-foldings over the run, so the particles will pair or "
-            f"cluster; {_stable_setting(sc, spacing, depth_max, (a1, a2), steps * dt)}")
+            f"cluster; {_stable_setting(sc, spacing, depth_max, (a1, a2), steps * dt)}"
+        )
     if variation > 0 and depth_ripple > DEPTH_RIPPLE_WARNING * variation:
         warnings.append(
             f"kernel {sc.kernel.type} at {support_spacings:g} spacings ripples the depth by "
@@ -1088,76 +1239,122 @@ def _make_plan(scenario, params, force=False):
             f"{depth_ripple / variation:.2g} of the initial depth's variation "
             f"({variation:.2g}): moving particles will turn that ripple into noise on the "
             f"flow (the default, periodic_gaussian of order 8 at 3.5 spacings, ripples by "
-            f"about 3e-9)")
+            f"about 3e-9)"
+        )
     if kernel.truncation > TRUNCATION_WARNING:
         warnings.append(
             f"kernel {sc.kernel.type} is cut where it is still {kernel.truncation:.2g} of its "
             f"peak: the cut-off changes the physics and leaves an error floor that more "
             f"particles do not remove"
-            + (" (cut the gaussian at 4 widths or more: kernel.width = support/4)"
-               if sc.kernel.type == "gaussian" and kernel.order == 2 else
-               f" (cut the gaussian of order {kernel.order} at 5 widths or more: kernel.width"
-               " = support/5, or use periodic_gaussian, which has no cut)"
-               if sc.kernel.type == "gaussian" else ""))
+            + (
+                " (cut the gaussian at 4 widths or more: kernel.width = support/4)"
+                if sc.kernel.type == "gaussian" and kernel.order == 2
+                else f" (cut the gaussian of order {kernel.order} at 5 widths or more: kernel.width"
+                " = support/5, or use periodic_gaussian, which has no cut)"
+                if sc.kernel.type == "gaussian"
+                else ""
+            )
+        )
     if any(kind == core.TRACER for kind, _ in loops) and ripple > RIPPLE_WARNING:
         warnings.append(
             f"tracer loops feel the kernel's lattice ripple: max |grad h| * spacing / H = "
             f"{ripple:.2g} between the particles of a {p.lattice} lattice with "
             f"{sc.kernel.type} at {support_spacings:g} spacings; the tracers will be "
-            "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)")
+            "shaken by it (kernel.type gaussian with kernel.support 4 gives about 1e-4)"
+        )
     if tolerance is not None and 0 < variation < SPECTRAL_SIGNAL_MARGIN * tolerance:
         warnings.append(
             f"kernel.tolerance={tolerance:g}: the spectral sums are accurate to "
             f"{tolerance:g} of the mean depth, and the initial depth varies by only "
             f"{variation:.2g} of it: tighten kernel.tolerance to {variation / 1e4:.1g} or "
-            "less (or use direct sums) to resolve the anomaly")
+            "less (or use direct sums) to resolve the anomaly"
+        )
     if masses == "interpolate" and conditioning < MASS_CONDITIONING_MIN:
         warnings.append(
             f"particles.masses 'interpolate' with {_kernel_keys(sc, support_spacings)}: "
             f"the kernel matrix's conditioning on the "
             f"{p.lattice} lattice is {conditioning:.2g}, below {MASS_CONDITIONING_MIN:g}: "
             "the masses carry round-off amplified by its inverse (masses 'auto' takes "
-            "'lattice' here, whose smoothing bias is of the kernel's order)")
+            "'lattice' here, whose smoothing bias is of the kernel's order)"
+        )
     if sc.kernel.type == "periodic_imq" and masses != "interpolate" and variation > 0:
         longest = 2.0 * math.pi / max(Lx, Ly)
         shortest = 2.0 * math.pi / (4.0 * spacing)  # a wave of four spacings
-        w_long, w_short = (float(core.spectral.transform(kernel, np.array([k]))[0])
-                           for k in (longest, shortest))
+        w_long, w_short = (
+            float(core.spectral.transform(kernel, np.array([k]))[0]) for k in (longest, shortest)
+        )
         warnings.append(
             f"particles.masses '{masses}' with kernel periodic_imq: this kernel's transform is "
             f"{w_long:.3g} at the box's longest wave and {w_short:.2g} at four spacings, not "
             "1, so the SPH depth is the initial depth's anomaly scaled by it, wave by wave: "
             "use masses 'interpolate' (the default for this kernel), whose SPH depth is the "
-            "initial depth at every particle")
-    if spectral is not None and not kernel.periodic and \
-            spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n:
+            "initial depth at every particle"
+        )
+    if (
+        spectral is not None
+        and not kernel.periodic
+        and spectral.count > core.spectral.MODES_PER_PARTICLE_WARNING * n
+    ):
         # (a periodic kernel has no direct sums to compare with)
         warnings.append(
             f"kernel {sc.kernel.type} is narrow for kernel.tolerance={tolerance:g}: "
             f"its transform needs {spectral.shape[0]} x {spectral.shape[1]} Fourier modes, "
             f"{spectral.count / n:.3g} per particle, so the spectral sums cost more than "
-            "the direct ones would; widen the kernel or loosen the tolerance")
+            "the direct ones would; widen the kernel or loosen the tolerance"
+        )
     ck = sc.checkpoint
     return RunPlan(
-        lattice=p.lattice, masses=masses, lattice_shape=(nx, ny), particles=n, spacing=spacing,
-        kernel=sc.kernel.type, support_spacings=support_spacings, support=support,
-        kernel_params=kernel_params, neighbours=neighbours, dt=dt, dt_from=dt_from,
+        lattice=p.lattice,
+        masses=masses,
+        lattice_shape=(nx, ny),
+        particles=n,
+        spacing=spacing,
+        kernel=sc.kernel.type,
+        support_spacings=support_spacings,
+        support=support,
+        kernel_params=kernel_params,
+        neighbours=neighbours,
+        dt=dt,
+        dt_from=dt_from,
         dt_fitted=dt_fitted,
-        steps=int(steps), t_end=int(steps) * dt, output_every=int(out_every),
+        steps=int(steps),
+        t_end=int(steps) * dt,
+        output_every=int(out_every),
         diagnostics_every=sc.diagnostics.every_steps,
-        checkpoint_every_steps=ck.every_steps, checkpoint_every_minutes=ck.every_minutes,
-        checkpoint_keep=ck.keep, grid_shape=(int(gnx), int(gny)), depth_min0=depth_min,
-        depth_max0=depth_max, speed_max0=speed,
-        stability=Stability(omega_max=float(modes.omega_max),
-                            omega_max_dt=float(est.omega_max_dt), f0_dt=float(est.f0_dt),
-                            growth_per_step=float(est.growth), stable=bool(est.stable),
-                            lattice_growth_rate=lattice_rate, lattice_efoldings=efoldings),
-        accuracy=Accuracy(lattice_ripple=ripple, depth_ripple=depth_ripple,
-                          depth_bias=depth_bias, depth_variation=variation,
-                          truncation=float(kernel.truncation),
-                          mass_conditioning=conditioning, time_error=time_error),
-        loops=loops, warnings=tuple(warnings), memory_bytes=memory_bytes,
-        output_bytes=output_bytes, evaluation=evaluation, tolerance=tolerance,
+        checkpoint_every_steps=ck.every_steps,
+        checkpoint_every_minutes=ck.every_minutes,
+        checkpoint_keep=ck.keep,
+        grid_shape=(int(gnx), int(gny)),
+        depth_min0=depth_min,
+        depth_max0=depth_max,
+        speed_max0=speed,
+        stability=Stability(
+            omega_max=float(modes.omega_max),
+            omega_max_dt=float(est.omega_max_dt),
+            f0_dt=float(est.f0_dt),
+            growth_per_step=float(est.growth),
+            stable=bool(est.stable),
+            lattice_growth_rate=lattice_rate,
+            lattice_efoldings=efoldings,
+        ),
+        accuracy=Accuracy(
+            lattice_ripple=ripple,
+            depth_ripple=depth_ripple,
+            depth_bias=depth_bias,
+            depth_variation=variation,
+            truncation=float(kernel.truncation),
+            mass_conditioning=conditioning,
+            time_error=time_error,
+        ),
+        loops=loops,
+        warnings=tuple(warnings),
+        memory_bytes=memory_bytes,
+        output_bytes=output_bytes,
+        evaluation=evaluation,
+        tolerance=tolerance,
         modes=None if spectral is None else tuple(spectral.shape),
         nufft_tolerance=None if spectral is None else spectral.eps,
-        remesh_every=remesh_every, remesh_masses=remesh_masses, scales=scales)
+        remesh_every=remesh_every,
+        remesh_masses=remesh_masses,
+        scales=scales,
+    )

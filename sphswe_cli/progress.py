@@ -50,8 +50,9 @@ class Progress:
         if self.tty:
             self.bar = tqdm(total=total, file=self.stream, unit="step", dynamic_ncols=True)
         else:
-            print(f"sphswe: {n} particles, {total} steps of dt={dt:.6g}", file=self.stream,
-                  flush=True)
+            print(
+                f"sphswe: {n} particles, {total} steps of dt={dt:.6g}", file=self.stream, flush=True
+            )
 
     def update(self, step, t, core_seconds):
         rate = self.n * step / core_seconds if core_seconds > 0 else 0.0
@@ -64,8 +65,12 @@ class Progress:
             self.last = now
             elapsed = now - self.t0
             eta = elapsed / step * (self.total - step) if step else float("nan")
-            print(f"sphswe: step {step}/{self.total} t={t:.6g} {rate:.3g} particle-steps/s "
-                  f"ETA {eta:.0f} s", file=self.stream, flush=True)
+            print(
+                f"sphswe: step {step}/{self.total} t={t:.6g} {rate:.3g} particle-steps/s "
+                f"ETA {eta:.0f} s",
+                file=self.stream,
+                flush=True,
+            )
 
     def warn(self, message):
         self._line(f"sphswe: warning: {message}")

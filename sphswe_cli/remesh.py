@@ -59,8 +59,10 @@ class Remesher:
         h = np.asarray(f["depth"], float)
         if not np.all(h > 0):
             k = int(np.argmin(h))
-            raise RemeshError(f"remesh at step {st.nstep}: the SPH depth at lattice site "
-                              f"({X[k]:.4g}, {Y[k]:.4g}) is {h[k]:.3g}, not positive")
+            raise RemeshError(
+                f"remesh at step {st.nstep}: the SPH depth at lattice site "
+                f"({X[k]:.4g}, {Y[k]:.4g}) is {h[k]:.3g}, not positive"
+            )
         n = st.n
         mass_old = st.mass.astype(float)
         total = float(np.sum(mass_old))
@@ -68,17 +70,25 @@ class Remesher:
         pv = np.asarray(f["hq"], float) / h
         if self.masses == "interpolate":  # mass, momentum and PV fields, each exactly
             if self._systems is None:  # the lattice's systems, kept: they never change
-                self._systems = initial.lattice_systems(self.model, self.kind, *self.shape,
-                                                        self.pos)
-            solve = functools.partial(initial.lattice_mass_solve, self.model, self.kind,
-                                      *self.shape, self.pos, systems=self._systems)
+                self._systems = initial.lattice_systems(
+                    self.model, self.kind, *self.shape, self.pos
+                )
+            solve = functools.partial(
+                initial.lattice_mass_solve,
+                self.model,
+                self.kind,
+                *self.shape,
+                self.pos,
+                systems=self._systems,
+            )
             m, _ = solve(h)
             u, v, pv = (solve(h * a)[0] / m for a in (u, v, pv))
         else:
             m = h * (self.model.area / n)
         if self.masses == "corrected":  # one Richardson step towards the interpolation
-            own = core.State.from_arrays(self.pos, np.column_stack([u, v]), m, pv,
-                                         box=(self.model.Lx, self.model.Ly))
+            own = core.State.from_arrays(
+                self.pos, np.column_stack([u, v]), m, pv, box=(self.model.Lx, self.model.Ly)
+            )
             g = core.make_sums(model=self.model, state=own).fields_at(X, Y)
             m = m * 2.0 - g["depth"] * (self.model.area / n)
             u, v = 2.0 * u - g["u"], 2.0 * v - g["v"]
@@ -86,10 +96,12 @@ class Remesher:
         m = m * (total / float(np.sum(m)))
         if not np.all(m > 0):
             k = int(np.argmin(m))
-            raise RemeshError(f"remesh at step {st.nstep}: the interpolated mass at lattice "
-                              f"site ({X[k]:.4g}, {Y[k]:.4g}) is {m[k]:.3g}, not positive "
-                              "(the depth varies too fast for the kernel); use remesh.masses "
-                              "'corrected'")
+            raise RemeshError(
+                f"remesh at step {st.nstep}: the interpolated mass at lattice "
+                f"site ({X[k]:.4g}, {Y[k]:.4g}) is {m[k]:.3g}, not positive "
+                "(the depth varies too fast for the kernel); use remesh.masses "
+                "'corrected'"
+            )
         u = u + (float(mass_old @ st.u) - float(m @ u)) / total
         v = v + (float(mass_old @ st.v) - float(m @ v)) / total
         stepper.replace_particles(X, Y, u, v, m, pv)

@@ -42,7 +42,7 @@ def strip_partial(path):
     """``RUN`` for ``RUN`` or ``RUN.partial``."""
     p = Path(path)
     if p.name.endswith(layout.PARTIAL_SUFFIX):
-        return p.with_name(p.name[:-len(layout.PARTIAL_SUFFIX)])
+        return p.with_name(p.name[: -len(layout.PARTIAL_SUFFIX)])
     return p
 
 
@@ -53,6 +53,7 @@ def partial_of(run_dir):
 
 
 # -- the marker ------------------------------------------------------------------------------
+
 
 def file_digest(path, chunk=1 << 22):
     """SHA-256 of a file's bytes."""
@@ -86,8 +87,13 @@ def write_marker(directory, *, run_id, sealed=False):
     """Write (or rewrite) the marker of ``directory``; with ``sealed`` (the files are
     closed) the size and SHA-256 of every run file present is recorded."""
     directory = Path(directory)
-    data = {"format": MARKER_FORMAT, "written_by": f"sphswe {__version__}", "run_id": run_id,
-            "sealed": bool(sealed), "files": {}}
+    data = {
+        "format": MARKER_FORMAT,
+        "written_by": f"sphswe {__version__}",
+        "run_id": run_id,
+        "sealed": bool(sealed),
+        "files": {},
+    }
     if sealed:
         for name in layout.RUN_FILES:
             p = directory / name
@@ -116,20 +122,29 @@ def read_marker(directory):
     try:
         data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise InputError(f"{path} is damaged ({exc}); the run's files cannot be "
-                         "verified") from None
-    ok = (isinstance(data, dict) and data.get("format") == MARKER_FORMAT
-          and isinstance(data.get("run_id"), str) and isinstance(data.get("files"), dict)
-          and isinstance(data.get("sealed"), bool)
-          and all(isinstance(v, dict) and isinstance(v.get("bytes"), int)
-                  and isinstance(v.get("sha256"), str) for v in data["files"].values()))
+        raise InputError(f"{path} is damaged ({exc}); the run's files cannot be verified") from None
+    ok = (
+        isinstance(data, dict)
+        and data.get("format") == MARKER_FORMAT
+        and isinstance(data.get("run_id"), str)
+        and isinstance(data.get("files"), dict)
+        and isinstance(data.get("sealed"), bool)
+        and all(
+            isinstance(v, dict)
+            and isinstance(v.get("bytes"), int)
+            and isinstance(v.get("sha256"), str)
+            for v in data["files"].values()
+        )
+    )
     if not ok or data.get(_SELF) != _self_digest(data):
-        raise InputError(f"{path} is damaged (not the marker sphswe wrote); the run's files "
-                         "cannot be verified")
+        raise InputError(
+            f"{path} is damaged (not the marker sphswe wrote); the run's files cannot be verified"
+        )
     return data
 
 
 # -- where a run may be written, and what may be deleted -------------------------------------
+
 
 def _protected():
     """Directories no run may replace, with why: the working and home directories (and so
@@ -155,24 +170,33 @@ def check_path(run_dir, *, what="output", protect=()):
     if not text.strip():
         raise InputError(f"{what} {text!r}: give the name of a folder for the run")
     p = Path(run_dir)
-    if p.name in ("", ".", "..") or text.rstrip("/").endswith(("/.", "/..")) or \
-            text.rstrip("/") in (".", ".."):
-        raise InputError(f"{what} {text!r} names an existing folder itself, not a run in "
-                         f"it; give a new folder for the run (e.g. {text.rstrip('/')}/run1)")
+    if (
+        p.name in ("", ".", "..")
+        or text.rstrip("/").endswith(("/.", "/.."))
+        or text.rstrip("/") in (".", "..")
+    ):
+        raise InputError(
+            f"{what} {text!r} names an existing folder itself, not a run in "
+            f"it; give a new folder for the run (e.g. {text.rstrip('/')}/run1)"
+        )
     if p.is_symlink():
-        raise InputError(f"{what} {text!r} is a symbolic link; sphswe writes a run only to "
-                         "a real folder (give the path it points to, or another name)")
+        raise InputError(
+            f"{what} {text!r} is a symbolic link; sphswe writes a run only to "
+            "a real folder (give the path it points to, or another name)"
+        )
     target = p.resolve()
     for place, why in _protected():
         if _is_within(place, target):
-            raise InputError(f"{what} {text!r} is {why} or contains it ({place}); give a new "
-                             "folder for the run")
+            raise InputError(
+                f"{what} {text!r} is {why} or contains it ({place}); give a new folder for the run"
+            )
     for item in protect:
         with contextlib.suppress(OSError):
             item = Path(item).resolve()
             if _is_within(item, target):
-                raise InputError(f"{what} {text!r} holds the scenario {item}; give a new "
-                                 "folder for the run")
+                raise InputError(
+                    f"{what} {text!r} holds the scenario {item}; give a new folder for the run"
+                )
     return p
 
 
@@ -183,8 +207,11 @@ def _foreign_entries(directory):
     for entry in sorted(os.listdir(directory)):
         p = Path(directory) / entry
         if entry == layout.CHECKPOINTS and p.is_dir() and not p.is_symlink():
-            out += [f"{entry}/{c}" for c in sorted(os.listdir(p))
-                    if not _CHECKPOINT_NAME.match(c) or not (p / c).is_file()]
+            out += [
+                f"{entry}/{c}"
+                for c in sorted(os.listdir(p))
+                if not _CHECKPOINT_NAME.match(c) or not (p / c).is_file()
+            ]
             continue
         name = entry
         for suffix in _TEMPORARY_SUFFIXES:
@@ -207,16 +234,21 @@ def check_removable(directory):
     if not entries:
         return
     if not (d / layout.MARKER).is_file():
-        raise InputError(f"{d} is not a sphswe run (it has no {layout.MARKER}); sphswe "
-                         "deletes only what it wrote, so --overwrite leaves it alone: "
-                         "remove it yourself, or write the run elsewhere")
+        raise InputError(
+            f"{d} is not a sphswe run (it has no {layout.MARKER}); sphswe "
+            "deletes only what it wrote, so --overwrite leaves it alone: "
+            "remove it yourself, or write the run elsewhere"
+        )
     foreign = _foreign_entries(d)
     if foreign:
-        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more"
-                                          if len(foreign) > 3 else "")
-        raise InputError(f"{d} holds what no sphswe run writes ({shown}); sphswe deletes "
-                         "only what it wrote, so it is left alone: move those files out, or "
-                         "write the run elsewhere")
+        shown = ", ".join(foreign[:3]) + (
+            f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        )
+        raise InputError(
+            f"{d} holds what no sphswe run writes ({shown}); sphswe deletes "
+            "only what it wrote, so it is left alone: move those files out, or "
+            "write the run elsewhere"
+        )
 
 
 def remove_run(directory):
@@ -244,16 +276,19 @@ def check_destination(run_dir, overwrite, protect=()):
     run_dir = check_path(run_dir, protect=protect)
     partial = partial_of(run_dir)
     if partial.is_symlink():  # (check_path refused a link at run_dir itself)
-        raise InputError(f"{partial} is a symbolic link; sphswe writes a run only to a real "
-                         "folder")
+        raise InputError(f"{partial} is a symbolic link; sphswe writes a run only to a real folder")
     if run_dir.exists() and not run_dir.is_dir():
         raise InputError(f"output {run_dir} exists and is not a directory")
     if run_dir.exists() and not overwrite:
-        raise InputError(f"output {run_dir} already exists; pass --overwrite to replace it "
-                         "(or --resume to continue it)")
+        raise InputError(
+            f"output {run_dir} already exists; pass --overwrite to replace it "
+            "(or --resume to continue it)"
+        )
     if partial.exists() and not overwrite:
-        raise InputError(f"{partial} exists (an interrupted or running run); pass "
-                         f"--resume {run_dir} to continue it or --overwrite to replace it")
+        raise InputError(
+            f"{partial} exists (an interrupted or running run); pass "
+            f"--resume {run_dir} to continue it or --overwrite to replace it"
+        )
     if overwrite:
         for p in (run_dir, partial):
             if p.exists():
@@ -268,6 +303,7 @@ def check_destination(run_dir, overwrite, protect=()):
 
 
 # -- finding and verifying runs --------------------------------------------------------------
+
 
 def find_run(path):
     """The directory holding a run's files: RUN/, or RUN.partial/ if only that exists."""
@@ -296,8 +332,7 @@ def completed(run_dir):
     (``complete`` or ``complete_with_warnings``), its files intact."""
     run_dir = Path(run_dir)
     path = run_dir / layout.DIAGNOSTICS
-    if run_dir.is_symlink() or not path.is_file() or \
-            not (run_dir / layout.MARKER).is_file():
+    if run_dir.is_symlink() or not path.is_file() or not (run_dir / layout.MARKER).is_file():
         return False
     try:
         verify(run_dir)
@@ -337,20 +372,25 @@ def verify(files):
         for name in sorted(set(present) | set(listed)):
             p = files / name
             if name not in listed:
-                raise InputError(f"{p} is not one of the files this run closed with "
-                                 f"({layout.MARKER} lists {', '.join(sorted(listed))}); it "
-                                 "is not read")
+                raise InputError(
+                    f"{p} is not one of the files this run closed with "
+                    f"({layout.MARKER} lists {', '.join(sorted(listed))}); it "
+                    "is not read"
+                )
             if name not in present:
-                raise InputError(f"{p} is missing: the run closed with it "
-                                 f"({layout.MARKER})")
+                raise InputError(f"{p} is missing: the run closed with it ({layout.MARKER})")
             size = p.stat().st_size
             if size != listed[name]["bytes"]:
-                raise InputError(f"{p} is damaged: {size:,} bytes where the run closed it "
-                                 f"with {listed[name]['bytes']:,} (truncated or changed "
-                                 "since); it is not read")
+                raise InputError(
+                    f"{p} is damaged: {size:,} bytes where the run closed it "
+                    f"with {listed[name]['bytes']:,} (truncated or changed "
+                    "since); it is not read"
+                )
             if file_digest(p) != listed[name]["sha256"]:
-                raise InputError(f"{p} is damaged: its contents differ from what the run "
-                                 f"wrote (SHA-256 in {layout.MARKER}); it is not read")
+                raise InputError(
+                    f"{p} is damaged: its contents differ from what the run "
+                    f"wrote (SHA-256 in {layout.MARKER}); it is not read"
+                )
         return marker
     steps = {}
     for name in present:
@@ -400,15 +440,19 @@ def check_file(path):
     try:
         with netCDF4.Dataset(path) as ds:
             if layout.SCENARIO_ATTR not in ds.ncattrs():
-                raise InputError(f"{path} is not a file of a sphswe run (it has no "
-                                 f"{layout.SCENARIO_ATTR} attribute)")
+                raise InputError(
+                    f"{path} is not a file of a sphswe run (it has no "
+                    f"{layout.SCENARIO_ATTR} attribute)"
+                )
             dim = next((n for n, d in ds.dimensions.items() if d.isunlimited()), None)
             if dim is None or dim not in ds.variables:
                 raise InputError(f"{path} is not a file of a sphswe run (no time axis)")
             missing = [v for v in REQUIRED.get(path.name, ()) if v not in ds.variables]
             if missing:
-                raise InputError(f"{path} is not a {path.name} of a sphswe run (it has no "
-                                 f"{', '.join(missing[:4])})")
+                raise InputError(
+                    f"{path} is not a {path.name} of a sphswe run (it has no "
+                    f"{', '.join(missing[:4])})"
+                )
             tv = ds[dim]
             tv.set_auto_mask(False)
             t = np.asarray(tv[:], dtype=float)
@@ -420,14 +464,21 @@ def check_file(path):
     except (OSError, RuntimeError, ValueError, KeyError, IndexError) as exc:
         raise InputError(f"{path} cannot be read as a run file: {exc}") from None
     if t.size and not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
-        bad = int(np.argmax(~np.isfinite(t))) if not np.all(np.isfinite(t)) else \
-            int(np.argmax(np.diff(t) <= 0)) + 1
-        raise InputError(f"{path} is damaged: its time axis is not increasing at record {bad}"
-                         f" of {t.size} (time {t[bad]!r}); it is not read")
+        bad = (
+            int(np.argmax(~np.isfinite(t)))
+            if not np.all(np.isfinite(t))
+            else int(np.argmax(np.diff(t) <= 0)) + 1
+        )
+        raise InputError(
+            f"{path} is damaged: its time axis is not increasing at record {bad}"
+            f" of {t.size} (time {t[bad]!r}); it is not read"
+        )
     if step is not None and step.size and np.any(np.diff(step) <= 0):
         bad = int(np.argmax(np.diff(step) <= 0)) + 1
-        raise InputError(f"{path} is damaged: its step axis is not increasing at record "
-                         f"{bad} of {step.size}; it is not read")
+        raise InputError(
+            f"{path} is damaged: its step axis is not increasing at record "
+            f"{bad} of {step.size}; it is not read"
+        )
     if step is None:
         return {}
     return dict(zip(step.tolist(), t.tolist()))
@@ -438,6 +489,8 @@ def _check_shared_times(files, steps):
     for name, other in steps.items():
         for k, t in other.items():
             if k in first and not math.isclose(first[k], t, rel_tol=1e-12, abs_tol=1e-300):
-                raise InputError(f"{files / name} and {files / layout.DIAGNOSTICS} disagree "
-                                 f"on the time of step {k} ({t!r} against {first[k]!r}); "
-                                 "the run is not read")
+                raise InputError(
+                    f"{files / name} and {files / layout.DIAGNOSTICS} disagree "
+                    f"on the time of step {k} ({t!r} against {first[k]!r}); "
+                    "the run is not read"
+                )

@@ -32,8 +32,17 @@ from .plan import WHOLE_STEP_TOL, RunPlan, make_plan
 from .progress import NullProgress
 from .writers import abandon_all, close_all, compress_all
 
-__all__ = ["Prepared", "RunResult", "check_space", "prepare", "resumable", "resume",
-           "run_lock", "start", "start_prepared"]
+__all__ = [
+    "Prepared",
+    "RunResult",
+    "check_space",
+    "prepare",
+    "resumable",
+    "resume",
+    "run_lock",
+    "start",
+    "start_prepared",
+]
 
 #: what a cold start takes on a 2-core machine (measured: the demo's first
 #: run with an empty cache took 27 s against 3.8 s warm; its warm-up alone 9.2 s)
@@ -75,8 +84,7 @@ class _Session:
     adaptive_threads: bool
 
 
-def prepare(scenario, params, run_dir, *, overwrite=False, protect=(), force=False,
-            plan=None):
+def prepare(scenario, params, run_dir, *, overwrite=False, protect=(), force=False, plan=None):
     """Check a fresh run before anything is written: where it goes
     (:func:`.rundir.check_destination`; ``protect``: paths the run may not replace, the
     scenario's), and, unless ``plan`` is given, its plan (``force``: run a step the
@@ -88,17 +96,32 @@ def prepare(scenario, params, run_dir, *, overwrite=False, protect=(), force=Fal
     return Prepared(scenario, params, run_dir, plan, bool(overwrite), tuple(protect))
 
 
-def start(scenario, params, run_dir, *, overwrite=False, protect=(), plan=None,
-          command_line="", progress=None, max_wall=None, adaptive_threads=False):
+def start(
+    scenario,
+    params,
+    run_dir,
+    *,
+    overwrite=False,
+    protect=(),
+    plan=None,
+    command_line="",
+    progress=None,
+    max_wall=None,
+    adaptive_threads=False,
+):
     """Run a scenario into ``run_dir``: :func:`prepare`, then :func:`start_prepared`."""
-    return start_prepared(prepare(scenario, params, run_dir, overwrite=overwrite,
-                                  protect=protect, plan=plan),
-                          command_line=command_line, progress=progress, max_wall=max_wall,
-                          adaptive_threads=adaptive_threads)
+    return start_prepared(
+        prepare(scenario, params, run_dir, overwrite=overwrite, protect=protect, plan=plan),
+        command_line=command_line,
+        progress=progress,
+        max_wall=max_wall,
+        adaptive_threads=adaptive_threads,
+    )
 
 
-def start_prepared(prepared, *, command_line="", progress=None, max_wall=None,
-                   adaptive_threads=False):
+def start_prepared(
+    prepared, *, command_line="", progress=None, max_wall=None, adaptive_threads=False
+):
     """Run a :class:`Prepared` fresh run; returns a :class:`RunResult`.
 
     ``command_line``: recorded in the files; ``progress``: a :mod:`.progress` display,
@@ -122,11 +145,14 @@ def _compiled(progress, model, sc, make):
     a notice first, and after it, before any timer starts, a warm-up that compiles what a
     step uses (so the run's core time excludes compilation; a warm cache only loads, in a
     fraction of a second, and no copy of the state is stepped for it)."""
-    cold = not core.compiled_cache_found(model.kernel.kind, model.momentum, model.rotating,
-                                         sc.precision, model.evaluation)
+    cold = not core.compiled_cache_found(
+        model.kernel.kind, model.momentum, model.rotating, sc.precision, model.evaluation
+    )
     if cold:
-        progress.note(f"compiling the numerical core, once (about {COMPILE_SECONDS} s; "
-                      "numba caches it for every later run)")
+        progress.note(
+            f"compiling the numerical core, once (about {COMPILE_SECONDS} s; "
+            "numba caches it for every later run)"
+        )
     stepper, loops = make()
     if cold:
         t0 = time.perf_counter()
@@ -144,9 +170,14 @@ def _start(p, run_dir, partial, session):
         for w in scene.warnings:
             progress.warn(w)
         loops = scene.loops
-        return core.Stepper(scene.model, scene.state, dt=plan.dt, scheme=sc.time.scheme,
-                            tracers=loops.tracers if loops else None,
-                            chains=loops.chains if loops else None), loops
+        return core.Stepper(
+            scene.model,
+            scene.state,
+            dt=plan.dt,
+            scheme=sc.time.scheme,
+            tracers=loops.tracers if loops else None,
+            chains=loops.chains if loops else None,
+        ), loops
 
     stepper, loops = _compiled(progress, plan.model(sc), sc, make)
     if partial.exists():
@@ -155,12 +186,22 @@ def _start(p, run_dir, partial, session):
     partial.mkdir(parents=True)
     run_id = rundir.new_run_id()
     rundir.write_marker(partial, run_id=run_id)
-    return _execute(sc, plan, stepper, loops, run_dir=run_dir, files=partial, run_id=run_id,
-                    started=started, session=session)
+    return _execute(
+        sc,
+        plan,
+        stepper,
+        loops,
+        run_dir=run_dir,
+        files=partial,
+        run_id=run_id,
+        started=started,
+        session=session,
+    )
 
 
-def resume(path, overrides=(), *, command_line="", progress=None, max_wall=None,
-           adaptive_threads=False):
+def resume(
+    path, overrides=(), *, command_line="", progress=None, max_wall=None, adaptive_threads=False
+):
     """Continue the run at ``path`` (``RUN/`` or ``RUN.partial/``) from its last checkpoint.
 
     Records written after that checkpoint are dropped and written again; with the same
@@ -188,11 +229,16 @@ def _finish_renamed(run_dir, files, step, plan, marker):
     rundir.write_marker(files, run_id=run_id, sealed=True)
     files.rename(run_dir)
     status = _files_attr(run_dir, layout.STATUS_ATTR)
-    return RunResult(run_dir=run_dir, status=status, message=None, steps=step,
-                     particles=int(plan.particles), dt=plan.dt,
-                     breakdown={k: 0.0 for k in ("total_s", "core_s", "diagnostics_s",
-                                                 "output_s", "other_s")},
-                     force_evaluations=0)
+    return RunResult(
+        run_dir=run_dir,
+        status=status,
+        message=None,
+        steps=step,
+        particles=int(plan.particles),
+        dt=plan.dt,
+        breakdown={k: 0.0 for k in ("total_s", "core_s", "diagnostics_s", "output_s", "other_s")},
+        force_evaluations=0,
+    )
 
 
 def _resume(path, overrides, session):
@@ -213,9 +259,11 @@ def _resume(path, overrides, session):
     if plan.steps <= step and status in ("complete", layout.COMPLETE_WITH_WARNINGS):
         if files == rundir.partial_of(run_dir):  # stopped between its end and the rename
             return _finish_renamed(run_dir, files, step, plan, marker)
-        raise InputError(f"--resume {path}: the run is already at step {step} of {plan.steps}"
-                         f" (t = {step * plan.dt:.6g}); extend it with --set time.t_end=... "
-                         "or --set time.steps=...")
+        raise InputError(
+            f"--resume {path}: the run is already at step {step} of {plan.steps}"
+            f" (t = {step * plan.dt:.6g}); extend it with --set time.t_end=... "
+            "or --set time.steps=..."
+        )
     # (a run stopped at its last step, before it was closed as complete, is closed now)
     model = plan.model(sc)
 
@@ -223,9 +271,11 @@ def _resume(path, overrides, session):
         stepper = core.Stepper.restore(model, data, scheme=sc.time.scheme)
         if "tracers_count" not in data and "chains_count" not in data:
             return stepper, None
-        return stepper, core.LoopSet(stepper.tracers, stepper.chains,
-                                     zip(data["loop_specs_kind"].tolist(),
-                                         data["loop_specs_index"].tolist()))
+        return stepper, core.LoopSet(
+            stepper.tracers,
+            stepper.chains,
+            zip(data["loop_specs_kind"].tolist(), data["loop_specs_index"].tolist()),
+        )
 
     stepper, loops = _compiled(progress, model, sc, make)
     started = time.perf_counter()
@@ -234,33 +284,51 @@ def _resume(path, overrides, session):
     if files != rundir.partial_of(run_dir):
         files.rename(rundir.partial_of(run_dir))
         files = rundir.partial_of(run_dir)
-    return _execute(sc, plan, stepper, loops, run_dir=run_dir, files=files, run_id=run_id,
-                    started=started, session=session, restored=data)
+    return _execute(
+        sc,
+        plan,
+        stepper,
+        loops,
+        run_dir=run_dir,
+        files=files,
+        run_id=run_id,
+        started=started,
+        session=session,
+        restored=data,
+    )
 
 
-def _execute(sc, plan, stepper, loops, *, run_dir, files, run_id, started, session,
-             restored=None):
+def _execute(sc, plan, stepper, loops, *, run_dir, files, run_id, started, session, restored=None):
     """The one execution path of fresh and resumed runs (``restored``: the checkpoint a
     resumed one continues from), once the stepper is ready and the files' directory is
     ``RUN.partial``: assemble the simulation, open its files (new, or continued after the
     records the checkpoint counted), step it, close it and rename the directory."""
     progress = session.progress
-    spec = assemble.output_spec(sc, plan, command_line=session.command_line, run_id=run_id,
-                                resumed=restored is not None)
-    sim = assemble.simulation(sc, plan, stepper, loops, spec, files=files, progress=progress,
-                              started=started, max_wall=session.max_wall,
-                              adaptive_threads=session.adaptive_threads, restored=restored)
+    spec = assemble.output_spec(
+        sc, plan, command_line=session.command_line, run_id=run_id, resumed=restored is not None
+    )
+    sim = assemble.simulation(
+        sc,
+        plan,
+        stepper,
+        loops,
+        spec,
+        files=files,
+        progress=progress,
+        started=started,
+        max_wall=session.max_wall,
+        adaptive_threads=session.adaptive_threads,
+        restored=restored,
+    )
     try:
         for w in sim.writers:
-            w.open(files, None if restored is None else
-                   int(restored[f"records_{w.filename}"]))
+            w.open(files, None if restored is None else int(restored[f"records_{w.filename}"]))
         if restored is None:
             sim.prime()
     except (OSError, KeyError, ValueError) as exc:
         if restored is not None:
             close_all(sim.writers, {})
-            raise SphsweError(f"cannot reopen the files of {files} to resume: {exc}") \
-                from None
+            raise SphsweError(f"cannot reopen the files of {files} to resume: {exc}") from None
         if not isinstance(exc, OSError):
             raise
         raise _write_failed(sim, spec, files, run_dir, exc) from None
@@ -299,25 +367,34 @@ def _seal(run_id, directory, progress):
     try:
         rundir.write_marker(directory, run_id=run_id, sealed=True)
     except OSError as exc:
-        progress.warn(f"{directory / layout.MARKER} could not be sealed ({exc.strerror}): "
-                      "its files will be checked by their structure only")
+        progress.warn(
+            f"{directory / layout.MARKER} could not be sealed ({exc.strerror}): "
+            "its files will be checked by their structure only"
+        )
 
 
 def _write_failed(sim, spec, partial, run_dir, exc):
     """The error for a run whose files could not be written (a full disk, a file-size
     limit, a file system gone read-only): every file is closed with exactly the frames
     written before the failure, and nothing more is attempted there."""
-    abandon_all(sim.writers, partial,
-                {layout.STATUS_ATTR: "failed", "error": str(exc), "steps": sim.step})
+    abandon_all(
+        sim.writers, partial, {layout.STATUS_ATTR: "failed", "error": str(exc), "steps": sim.step}
+    )
     with contextlib.suppress(OSError):
         rundir.write_marker(partial, run_id=spec.run_id, sealed=True)
     frames = ", ".join(f"{w.filename} {w.file.n}" for w in sim.writers if w.file is not None)
     last = sim.checkpointer.last_step
-    how = (f"free some space, then continue from its checkpoint at step {last} with: sphswe "
-           f"run --resume {run_dir}" if last else "free some space and start it again")
-    return SphsweError(f"writing the run failed at step {sim.step}: {exc}. The files in "
-                       f"{partial} are intact and hold the frames written before it "
-                       f"({frames}); {how}")
+    how = (
+        f"free some space, then continue from its checkpoint at step {last} with: sphswe "
+        f"run --resume {run_dir}"
+        if last
+        else "free some space and start it again"
+    )
+    return SphsweError(
+        f"writing the run failed at step {sim.step}: {exc}. The files in "
+        f"{partial} are intact and hold the frames written before it "
+        f"({frames}); {how}"
+    )
 
 
 def _drive(sim, spec, partial, run_dir, progress, record_first=False):
@@ -344,10 +421,15 @@ def _drive(sim, spec, partial, run_dir, progress, record_first=False):
     n = sim.stepper.state.n
     core_s = sim.timers["core_s"]
     run_core = core_s - core_before
-    attrs = {"steps": sim.step, "wall_time_s": wall, "core_time_s": core_s,
-             "particle_steps_per_second":
-                 n * (sim.step - steps_before) / run_core if run_core > 0 else 0.0,
-             "force_evaluations": sim.stepper.force_evaluations}
+    attrs = {
+        "steps": sim.step,
+        "wall_time_s": wall,
+        "core_time_s": core_s,
+        "particle_steps_per_second": n * (sim.step - steps_before) / run_core
+        if run_core > 0
+        else 0.0,
+        "force_evaluations": sim.stepper.force_evaluations,
+    }
     if message:
         attrs["error" if status == "unstable" else "stop_reason"] = message
     health, flagged = sim.diagnostics.health.attrs()
@@ -362,19 +444,33 @@ def _drive(sim, spec, partial, run_dir, progress, record_first=False):
         try:
             rundir.remove_run(run_dir)
         except InputError as exc:
-            raise SphsweError(f"the run ended ({status}) and its files are in {partial}, but "
-                              f"{run_dir} cannot be replaced: {exc}") from None
+            raise SphsweError(
+                f"the run ended ({status}) and its files are in {partial}, but "
+                f"{run_dir} cannot be replaced: {exc}"
+            ) from None
     partial.rename(run_dir)
-    result = RunResult(run_dir=run_dir, status=status, message=message, steps=sim.step,
-                       particles=n, dt=sim.stepper.dt, breakdown=sim.breakdown(wall),
-                       force_evaluations=sim.stepper.force_evaluations)
+    result = RunResult(
+        run_dir=run_dir,
+        status=status,
+        message=message,
+        steps=sim.step,
+        particles=n,
+        dt=sim.stepper.dt,
+        breakdown=sim.breakdown(wall),
+        force_evaluations=sim.stepper.force_evaluations,
+    )
     hint = f"resume with: sphswe run --resume {run_dir}"
     if status == "unstable":
-        raise UnstableRunError(f"run stopped: numerically unstable: {message}; the files in "
-                               f"{run_dir} hold every frame up to the last good one",
-                               run_dir=run_dir)
+        raise UnstableRunError(
+            f"run stopped: numerically unstable: {message}; the files in "
+            f"{run_dir} hold every frame up to the last good one",
+            run_dir=run_dir,
+        )
     if status == "interrupted":
-        raise InterruptedRun(f"run {message}; the files in {run_dir} hold every frame "
-                             "written before it", run_dir=run_dir, hint=hint,
-                             signum=sim.stop_signal or signal.SIGINT)
+        raise InterruptedRun(
+            f"run {message}; the files in {run_dir} hold every frame written before it",
+            run_dir=run_dir,
+            hint=hint,
+            signum=sim.stop_signal or signal.SIGINT,
+        )
     return result

@@ -31,8 +31,11 @@ def _attr_value(v):
         return int(v)
     if isinstance(v, (int, float, str)):
         return v
-    if isinstance(v, list) and v and all(isinstance(x, (int, float)) and not
-                                         isinstance(x, bool) for x in v):
+    if (
+        isinstance(v, list)
+        and v
+        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    ):
         return np.asarray(v)
     return yaml12.dump(v).strip()
 
@@ -108,7 +111,17 @@ def open_run(path):
             domain = scenario.get("domain") or {}
             for axis, side in (("x", domain.get("Lx", 1.0)), ("y", domain.get("Ly", 1.0))):
                 values = unwrap(ds[axis].values, float(side))
-                datasets[key] = ds = ds.assign({f"{axis}_unwrapped": (ds[axis].dims, values, {
-                    "long_name": f"particle position along {axis}, followed across the "
-                                 "periodic edges", "units": ds[axis].attrs.get("units", "")})})
+                datasets[key] = ds = ds.assign(
+                    {
+                        f"{axis}_unwrapped": (
+                            ds[axis].dims,
+                            values,
+                            {
+                                "long_name": f"particle position along {axis}, followed across the "
+                                "periodic edges",
+                                "units": ds[axis].attrs.get("units", ""),
+                            },
+                        )
+                    }
+                )
     return Run(str(files), datasets, scenario)

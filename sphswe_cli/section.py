@@ -10,5 +10,6 @@ from pydantic import BaseModel, ConfigDict
 class Section(BaseModel):
     # allow_inf_nan=False: YAML's 1e400 is inf and .nan is NaN; no number of a scenario
     # may be either (the key is named in the error)
-    model_config = ConfigDict(extra="forbid", strict=True, validate_default=True,
-                              allow_inf_nan=False)
+    model_config = ConfigDict(
+        extra="forbid", strict=True, validate_default=True, allow_inf_nan=False
+    )

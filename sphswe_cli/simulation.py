@@ -27,9 +27,20 @@ from . import core, layout
 from .remesh import RemeshError
 from .schedules import Always, Every, WallTimeInterval
 
-__all__ = ["BLOCK_SECONDS", "Diagnostics", "EnergyCheck", "Every", "Frame", "Grid",
-           "ProgressReport", "Remesh", "Simulation", "Stop", "ThreadGovernor",
-           "WallClockLimit"]
+__all__ = [
+    "BLOCK_SECONDS",
+    "Diagnostics",
+    "EnergyCheck",
+    "Every",
+    "Frame",
+    "Grid",
+    "ProgressReport",
+    "Remesh",
+    "Simulation",
+    "Stop",
+    "ThreadGovernor",
+    "WallClockLimit",
+]
 
 BLOCK_SECONDS = 2.0
 
@@ -60,8 +71,19 @@ class Diagnostics:
     checkpoint of a resumed run). ``health``: the :class:`~.health.HealthWatch` that
     derives each record's loop status and watches the quality measures."""
 
-    def __init__(self, model, *, depth_ref, omega_max_dt, enstrophy, quality, grid, loops,
-                 health=None, restored=None):
+    def __init__(
+        self,
+        model,
+        *,
+        depth_ref,
+        omega_max_dt,
+        enstrophy,
+        quality,
+        grid,
+        loops,
+        health=None,
+        restored=None,
+    ):
         self.model = model
         self.depth_ref = float(depth_ref)
         self.omega_max_dt = float(omega_max_dt)
@@ -76,8 +98,9 @@ class Diagnostics:
 
     @property
     def optional(self):
-        return tuple(g for g, on in (("enstrophy", self.enstrophy), ("quality", self.quality))
-                     if on)
+        return tuple(
+            g for g, on in (("enstrophy", self.enstrophy), ("quality", self.quality)) if on
+        )
 
     def row(self, stepper, depth):
         st = stepper.state
@@ -86,25 +109,35 @@ class Diagnostics:
             self.E0, self.H0 = d["E"], d["H"]
         scale = math.sqrt(d["depth_max"] / self.depth_ref) if d["depth_max"] > 0 else 1.0
         row = {
-            "step": d["step"], "E": d["E"], "H": d["H"],
-            "E_rel_change": d["E"] / self.E0 - 1.0, "H_rel_change": d["H"] / self.H0 - 1.0,
-            "momentum_mass_x": d["momentum_mass"][0], "momentum_mass_y": d["momentum_mass"][1],
-            "momentum_x": d["momentum"][0], "momentum_y": d["momentum"][1], "mass": d["mass"],
-            "depth_min": d["depth_min"], "depth_max": d["depth_max"],
+            "step": d["step"],
+            "E": d["E"],
+            "H": d["H"],
+            "E_rel_change": d["E"] / self.E0 - 1.0,
+            "H_rel_change": d["H"] / self.H0 - 1.0,
+            "momentum_mass_x": d["momentum_mass"][0],
+            "momentum_mass_y": d["momentum_mass"][1],
+            "momentum_x": d["momentum"][0],
+            "momentum_y": d["momentum"][1],
+            "mass": d["mass"],
+            "depth_min": d["depth_min"],
+            "depth_max": d["depth_max"],
             "omega_max_dt": self.omega_max_dt * scale,
         }
         if self.enstrophy:
             row["enstrophy_q"], row["enstrophy_q2"] = core.enstrophy(st)
         if self.quality:
             row["u_U_rms_rel"], row["hq_rms_rel"] = core.quality(
-                sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0)
+                sums=stepper.sums, grid_x=self.grid.X, grid_y=self.grid.Y, f0=self.model.f0
+            )
             if self.health is not None:
                 self.health.quality_status(row, stepper, st)
         if self.loops is not None:
             row.update(self.loops.circulations(st, self.model.f0))
-            row[layout.LOOP_STATUS] = (self.health.loop_status(row, st)
-                                       if self.health is not None else
-                                       np.zeros(row["loop_area"].size, dtype="i4"))
+            row[layout.LOOP_STATUS] = (
+                self.health.loop_status(row, st)
+                if self.health is not None
+                else np.zeros(row["loop_area"].size, dtype="i4")
+            )
         return row
 
     def checkpoint(self):
@@ -146,8 +179,9 @@ class Frame:
         row = self.sim.diagnostics.row(self.stepper, depth)
         self._timed(t0)
         if not all(np.all(np.isfinite(v)) for v in row.values()):
-            raise Stop("unstable", f"non-finite diagnostics at step {self.step} "
-                                   f"(t = {self.state.t:.6g})")
+            raise Stop(
+                "unstable", f"non-finite diagnostics at step {self.step} (t = {self.state.t:.6g})"
+            )
         return row
 
     @cached_property
@@ -164,6 +198,7 @@ class Frame:
 
 # -- callbacks ------------------------------------------------------------------------------
 
+
 class EnergyCheck:
     """Stops the run (``unstable``) when the conserved energy's relative change passes
     ``tolerance`` (E under (3.6), H under (3.7)); due with the diagnostics."""
@@ -174,9 +209,12 @@ class EnergyCheck:
     def __call__(self, sim, frame):
         err = abs(frame.diagnostics[f"{self.key}_rel_change"])
         if err > self.tolerance:
-            raise Stop("unstable", f"the relative change of {self.key} reached {err:.3g} at "
-                                   f"step {frame.step} (t = {frame.state.t:.6g}), past "
-                                   f"diagnostics.energy_tolerance={self.tolerance:g}")
+            raise Stop(
+                "unstable",
+                f"the relative change of {self.key} reached {err:.3g} at "
+                f"step {frame.step} (t = {frame.state.t:.6g}), past "
+                f"diagnostics.energy_tolerance={self.tolerance:g}",
+            )
 
 
 class Remesh:
@@ -204,8 +242,11 @@ class WallClockLimit:
         self.schedule = WallTimeInterval(self.seconds)
 
     def __call__(self, sim, frame):
-        raise Stop("paused", f"paused at step {frame.step} after the wall-clock limit of "
-                             f"{self.seconds / 60:g} minutes")
+        raise Stop(
+            "paused",
+            f"paused at step {frame.step} after the wall-clock limit of "
+            f"{self.seconds / 60:g} minutes",
+        )
 
 
 class ThreadGovernor:
@@ -223,8 +264,16 @@ class ThreadGovernor:
 
     schedule = Always()
 
-    def __init__(self, threads, *, note=None, set_threads=None, measure_seconds=0.5,
-                 probe_seconds=30.0, clock=time.monotonic):
+    def __init__(
+        self,
+        threads,
+        *,
+        note=None,
+        set_threads=None,
+        measure_seconds=0.5,
+        probe_seconds=30.0,
+        clock=time.monotonic,
+    ):
         self.options = sorted({int(threads), 1}, reverse=True)
         self.set_threads = set_threads or numba.set_num_threads
         self.note = note
@@ -248,15 +297,20 @@ class ThreadGovernor:
             return
         now = self.clock()
         self.rates[self.current] = ((step - self.mark[1]) / spent, now)
-        stale = [t for t in self.options
-                 if t not in self.rates or now - self.rates[t][1] > self.probe_seconds]
+        stale = [
+            t
+            for t in self.options
+            if t not in self.rates or now - self.rates[t][1] > self.probe_seconds
+        ]
         best = max(self.rates, key=lambda t: self.rates[t][0])
         nxt = stale[0] if stale else best
         if not stale and best != self.options[0] and not self.noted and self.note:
             slow = self.rates[self.options[0]][0] / self.rates[best][0]
-            self.note(f"other work shares the cores: stepping with {best} thread(s) "
-                      f"({self.options[0]} ran {slow:.2f}x as fast); trying "
-                      f"{self.options[0]} again every {self.probe_seconds:g} s")
+            self.note(
+                f"other work shares the cores: stepping with {best} thread(s) "
+                f"({self.options[0]} ran {slow:.2f}x as fast); trying "
+                f"{self.options[0]} again every {self.probe_seconds:g} s"
+            )
             self.noted = True
         if nxt != self.current:
             self.set_threads(nxt)
@@ -278,6 +332,7 @@ class ProgressReport:
 
 # -- the loop -------------------------------------------------------------------------------
 
+
 class Simulation:
     """Runs a stepper to ``stop_step`` with writers, callbacks and a checkpointer.
 
@@ -290,21 +345,33 @@ class Simulation:
     own parts).
     """
 
-    def __init__(self, stepper, *, stop_step, diagnostics, writers=(), callbacks=(),
-                 checkpointer=None, block_seconds=BLOCK_SECONDS, restored=None):
+    def __init__(
+        self,
+        stepper,
+        *,
+        stop_step,
+        diagnostics,
+        writers=(),
+        callbacks=(),
+        checkpointer=None,
+        block_seconds=BLOCK_SECONDS,
+        restored=None,
+    ):
         self.stepper = stepper
         self.stop_step = int(stop_step)
         self.diagnostics = diagnostics
         self.writers = list(writers)
         self.callbacks = list(callbacks)
         self.checkpointer = checkpointer
-        self.activities = self.writers + self.callbacks + \
-            ([checkpointer] if checkpointer is not None else [])
+        self.activities = (
+            self.writers + self.callbacks + ([checkpointer] if checkpointer is not None else [])
+        )
         self.block_seconds = float(block_seconds)
         self.stop_signal = None
-        self.timers = {key: 0.0 if restored is None else
-                       float(restored.get(f"timers_{key}", 0.0))
-                       for key in ("core_s", "diagnostics_s")}
+        self.timers = {
+            key: 0.0 if restored is None else float(restored.get(f"timers_{key}", 0.0))
+            for key in ("core_s", "diagnostics_s")
+        }
         self._max_block = 1
 
     @property
@@ -320,15 +387,16 @@ class Simulation:
         self.stop_signal = signum
 
     def _next_stop(self, k):
-        nxt = min((a.schedule.next_after(k, self.stop_step) for a in self.activities),
-                  default=self.stop_step)
+        nxt = min(
+            (a.schedule.next_after(k, self.stop_step) for a in self.activities),
+            default=self.stop_step,
+        )
         return min(nxt, self.stop_step, k + self._max_block)
 
     def _check_finite(self, frame):
         st = self.stepper.state
         if not core.all_finite(st.x, st.y, st.u, st.v):
-            raise Stop("unstable", f"non-finite values at step {frame.step} "
-                                   f"(t = {st.t:.6g})")
+            raise Stop("unstable", f"non-finite values at step {frame.step} (t = {st.t:.6g})")
 
     def prime(self):
         """Before the first record: the first kick's force and the depth in one pass
@@ -360,15 +428,17 @@ class Simulation:
             while self.step < self.stop_step:
                 k = self.step
                 nxt = self._next_stop(k)
-                depth = any(w.needs_depth and w.schedule.due(nxt, self.stop_step)
-                            for w in self.writers)
+                depth = any(
+                    w.needs_depth and w.schedule.due(nxt, self.stop_step) for w in self.writers
+                )
                 t0 = time.perf_counter()
                 self.stepper.step(nxt - k, depth_at_end=depth)
                 spent = time.perf_counter() - t0
                 self.timers["core_s"] += spent
                 per_step = spent / (nxt - k)
-                self._max_block = max(1, int(self.block_seconds / per_step)) if per_step > 0 \
-                    else 1 << 30
+                self._max_block = (
+                    max(1, int(self.block_seconds / per_step)) if per_step > 0 else 1 << 30
+                )
                 self.record()
         except Stop as stop:
             return stop.status, str(stop)
@@ -378,8 +448,13 @@ class Simulation:
         """Where ``wall`` seconds went: core, diagnostics, output (the writers), other."""
         core_s, diag_s = self.timers["core_s"], self.timers["diagnostics_s"]
         out_s = sum(w.seconds for w in self.writers)
-        return {"total_s": wall, "core_s": core_s, "diagnostics_s": diag_s, "output_s": out_s,
-                "other_s": wall - core_s - diag_s - out_s}
+        return {
+            "total_s": wall,
+            "core_s": core_s,
+            "diagnostics_s": diag_s,
+            "output_s": out_s,
+            "other_s": wall - core_s - diag_s - out_s,
+        }
 
     def checkpoint(self):
         """The simulation's part of a checkpoint: stepper, reference energies, records."""

@@ -51,8 +51,9 @@ FIELDS = ("depth", "velocity", "vorticity")
 TIME_TOL = 1e-9
 #: points of the interpolation in time between a reference's records (a cubic)
 TIME_ORDER = 4
-TIME_METHOD = ("the record itself at a shared time, else the Lagrange cubic through the four "
-               "nearest records")
+TIME_METHOD = (
+    "the record itself at a shared time, else the Lagrange cubic through the four nearest records"
+)
 #: physics constants of a run and its reference agree to this relative difference
 PHYSICS_TOL = 1e-12
 
@@ -77,8 +78,7 @@ class Gridded:
             key = ((int(key), 1.0),)
         if len(key) == 1 and key[0][1] == 1.0:
             return {k: np.asarray(v[key[0][0]], float) for k, v in self.fields.items()}
-        return {k: sum(w * np.asarray(v[i], float) for i, w in key)
-                for k, v in self.fields.items()}
+        return {k: sum(w * np.asarray(v[i], float) for i, w in key) for k, v in self.fields.items()}
 
     def at(self, key, x, y):
         """The fields at the time ``key`` (see :meth:`record`) at the grid ``x`` (nx'),
@@ -87,12 +87,18 @@ class Gridded:
         f = self.record(key)
         if "vorticity" not in f and "u" in f:
             f["vorticity"] = spectral_curl(f["u"], f["v"], self.dx, self.dy)
-        same = x.size == self.x.size and y.size == self.y.size and \
-            np.array_equal(x, self.x) and np.array_equal(y, self.y)
+        same = (
+            x.size == self.x.size
+            and y.size == self.y.size
+            and np.array_equal(x, self.x)
+            and np.array_equal(y, self.y)
+        )
         if same:
             return f
-        return {k: fourier_interpolate(v, self.x[0], self.dx, self.y[0], self.dy, x, y)
-                for k, v in f.items()}
+        return {
+            k: fourier_interpolate(v, self.x[0], self.dx, self.y[0], self.dy, x, y)
+            for k, v in f.items()
+        }
 
 
 def time_weights(times, t, tol):
@@ -111,8 +117,10 @@ def time_weights(times, t, tol):
     order = min(TIME_ORDER, times.size)
     lo = min(max(k - order // 2, 0), times.size - order)
     idx = range(lo, lo + order)
-    return tuple((i, float(math.prod((t - times[m]) / (times[i] - times[m])
-                                     for m in idx if m != i))) for i in idx)
+    return tuple(
+        (i, float(math.prod((t - times[m]) / (times[i] - times[m]) for m in idx if m != i)))
+        for i in idx
+    )
 
 
 def _uniform(c, what):
@@ -158,6 +166,7 @@ def spectral_curl(u, v, dx, dy):
 
 # -- sources of references -------------------------------------------------------------------
 
+
 def _open(path):
     return netcdf.open_dataset(path)
 
@@ -170,14 +179,17 @@ def read_gridded(path):
         rundir.verify_once(files)  # a damaged file is named, never read
         p = files / layout.GRID
         if not p.exists():
-            raise InputError(f"reference {path}: the run has no {layout.GRID} (output.grid "
-                             "was off)")
+            raise InputError(
+                f"reference {path}: the run has no {layout.GRID} (output.grid was off)"
+            )
     ds = _open(p)
     try:
         for name in ("x", "y", "time", "depth"):
             if name not in ds.variables:
-                raise InputError(f"reference {path}: no variable {name!r} (a reference needs "
-                                 "depth on a regular periodic grid with x, y and time)")
+                raise InputError(
+                    f"reference {path}: no variable {name!r} (a reference needs "
+                    "depth on a regular periodic grid with x, y and time)"
+                )
         fields = {}
         for name in ("depth", "u", "v", "vorticity"):
             if name in ds.variables:
@@ -190,8 +202,9 @@ def read_gridded(path):
 
 
 def _namespace(d):
-    return types.SimpleNamespace(**{k: _namespace(v) if isinstance(v, dict) else v
-                                    for k, v in d.items()})
+    return types.SimpleNamespace(
+        **{k: _namespace(v) if isinstance(v, dict) else v for k, v in d.items()}
+    )
 
 
 def analytic_solution(scenario):
@@ -202,14 +215,18 @@ def analytic_solution(scenario):
     module = PRESETS.get(name) if name else None
     if module is None or not hasattr(module, "solution"):
         have = ", ".join(n for n, m in PRESETS.items() if hasattr(m, "solution"))
-        raise InputError(f"--reference analytic: the run's initial state "
-                         f"({name or 'expressions'}) has no exact solution; presets with one: "
-                         f"{have}; give a run or a gridded file instead")
+        raise InputError(
+            f"--reference analytic: the run's initial state "
+            f"({name or 'expressions'}) has no exact solution; presets with one: "
+            f"{have}; give a run or a gridded file instead"
+        )
     extra = [k for k in ("superpose", "balance") if init.get(k)]
     if extra:
-        raise InputError(f"--reference analytic: the run's initial state is {name} with "
-                         f"initial.{extra[0]}, whose exact solution is not the preset's; "
-                         "give a run or a gridded file instead")
+        raise InputError(
+            f"--reference analytic: the run's initial state is {name} with "
+            f"initial.{extra[0]}, whose exact solution is not the preset's; "
+            "give a run or a gridded file instead"
+        )
     params = module.Params.model_validate(init.get("params", {}))
     try:
         return module.solution(params, _namespace(scenario))
@@ -222,14 +239,16 @@ def analytic_fields(solution, t, x, y, box):
     depth, velocity = solution(t)
     u, v = velocity(X, Y)
     shape = X.shape
-    return {"depth": np.broadcast_to(depth(X, Y), shape).astype(float),
-            "u": np.broadcast_to(u, shape).astype(float),
-            "v": np.broadcast_to(v, shape).astype(float),
-            "vorticity": np.broadcast_to(curl(velocity, X, Y, 1e-5 * min(box)),
-                                         shape).astype(float)}
+    return {
+        "depth": np.broadcast_to(depth(X, Y), shape).astype(float),
+        "u": np.broadcast_to(u, shape).astype(float),
+        "v": np.broadcast_to(v, shape).astype(float),
+        "vorticity": np.broadcast_to(curl(velocity, X, Y, 1e-5 * min(box)), shape).astype(float),
+    }
 
 
 # -- errors ------------------------------------------------------------------------------------
+
 
 def _norms(diff, ref):
     rms = float(np.sqrt(np.mean(ref**2)))
@@ -273,8 +292,8 @@ def at_points(f, x0, dx, y0, dy, px, py, chunk=2048):
     px, py = np.ravel(px), np.ravel(py)
     out = np.empty(px.size)
     for s in range(0, px.size, chunk):
-        G = F @ _modes(nx, dx, x0, px[s:s + chunk]).T  # (ny, m)
-        out[s:s + chunk] = np.real(np.sum(_modes(ny, dy, y0, py[s:s + chunk]) * G.T, axis=1))
+        G = F @ _modes(nx, dx, x0, px[s : s + chunk]).T  # (ny, m)
+        out[s : s + chunk] = np.real(np.sum(_modes(ny, dy, y0, py[s : s + chunk]) * G.T, axis=1))
     return out
 
 
@@ -288,9 +307,15 @@ class _Analytic:
         return {i: float(t) for i, t in enumerate(times)}
 
     def timing(self, times, index):
-        return {"method": "exact (the solution evaluated at each time)", "records": None,
-                "first": None, "last": None, "spacing": None, "spacing_min": None,
-                "interpolated": 0}
+        return {
+            "method": "exact (the solution evaluated at each time)",
+            "records": None,
+            "first": None,
+            "last": None,
+            "spacing": None,
+            "spacing_min": None,
+            "interpolated": 0,
+        }
 
     def grid(self, key, x, y):
         return analytic_fields(self.solution, key, x, y, self.box)
@@ -299,9 +324,11 @@ class _Analytic:
         depth, velocity = self.solution(key)
         u, v = velocity(px, py)
         n = np.shape(px)
-        return {"depth": np.broadcast_to(depth(px, py), n).astype(float),
-                "u": np.broadcast_to(u, n).astype(float),
-                "v": np.broadcast_to(v, n).astype(float)}
+        return {
+            "depth": np.broadcast_to(depth(px, py), n).astype(float),
+            "u": np.broadcast_to(u, n).astype(float),
+            "v": np.broadcast_to(v, n).astype(float),
+        }
 
     first = 0.0
 
@@ -312,9 +339,11 @@ class _Grid:
         self.name = str(reference)
         Lx, Ly = scenario["domain"]["Lx"], scenario["domain"]["Ly"]
         if abs(self.ref.Lx - Lx) > 1e-9 * Lx or abs(self.ref.Ly - Ly) > 1e-9 * Ly:
-            raise InputError(f"reference {reference}: its periodic box is {self.ref.Lx:.6g} x "
-                             f"{self.ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must "
-                             "agree")
+            raise InputError(
+                f"reference {reference}: its periodic box is {self.ref.Lx:.6g} x "
+                f"{self.ref.Ly:.6g}, the run's {Lx:.6g} x {Ly:.6g}; they must "
+                "agree"
+            )
         self.first = ((0, 1.0),)
         self._check_physics(reference, scenario)
 
@@ -328,18 +357,22 @@ class _Grid:
             attrs = {k: ds.attrs[k] for k in ds.attrs}
         finally:
             ds.close()
-        theirs = (yaml12.load(attrs.get(layout.SCENARIO_ATTR, "")) or {}).get("physics") \
-            if layout.SCENARIO_ATTR in attrs else \
-            {k: attrs[f"physics.{k}"] for k in ("c0", "f0") if f"physics.{k}" in attrs}
+        theirs = (
+            (yaml12.load(attrs.get(layout.SCENARIO_ATTR, "")) or {}).get("physics")
+            if layout.SCENARIO_ATTR in attrs
+            else {k: attrs[f"physics.{k}"] for k in ("c0", "f0") if f"physics.{k}" in attrs}
+        )
         ours = scenario.get("physics") or {}
         for key in ("c0", "f0"):
             if key not in (theirs or {}) or key not in ours:
                 continue
             a, b = float(ours[key]), float(theirs[key])
             if abs(a - b) > PHYSICS_TOL * max(abs(a), abs(b)):
-                raise InputError(f"reference {reference}: its physics.{key} is {b:g}, the "
-                                 f"run's {a:g}; a reference of other physics is no reference "
-                                 "for this run")
+                raise InputError(
+                    f"reference {reference}: its physics.{key} is {b:g}, the "
+                    f"run's {a:g}; a reference of other physics is no reference "
+                    "for this run"
+                )
 
     def match(self, times):
         """Per run time (its index in ``times``) how to take the reference there
@@ -349,23 +382,29 @@ class _Grid:
         scale = max(1.0, float(np.max(np.abs(times))), float(np.max(np.abs(rt))))
         tol = TIME_TOL * scale
         if rt.size > 1 and not np.all(np.diff(rt) > 0):
-            raise InputError(f"reference {self.name}: its times are not increasing; a "
-                             "reference needs its records in time order")
+            raise InputError(
+                f"reference {self.name}: its times are not increasing; a "
+                "reference needs its records in time order"
+            )
         if abs(rt[0]) > tol:
-            raise InputError(f"reference {self.name} does not start at t = 0 (its first time "
-                             f"is {rt[0]:.6g}); the persistence error needs it")
+            raise InputError(
+                f"reference {self.name} does not start at t = 0 (its first time "
+                f"is {rt[0]:.6g}); the persistence error needs it"
+            )
         out = {i: time_weights(rt, t, tol) for i, t in enumerate(times)}
         outside = [float(times[i]) for i, w in out.items() if w is None]
         if outside:
-            shown = ", ".join(f"{t:.6g}" for t in outside[:6]) + \
-                (", ..." if len(outside) > 6 else "")
+            shown = ", ".join(f"{t:.6g}" for t in outside[:6]) + (
+                ", ..." if len(outside) > 6 else ""
+            )
             many = len(outside) > 1
             raise InputError(
                 f"--reference {self.name}: the run's time{'s' if many else ''} t = {shown} "
                 f"lie{'' if many else 's'} outside the reference's span, t = {rt[0]:.6g} "
                 f"to {rt[-1]:.6g} ({rt.size} record{'s' if rt.size != 1 else ''}); a reference is "
                 "interpolated between its records, never extrapolated: give one that "
-                "covers the run (to its last time)")
+                "covers the run (to its last time)"
+            )
         return out
 
     def timing(self, times, index):
@@ -373,10 +412,15 @@ class _Grid:
         the method, and how many of the run's times were interpolated."""
         rt = self.ref.time
         gaps = np.diff(rt)
-        return {"method": TIME_METHOD, "records": int(rt.size), "first": float(rt[0]),
-                "last": float(rt[-1]), "spacing": float(gaps.max()) if gaps.size else None,
-                "spacing_min": float(gaps.min()) if gaps.size else None,
-                "interpolated": sum(1 for w in index.values() if len(w) > 1)}
+        return {
+            "method": TIME_METHOD,
+            "records": int(rt.size),
+            "first": float(rt[0]),
+            "last": float(rt[-1]),
+            "spacing": float(gaps.max()) if gaps.size else None,
+            "spacing_min": float(gaps.min()) if gaps.size else None,
+            "interpolated": sum(1 for w in index.values() if len(w) > 1),
+        }
 
     def grid(self, key, x, y):
         return self.ref.at(key, x, y)
@@ -384,8 +428,11 @@ class _Grid:
     def points(self, key, px, py):
         r = self.ref
         f = r.record(key)
-        return {k: at_points(f[k], r.x[0], r.dx, r.y[0], r.dy, px, py)
-                for k in ("depth", "u", "v") if k in f}
+        return {
+            k: at_points(f[k], r.x[0], r.dx, r.y[0], r.dy, px, py)
+            for k in ("depth", "u", "v")
+            if k in f
+        }
 
 
 def _read(path, names):
@@ -402,8 +449,7 @@ def grid_reference(run_dir, scenario, reference):
     time where the reference has no record there), for the difference panels and figure of
     ``sphswe analyze --plot``."""
     grid = _read(Path(run_dir) / layout.GRID, ("x", "y", "time"))
-    source = _Analytic(scenario) if str(reference) == "analytic" else \
-        _Grid(reference, scenario)
+    source = _Analytic(scenario) if str(reference) == "analytic" else _Grid(reference, scenario)
     index = source.match(grid["time"][-1:])
     return float(grid["time"][-1]), source.grid(index[0], grid["x"], grid["y"])
 
@@ -417,22 +463,29 @@ def run_errors(run_dir, scenario, reference):
     (``grid_depth``), on the output grid. Against another run, or without particle data,
     the depth and velocity are compared on the grid too (``where`` says which)."""
     run_dir = Path(run_dir)
-    grid = _read(run_dir / layout.GRID, ("x", "y", "time", "depth", "u", "v", "vorticity")) \
-        if (run_dir / layout.GRID).exists() else {}
-    traj = _read(run_dir / layout.TRAJECTORIES, ("time", "x", "y", "u", "v", "depth")) \
-        if (run_dir / layout.TRAJECTORIES).exists() else {}
+    grid = (
+        _read(run_dir / layout.GRID, ("x", "y", "time", "depth", "u", "v", "vorticity"))
+        if (run_dir / layout.GRID).exists()
+        else {}
+    )
+    traj = (
+        _read(run_dir / layout.TRAJECTORIES, ("time", "x", "y", "u", "v", "depth"))
+        if (run_dir / layout.TRAJECTORIES).exists()
+        else {}
+    )
     # another run shares only the grid with this one: compare grids then
     ref_is_run = str(reference) != "analytic" and Path(reference).is_dir()
     on_particles = not ref_is_run and all(k in traj for k in ("x", "y", "u", "v", "depth"))
     has_grid = all(k in grid for k in ("x", "y", "time", "depth", "u", "v", "vorticity"))
     if not on_particles and not has_grid:
-        raise InputError(f"{run_dir}: neither trajectories with x, y, u, v, depth nor a grid "
-                         "with depth, u, v, vorticity to compare with a reference")
+        raise InputError(
+            f"{run_dir}: neither trajectories with x, y, u, v, depth nor a grid "
+            "with depth, u, v, vorticity to compare with a reference"
+        )
     times = traj["time"] if on_particles else grid["time"]
     if times.size == 0:
         raise InputError(f"{run_dir}: the run has written no records yet")
-    source = _Analytic(scenario) if str(reference) == "analytic" else \
-        _Grid(reference, scenario)
+    source = _Analytic(scenario) if str(reference) == "analytic" else _Grid(reference, scenario)
     index = source.match(times)
     gindex = {}
     if has_grid:
@@ -457,8 +510,10 @@ def run_errors(run_dir, scenario, reference):
             persist["velocity"].append(vector_error(r0["u"], r0["v"], r["u"], r["v"]))
         if i in gindex:
             g = gindex[i]
-            rg, rg0 = source.grid(key, grid["x"], grid["y"]), \
-                source.grid(source.first, grid["x"], grid["y"])
+            rg, rg0 = (
+                source.grid(key, grid["x"], grid["y"]),
+                source.grid(source.first, grid["x"], grid["y"]),
+            )
             if "vorticity" not in rg:
                 raise InputError(f"reference {reference}: no velocity (u, v) to compare")
             series["grid_depth"].append(depth_error(grid["depth"][g], rg["depth"]))
@@ -468,23 +523,33 @@ def run_errors(run_dir, scenario, reference):
             if not on_particles:
                 series["depth"].append(series["grid_depth"][-1])
                 persist["depth"].append(persist["grid_depth"][-1])
-                series["velocity"].append(vector_error(grid["u"][g], grid["v"][g], rg["u"],
-                                                       rg["v"]))
+                series["velocity"].append(
+                    vector_error(grid["u"][g], grid["v"][g], rg["u"], rg["v"])
+                )
                 persist["velocity"].append(vector_error(rg0["u"], rg0["v"], rg["u"], rg["v"]))
-    out = {"reference": str(reference), "times": [float(times[i]) for i in common],
-           "reference_times": source.timing(times, index), "persistence": {}}
+    out = {
+        "reference": str(reference),
+        "times": [float(times[i]) for i in common],
+        "reference_times": source.timing(times, index),
+        "persistence": {},
+    }
     for n in names:
         if not series[n]:
             out[n] = None
             out["persistence"][n] = None
             continue
-        where = "grid" if n in ("vorticity", "grid_depth") or not on_particles else \
-            "particles"
-        out[n] = {"rel_l2": series[n][-1]["rel_l2"], "max": series[n][-1]["max"],
-                  "scale": series[n][-1]["scale"], "where": where,
-                  "rel_l2_series": [e["rel_l2"] for e in series[n]],
-                  "max_series": [e["max"] for e in series[n]]}
-        out["persistence"][n] = {"rel_l2": persist[n][-1]["rel_l2"],
-                                 "max": persist[n][-1]["max"],
-                                 "rel_l2_series": [e["rel_l2"] for e in persist[n]]}
+        where = "grid" if n in ("vorticity", "grid_depth") or not on_particles else "particles"
+        out[n] = {
+            "rel_l2": series[n][-1]["rel_l2"],
+            "max": series[n][-1]["max"],
+            "scale": series[n][-1]["scale"],
+            "where": where,
+            "rel_l2_series": [e["rel_l2"] for e in series[n]],
+            "max_series": [e["max"] for e in series[n]],
+        }
+        out["persistence"][n] = {
+            "rel_l2": persist[n][-1]["rel_l2"],
+            "max": persist[n][-1]["max"],
+            "rel_l2_series": [e["rel_l2"] for e in persist[n]],
+        }
     return out

@@ -85,8 +85,9 @@ class SweepFile(Section):
 
     base: str | dict = Field(description="The base scenario: a path, or the scenario inline.")
     grid: Grid
-    name: str | None = Field(None, description="Run-name template with {key} fields; default "
-                             "every grid key and value.")
+    name: str | None = Field(
+        None, description="Run-name template with {key} fields; default every grid key and value."
+    )
     set: list[str] = Field(default_factory=list, description="Overrides for every run.")
 
     @field_validator("name")
@@ -126,9 +127,12 @@ def folder_name(text):
     an empty name becomes ``%``. A result longer than :data:`MAX_NAME` keeps its first 180
     characters, then ``~`` (which is always encoded elsewhere) and 16 hex digits of the
     SHA-256 of the whole name."""
-    out = "".join(c if _PLAIN.fullmatch(c) else
-                  "".join(f"%{b:02X}" for b in c.encode("utf-8", "surrogatepass"))
-                  for c in text)
+    out = "".join(
+        c
+        if _PLAIN.fullmatch(c)
+        else "".join(f"%{b:02X}" for b in c.encode("utf-8", "surrogatepass"))
+        for c in text
+    )
     if out.startswith("."):
         out = "%2E" + out[1:]
     if not out:
@@ -154,13 +158,15 @@ def load(path):
     try:
         sweep = SweepFile.model_validate(data)
     except ValidationError as exc:
-        raise InputError(format_validation_error(exc, f"sweep file {path}", SweepFile)
-                         .replace("invalid scenario", "invalid")) from None
+        raise InputError(
+            format_validation_error(exc, f"sweep file {path}", SweepFile).replace(
+                "invalid scenario", "invalid"
+            )
+        ) from None
     if isinstance(sweep.base, str):
-        base_path = (path.parent / sweep.base)
+        base_path = path.parent / sweep.base
         if not base_path.is_file():
-            raise InputError(f"sweep file {path}: base {sweep.base!r} does not exist "
-                             f"({base_path})")
+            raise InputError(f"sweep file {path}: base {sweep.base!r} does not exist ({base_path})")
         base_text, where = base_path.read_text(), str(base_path)
     else:
         base_text, where = yaml12.dump(sweep.base), f"{path} (base)"
@@ -169,30 +175,35 @@ def load(path):
     combos = itertools.product(*[v for _, v in product]) if product else [()]
     runs = []
     for combo in combos:
-        for row in (zip(*[v for _, v in zipped]) if zipped else [()]):
+        for row in zip(*[v for _, v in zipped]) if zipped else [()]:
             values = dict(zip([k for k, _ in product], combo))
             values.update(zip([k for k, _ in zipped], row))
             overrides = list(sweep.set) + [f"{k}={_value_text(v)}" for k, v in values.items()]
             if sweep.name is not None:
                 missing = [f for f in TEMPLATE_FIELD.findall(sweep.name) if f not in values]
                 if missing:
-                    raise InputError(f"sweep file {path}: name field {{{missing[0]}}} is not "
-                                     "a grid key")
-                name = TEMPLATE_FIELD.sub(lambda m, v=values: _value_text(v[m.group(1)]),
-                                          sweep.name)
+                    raise InputError(
+                        f"sweep file {path}: name field {{{missing[0]}}} is not a grid key"
+                    )
+                name = TEMPLATE_FIELD.sub(
+                    lambda m, v=values: _value_text(v[m.group(1)]), sweep.name
+                )
             else:
-                name = "_".join(f"{k.split('.')[-1]}={_value_text(v)}"
-                                for k, v in values.items())
+                name = "_".join(f"{k.split('.')[-1]}={_value_text(v)}" for k, v in values.items())
             runs.append((folder_name(name), overrides, values))
     names = [n for n, _, _ in runs]
     taken = next((n for n in names if n in RESERVED), None)
     if taken is not None:
-        raise InputError(f"sweep file {path}: a run would be named {taken!r}, which the sweep "
-                         "writes itself; change the name template")
+        raise InputError(
+            f"sweep file {path}: a run would be named {taken!r}, which the sweep "
+            "writes itself; change the name template"
+        )
     dup = next((n for n in names if names.count(n) > 1), None)
     if dup is not None:
-        raise InputError(f"sweep file {path}: two runs are both named {dup!r}; put every "
-                         "grid key in the name template")
+        raise InputError(
+            f"sweep file {path}: two runs are both named {dup!r}; put every "
+            "grid key in the name template"
+        )
     return base_text, where, runs
 
 
@@ -219,22 +230,24 @@ def _sweep_directory(out):
     if out.exists() and not out.is_dir():
         raise InputError(f"-o {text}: exists and is not a directory")
     if out.is_dir() and any(out.iterdir()) and not (out / SWEEP_MARKER).is_file():
-        raise InputError(f"-o {text}: the folder exists and is not a sphswe sweep (no "
-                         f"{SWEEP_MARKER} in it), so its files are left alone; give a new or "
-                         "empty folder")
+        raise InputError(
+            f"-o {text}: the folder exists and is not a sphswe sweep (no "
+            f"{SWEEP_MARKER} in it), so its files are left alone; give a new or "
+            "empty folder"
+        )
     try:
         out.mkdir(parents=True, exist_ok=True)
         if not (out / SWEEP_MARKER).is_file():
-            (out / SWEEP_MARKER).write_text(json.dumps({"written_by": f"sphswe {__version__}"})
-                                            + "\n")
+            (out / SWEEP_MARKER).write_text(
+                json.dumps({"written_by": f"sphswe {__version__}"}) + "\n"
+            )
     except OSError as exc:
         raise InputError(f"-o {text}: cannot write there ({exc.strerror})") from None
     return out
 
 
 #: the schedulers ``--cluster`` takes, and their dask-jobqueue cluster classes
-CLUSTERS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "lsf": "LSFCluster",
-            "sge": "SGECluster"}
+CLUSTERS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "lsf": "LSFCluster", "sge": "SGECluster"}
 #: the worker resource that keeps one run at a time on a batch job's worker
 RUN_RESOURCE = "sphswe_run"
 #: how long before the job's walltime a run pauses: this fraction of the walltime, at
@@ -254,8 +267,9 @@ LOCK_WAIT_S = 600.0
 def run_key(values):
     """A stable hash (16 hex digits) of a run's grid values: the same values give the same
     key in every sweep, whatever the order of the keys or the run's name."""
-    text = json.dumps({k: values[k] for k in sorted(values)}, sort_keys=True,
-                      separators=(",", ":"), default=str)
+    text = json.dumps(
+        {k: values[k] for k in sorted(values)}, sort_keys=True, separators=(",", ":"), default=str
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -282,9 +296,19 @@ def _time_left(walltime_s):
 
 
 def _command_line(scenario_path, run_dir, overrides, resume):
-    words = (["sphswe", "run", "--resume", str(run_dir)] if resume else
-             ["sphswe", "run", str(scenario_path), "-o", str(run_dir), "--overwrite",
-              *[w for item in overrides for w in ("--set", item)]])
+    words = (
+        ["sphswe", "run", "--resume", str(run_dir)]
+        if resume
+        else [
+            "sphswe",
+            "run",
+            str(scenario_path),
+            "-o",
+            str(run_dir),
+            "--overwrite",
+            *[w for item in overrides for w in ("--set", item)],
+        ]
+    )
     return " ".join(shlex.quote(w) for w in words) + " (sphswe sweep)"
 
 
@@ -301,40 +325,55 @@ def run_one(planned, scenario_path, run_dir, overrides, threads, walltime_s=None
     "seconds"}``; never raises for a run that fails."""
     t0 = time.perf_counter()
     run_dir = Path(run_dir)
-    out = {"run": str(run_dir), "status": "done", "message": "", "resumed": False,
-           "steps": None, "warnings": [], "report": None}
+    out = {
+        "run": str(run_dir),
+        "status": "done",
+        "message": "",
+        "resumed": False,
+        "steps": None,
+        "warnings": [],
+        "report": None,
+    }
     progress = _Collect()
     waited = _wait_for_lock(run_dir)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             if rundir.completed(run_dir):
-                out.update(status="done" if waited else "skipped",
-                           message="completed by an earlier attempt" if waited else
-                           "complete already")
+                out.update(
+                    status="done" if waited else "skipped",
+                    message="completed by an earlier attempt" if waited else "complete already",
+                )
             else:
                 numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
                 max_wall = _time_left(walltime_s)
                 if runner.resumable(run_dir):
                     out["resumed"] = True
                     result = runner.resume(
-                        run_dir, progress=progress, max_wall=max_wall,
-                        command_line=_command_line(scenario_path, run_dir, overrides, True))
+                        run_dir,
+                        progress=progress,
+                        max_wall=max_wall,
+                        command_line=_command_line(scenario_path, run_dir, overrides, True),
+                    )
                 else:  # nothing, or files without a checkpoint: start again
                     sc, params, plan = planned
-                    prepared = runner.prepare(sc, params, run_dir, overwrite=True,
-                                              plan=runner.check_space(run_dir, plan))
+                    prepared = runner.prepare(
+                        sc, params, run_dir, overwrite=True, plan=runner.check_space(run_dir, plan)
+                    )
                     progress.warnings += list(prepared.plan.warnings)
                     result = runner.start_prepared(
-                        prepared, progress=progress, max_wall=max_wall,
-                        command_line=_command_line(scenario_path, run_dir, overrides, False))
-                out.update(status="paused" if result.status == "paused" else "done",
-                           steps=result.steps)
+                        prepared,
+                        progress=progress,
+                        max_wall=max_wall,
+                        command_line=_command_line(scenario_path, run_dir, overrides, False),
+                    )
+                out.update(
+                    status="paused" if result.status == "paused" else "done", steps=result.steps
+                )
     except SphsweError as exc:
         out.update(status=f"failed (exit {exc.exit_code})", message=_one_line(exc))
     except Exception as exc:  # a bug: told in the summary, and the other runs go on
-        out.update(status="failed (exit 1)", message=f"{type(exc).__name__}: "
-                   f"{_one_line(exc)}")
+        out.update(status="failed (exit 1)", message=f"{type(exc).__name__}: {_one_line(exc)}")
     out["run_seconds"] = time.perf_counter() - t0
     out["warnings"] = progress.warnings
     if out["status"] != "paused" and analyze.is_run(run_dir):
@@ -386,20 +425,33 @@ def summarize(out, outcomes):
         if o.get("report") is None:
             continue
         old = entries.get(o["key"], {}).get("sweep", {})
-        entries[o["key"]] = dict(o["report"], sweep={
-            "name": o["name"], "key": o["key"], "values": o["values"],
-            "resumed": bool(o["resumed"] or old.get("resumed")),
-            "pauses": int(o.get("pauses", 0) + (old.get("pauses", 0) if
-                                                 o["status"] == "skipped" else 0)),
-            "warnings": o["warnings"] or old.get("warnings", []),
-            # its time in the workers: planning, the run (files and checks included), its
-            # analyze report; a skipped run keeps those of the sweep that ran it
-            "seconds": old.get("seconds", {}) if o["status"] == "skipped" else
-            {k: round(o.get(f"{k}_seconds", 0.0), 6) for k in ("plan", "run", "report")}})
+        entries[o["key"]] = dict(
+            o["report"],
+            sweep={
+                "name": o["name"],
+                "key": o["key"],
+                "values": o["values"],
+                "resumed": bool(o["resumed"] or old.get("resumed")),
+                "pauses": int(
+                    o.get("pauses", 0) + (old.get("pauses", 0) if o["status"] == "skipped" else 0)
+                ),
+                "warnings": o["warnings"] or old.get("warnings", []),
+                # its time in the workers: planning, the run (files and checks included), its
+                # analyze report; a skipped run keeps those of the sweep that ran it
+                "seconds": old.get("seconds", {})
+                if o["status"] == "skipped"
+                else {k: round(o.get(f"{k}_seconds", 0.0), 6) for k in ("plan", "run", "report")},
+            },
+        )
     reports = list(entries.values())
     tmp = Path(out) / ".summary.json.tmp"
-    tmp.write_text(json.dumps({"runs": reports, "varied": analyze.varied_keys(reports),
-                               "failures": failures}, indent=2) + "\n")
+    tmp.write_text(
+        json.dumps(
+            {"runs": reports, "varied": analyze.varied_keys(reports), "failures": failures},
+            indent=2,
+        )
+        + "\n"
+    )
     os.replace(tmp, Path(out) / "summary.json")
     if reports:
         tmp = Path(out) / ".summary.csv.tmp"
@@ -463,28 +515,40 @@ def job_cluster(kind, options, threads_per_run):
         import dask
         import dask_jobqueue
     except ImportError:
-        raise InputError("--cluster needs dask-jobqueue: pip install 'sphswe[cluster]'") \
-            from None
+        raise InputError("--cluster needs dask-jobqueue: pip install 'sphswe[cluster]'") from None
     kwargs = dict(options)
     walltime = kwargs.get("walltime", dask.config.get(f"jobqueue.{kind}.walltime", None))
     if walltime is None:
-        raise InputError(f"--cluster {kind}: no walltime; set jobqueue.{kind}.walltime in "
-                         "dask's configuration or give --cluster-option walltime=HH:MM:SS")
+        raise InputError(
+            f"--cluster {kind}: no walltime; set jobqueue.{kind}.walltime in "
+            "dask's configuration or give --cluster-option walltime=HH:MM:SS"
+        )
     wall_s = walltime_seconds(walltime, kind)
     margin = min(max(MARGIN_FRACTION * wall_s, MARGIN_MIN_S), 0.5 * wall_s)
-    extra = list(kwargs.pop("worker_extra_args", None) or
-                 dask.config.get(f"jobqueue.{kind}.worker-extra-args", None) or [])
+    extra = list(
+        kwargs.pop("worker_extra_args", None)
+        or dask.config.get(f"jobqueue.{kind}.worker-extra-args", None)
+        or []
+    )
     if "--lifetime" not in extra:
         extra += ["--lifetime", f"{max(wall_s - margin / 2, 1.0):.0f}s"]
     extra += ["--resources", f"{RUN_RESOURCE}=1"]
-    kwargs.setdefault("processes", max(1, int(kwargs.get(
-        "cores", dask.config.get(f"jobqueue.{kind}.cores", None) or 1)) // threads_per_run))
+    kwargs.setdefault(
+        "processes",
+        max(
+            1,
+            int(kwargs.get("cores", dask.config.get(f"jobqueue.{kind}.cores", None) or 1))
+            // threads_per_run,
+        ),
+    )
     try:
         cluster = getattr(dask_jobqueue, CLUSTERS[kind])(worker_extra_args=extra, **kwargs)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"--cluster {kind}: dask-jobqueue's {CLUSTERS[kind]} refused the "
-                         f"settings: {_one_line(exc)} (from --cluster-option or "
-                         f"jobqueue.{kind} in dask's configuration)") from None
+        raise InputError(
+            f"--cluster {kind}: dask-jobqueue's {CLUSTERS[kind]} refused the "
+            f"settings: {_one_line(exc)} (from --cluster-option or "
+            f"jobqueue.{kind} in dask's configuration)"
+        ) from None
     return cluster, wall_s
 
 
@@ -522,14 +586,26 @@ class _Tally:
         left = self.total - ended
         rate = self.ran / (now - self.t0) if now > self.t0 else 0.0
         eta = f"ETA {left / rate:.0f} s" if rate > 0 and left else "ETA –"
-        self.echo(f"sphswe: sweep {ended}/{self.total}: {c['done']} done, {c['skipped']} "
-                  f"skipped, {c['failed']} failed, {min(running, left)} running, "
-                  f"{left} to go; {rate:.3g} runs/s, {eta}"
-                  + (f" ({failed['name']}: {failed['message']})" if failed else ""))
+        self.echo(
+            f"sphswe: sweep {ended}/{self.total}: {c['done']} done, {c['skipped']} "
+            f"skipped, {c['failed']} failed, {min(running, left)} running, "
+            f"{left} to go; {rate:.3g} runs/s, {eta}"
+            + (f" ({failed['name']}: {failed['message']})" if failed else "")
+        )
 
 
-def sweep(path, out, *, workers=None, scheduler=None, cluster=None, cluster_option=(),
-          max_jobs=None, threads_per_run=1, echo=print):
+def sweep(
+    path,
+    out,
+    *,
+    workers=None,
+    scheduler=None,
+    cluster=None,
+    cluster_option=(),
+    max_jobs=None,
+    threads_per_run=1,
+    echo=print,
+):
     """Run the sweep file ``path`` into ``out``; returns ``(reports, failures)``.
 
     Where: a LocalCluster of ``workers`` processes (default: the usable cores over
@@ -545,16 +621,22 @@ def sweep(path, out, *, workers=None, scheduler=None, cluster=None, cluster_opti
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
-        raise InputError("sphswe sweep needs dask.distributed: pip install 'sphswe[sweep]'") \
-            from None
+        raise InputError(
+            "sphswe sweep needs dask.distributed: pip install 'sphswe[sweep]'"
+        ) from None
     walltime_s, resources = None, None
     if cluster is not None:
         deployed, walltime_s = job_cluster(cluster, options, threads_per_run)
         resources = {RUN_RESOURCE: 1}
     elif scheduler is None:
         n = workers or max(1, _usable_cores() // max(threads_per_run, 1))
-        deployed = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                dashboard_address=None, silence_logs=50)
+        deployed = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=50,
+        )
     else:
         deployed = None
     try:
@@ -564,27 +646,60 @@ def sweep(path, out, *, workers=None, scheduler=None, cluster=None, cluster_opti
             deployed.close()
         raise
     try:
-        return _run_sweep(client, deployed, as_completed, base_text, where, runs, out,
-                          cluster=cluster, max_jobs=max_jobs, walltime_s=walltime_s,
-                          resources=resources, threads_per_run=threads_per_run, echo=echo)
+        return _run_sweep(
+            client,
+            deployed,
+            as_completed,
+            base_text,
+            where,
+            runs,
+            out,
+            cluster=cluster,
+            max_jobs=max_jobs,
+            walltime_s=walltime_s,
+            resources=resources,
+            threads_per_run=threads_per_run,
+            echo=echo,
+        )
     finally:
         client.close()
         if deployed is not None:
             deployed.close()
 
 
-def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, cluster,
-               max_jobs, walltime_s, resources, threads_per_run, echo):
+def _run_sweep(
+    client,
+    deployed,
+    as_completed,
+    base_text,
+    where,
+    runs,
+    out,
+    *,
+    cluster,
+    max_jobs,
+    walltime_s,
+    resources,
+    threads_per_run,
+    echo,
+):
     jobs = None
     if cluster is not None:
         todo = sum(not rundir.completed(Path(out) / name) for name, _, _ in runs)
         jobs = max(1, min(todo, max_jobs or todo))
         deployed.scale(jobs=jobs)
     # every run planned before any starts (in the workers, once: each run takes its plan)
-    plans = client.gather(client.map(plan_one, [base_text] * len(runs), [where] * len(runs),
-                                     [name for name, _, _ in runs],
-                                     [overrides for _, overrides, _ in runs],
-                                     pure=False, resources=resources))
+    plans = client.gather(
+        client.map(
+            plan_one,
+            [base_text] * len(runs),
+            [where] * len(runs),
+            [name for name, _, _ in runs],
+            [overrides for _, overrides, _ in runs],
+            pure=False,
+            resources=resources,
+        )
+    )
     bad = next((plan[3] for plan in plans if plan[3] is not None), None)
     if bad is not None:
         raise InputError(bad)
@@ -595,15 +710,27 @@ def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, c
     scenario_path = out / "base.yaml"
     if not scenario_path.exists() or scenario_path.read_text() != base_text:
         scenario_path.write_text(base_text)
-    meta = {str((out / name).resolve()): (name, run_key(values), values, overrides, plan[:3])
-            for (name, overrides, values), plan in zip(runs, plans)}
+    meta = {
+        str((out / name).resolve()): (name, run_key(values), values, overrides, plan[:3])
+        for (name, overrides, values), plan in zip(runs, plans)
+    }
     plan_seconds = {run: plan[4] for run, plan in zip(meta, plans)}
 
     def submit(run, attempt):
         name, _, _, overrides, planned = meta[run]
-        return client.submit(run_one, planned, scenario_path.resolve(), Path(run), overrides,
-                             threads_per_run, walltime_s, key=f"sphswe-run-{name}-{attempt}",
-                             pure=False, retries=2, resources=resources)
+        return client.submit(
+            run_one,
+            planned,
+            scenario_path.resolve(),
+            Path(run),
+            overrides,
+            threads_per_run,
+            walltime_s,
+            key=f"sphswe-run-{name}-{attempt}",
+            pure=False,
+            retries=2,
+            resources=resources,
+        )
 
     futures = {submit(run, 0): (run, 0) for run in meta}
     tally, outcomes = _Tally(len(meta), echo), []
@@ -613,8 +740,11 @@ def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, c
     pending = len(futures)
     while pending:
         try:
-            batch = pool.next_batch(block=True) if cluster is None else \
-                _next_or_none(pool, SUPERVISE_SECONDS)
+            batch = (
+                pool.next_batch(block=True)
+                if cluster is None
+                else _next_or_none(pool, SUPERVISE_SECONDS)
+            )
         except StopIteration:
             break
         if cluster is not None:
@@ -625,8 +755,14 @@ def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, c
             try:
                 o = fut.result()
             except Exception as exc:  # the task itself failed (its worker lost, retries
-                o = {"run": run, "status": "failed (lost)", "message": _one_line(exc),
-                     "resumed": False, "warnings": [], "report": None}  # spent)
+                o = {
+                    "run": run,
+                    "status": "failed (lost)",
+                    "message": _one_line(exc),
+                    "resumed": False,
+                    "warnings": [],
+                    "report": None,
+                }  # spent)
             name, key, values, _, _ = meta[run]
             o.update(name=name, key=key, values=values, plan_seconds=plan_seconds[run])
             if o["status"] == "paused":
@@ -640,8 +776,11 @@ def _run_sweep(client, deployed, as_completed, base_text, where, runs, out, *, c
                     pool.add(nxt)
                     pending += 1
                     continue
-                o.update(status="failed (paused)", message="paused twice without a "
-                         "step: the job's walltime leaves it no time to run")
+                o.update(
+                    status="failed (paused)",
+                    message="paused twice without a "
+                    "step: the job's walltime leaves it no time to run",
+                )
             o["pauses"] = pauses.get(run, 0)
             o["resumed"] = o["resumed"] or o["pauses"] > 0
             outcomes.append(o)

@@ -121,8 +121,14 @@ class DiagnosticsWriter(Writer):
         self.loops = tuple(loops)
 
     def _create(self, path, attrs, units, dtype):
-        return netcdf.diagnostics_file(path, attrs=attrs, u=units, optional=self.optional,
-                                       loops=self.loops, kinds=core.LOOP_KINDS)
+        return netcdf.diagnostics_file(
+            path,
+            attrs=attrs,
+            u=units,
+            optional=self.optional,
+            loops=self.loops,
+            kinds=core.LOOP_KINDS,
+        )
 
     def record(self, frame):  # the step number is every file's coordinate
         return {k: v for k, v in frame.diagnostics.items() if k != layout.STEP}
@@ -140,8 +146,16 @@ class TrajectoryWriter(Writer):
         self.ids, self.mass, self.pv, self.dtype = ids, mass, pv, spec.dtype
 
     def _create(self, path, attrs, units, dtype):
-        return netcdf.trajectory_file(path, ids=self.ids, mass=self.mass, pv=self.pv,
-                                      fields=self.fields, attrs=attrs, u=units, dtype=dtype)
+        return netcdf.trajectory_file(
+            path,
+            ids=self.ids,
+            mass=self.mass,
+            pv=self.pv,
+            fields=self.fields,
+            attrs=attrs,
+            u=units,
+            dtype=dtype,
+        )
 
     def record(self, frame):
         st = frame.state
@@ -170,14 +184,22 @@ class GridWriter(Writer):
         self.needs_depth = self.shepard  # the number density comes with the depth
 
     def _create(self, path, attrs, units, dtype):
-        return netcdf.grid_file(path, xg=self.grid.x, yg=self.grid.y, fields=self.fields,
-                                attrs=attrs, u=units, dtype=dtype)
+        return netcdf.grid_file(
+            path,
+            xg=self.grid.x,
+            yg=self.grid.y,
+            fields=self.fields,
+            attrs=attrs,
+            u=units,
+            dtype=dtype,
+        )
 
     def record(self, frame):
         f = frame.grid_fields_shepard if self.shepard else frame.grid_fields
         shape = self.grid.shape
-        return {k: _as_dtype(f[self.SOURCES.get(k, k)].reshape(shape), self.dtype)
-                for k in self.fields}
+        return {
+            k: _as_dtype(f[self.SOURCES.get(k, k)].reshape(shape), self.dtype) for k in self.fields
+        }
 
 
 class LoopsWriter(Writer):
@@ -193,21 +215,32 @@ class LoopsWriter(Writer):
         self.dtype = spec.dtype
 
     def _create(self, path, attrs, units, dtype):
-        return netcdf.loops_file(path, loops=self.specs, kinds=core.LOOP_KINDS,
-                                 capacity=self.capacity, attrs=attrs, u=units, dtype=dtype)
+        return netcdf.loops_file(
+            path,
+            loops=self.specs,
+            kinds=core.LOOP_KINDS,
+            capacity=self.capacity,
+            attrs=attrs,
+            u=units,
+            dtype=dtype,
+        )
 
     def record(self, frame):
         pts = self.loopset.points(frame.state)
         xs = np.full((len(pts), self.capacity), np.nan)
         ys = np.full((len(pts), self.capacity), np.nan)
         for i, (x, y, _, _) in enumerate(pts):
-            xs[i, :x.size] = x
-            ys[i, :y.size] = y
-        return {"loop_x": _as_dtype(xs, self.dtype), "loop_y": _as_dtype(ys, self.dtype),
-                layout.LOOP_NPOINTS: np.array([p[0].size for p in pts])}
+            xs[i, : x.size] = x
+            ys[i, : y.size] = y
+        return {
+            "loop_x": _as_dtype(xs, self.dtype),
+            "loop_y": _as_dtype(ys, self.dtype),
+            layout.LOOP_NPOINTS: np.array([p[0].size for p in pts]),
+        }
 
 
 # -- all the writers of a run ----------------------------------------------------------------
+
 
 def close_all(writers, attrs):
     """Close every file, with ``attrs`` set (closing writes them)."""
@@ -225,8 +258,11 @@ def abandon_all(writers, directory, attrs):
     for w in writers:
         w.abandon(attrs)
         path, status = directory / w.filename, attrs.get(layout.STATUS_ATTR)
-        if w.file is not None and status is not None and \
-                rundir.run_attribute(path, layout.STATUS_ATTR) != status:
+        if (
+            w.file is not None
+            and status is not None
+            and rundir.run_attribute(path, layout.STATUS_ATTR) != status
+        ):
             netcdf.patch_text_attribute(path, layout.STATUS_ATTR, status)
 
 

@@ -23,9 +23,23 @@ from sphswe_cli import core
 from sphswe_cli.cli import main
 
 
-def make_scene(nx=16, ny=16, *, kernel="wendland_c2", support=2.5, c0=1.0, f0=0.0,
-               momentum="3.6", lattice="hex", mass=None, vel=None, jitter=0.0, seed=0,
-               tolerance=None, **kernel_params):
+def make_scene(
+    nx=16,
+    ny=16,
+    *,
+    kernel="wendland_c2",
+    support=2.5,
+    c0=1.0,
+    f0=0.0,
+    momentum="3.6",
+    lattice="hex",
+    mass=None,
+    vel=None,
+    jitter=0.0,
+    seed=0,
+    tolerance=None,
+    **kernel_params,
+):
     """A scene on a lattice of unit nearest spacing.
 
     ``support`` is in mean spacings; ``mass(x, y, Lx, Ly)`` gives each particle's depth
@@ -46,26 +60,38 @@ def make_scene(nx=16, ny=16, *, kernel="wendland_c2", support=2.5, c0=1.0, f0=0.
     m = np.full(n, cell) if mass is None else cell * mass(pos[:, 0], pos[:, 1], Lx, Ly)
     v = np.zeros((n, 2)) if vel is None else np.column_stack(vel(pos[:, 0], pos[:, 1], Lx, Ly))
     k = core.make_kernel(kernel, support * spacing, **kernel_params)
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=c0, f0=f0, momentum=momentum,
-                       evaluation="spectral" if k.periodic else "direct", tolerance=tolerance)
+    model = core.Model(
+        Lx=Lx,
+        Ly=Ly,
+        kernel=k,
+        c0=c0,
+        f0=f0,
+        momentum=momentum,
+        evaluation="spectral" if k.periodic else "direct",
+        tolerance=tolerance,
+    )
     state = core.State.from_arrays(pos, v, m, box=(Lx, Ly))
     return model, state
 
 
 def swirl(amp=0.1):
     """A smooth, divergent and rotational periodic velocity field ``vel(x, y, Lx, Ly)``."""
+
     def vel(x, y, Lx, Ly):
         u = amp * (np.sin(2 * math.pi * y / Ly) + 0.5 * np.cos(2 * math.pi * x / Lx))
         v = amp * (np.cos(2 * math.pi * x / Lx) + 0.3 * np.sin(4 * math.pi * y / Ly))
         return u, v
+
     return vel
 
 
 def bumpy_mass(ratio=4.0):
     """Depth factor varying smoothly between 1 and ``ratio`` (masses of that ratio)."""
+
     def mass(x, y, Lx, Ly):
         s = np.sin(2 * math.pi * x / Lx) * np.cos(2 * math.pi * y / Ly)
         return 1.0 + (ratio - 1.0) * 0.5 * (1.0 + s)
+
     return mass
 
 
@@ -97,8 +123,14 @@ def cli(*args):
 
 def cli_subprocess(*args, cwd=None, timeout=300):
     env = dict(os.environ)
-    return subprocess.run([sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=env,
+    )
 
 
 def wait_for_records(path, n, timeout=120.0):
@@ -123,5 +155,6 @@ def tree(path):
     path = Path(path)
     if not path.exists():
         return None
-    return sorted((str(p.relative_to(path)), p.stat().st_size, p.stat().st_mtime_ns)
-                  for p in path.rglob("*"))
+    return sorted(
+        (str(p.relative_to(path)), p.stat().st_size, p.stat().st_mtime_ns) for p in path.rglob("*")
+    )

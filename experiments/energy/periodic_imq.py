@@ -25,13 +25,20 @@ def scene(kernel, momentum, tolerance=None, support=5.0):
     pos = core.hex_lattice(12, 12, Lx, Ly)
     n = pos.shape[0]
     x, y = pos[:, 0], pos[:, 1]
-    mass = (Lx * Ly / n) * (1.5 + 0.5 * np.sin(2 * math.pi * x / Lx)
-                            * np.cos(2 * math.pi * y / Ly))
+    mass = (Lx * Ly / n) * (1.5 + 0.5 * np.sin(2 * math.pi * x / Lx) * np.cos(2 * math.pi * y / Ly))
     u = 0.05 * (np.sin(2 * math.pi * y / Ly) + 0.5 * np.cos(2 * math.pi * x / Lx))
     v = 0.05 * (np.cos(2 * math.pi * x / Lx) + 0.3 * np.sin(4 * math.pi * y / Ly))
     k = core.make_kernel(kernel, support * core.mean_spacing(n, Lx, Ly))
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0, f0=0.3, momentum=momentum,
-                       evaluation="spectral" if k.periodic else "direct", tolerance=tolerance)
+    model = core.Model(
+        Lx=Lx,
+        Ly=Ly,
+        kernel=k,
+        c0=1.0,
+        f0=0.3,
+        momentum=momentum,
+        evaluation="spectral" if k.periodic else "direct",
+        tolerance=tolerance,
+    )
     return model, core.State.from_arrays(pos, np.column_stack([u, v]), mass, box=(Lx, Ly))
 
 
@@ -55,17 +62,23 @@ def main(argv=None):
     print("| kernel | tolerance | form | max abs error | trend / max (last 3/4) | wall s |")
     print("|---|---|---|---|---|---|")
     for momentum, key in (("3.6", "E"), ("3.7", "H")):
-        for kernel, tol in (("imq", None), ("periodic_imq", 1e-6), ("periodic_imq", 1e-8),
-                            ("periodic_imq", 1e-10)):
+        for kernel, tol in (
+            ("imq", None),
+            ("periodic_imq", 1e-6),
+            ("periodic_imq", 1e-8),
+            ("periodic_imq", 1e-10),
+        ):
             model, state = scene(kernel, momentum, tol)
             t0 = time.perf_counter()
             err, t = energy_error(model, state, key, args.steps, args.dt)
             wall = time.perf_counter() - t0
             size = float(np.max(np.abs(err)))
-            late, tl = err[len(err) // 4:], t[len(t) // 4:]
+            late, tl = err[len(err) // 4 :], t[len(t) // 4 :]
             trend = np.polyfit(tl, late, 1)[0] * (tl[-1] - tl[0]) / size
-            print(f"| {kernel} | {tol if tol else 'direct'} | ({momentum}) {key} | {size:.3g} | "
-                  f"{trend:+.3f} | {wall:.1f} |")
+            print(
+                f"| {kernel} | {tol if tol else 'direct'} | ({momentum}) {key} | {size:.3g} | "
+                f"{trend:+.3f} | {wall:.1f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -34,8 +34,9 @@ CFL = 0.25  # the default
 
 
 def sphswe(*args):
-    out = subprocess.run([sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "sphswe_cli.cli", *map(str, args)], capture_output=True, text=True
+    )
     if out.returncode != 0:
         raise SystemExit(f"sphswe {' '.join(map(str, args))} failed:\n{out.stderr}")
     return out.stdout
@@ -43,17 +44,33 @@ def sphswe(*args):
 
 def run_case(directory, precision, dt_factor):
     run = Path(directory) / f"{precision}-{dt_factor:g}"
-    sphswe("run", SCENARIO, "-o", run, "-q", "--threads", 1, "--set", f"precision={precision}",
-           "--set", f"time.cfl={CFL * dt_factor}", "--set", "output.trajectories=false")
-    r = json.loads(sphswe("analyze", run, "--reference", "analytic",
-                          "--format", "json"))["runs"][0]
-    return {"precision": precision, "dt_factor": dt_factor,
-            "steps": r["cost"]["steps"], "particles": r["cost"]["particles"],
-            "energy": r["energy"]["E"]["max_rel_change"],
-            "circulation": r["circulation"][0]["trapezoid"]["max_rel_change"],
-            "depth_error": r["error"]["depth"]["rel_l2"],
-            "velocity_error": r["error"]["velocity"]["rel_l2"],
-            "rate": r["cost"]["particle_steps_per_second"]}
+    sphswe(
+        "run",
+        SCENARIO,
+        "-o",
+        run,
+        "-q",
+        "--threads",
+        1,
+        "--set",
+        f"precision={precision}",
+        "--set",
+        f"time.cfl={CFL * dt_factor}",
+        "--set",
+        "output.trajectories=false",
+    )
+    r = json.loads(sphswe("analyze", run, "--reference", "analytic", "--format", "json"))["runs"][0]
+    return {
+        "precision": precision,
+        "dt_factor": dt_factor,
+        "steps": r["cost"]["steps"],
+        "particles": r["cost"]["particles"],
+        "energy": r["energy"]["E"]["max_rel_change"],
+        "circulation": r["circulation"][0]["trapezoid"]["max_rel_change"],
+        "depth_error": r["error"]["depth"]["rel_l2"],
+        "velocity_error": r["error"]["velocity"]["rel_l2"],
+        "rate": r["cost"]["particle_steps_per_second"],
+    }
 
 
 def reversibility(precision, steps=200):
@@ -69,8 +86,9 @@ def reversibility(precision, steps=200):
     vel = 0.3 * np.column_stack([np.sin(x) * np.cos(y), -np.cos(x) * np.sin(y)])
     kernel = core.make_kernel("wendland_c2", 2.5 * spacing)
     model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, f0=0.8)
-    state = core.State.from_arrays(pos, vel, np.full(pos.shape[0], Lx * Ly / pos.shape[0]),
-                                   box=(Lx, Ly)).astype(precision, box=(Lx, Ly))
+    state = core.State.from_arrays(
+        pos, vel, np.full(pos.shape[0], Lx * Ly / pos.shape[0]), box=(Lx, Ly)
+    ).astype(precision, box=(Lx, Ly))
     start = state.positions().astype(np.float64)
     dt = 0.1 * spacing
     core.Stepper(model, state, dt=dt).step(steps)
@@ -83,21 +101,30 @@ def reversibility(precision, steps=200):
 
 
 def table(cases, rev):
-    rows = ["| precision | dt | energy error max \\|E/E0 - 1\\| | circulation error | "
-            "depth error (rel. L2) | velocity error (rel. L2) | particle-steps/s |",
-            "|---|---|---|---|---|---|---|"]
+    rows = [
+        "| precision | dt | energy error max \\|E/E0 - 1\\| | circulation error | "
+        "depth error (rel. L2) | velocity error (rel. L2) | particle-steps/s |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for c in cases:
         dt = "default" if c["dt_factor"] == 1 else f"default x {c['dt_factor']:g}"
-        rows.append(f"| {c['precision']} | {dt} ({c['steps']} steps) | {c['energy']:.1e} | "
-                    f"{c['circulation']:.1e} | {c['depth_error']:.2e} | "
-                    f"{c['velocity_error']:.2e} | {c['rate']:.3g} |")
+        rows.append(
+            f"| {c['precision']} | {dt} ({c['steps']} steps) | {c['energy']:.1e} | "
+            f"{c['circulation']:.1e} | {c['depth_error']:.2e} | "
+            f"{c['velocity_error']:.2e} | {c['rate']:.3g} |"
+        )
     n = cases[0]["particles"]
-    rows += ["", "Reversibility (200 steps forward, velocities and f0 flipped, 200 back; "
-             "largest distance from the start, in mean spacings): "
-             + ", ".join(f"{p} {rev[p]:.1e}" for p in PRECISIONS) + ".", "",
-             f"The demo's vortex ({n:,} particles, Gaussian kernel at 6 spacings, 1 thread "
-             f"per run on {_cpus()} CPUs); `python experiments/precision/measure.py`, "
-             f"{time.strftime('%Y-%m-%d')}."]
+    rows += [
+        "",
+        "Reversibility (200 steps forward, velocities and f0 flipped, 200 back; "
+        "largest distance from the start, in mean spacings): "
+        + ", ".join(f"{p} {rev[p]:.1e}" for p in PRECISIONS)
+        + ".",
+        "",
+        f"The demo's vortex ({n:,} particles, Gaussian kernel at 6 spacings, 1 thread "
+        f"per run on {_cpus()} CPUs); `python experiments/precision/measure.py`, "
+        f"{time.strftime('%Y-%m-%d')}.",
+    ]
     return "\n".join(rows)
 
 
@@ -123,7 +150,8 @@ def main(argv=None):
     print(text)
     Path(args.output).write_text(text + "\n")
     Path(args.output).with_suffix(".json").write_text(
-        json.dumps({"cases": cases, "reversibility": rev}, indent=2) + "\n")
+        json.dumps({"cases": cases, "reversibility": rev}, indent=2) + "\n"
+    )
     if args.readme:
         path = Path(args.readme)
         s = path.read_text()

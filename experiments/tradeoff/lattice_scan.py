@@ -28,8 +28,7 @@ def main(argv=None):
                 nx, ny = initial.lattice_shape(lat, 1.0, 1.0, a.n * a.n)
                 spacing = core.mean_spacing(nx * ny, 1.0, 1.0)
                 k = core.make_kernel(kern, s * spacing)
-                modes = core.LatticeModes(k, *core.lattice_vectors(lat, 1.0, 1.0, nx, ny),
-                                          1.0, 1.0)
+                modes = core.LatticeModes(k, *core.lattice_vectors(lat, 1.0, 1.0, nx, ny), 1.0, 1.0)
                 ripple, _ = initial.lattice_depth_ripple(k, lat, spacing)
                 row.append(f"{lat}: rate {modes.growth_rate(0.0):.2g} ripple {ripple:.2g}")
             print(kern, f"{s:.2f}", *row, flush=True)

@@ -21,8 +21,11 @@ BEGIN, END = "<!-- longhorizon:begin -->", "<!-- longhorizon:end -->"
 CASES = ("vortex", "dipole", "tight")
 #: a rate is fitted only to a measure that grows to this many times its initial value
 GROWTH_SHOWN = 10.0
-TITLES = {"vortex": "the demo's vortex to 30/f0", "dipole": "the balanced dipole to 24/f0",
-          "tight": "the tight dipole to 24/f0"}
+TITLES = {
+    "vortex": "the demo's vortex to 30/f0",
+    "dipole": "the balanced dipole to 24/f0",
+    "tight": "the tight dipole to 24/f0",
+}
 
 
 def _rows(path):
@@ -46,8 +49,11 @@ def quality_series(run):
     import netCDF4
 
     with netCDF4.Dataset(Path(run) / "diagnostics.nc") as ds:
-        return (np.asarray(ds["time"][:], float), np.asarray(ds["hq_rms_rel"][:], float),
-                np.asarray(ds["u_U_rms_rel"][:], float))
+        return (
+            np.asarray(ds["time"][:], float),
+            np.asarray(ds["hq_rms_rel"][:], float),
+            np.asarray(ds["u_U_rms_rel"][:], float),
+        )
 
 
 def growth_rate(t, q, f0):
@@ -97,8 +103,9 @@ def figure(path, data):
         for name, r in data[case].items():
             t, hq, _ = quality_series(r["run"])
             style = "-" if name.startswith("default") else "--"
-            ax.semilogy(t * 6.0, np.maximum(hq, 1e-8), style, label=name,
-                        lw=2 if name == "default" else 1)
+            ax.semilogy(
+                t * 6.0, np.maximum(hq, 1e-8), style, label=name, lw=2 if name == "default" else 1
+            )
         ax.set_title(TITLES[case])
         ax.set_xlabel("f0 t")
         ax.grid(True, which="both", alpha=0.3)
@@ -140,7 +147,8 @@ def section(data, figures_rel):
             f"(`hq_rms_rel` {_g(_f(d['tight'], 'hq_rms_rel'))}): its strain disorders the "
             "particles faster than a kernel of 3.5 spacings filters; wider kernels "
             f"(`o8-w4.5`: {_g(_f(data['tight'].get('o8-w4.5', {}), 'hq_rms_rel'))}) delay it "
-            "at the cost of the bias.")
+            "at the cost of the bias."
+        )
         onsets = []
         for case in ("vortex", "dipole"):
             t, hq, _ = quality_series(d[case]["run"])
@@ -152,7 +160,8 @@ def section(data, figures_rel):
                 "The defaults delay the rot, they do not stop it: the default's `hq_rms_rel` "
                 "has grown tenfold over its start on " + "; ".join(onsets) + " (the "
                 "figure), so a longer run of that flow will cross the quality tolerance and "
-                "say so; `o8-w4.5` stays flat there, at a larger bias.")
+                "say so; `o8-w4.5` stays flat there, at a larger bias."
+            )
     return lines
 
 
@@ -168,8 +177,9 @@ def main(argv=None):
     figure(figures / "longhorizon.png", data)
     for target in (args.docs, args.readme):
         if target is not None:
-            markers.rewrite(target, BEGIN, END,
-                            "\n".join(section(data, markers.link(figures, target))))
+            markers.rewrite(
+                target, BEGIN, END, "\n".join(section(data, markers.link(figures, target)))
+            )
     if args.docs is None and args.readme is None:
         print("\n".join(section(data, str(figures))))
 

@@ -36,7 +36,7 @@ def upsample(field, n_fine):
     fh = fh * phase[None, :] * phase[:, None]
     out = np.zeros((n_fine, n_fine), dtype=complex)
     h = n // 2
-    idx = np.r_[0:h, n_fine - (n - h):n_fine]
+    idx = np.r_[0:h, n_fine - (n - h) : n_fine]
     src = np.r_[0:h, h:n]
     if n % 2 == 0:  # the Nyquist mode is dropped (the 2/3 rule zeroes it anyway)
         src, idx = src[src != h], idx[src != h]
@@ -61,8 +61,7 @@ def main(argv=None):
     with netCDF4.Dataset(Path(args.run) / "grid.nc") as ds:
         T = float(ds["time"][-1])
     depth, velocity = initial_fields(sc, params)
-    kw = dict(Lx=sc.domain.Lx, Ly=sc.domain.Ly, c0=sc.physics.c0, f0=sc.physics.f0,
-              times=[0.0, T])
+    kw = dict(Lx=sc.domain.Lx, Ly=sc.domain.Ly, c0=sc.physics.c0, f0=sc.physics.f0, times=[0.0, T])
     _, ref = spectral.solve(depth, velocity, n=args.finest, **kw)
     h_ref = ref[-1]["depth"]
     anomaly = h_ref - h_ref.mean()

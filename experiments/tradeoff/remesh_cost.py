@@ -42,8 +42,10 @@ def main(argv=None):
     stepper = core.Stepper(scene.model, scene.state, plan.dt, scheme=sc.time.scheme)
     stepper.step(2)
     step = best(lambda: stepper.step(1))
-    print(f"{plan.particles:,} particles, {sc.kernel.type}, {sc.time.scheme}: "
-          f"one step {step * 1e3:.0f} ms")
+    print(
+        f"{plan.particles:,} particles, {sc.kernel.type}, {sc.time.scheme}: "
+        f"one step {step * 1e3:.0f} ms"
+    )
     for masses in MASSES:
         remesh = Remesher(scene.model, plan.lattice, plan.lattice_shape, masses)
         try:

@@ -53,9 +53,11 @@ class Spectral:
         dv = -(u * vx + v * vy) - self.f0 * u
         dh = -(self.dx(np.fft.fft2(h * u)) + self.dy(np.fft.fft2(h * v)))
         m = self.mask
-        return (m * (np.fft.fft2(du) - self.c0 * 1j * self.KX * hh),
-                m * (np.fft.fft2(dv) - self.c0 * 1j * self.KY * hh),
-                m * np.fft.fft2(dh))
+        return (
+            m * (np.fft.fft2(du) - self.c0 * 1j * self.KX * hh),
+            m * (np.fft.fft2(dv) - self.c0 * 1j * self.KY * hh),
+            m * np.fft.fft2(dh),
+        )
 
     def advance(self, state, T, dt_max):
         """RK4 over time ``T`` in equal steps no longer than ``dt_max``."""
@@ -66,8 +68,9 @@ class Spectral:
             k2 = self.rhs(*(s + 0.5 * dt * k for s, k in zip(state, k1)))
             k3 = self.rhs(*(s + 0.5 * dt * k for s, k in zip(state, k2)))
             k4 = self.rhs(*(s + dt * k for s, k in zip(state, k3)))
-            state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d)
-                          for s, a, b, c, d in zip(state, k1, k2, k3, k4))
+            state = tuple(
+                s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4)
+            )
         return state
 
     def fields(self, state):
@@ -81,8 +84,9 @@ def solve(depth, velocity, *, Lx, Ly, c0, f0, times, n=128, cfl=0.2):
     sp = Spectral(Lx, Ly, n, c0, f0)
     u, v = velocity(sp.X, sp.Y)
     h = depth(sp.X, sp.Y) * np.ones_like(sp.X)
-    state = tuple(sp.mask * np.fft.fft2(np.asarray(a, float) * np.ones_like(sp.X))
-                  for a in (u, v, h))
+    state = tuple(
+        sp.mask * np.fft.fft2(np.asarray(a, float) * np.ones_like(sp.X)) for a in (u, v, h)
+    )
     speed = math.sqrt(c0 * float(np.max(h))) + float(np.max(np.hypot(u, v)))
     dt_max = cfl * min(Lx, Ly) / n / speed
     out, t = [], 0.0
@@ -133,12 +137,29 @@ def main(argv=None):
     if not args.all_times:
         times = np.array([times[0], times[-1]])
     depth, velocity = initial_fields(sc, params)
-    sp, fields = solve(depth, velocity, Lx=sc.domain.Lx, Ly=sc.domain.Ly, c0=sc.physics.c0,
-                       f0=sc.physics.f0, times=times, n=args.n)
-    write(args.output, sp, times, fields,
-          {"title": f"pseudo-spectral reference for {args.run}", "grid_points": args.n,
-           "source": "experiments/tradeoff/spectral.py (RK4, 2/3 dealiasing)",
-           "physics.c0": sc.physics.c0, "physics.f0": sc.physics.f0})
+    sp, fields = solve(
+        depth,
+        velocity,
+        Lx=sc.domain.Lx,
+        Ly=sc.domain.Ly,
+        c0=sc.physics.c0,
+        f0=sc.physics.f0,
+        times=times,
+        n=args.n,
+    )
+    write(
+        args.output,
+        sp,
+        times,
+        fields,
+        {
+            "title": f"pseudo-spectral reference for {args.run}",
+            "grid_points": args.n,
+            "source": "experiments/tradeoff/spectral.py (RK4, 2/3 dealiasing)",
+            "physics.c0": sc.physics.c0,
+            "physics.f0": sc.physics.f0,
+        },
+    )
     print(args.output)
 
 

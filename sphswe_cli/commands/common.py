@@ -86,12 +86,14 @@ def set_threads(threads):
     if threads is None:
         n = min(default_threads(), limit)
         numba.set_num_threads(n)
-        chosen = any(os.environ.get(v, "").strip() for v in ("NUMBA_NUM_THREADS",
-                                                             "OMP_NUM_THREADS"))
+        chosen = any(
+            os.environ.get(v, "").strip() for v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS")
+        )
         return n > 1 and not chosen
     if not 1 <= threads <= limit:
-        raise InputError(f"--threads {threads}: must be between 1 and {limit} (the CPUs "
-                         "numba can use here)")
+        raise InputError(
+            f"--threads {threads}: must be between 1 and {limit} (the CPUs numba can use here)"
+        )
     numba.set_num_threads(threads)
     return False
 
@@ -103,14 +105,16 @@ def warn(plan, strict, extra=()):
     for w in warnings:
         click.echo(f"sphswe: warning: {w}", err=True)
     if strict and warnings:
-        raise InputError(f"--strict: the scenario draws {len(warnings)} warning(s) (above); "
-                         "nothing was written")
+        raise InputError(
+            f"--strict: the scenario draws {len(warnings)} warning(s) (above); nothing was written"
+        )
 
 
 def command_line():
     return " ".join(shlex.quote(a) for a in sys.argv)
 
 
-SET_HELP = ("Override a scenario value, e.g. --set kernel.support=3 (repeatable; for the "
-            "same key the last wins).")
-
+SET_HELP = (
+    "Override a scenario value, e.g. --set kernel.support=3 (repeatable; for the "
+    "same key the last wins)."
+)

@@ -17,11 +17,16 @@ from .common import SET_HELP, command, warn
 @click.command()
 @click.argument("scenario", type=click.Path(dir_okay=True))
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=SET_HELP)
-@click.option("--build", "build_state", is_flag=True,
-              help="Also build the initial state (the interpolate-mass solve, positive "
-              "masses, loops) to check it.")
-@click.option("--json", "as_json", is_flag=True,
-              help="Print {\"scenario\": ..., \"plan\": ...} as JSON instead.")
+@click.option(
+    "--build",
+    "build_state",
+    is_flag=True,
+    help="Also build the initial state (the interpolate-mass solve, positive "
+    "masses, loops) to check it.",
+)
+@click.option(
+    "--json", "as_json", is_flag=True, help='Print {"scenario": ..., "plan": ...} as JSON instead.'
+)
 @click.option("--strict", is_flag=True, help="Exit 2 when the scenario draws warnings.")
 @command
 def validate(scenario, overrides, build_state, as_json, strict):
@@ -46,8 +51,7 @@ def validate(scenario, overrides, build_state, as_json, strict):
         click.echo(json.dumps(doc, indent=2))
         return
     click.echo(to_yaml(sc), nl=False)
-    click.echo("# plan" + (" (initial state built and checked)" if build_state else ""),
-               err=True)
+    click.echo("# plan" + (" (initial state built and checked)" if build_state else ""), err=True)
     for line in plan.lines():
         if not line.startswith("warning: "):
             click.echo(f"#   {line}", err=True)
@@ -65,18 +69,26 @@ def presets():
 
 @click.command()
 @click.argument("preset")
-@click.option("-o", "--output", "path", type=click.Path(), default=None,
-              help="File to write (default: stdout).")
+@click.option(
+    "-o",
+    "--output",
+    "path",
+    type=click.Path(),
+    default=None,
+    help="File to write (default: stdout).",
+)
 @click.option("--overwrite", is_flag=True, help="Replace an existing file.")
 @command
 def init(preset, path, overwrite):
     """Write a complete, commented scenario for PRESET."""
 
-
     sc, params = resolve({"initial": {"preset": preset}}, where="preset")
     text = commented_yaml(
-        sc, header=f"sphswe scenario: preset {preset} — {PRESETS[preset].SUMMARY}\n"
-        f"Run it with: sphswe run <this file> -o RUN", params_model=PRESETS[preset].Params)
+        sc,
+        header=f"sphswe scenario: preset {preset} — {PRESETS[preset].SUMMARY}\n"
+        f"Run it with: sphswe run <this file> -o RUN",
+        params_model=PRESETS[preset].Params,
+    )
     if path is None:
         click.echo(text, nl=False)
         return

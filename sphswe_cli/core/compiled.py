@@ -43,23 +43,31 @@ def compiled_functions(kernel_kind, momentum, rotating, precision, evaluation="d
     form = FORCE_36 if momentum == "3.6" else FORCE_37
     particles = (precision,)
     if evaluation == "spectral":  # the sums are finufft's; the flows and sums are ours
-        ours = [(drift_rotating if rotating else drift, particles), (kick, particles),
-                (_sums, particles)]
+        ours = [
+            (drift_rotating if rotating else drift, particles),
+            (kick, particles),
+            (_sums, particles),
+        ]
         if kernel_kind not in (PERIODIC_GAUSSIAN, PERIODIC_IMQ):  # a tabulated transform
             ours.append((_chebyshev_panels, ("float64",)))
         return ours
-    return [(particle_gather(kernel_kind, form, precision), particles),
-            (particle_gather(kernel_kind, DEPTH, precision), particles),
-            (point_gather(kernel_kind, FIELDS), particles),
-            (point_gather(kernel_kind, GRAD), particles),
-            (drift_rotating if rotating else drift, particles), (kick, particles),
-            (_permute_into, particles), (_sums, particles),
-            (_counting_sort, (precision, "float64")),  # particles, and points
-            (_point_cells, ("float64",))]
+    return [
+        (particle_gather(kernel_kind, form, precision), particles),
+        (particle_gather(kernel_kind, DEPTH, precision), particles),
+        (point_gather(kernel_kind, FIELDS), particles),
+        (point_gather(kernel_kind, GRAD), particles),
+        (drift_rotating if rotating else drift, particles),
+        (kick, particles),
+        (_permute_into, particles),
+        (_sums, particles),
+        (_counting_sort, (precision, "float64")),  # particles, and points
+        (_point_cells, ("float64",)),
+    ]
 
 
-def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float64",
-                         evaluation="direct"):
+def compiled_cache_found(
+    kernel_kind, momentum, rotating=False, precision="float64", evaluation="direct"
+):
     """Whether numba's on-disk cache already holds the compiled core for a run.
 
     The core for this kernel, momentum form and precision: its sums, flows and sorts (so a
@@ -86,12 +94,10 @@ def compiled_cache_found(kernel_kind, momentum, rotating=False, precision="float
         warm-up).
     """
     try:
-        for f, types in compiled_functions(kernel_kind, momentum, rotating, precision,
-                                           evaluation):
+        for f, types in compiled_functions(kernel_kind, momentum, rotating, precision, evaluation):
             cache = f._cache
             ours = cache._index_key(None, f.targetctx.codegen())[2]  # code and closure
-            sigs = [str(key[0]) for key in cache._cache_file._load_index()
-                    if key[2] == ours]
+            sigs = [str(key[0]) for key in cache._cache_file._load_index() if key[2] == ours]
             if not all(any(t in sig for sig in sigs) for t in types):
                 return False
         return True

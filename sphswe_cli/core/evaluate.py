@@ -82,8 +82,7 @@ class Sums:
     def __init__(self, *, model, state):
         self.model = model
         self.state = state
-        self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly,
-                               state.precision)
+        self._cells = CellList(state.n, model.kernel.support, model.Lx, model.Ly, state.precision)
         self._valid = False
         self._ids_ready = False
         c = self._cells
@@ -197,8 +196,9 @@ class Sums:
             The gradient's components at the points (``out`` when given).
         """
         x, y = _points(x, y)
-        return pair_into(out, *grad_depth_at_points(self.cells, self._bins,
-                                                    self.model.kernel, x, y))
+        return pair_into(
+            out, *grad_depth_at_points(self.cells, self._bins, self.model.kernel, x, y)
+        )
 
     def depth_at(self, x, y):
         """Depth (3.2) at points.
@@ -249,8 +249,9 @@ class Sums:
         if shepard and ndens is None:
             ndens = self.number_density()
         volumes = 1.0 / ndens if shepard else None
-        return fields_at_points(self.cells, self._bins, self.state, x, y, self.model.kernel,
-                                volumes=volumes)
+        return fields_at_points(
+            self.cells, self._bins, self.state, x, y, self.model.kernel, volumes=volumes
+        )
 
 
 def depth_at(x, y, *, model, state):

@@ -149,8 +149,9 @@ def drift_rotating(x, y, u, v, cos_t, sin_t, a, b, Lx, Ly, cell_of=None, ncx=1, 
     for i in nb.prange(x.size):
         ui = u[i]
         vi = v[i]
-        xi, yi = _store(x, y, i, wrap(x[i] + a * ui + b * vi, Lx),
-                        wrap(y[i] + a * vi - b * ui, Ly), Lx, Ly)
+        xi, yi = _store(
+            x, y, i, wrap(x[i] + a * ui + b * vi, Lx), wrap(y[i] + a * vi - b * ui, Ly), Lx, Ly
+        )
         u[i] = cos_t * ui + sin_t * vi
         v[i] = cos_t * vi - sin_t * ui
         if cell_of is not None:

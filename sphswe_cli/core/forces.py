@@ -182,6 +182,7 @@ def copy_block_values(c, ncx, ncy, cell_start, u, v, w, z, bu, bv, bw, bz):
 # One loop per sum: a force comes out the same bits with or without the depth beside it, so
 # resumes are bitwise (tests/unit/test_force_paths.py)
 
+
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def _force_sum(bx, by, bm, n, xi, yi, mi, kind, kp, F):
     """``sum_k (bm_k + mi) f(q_k) (xi - bx_k, yi - by_k)`` over the buffer, in the float
@@ -246,8 +247,9 @@ def particle_gather(kind, form, precision="float64"):
     stamp = SOURCE_STAMP
 
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
-    def gather(xs, ys, ms, order, cell_start, ncx, ncy, Lx, Ly, support, kp, c0, mass,
-               ax, ay, depth, ndens):
+    def gather(
+        xs, ys, ms, order, cell_start, ncx, ncy, Lx, Ly, support, kp, c0, mass, ax, ay, depth, ndens
+    ):
         if stamp < 0:  # never: the stamp is in the closure for numba's cache key
             return
         s2 = support * support
@@ -270,8 +272,9 @@ def particle_gather(kind, form, precision="float64"):
                 last = cell_start[c + 1]
                 if first == last:
                     continue
-                n, ox, oy = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by,
-                                       bm, sigma, F)
+                n, ox, oy = copy_block(
+                    c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, F
+                )
                 # pad to whole vectors with far, massless candidates (each adds an exact
                 # zero), so that no loop ends in a long scalar remainder (:data:`PAD`)
                 while n % lanes:
@@ -292,11 +295,9 @@ def particle_gather(kind, form, precision="float64"):
                         ax[i] = scale * fx
                         ay[i] = scale * fy
                     if depth is not None:
-                        depth[i] = _weight_sum(bx, by, bm, n, xi, yi, kind, kp,
-                                               F) * inv_s2
+                        depth[i] = _weight_sum(bx, by, bm, n, xi, yi, kind, kp, F) * inv_s2
                         if ndens is not None:  # the same loop, unit weights
-                            ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, kind, kp,
-                                                   F) * inv_s2
+                            ndens[i] = _weight_sum(bx, by, ones, n, xi, yi, kind, kp, F) * inv_s2
 
     return gather
 
@@ -329,8 +330,8 @@ def accelerations(cells, kernel, c0, momentum, mass, ax, ay, depth=None, ndens=N
     form = FORCE_36 if momentum == "3.6" else FORCE_37
     precision = cells.precision
     particle_gather(kernel.kind, form, precision)(
-        *cells.args(), kernel.support, kernel.params_in(precision), c0, mass, ax, ay, depth,
-        ndens)
+        *cells.args(), kernel.support, kernel.params_in(precision), c0, mass, ax, ay, depth, ndens
+    )
 
 
 def depth_at_particles(cells, kernel, mass, out):
@@ -350,8 +351,8 @@ def depth_at_particles(cells, kernel, mass, out):
     """
     precision = cells.precision
     particle_gather(kernel.kind, DEPTH, precision)(
-        *cells.args(), kernel.support, kernel.params_in(precision), 0.0, mass, out, out, out,
-        None)
+        *cells.args(), kernel.support, kernel.params_in(precision), 0.0, mass, out, out, out, None
+    )
 
 
 # the all-pairs references are compiled afresh in each process (no cache): they inline the
@@ -431,4 +432,3 @@ def depth_direct(x, y, mass, Lx, Ly, support, kind, kp, out):
             if r2 < s2:
                 acc += mass[j] * kernel_w(kind, r2 * inv_s2, kp, np.float64)
         out[i] = acc * inv_s2
-

@@ -110,20 +110,41 @@ def _palindrome(half):
 SCHEMES = {
     s.name: s
     for s in (
-        Scheme("verlet", 2, "B", (0.5, 1.0, 0.5),
-               "Störmer–Verlet kick-drift-kick B(dt/2) A(dt) B(dt/2)"),
-        Scheme("verlet_aba", 2, "A", (0.5, 1.0, 0.5),
-               "Störmer–Verlet drift-kick-drift A(dt/2) B(dt) A(dt/2)"),
-        Scheme("yoshida4", 4, "B",
-               (_W1 / 2, _W1, (_W1 + _W0) / 2, _W0, (_W0 + _W1) / 2, _W1, _W1 / 2),
-               "Yoshida's triple jump of Verlet (order 4, 3 forces per step)"),
-        Scheme("blanes_moan4", 4, "A",
-               _palindrome((_BM_A[0], _BM_B[0], _BM_A[1], _BM_B[1], _BM_A[2], _BM_B3, _BM_A4)),
-               "Blanes & Moan S6, general order 4 (6 forces per step)"),
-        Scheme("blanes_moan4_nystrom", 4, "B",
-               _palindrome((_BMN_B[0], _BMN_A[0], _BMN_B[1], _BMN_A[1], _BMN_B[2], _BMN_A3,
-                            _BMN_B4)),
-               "Blanes & Moan SRKN6b, Nyström order 4 (6 forces per step)"),
+        Scheme(
+            "verlet",
+            2,
+            "B",
+            (0.5, 1.0, 0.5),
+            "Störmer–Verlet kick-drift-kick B(dt/2) A(dt) B(dt/2)",
+        ),
+        Scheme(
+            "verlet_aba",
+            2,
+            "A",
+            (0.5, 1.0, 0.5),
+            "Störmer–Verlet drift-kick-drift A(dt/2) B(dt) A(dt/2)",
+        ),
+        Scheme(
+            "yoshida4",
+            4,
+            "B",
+            (_W1 / 2, _W1, (_W1 + _W0) / 2, _W0, (_W0 + _W1) / 2, _W1, _W1 / 2),
+            "Yoshida's triple jump of Verlet (order 4, 3 forces per step)",
+        ),
+        Scheme(
+            "blanes_moan4",
+            4,
+            "A",
+            _palindrome((_BM_A[0], _BM_B[0], _BM_A[1], _BM_B[1], _BM_A[2], _BM_B3, _BM_A4)),
+            "Blanes & Moan S6, general order 4 (6 forces per step)",
+        ),
+        Scheme(
+            "blanes_moan4_nystrom",
+            4,
+            "B",
+            _palindrome((_BMN_B[0], _BMN_A[0], _BMN_B[1], _BMN_A[1], _BMN_B[2], _BMN_A3, _BMN_B4)),
+            "Blanes & Moan SRKN6b, Nyström order 4 (6 forces per step)",
+        ),
         Scheme("rk4", 4, "RK", (), "classical Runge–Kutta 4 (not symplectic, not reversible)"),
     )
 }
@@ -172,8 +193,9 @@ class Stepper:
         Chains of particles, followed on unwrapped coordinates (a splitting scheme only).
     """
 
-    def __init__(self, model, state, dt, scheme="verlet", reorder_every=16, tracers=None,
-                 chains=None):
+    def __init__(
+        self, model, state, dt, scheme="verlet", reorder_every=16, tracers=None, chains=None
+    ):
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"time step dt must be positive and finite, got {dt!r}")
         self.model = model
@@ -198,8 +220,11 @@ class Stepper:
         self.force_evaluations = 0
         if self.scheme.splitting:
             self._stages = [
-                (flow, c * self.dt,
-                 rotation_coefficients(model.f0, c * self.dt) if flow == "A" else None)
+                (
+                    flow,
+                    c * self.dt,
+                    rotation_coefficients(model.f0, c * self.dt) if flow == "A" else None,
+                )
                 for flow, c in self.scheme.stages()
             ]
 
@@ -225,8 +250,9 @@ class Stepper:
         ax, ay : ndarray
             The acceleration's components.
         """
-        ax, ay = self.sums.acceleration(out=(self.ax, self.ay) if out is None else out,
-                                        depth=depth, ndens=ndens)
+        ax, ay = self.sums.acceleration(
+            out=(self.ax, self.ay) if out is None else out, depth=depth, ndens=ndens
+        )
         self.force_evaluations += 1
         return ax, ay
 
@@ -368,8 +394,12 @@ class Stepper:
             count, and the loops'.
         """
         out = self.state.checkpoint()
-        out.update({"stepper_force_evaluations": np.int64(self.force_evaluations),
-                    "stepper_dt": np.float64(self.dt)})
+        out.update(
+            {
+                "stepper_force_evaluations": np.int64(self.force_evaluations),
+                "stepper_dt": np.float64(self.dt),
+            }
+        )
         if self.tracers is not None:
             out.update(self.tracers.checkpoint())
         if self.chains is not None:
@@ -399,8 +429,15 @@ class Stepper:
         state = State.restore(data)
         tracers = Tracers.restore(data) if "tracers_count" in data else None
         chains = ParticleChains.restore(data, state) if "chains_count" in data else None
-        out = cls(model, state, float(data["stepper_dt"]), scheme=scheme,
-                  reorder_every=reorder_every, tracers=tracers, chains=chains)
+        out = cls(
+            model,
+            state,
+            float(data["stepper_dt"]),
+            scheme=scheme,
+            reorder_every=reorder_every,
+            tracers=tracers,
+            chains=chains,
+        )
         out.force_evaluations = int(data["stepper_force_evaluations"])
         out.prime()  # the cached force, before the next step may reorder the storage
         return out
@@ -423,8 +460,7 @@ class Stepper:
         n = int(n)
         last_stage = len(self._stages) - 1 if self.scheme.splitting else -1
         for i in range(n):
-            if self.reorder_every and self.sums.cell_sorted and \
-                    s.nstep % self.reorder_every == 0:
+            if self.reorder_every and self.sums.cell_sorted and s.nstep % self.reorder_every == 0:
                 self._reorder()
             if self.scheme.splitting:
                 for j, (flow, t, rot) in enumerate(self._stages):
@@ -472,8 +508,10 @@ class Stepper:
         k3 = self._rhs(*y3)
         y4 = [a + dt * k for a, k in zip((x0, y0, u0, v0), k3)]
         k4 = self._rhs(*y4)
-        new = [a + dt / 6.0 * (p + 2 * q + 2 * r + w)
-               for a, p, q, r, w in zip((x0, y0, u0, v0), k1, k2, k3, k4)]
+        new = [
+            a + dt / 6.0 * (p + 2 * q + 2 * r + w)
+            for a, p, q, r, w in zip((x0, y0, u0, v0), k1, k2, k3, k4)
+        ]
         m = self.model
         s.x, s.y = wrap_array(new[0], m.Lx), wrap_array(new[1], m.Ly)
         s.u, s.v = new[2], new[3]

@@ -78,8 +78,7 @@ class PointBins:
         n = px.size
         if n > self._size or n < self._size // 4:
             self._size = n
-            self._xf, self._yf, self._xs, self._ys, self._spare = (np.empty(n)
-                                                                   for _ in range(5))
+            self._xf, self._yf, self._xs, self._ys, self._spare = (np.empty(n) for _ in range(5))
             self._cell_of, self._order = np.empty(n, np.int64), np.empty(n, np.int64)
             ncell = self.ncx * self.ncy
             self._hist = np.empty((max(1, min(8, n // max(1, ncell))), ncell), np.int64)
@@ -87,8 +86,18 @@ class PointBins:
         self.xs, self.ys, self.order = self._xs[:n], self._ys[:n], self._order[:n]
         _point_cells(px, py, self.Lx, self.Ly, self.ncx, self.ncy, xf, yf, cell_of)
         # the sort copies three arrays; the third (y again, into a spare) is not read
-        _counting_sort(cell_of, self.cell_start, self.order, self._hist, xf, yf, yf,
-                       self.xs, self.ys, self._spare[:n])
+        _counting_sort(
+            cell_of,
+            self.cell_start,
+            self.order,
+            self._hist,
+            xf,
+            yf,
+            yf,
+            self.xs,
+            self.ys,
+            self._spare[:n],
+        )
         return self
 
 
@@ -160,8 +169,27 @@ def point_gather(kind, form):
     fields = form == FIELDS
 
     @nb.njit(cache=True, parallel=True, fastmath=FAST)
-    def gather(pxs, pys, porder, pstart, xs, ys, ms, us, vs, qs, vols, cell_start, ncx, ncy,
-               Lx, Ly, support, kp, out):
+    def gather(
+        pxs,
+        pys,
+        porder,
+        pstart,
+        xs,
+        ys,
+        ms,
+        us,
+        vs,
+        qs,
+        vols,
+        cell_start,
+        ncx,
+        ncy,
+        Lx,
+        Ly,
+        support,
+        kp,
+        out,
+    ):
         if stamp < 0:  # never: the stamp is in the closure for numba's cache key
             return
         sigma = 1.0 / support
@@ -185,11 +213,11 @@ def point_gather(kind, form):
                 last = pstart[c + 1]
                 if first == last:
                     continue
-                n, ox, oy = copy_block(c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by,
-                                       bm, sigma, np.float64)
+                n, ox, oy = copy_block(
+                    c, ncx, ncy, Lx, Ly, cell_start, xs, ys, ms, bx, by, bm, sigma, np.float64
+                )
                 if fields:
-                    copy_block_values(c, ncx, ncy, cell_start, us, vs, qs, vols, bu, bv, bq,
-                                      bw)
+                    copy_block_values(c, ncx, ncy, cell_start, us, vs, qs, vols, bu, bv, bq, bw)
                 for p in range(first, last):
                     i = porder[p]
                     xi = block_coordinate(pxs[p], ox, sigma)
@@ -206,8 +234,7 @@ def point_gather(kind, form):
                         out[7, i] = r[7] * inv_s2
                         out[8, i] = r[8] * inv_s2
                     else:
-                        gx, gy = _force_sum(bx, by, bm, n, xi, yi, 0.0, kind, kp,
-                                            np.float64)
+                        gx, gy = _force_sum(bx, by, bm, n, xi, yi, 0.0, kind, kp, np.float64)
                         out[0, i] = gx * inv_s3
                         out[1, i] = gy * inv_s3
 
@@ -219,10 +246,27 @@ def _gather_at_points(form, cells, bins, kernel, px, py, us, vs, qs, vols, rows)
     if px.size == 0:
         return out
     b = bins.bin(px, py)
-    point_gather(kernel.kind, form)(b.xs, b.ys, b.order, b.cell_start, cells.xs, cells.ys,
-                                    cells.ms, us, vs, qs, vols, cells.cell_start, cells.ncx,
-                                    cells.ncy, cells.Lx, cells.Ly, kernel.support,
-                                    kernel.params, out)
+    point_gather(kernel.kind, form)(
+        b.xs,
+        b.ys,
+        b.order,
+        b.cell_start,
+        cells.xs,
+        cells.ys,
+        cells.ms,
+        us,
+        vs,
+        qs,
+        vols,
+        cells.cell_start,
+        cells.ncx,
+        cells.ncy,
+        cells.Lx,
+        cells.Ly,
+        kernel.support,
+        kernel.params,
+        out,
+    )
     return out
 
 
@@ -272,8 +316,9 @@ def grad_depth_at_points(cells, bins, kernel, px, py):
     """
     px = np.ascontiguousarray(px, dtype=np.float64).ravel()
     py = np.ascontiguousarray(py, dtype=np.float64).ravel()
-    g = _gather_at_points(GRAD, cells, bins, kernel, px, py, cells.ms, cells.ms, cells.ms,
-                          cells.ms, 2)
+    g = _gather_at_points(
+        GRAD, cells, bins, kernel, px, py, cells.ms, cells.ms, cells.ms, cells.ms, 2
+    )
     return g[0], g[1]
 
 

@@ -199,11 +199,12 @@ def laguerre(kind, t, F):
     if kind == GAUSSIAN_4:
         return F(2.0) - t, t - F(3.0)
     if kind == GAUSSIAN_6:
-        return (F(3.0) + t * (F(-3.0) + F(0.5) * t),
-                F(-6.0) + t * (F(4.0) + F(-0.5) * t))
+        return (F(3.0) + t * (F(-3.0) + F(0.5) * t), F(-6.0) + t * (F(4.0) + F(-0.5) * t))
     # GAUSSIAN_8
-    return (F(4.0) + t * (F(-6.0) + t * (F(2.0) + F(-1.0 / 6.0) * t)),
-            F(-10.0) + t * (F(10.0) + t * (F(-2.5) + F(1.0 / 6.0) * t)))
+    return (
+        F(4.0) + t * (F(-6.0) + t * (F(2.0) + F(-1.0 / 6.0) * t)),
+        F(-10.0) + t * (F(10.0) + t * (F(-2.5) + F(1.0 / 6.0) * t)),
+    )
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
@@ -229,13 +230,16 @@ def cut_polynomial(kind, u, p, F):
         ``C(u)`` and ``dC/du``, of the type ``F``.
     """
     if kind == GAUSSIAN_4:
-        return (p[2] + u * (p[3] + u * p[4]),
-                p[3] + u * (F(2.0) * p[4]))
+        return (p[2] + u * (p[3] + u * p[4]), p[3] + u * (F(2.0) * p[4]))
     if kind == GAUSSIAN_6:
-        return (p[2] + u * (p[3] + u * (p[4] + u * p[5])),
-                p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5])))
-    return (p[2] + u * (p[3] + u * (p[4] + u * (p[5] + u * p[6]))),
-            p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5] + u * (F(4.0) * p[6]))))
+        return (
+            p[2] + u * (p[3] + u * (p[4] + u * p[5])),
+            p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5])),
+        )
+    return (
+        p[2] + u * (p[3] + u * (p[4] + u * (p[5] + u * p[6]))),
+        p[3] + u * (F(2.0) * p[4] + u * (F(3.0) * p[5] + u * (F(4.0) * p[6]))),
+    )
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
@@ -462,8 +466,10 @@ class Kernel:
 
     def _real_space(self):
         if self.periodic:
-            raise ValueError(f"kernel {self.name!r} is defined by its Fourier series on the "
-                             "periodic box: it has no value at a distance (see spectral)")
+            raise ValueError(
+                f"kernel {self.name!r} is defined by its Fourier series on the "
+                "periodic box: it has no value at a distance (see spectral)"
+            )
 
     def value(self, r):
         """``W(r)`` for an array of distances.
@@ -555,27 +561,36 @@ class Kernel:
 
 def _wendland_c2(support):
     """Wendland C2: ``w = 7/pi (1-q)^4 (1+4q)``. Compact, C2, does not pair."""
-    return Kernel("wendland_c2", WENDLAND_C2, support, (7.0 / _PI, 0, 0, 0), True,
-                  _wendland_c2.__doc__)
+    return Kernel(
+        "wendland_c2", WENDLAND_C2, support, (7.0 / _PI, 0, 0, 0), True, _wendland_c2.__doc__
+    )
 
 
 def _wendland_c4(support):
     """Wendland C4: ``w = 9/pi (1-q)^6 (1 + 6q + 35/3 q^2)``. Compact, C4, does not pair."""
-    return Kernel("wendland_c4", WENDLAND_C4, support, (9.0 / _PI, 0, 0, 0), True,
-                  _wendland_c4.__doc__)
+    return Kernel(
+        "wendland_c4", WENDLAND_C4, support, (9.0 / _PI, 0, 0, 0), True, _wendland_c4.__doc__
+    )
 
 
 def _cubic_spline(support):
     """Cubic B-spline M4 with ``h = support/2``: ``w = 40/(7 pi) M4(2q)``. Pairs when wide."""
     norm = 40.0 / (7.0 * _PI)
-    return Kernel("cubic_spline", CUBIC_SPLINE, support, (norm, math.sqrt(6.0 * norm), 0, 0),
-                  True, _cubic_spline.__doc__)
+    return Kernel(
+        "cubic_spline",
+        CUBIC_SPLINE,
+        support,
+        (norm, math.sqrt(6.0 * norm), 0, 0),
+        True,
+        _cubic_spline.__doc__,
+    )
 
 
 def _check_order(name, order):
     if order not in ORDERS:
-        raise ValueError(f"{name} order must be one of {', '.join(map(str, ORDERS))}, got "
-                         f"{order!r}")
+        raise ValueError(
+            f"{name} order must be one of {', '.join(map(str, ORDERS))}, got {order!r}"
+        )
     return int(order)
 
 
@@ -586,16 +601,14 @@ def _laguerre_coefficients(m):
 
 def _upper_gamma(n, T):
     """``int_T^inf t^n e^-t dt = n! e^-T sum_{j<=n} T^j / j!``."""
-    return math.factorial(n) * math.exp(-T) * sum(T**j / math.factorial(j)
-                                                  for j in range(n + 1))
+    return math.factorial(n) * math.exp(-T) * sum(T**j / math.factorial(j) for j in range(n + 1))
 
 
 def _moment(m, j, T):
     """``int_0^T t^j e^-t L^(1)_{m-1}(t) dt`` for ``j < m``: the whole integral (1 for
     ``j = 0``, 0 for ``0 < j < m``: the vanishing moments) less the tail beyond ``T``."""
     coef = _laguerre_coefficients(m)
-    return (1.0 if j == 0 else 0.0) - sum(c * _upper_gamma(n + j, T)
-                                          for n, c in enumerate(coef))
+    return (1.0 if j == 0 else 0.0) - sum(c * _upper_gamma(n + j, T) for n, c in enumerate(coef))
 
 
 def _gaussian(support, width=None, order=2):
@@ -620,8 +633,9 @@ def _gaussian(support, width=None, order=2):
     g1 = float(exp_neg(1.0 / beta2, np.float64))
     # N = int 2 pi q w_t dq = pi beta^2 (1 - g1) - pi g1 + pi g'(1)/4, g'(1) = -2 g1 / beta^2
     norm = _PI * beta2 * (1.0 - g1) - _PI * g1 - _PI * g1 / (2.0 * beta2)
-    return Kernel("gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1), False,
-                  _gaussian.__doc__)
+    return Kernel(
+        "gaussian", GAUSSIAN, support, (1.0 / norm, 1.0 / beta2, g1), False, _gaussian.__doc__
+    )
 
 
 def _gaussian_high(support, width, order):
@@ -673,7 +687,7 @@ def _imq(support, R=None, c=1.0):
     rho2 = (R / support) ** 2
     c2 = c * c
     g1 = 1.0 / math.sqrt(1.0 / rho2 + c2)
-    dg1 = -g1**3 / rho2
+    dg1 = -(g1**3) / rho2
     integral = 2.0 * _PI * rho2 * (math.sqrt(1.0 / rho2 + c2) - c)
     norm = integral - _PI * g1 + _PI * dg1 / 4.0
     return Kernel("imq", IMQ, support, (1.0 / norm, 1.0 / rho2, c2, g1), False, _imq.__doc__)
@@ -712,8 +726,14 @@ def _periodic_gaussian(support, width=None, order=2):
         width = support / 4.0
     if not 0.0 < width:
         raise ValueError(f"periodic_gaussian width must be positive, got {width!r}")
-    out = PeriodicKernel("periodic_gaussian", PERIODIC_GAUSSIAN, support, (width, order),
-                         False, _periodic_gaussian.__doc__)
+    out = PeriodicKernel(
+        "periodic_gaussian",
+        PERIODIC_GAUSSIAN,
+        support,
+        (width, order),
+        False,
+        _periodic_gaussian.__doc__,
+    )
     out.order = order
     return out
 
@@ -733,8 +753,9 @@ def _periodic_imq(support, R=None, c=1.0):
         R = support / 2.5
     if not (R > 0.0 and c > 0.0):
         raise ValueError(f"periodic_imq needs R > 0 and c > 0, got R={R!r}, c={c!r}")
-    return PeriodicKernel("periodic_imq", PERIODIC_IMQ, support, (R, c), False,
-                          _periodic_imq.__doc__)
+    return PeriodicKernel(
+        "periodic_imq", PERIODIC_IMQ, support, (R, c), False, _periodic_imq.__doc__
+    )
 
 
 KERNELS = {
@@ -751,8 +772,10 @@ KERNELS = {
 PERIODIC = tuple(name for name, f in KERNELS.items() if f.__name__.startswith("_periodic"))
 
 #: the keyword parameters of each kernel (``make_kernel(name, support, **params)``)
-KERNEL_PARAMETERS = {name: tuple(p for p in inspect.signature(f).parameters if p != "support")
-                     for name, f in KERNELS.items()}
+KERNEL_PARAMETERS = {
+    name: tuple(p for p in inspect.signature(f).parameters if p != "support")
+    for name, f in KERNELS.items()
+}
 
 
 #: the default support of each kernel, in mean particle spacings, chosen on the measured

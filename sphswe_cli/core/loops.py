@@ -202,8 +202,15 @@ class TracerLoop:
             new = []
             for a in (self.x, self.y, self.u, self.v):
                 # the cubic through l-1, l, l+1, l+2 at the middle of l, l+1
-                new.append((-np.roll(a, 1)[long] + 9 * a[long] + 9 * np.roll(a, -1)[long]
-                            - np.roll(a, -2)[long]) / 16.0)
+                new.append(
+                    (
+                        -np.roll(a, 1)[long]
+                        + 9 * a[long]
+                        + 9 * np.roll(a, -1)[long]
+                        - np.roll(a, -2)[long]
+                    )
+                    / 16.0
+                )
             at = long + 1
             self.x = np.insert(self.x, at, new[0])
             self.y = np.insert(self.y, at, new[1])
@@ -246,7 +253,8 @@ class TracerLoop:
         out = {prefix + a: getattr(self, a).copy() for a in self._ARRAYS}
         out[prefix + "capped"] = np.bool_(self.capped)
         out[prefix + "refine_length"] = np.float64(
-            np.nan if self.refine_length is None else self.refine_length)
+            np.nan if self.refine_length is None else self.refine_length
+        )
         out[prefix + "max_points"] = np.int64(self.max_points)
         return out
 
@@ -267,9 +275,14 @@ class TracerLoop:
             The loop, bit for bit.
         """
         rl = float(data[prefix + "refine_length"])
-        lp = cls(data[prefix + "x"], data[prefix + "y"], data[prefix + "u"], data[prefix + "v"],
-                 refine_length=None if np.isnan(rl) else rl,
-                 max_points=int(data[prefix + "max_points"]))
+        lp = cls(
+            data[prefix + "x"],
+            data[prefix + "y"],
+            data[prefix + "u"],
+            data[prefix + "v"],
+            refine_length=None if np.isnan(rl) else rl,
+            max_points=int(data[prefix + "max_points"]),
+        )
         lp.ax, lp.ay = np.array(data[prefix + "ax"]), np.array(data[prefix + "ay"])
         lp.capped = bool(data[prefix + "capped"])
         return lp
@@ -369,9 +382,11 @@ class Tracers:
         dict of str to ndarray
             The loops' arrays, their count, ``c0``, ``f0`` and whether the forces are valid.
         """
-        out = {prefix + "count": np.int64(len(self.loops)),
-               prefix + "c0_f0": np.array([self.c0, self.f0]),
-               prefix + "forces_valid": np.bool_(self.forces_valid)}
+        out = {
+            prefix + "count": np.int64(len(self.loops)),
+            prefix + "c0_f0": np.array([self.c0, self.f0]),
+            prefix + "forces_valid": np.bool_(self.forces_valid),
+        }
         for j, lp in enumerate(self.loops):
             out.update(lp.checkpoint(f"{prefix}{j}_"))
         return out
@@ -393,8 +408,9 @@ class Tracers:
             The loops, bit for bit.
         """
         c0, f0 = data[prefix + "c0_f0"]
-        loops = [TracerLoop.restore(data, f"{prefix}{j}_")
-                 for j in range(int(data[prefix + "count"]))]
+        loops = [
+            TracerLoop.restore(data, f"{prefix}{j}_") for j in range(int(data[prefix + "count"]))
+        ]
         out = cls(loops, float(c0), float(f0))
         out.forces_valid = bool(data[prefix + "forces_valid"])
         return out
@@ -423,8 +439,9 @@ class ParticleChains:
     def __init__(self, chains, state, Lx, Ly, near=None):
         self.chains = [np.asarray(c, dtype=np.int64) for c in chains]
         self.Lx, self.Ly = float(Lx), float(Ly)
-        self.members = np.unique(np.concatenate(self.chains)) if self.chains else \
-            np.zeros(0, np.int64)
+        self.members = (
+            np.unique(np.concatenate(self.chains)) if self.chains else np.zeros(0, np.int64)
+        )
         self._index = [np.searchsorted(self.members, c) for c in self.chains]
         self.reindex(state)
         # float64 whatever the state's precision: the unwrapped positions accumulate
@@ -449,8 +466,10 @@ class ParticleChains:
         dict of str to ndarray
             The chains' members, the box and the unwrapped positions (copies).
         """
-        out = {prefix + "count": np.int64(len(self.chains)),
-               prefix + "box": np.array([self.Lx, self.Ly])}
+        out = {
+            prefix + "count": np.int64(len(self.chains)),
+            prefix + "box": np.array([self.Lx, self.Ly]),
+        }
         for j, c in enumerate(self.chains):
             out[f"{prefix}{j}_ids"] = c.copy()
         for name in ("last_x", "last_y", "ux", "uy"):
@@ -476,8 +495,9 @@ class ParticleChains:
             The chains, bit for bit.
         """
         out = cls.__new__(cls)
-        out.chains = [np.array(data[f"{prefix}{j}_ids"])
-                      for j in range(int(data[prefix + "count"]))]
+        out.chains = [
+            np.array(data[f"{prefix}{j}_ids"]) for j in range(int(data[prefix + "count"]))
+        ]
         out.Lx, out.Ly = (float(v) for v in data[prefix + "box"])
         out.members = np.unique(np.concatenate(out.chains))
         out._index = [np.searchsorted(out.members, c) for c in out.chains]
@@ -614,8 +634,9 @@ class LoopSet:
         ndarray of bool
             True for a capped tracer loop; False for a chain.
         """
-        return np.array([kind == TRACER and self.tracers.loops[j].capped
-                         for kind, j in self.specs], dtype=bool)
+        return np.array(
+            [kind == TRACER and self.tracers.loops[j].capped for kind, j in self.specs], dtype=bool
+        )
 
     def folded(self, state):
         """Per loop: whether the loop crosses itself (:func:`crossings`).
@@ -630,8 +651,7 @@ class LoopSet:
         ndarray of bool
             One flag per loop.
         """
-        return np.array([crossings(x, y) > 0 for x, y, _, _ in self.points(state)],
-                        dtype=bool)
+        return np.array([crossings(x, y) > 0 for x, y, _, _ in self.points(state)], dtype=bool)
 
     def capacity(self):
         """The most points any loop can hold.
@@ -641,8 +661,10 @@ class LoopSet:
         int
             The largest of the tracer loops' limits and the chains' sizes.
         """
-        return max(self.tracers.loops[j].max_points if kind == TRACER else
-                   self.chains.chains[j].size for kind, j in self.specs)
+        return max(
+            self.tracers.loops[j].max_points if kind == TRACER else self.chains.chains[j].size
+            for kind, j in self.specs
+        )
 
     def circulations(self, state, f0):
         """Per-loop arrays: both circulation forms, relative circulation, area, points.
@@ -662,8 +684,10 @@ class LoopSet:
         """
         pts = self.points(state)
         circ = [circulation(x, y, u, v, f0) for x, y, u, v in pts]
-        return {"circulation_left": np.array([c[0] for c in circ]),
-                "circulation_trapezoid": np.array([c[1] for c in circ]),
-                "relative_circulation": np.array([c[2] for c in circ]),
-                "loop_area": np.array([c[3] for c in circ]),
-                "loop_npoints": np.array([p[0].size for p in pts], dtype="i4")}
+        return {
+            "circulation_left": np.array([c[0] for c in circ]),
+            "circulation_trapezoid": np.array([c[1] for c in circ]),
+            "relative_circulation": np.array([c[2] for c in circ]),
+            "loop_area": np.array([c[3] for c in circ]),
+            "loop_npoints": np.array([p[0].size for p in pts], dtype="i4"),
+        }

@@ -46,8 +46,9 @@ class Model:
         kept and the NUFFTs' tolerance follow from it. Default :data:`DEFAULT_TOLERANCE`.
     """
 
-    def __init__(self, *, Lx, Ly, kernel, c0, f0=0.0, momentum="3.6", evaluation="direct",
-                 tolerance=None):
+    def __init__(
+        self, *, Lx, Ly, kernel, c0, f0=0.0, momentum="3.6", evaluation="direct", tolerance=None
+    ):
         if not (Lx > 0 and Ly > 0):
             raise ValueError(f"box sides must be positive, got Lx={Lx!r}, Ly={Ly!r}")
         if not c0 > 0:
@@ -61,8 +62,9 @@ class Model:
         if evaluation not in EVALUATIONS:
             raise ValueError(f"evaluation must be one of {EVALUATIONS}, got {evaluation!r}")
         if kernel.periodic and evaluation != "spectral":
-            raise ValueError(f"kernel {kernel.name} is a Fourier series: it needs "
-                             "evaluation 'spectral'")
+            raise ValueError(
+                f"kernel {kernel.name} is a Fourier series: it needs evaluation 'spectral'"
+            )
         if evaluation == "direct":
             check_support(kernel.support, Lx, Ly)
         self.Lx = float(Lx)
@@ -97,8 +99,7 @@ class Model:
         if self.evaluation != "spectral":
             raise ValueError("direct sums have no Fourier modes")
         if particles not in self._modes:
-            self._modes[particles] = Modes(self.kernel, self.Lx, self.Ly, self.tolerance,
-                                           particles)
+            self._modes[particles] = Modes(self.kernel, self.Lx, self.Ly, self.tolerance, particles)
         return self._modes[particles]
 
     @property
@@ -124,9 +125,16 @@ class Model:
         Model
             The copy, sharing this model's Fourier modes.
         """
-        out = Model(Lx=self.Lx, Ly=self.Ly, kernel=self.kernel, c0=self.c0, f0=f0,
-                    momentum=self.momentum, evaluation=self.evaluation,
-                    tolerance=self.tolerance)
+        out = Model(
+            Lx=self.Lx,
+            Ly=self.Ly,
+            kernel=self.kernel,
+            c0=self.c0,
+            f0=f0,
+            momentum=self.momentum,
+            evaluation=self.evaluation,
+            tolerance=self.tolerance,
+        )
         out._modes = self._modes  # the same modes: they depend on neither f0 nor time
         return out
 
@@ -204,7 +212,7 @@ class State:
 
     @property
     def precision(self):
-        """"float64" or "float32": the float type of positions, velocities and masses."""
+        """ "float64" or "float32": the float type of positions, velocities and masses."""
         return self.x.dtype.name
 
     def astype(self, precision, *, box):
@@ -225,8 +233,9 @@ class State:
         """
         if precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-        x, y, u, v, m = (np.array(a, dtype=precision) for a in
-                         (self.x, self.y, self.u, self.v, self.mass))
+        x, y, u, v, m = (
+            np.array(a, dtype=precision) for a in (self.x, self.y, self.u, self.v, self.mass)
+        )
         x[x >= box[0]] = 0.0
         y[y >= box[1]] = 0.0
         return State(x, y, u, v, m, self.pv.copy(), self.ident.copy(), self.t, self.nstep)
@@ -296,8 +305,17 @@ class State:
         State
             The copy, in the same storage order.
         """
-        return State(self.x.copy(), self.y.copy(), self.u.copy(), self.v.copy(),
-                     self.mass.copy(), self.pv.copy(), self.ident.copy(), self.t, self.nstep)
+        return State(
+            self.x.copy(),
+            self.y.copy(),
+            self.u.copy(),
+            self.v.copy(),
+            self.mass.copy(),
+            self.pv.copy(),
+            self.ident.copy(),
+            self.t,
+            self.nstep,
+        )
 
     #: the arrays of a checkpoint, in storage order
     ARRAYS = ("x", "y", "u", "v", "mass", "pv", "ident")

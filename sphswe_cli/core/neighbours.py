@@ -221,8 +221,18 @@ class CellList:
         """
         if not ids_ready:
             _cell_ids(x, y, self.Lx, self.Ly, self.ncx, self.ncy, self.cell_of)
-        _counting_sort(self.cell_of, self.cell_start, self.order, self.hist, x, y, mass,
-                       self.xs, self.ys, self.ms)
+        _counting_sort(
+            self.cell_of,
+            self.cell_start,
+            self.order,
+            self.hist,
+            x,
+            y,
+            mass,
+            self.xs,
+            self.ys,
+            self.ms,
+        )
 
     def args(self):
         """The arrays and sizes the gather loops take, in their order.
@@ -234,8 +244,17 @@ class CellList:
             list's precision, ``order`` (n,) int64, ``cell_start`` (ncx * ncy + 1,) int64, the
             grid's shape and the box's sides.
         """
-        return (self.xs, self.ys, self.ms, self.order, self.cell_start, self.ncx, self.ncy,
-                self.Lx, self.Ly)
+        return (
+            self.xs,
+            self.ys,
+            self.ms,
+            self.order,
+            self.cell_start,
+            self.ncx,
+            self.ncy,
+            self.Lx,
+            self.Ly,
+        )
 
 
 @nb.njit(cache=True, parallel=True)
@@ -266,7 +285,7 @@ def reorder(order, arrays):
     for a in arrays:
         if a.dtype.itemsize > 8 or a.size != order.size:
             raise TypeError("reorder expects arrays of the order's size, items of <= 8 bytes")
-        buf = scratch[:a.dtype.itemsize * a.size].view(a.dtype)
+        buf = scratch[: a.dtype.itemsize * a.size].view(a.dtype)
         _permute_into(order, a, buf)
         a[:] = buf
 

@@ -102,8 +102,16 @@ RESOLVED_FACTOR = 1e3
 #: ``s``; the truncated Gaussians and IMQ keep value and slope at the cut, and their second
 #: derivative jumps there (``tests/integration/test_spectral.py`` checks each against the
 #: quadrature)
-DECAY_POWER = {WENDLAND_C2: 5.0, WENDLAND_C4: 7.0, CUBIC_SPLINE: 4.5, GAUSSIAN: 3.5,
-               GAUSSIAN_4: 3.5, GAUSSIAN_6: 3.5, GAUSSIAN_8: 3.5, IMQ: 3.5}
+DECAY_POWER = {
+    WENDLAND_C2: 5.0,
+    WENDLAND_C4: 7.0,
+    CUBIC_SPLINE: 4.5,
+    GAUSSIAN: 3.5,
+    GAUSSIAN_4: 3.5,
+    GAUSSIAN_6: 3.5,
+    GAUSSIAN_8: 3.5,
+    IMQ: 3.5,
+}
 #: the quadrature of a compact kernel's transform stops where the transform follows its power
 #: law: where the largest, the mean and the root-mean-square ``|What| k^p`` of three octaves
 #: in a row (the first above ``k s = 16``) agree to this fraction
@@ -168,7 +176,8 @@ class _Tail:
             self.values = values
             self.power = power
             self.peak, self.mean, self.rms = (
-                last * max(1.0, last / before) for last, before in zip(stats[-1], stats[-2]))
+                last * max(1.0, last / before) for last, before in zip(stats[-1], stats[-2])
+            )
             return
         # the quadrature no longer resolves the transform beyond kr (or gave up there)
         n = int(round(kr / self.dk)) if kr is not None else 0
@@ -198,7 +207,7 @@ class _Tail:
         k = self.dk * np.arange(m + 1, n + 1)
         out = []
         for c, e in ((self.peak, 1), (self.mean, 1), (self.rms, 2)):
-            out.append(np.concatenate([self.values[:m] ** e, (c * k ** -self.power) ** e]))
+            out.append(np.concatenate([self.values[:m] ** e, (c * k**-self.power) ** e]))
         return out
 
     def beyond(self, K, m, square=False):
@@ -206,13 +215,12 @@ class _Tail:
         closed form (infinite where the power law falls too slowly to converge)."""
         c, p = (self.rms**2, 2.0 * self.power) if square else (self.mean, self.power)
         e = p - m - 1.0
-        return c * K ** -e / e if e > 0.0 else math.inf
+        return c * K**-e / e if e > 0.0 else math.inf
 
 
 def _agree(stats):
     """Whether two octaves' ``(max, mean, rms)`` agree to :data:`ASYMPTOTE_AGREEMENT`."""
-    return len(stats) == 2 and all(abs(a / b - 1.0) <= ASYMPTOTE_AGREEMENT
-                                   for a, b in zip(*stats))
+    return len(stats) == 2 and all(abs(a / b - 1.0) <= ASYMPTOTE_AGREEMENT for a, b in zip(*stats))
 
 
 _TAILS = {}
@@ -267,8 +275,9 @@ def _periodic_beyond(kernel, K, m, square=False):
             for i in range(terms):
                 for j in range(terms):
                     s = i + j + 0.5 * (m + 1)
-                    total += (2.0**-s * _upper_gamma(s, 2.0 * A)
-                              / (math.factorial(i) * math.factorial(j)))
+                    total += (
+                        2.0**-s * _upper_gamma(s, 2.0 * A) / (math.factorial(i) * math.factorial(j))
+                    )
         else:
             for n in range(terms):
                 total += _upper_gamma(n + 0.5 * (m + 1), A) / math.factorial(n)
@@ -373,7 +382,8 @@ def _cutoff(kernel, tolerance, kmin, area_per_particle, reach=1.0):
 
         def above(f, rest):  # int_k^inf f: the trapezoidal rule to kmax, rest beyond
             return rest + np.concatenate(
-                [np.cumsum((0.5 * (f[1:] + f[:-1]) * dk)[::-1])[::-1], [0.0]])
+                [np.cumsum((0.5 * (f[1:] + f[:-1]) * dk)[::-1])[::-1], [0.0]]
+            )
 
         with np.errstate(invalid="ignore"):  # (an infinite tail: every sample fails)
             noise_w = 4.0 * np.sqrt(a * above(k * square, beyond(1, True)))
@@ -381,8 +391,10 @@ def _cutoff(kernel, tolerance, kmin, area_per_particle, reach=1.0):
             near_w = NEAR_FACTOR * a * above(k * mean, beyond(1))
             near_g = NEAR_FACTOR * a * above(k * k * mean, beyond(2))
         tw, tg = tolerance * ref_w, tolerance * ref_g
-        bad = np.nonzero((np.maximum.reduce([peak, noise_w, near_w]) > tw)
-                         | (np.maximum.reduce([g, noise_g, near_g]) > tg))[0]
+        bad = np.nonzero(
+            (np.maximum.reduce([peak, noise_w, near_w]) > tw)
+            | (np.maximum.reduce([g, noise_g, near_g]) > tg)
+        )[0]
         if not bad.size:
             return float(k[0]), ref_g
         if bad[-1] < k.size - 1:
@@ -393,12 +405,14 @@ def _cutoff(kernel, tolerance, kmin, area_per_particle, reach=1.0):
                 raise ValueError(
                     f"the transform of kernel {kernel.name} falls like k^-{tail.power:.3g}, "
                     f"too slowly for its tails to fall to the tolerance {tolerance:g}: a "
-                    "tolerance it cannot reach")
+                    "tolerance it cannot reach"
+                )
             return dk * math.ceil(K / dk), ref_g
         if kmax * length > 2**16:
             raise ValueError(
                 f"the transform of kernel {kernel.name} has not fallen to the tolerance "
-                f"{tolerance:g} by k = {kmax:.3g}: a tolerance it cannot reach")
+                f"{tolerance:g} by k = {kmax:.3g}: a tolerance it cannot reach"
+            )
         n *= 2
 
 
@@ -407,13 +421,16 @@ def _power_law_cut(tail, tw, tg, a):
     power law (``K`` beyond the end of its quadrature): each test is ``A K^-e <= T``."""
     p = tail.power
     # (coefficient, e, T, whether the coefficient is divided by e: a tail's integral)
-    tests = [(tail.peak, p, tw, False), (tail.peak, p - 1.0, tg, False),  # single modes
-             # noise: (4 sqrt(a int))^2 <= T^2, int = rms^2 K^-(2p - m - 1) / (2p - m - 1)
-             (16.0 * a * tail.rms**2, 2.0 * p - 2.0, tw * tw, True),
-             (16.0 * a * tail.rms**2, 2.0 * p - 4.0, tg * tg, True),
-             # near pairs: NEAR_FACTOR a mean K^-(p - m - 1) / (p - m - 1)
-             (NEAR_FACTOR * a * tail.mean, p - 2.0, tw, True),
-             (NEAR_FACTOR * a * tail.mean, p - 3.0, tg, True)]
+    tests = [
+        (tail.peak, p, tw, False),
+        (tail.peak, p - 1.0, tg, False),  # single modes
+        # noise: (4 sqrt(a int))^2 <= T^2, int = rms^2 K^-(2p - m - 1) / (2p - m - 1)
+        (16.0 * a * tail.rms**2, 2.0 * p - 2.0, tw * tw, True),
+        (16.0 * a * tail.rms**2, 2.0 * p - 4.0, tg * tg, True),
+        # near pairs: NEAR_FACTOR a mean K^-(p - m - 1) / (p - m - 1)
+        (NEAR_FACTOR * a * tail.mean, p - 2.0, tw, True),
+        (NEAR_FACTOR * a * tail.mean, p - 3.0, tg, True),
+    ]
     K = 0.0
     for coef, e, t, integral in tests:
         if coef <= 0.0:
@@ -477,13 +494,13 @@ class Modes:
     def __init__(self, kernel, Lx, Ly, tolerance, particles):
         lo, hi = TOLERANCE_RANGE
         if not lo <= tolerance <= hi:
-            raise ValueError(f"spectral tolerance must lie in [{lo:g}, {hi:g}], got "
-                             f"{tolerance!r}")
+            raise ValueError(f"spectral tolerance must lie in [{lo:g}, {hi:g}], got {tolerance!r}")
         self.tolerance = float(tolerance)
         kmin = 2.0 * math.pi / max(Lx, Ly)
         self.particles = int(particles)
-        self.cutoff, self.grad_scale = _cutoff(kernel, tolerance, kmin,
-                                               Lx * Ly / max(1, self.particles))
+        self.cutoff, self.grad_scale = _cutoff(
+            kernel, tolerance, kmin, Lx * Ly / max(1, self.particles)
+        )
         self.n1 = max(1, int(math.ceil(self.cutoff * Lx / (2.0 * math.pi))))
         self.n2 = max(1, int(math.ceil(self.cutoff * Ly / (2.0 * math.pi))))
         self.shape = (2 * self.n1 + 1, 2 * self.n2 + 1)
@@ -492,7 +509,8 @@ class Modes:
                 f"kernel {kernel.name} needs {_count(self.shape[0])} x "
                 f"{_count(self.shape[1])} Fourier modes "
                 f"on this box for the tolerance {tolerance:g}, more than {MAX_MODES:,}: "
-                "widen the kernel, loosen the tolerance, or sum it directly")
+                "widen the kernel, loosen the tolerance, or sum it directly"
+            )
         self.eps = nufft_eps(self.tolerance)  # the NUFFTs' own relative error
         self.floor = NUFFT_FLOOR_PER_MODE * max(self.shape)
         if self.eps < FLOOR_MARGIN * self.floor:
@@ -502,7 +520,8 @@ class Modes:
                 f"the NUFFTs cannot reach it with {self.shape[0]} x {self.shape[1]} modes: "
                 f"finufft's rounding floor grows with the modes a side (about "
                 f"{self.floor:.2g} here, where {self.eps:.2g} is needed); the tightest "
-                f"tolerance this kernel and box allow is about {reachable:g}")
+                f"tolerance this kernel and box allow is about {reachable:g}"
+            )
         self.kx = (2.0 * math.pi / Lx) * np.arange(-self.n1, self.n1 + 1)[:, None]
         self.ky = (2.0 * math.pi / Ly) * np.arange(-self.n2, self.n2 + 1)[None, :]
         self._kernel, self._area = kernel, Lx * Ly
@@ -527,8 +546,11 @@ class Modes:
         dict
             ``modes`` (the grid's shape), ``nufft_tolerance`` and ``cutoff_wavenumber``.
         """
-        return {"modes": list(self.shape), "nufft_tolerance": self.eps,
-                "cutoff_wavenumber": self.cutoff}
+        return {
+            "modes": list(self.shape),
+            "nufft_tolerance": self.eps,
+            "cutoff_wavenumber": self.cutoff,
+        }
 
 
 # -- the sums ------------------------------------------------------------------------------
@@ -579,8 +601,10 @@ class SpectralSums:
         self.state = state
         self.modes = model.spectral_modes(state.n)
         self._plans = {}
-        width = min(ORDER_CELL_SPACINGS * mean_spacing(max(1, state.n), model.Lx, model.Ly),
-                    0.49 * min(model.Lx, model.Ly))
+        width = min(
+            ORDER_CELL_SPACINGS * mean_spacing(max(1, state.n), model.Lx, model.Ly),
+            0.49 * min(model.Lx, model.Ly),
+        )
         self._cells = CellList(state.n, width, model.Lx, model.Ly, state.precision)
         self._ids_ready = False
         self._mass_coef = self._number_coef = None
@@ -649,8 +673,9 @@ class SpectralSums:
         out = np.empty(s.n, s.precision) if out is None else out
         if weights is None:  # as the force's pass computes it (:meth:`acceleration`)
             cm = self._masses()
-            out[:] = self._type2_packed(self._particles(),
-                                        [(cm, None), (self._number_coef, None)])[0].real
+            out[:] = self._type2_packed(self._particles(), [(cm, None), (self._number_coef, None)])[
+                0
+            ].real
             return out
         coef = self._type1([np.asarray(weights, dtype=np.float64)])[0]
         out[:] = self._type2(self._particles(), [(coef, None)])[0]
@@ -735,8 +760,9 @@ class SpectralSums:
             The number density at each storage slot.
         """
         self._masses()
-        rest = self._type2_packed(self._particles(),
-                                  [(self._mass_coef, None), (self._number_coef, None)])[0]
+        rest = self._type2_packed(
+            self._particles(), [(self._mass_coef, None), (self._number_coef, None)]
+        )[0]
         return np.ascontiguousarray(rest.imag)
 
     def fields_at(self, x, y, *, shepard=False, ndens=None):
@@ -766,8 +792,16 @@ class SpectralSums:
                 ndens = self.number_density()
             strengths.append(1.0 / np.asarray(ndens, dtype=np.float64))
         c = self._type1(strengths)
-        fields = [(c[0], None), (c[1], None), (c[2], None), (c[3], None), (c[0], "x"),
-                  (c[0], "y"), (c[1], "y"), (c[2], "x")]
+        fields = [
+            (c[0], None),
+            (c[1], None),
+            (c[2], None),
+            (c[3], None),
+            (c[0], "x"),
+            (c[0], "y"),
+            (c[1], "y"),
+            (c[2], "x"),
+        ]
         if shepard:
             fields.append((c[4], None))
         res = self._type2(self._folded(x, y), fields)
@@ -793,8 +827,10 @@ class SpectralSums:
             if self._complex_mass is None:  # (kept until the storage is permuted)
                 self._complex_mass = np.asarray(self.state.mass, dtype=np.float64) + 1j
             self._mass_coef, self._number_coef = self._type1(
-                [self.state.mass, None], packed=[self._complex_mass],
-                out=self._buffer("masses", self.modes.shape))
+                [self.state.mass, None],
+                packed=[self._complex_mass],
+                out=self._buffer("masses", self.modes.shape),
+            )
         return self._mass_coef
 
     def _buffer(self, key, shape):
@@ -812,9 +848,12 @@ class SpectralSums:
         of one field into one complex transform (``f_x + i f_y``)."""
         if self._factors is None:
             md = self.modes
-            self._factors = {None: md.weights, "x": 1j * md.kx * md.weights,
-                             "y": 1j * md.ky * md.weights,
-                             "xy": (1j * md.kx - md.ky) * md.weights}
+            self._factors = {
+                None: md.weights,
+                "x": 1j * md.kx * md.weights,
+                "y": 1j * md.ky * md.weights,
+                "xy": (1j * md.kx - md.ky) * md.weights,
+            }
         return self._factors[derivative]
 
     def _particles(self):
@@ -823,8 +862,9 @@ class SpectralSums:
             s, m = self.state, self.model
             xs, ys = self._buffers.get("positions") or (np.empty(s.n), np.empty(s.n))
             self._buffers["positions"] = xs, ys
-            self._scaled_finite = _scale_into(s.x, s.y, 2.0 * math.pi / m.Lx,
-                                              2.0 * math.pi / m.Ly, xs, ys)
+            self._scaled_finite = _scale_into(
+                s.x, s.y, 2.0 * math.pi / m.Lx, 2.0 * math.pi / m.Ly, xs, ys
+            )
             self._scaled = (xs, ys)  # a new tuple: the plans set their points again
         return self._scaled
 
@@ -834,8 +874,7 @@ class SpectralSums:
         y = np.ascontiguousarray(y, dtype=np.float64).ravel()
         if x.shape != y.shape:
             raise ValueError(f"x and y must have the same size, got {x.size} and {y.size}")
-        return (np.mod(x, m.Lx) * (2.0 * math.pi / m.Lx),
-                np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
+        return (np.mod(x, m.Lx) * (2.0 * math.pi / m.Lx), np.mod(y, m.Ly) * (2.0 * math.pi / m.Ly))
 
     def _plan(self, kind, count, points):
         """finufft's plan of this type for ``count`` transforms, holding ``points``.
@@ -850,9 +889,15 @@ class SpectralSums:
         ordered = kind == 2 and points is self._scaled
         key = (kind, count, threads, ordered)
         if key not in self._plans:
-            self._plans[key] = finufft.Plan(kind, self.modes.shape, n_trans=count,
-                                            eps=self.modes.eps, isign=-1 if kind == 1 else 1,
-                                            nthreads=threads, spread_sort=0 if ordered else 2)
+            self._plans[key] = finufft.Plan(
+                kind,
+                self.modes.shape,
+                n_trans=count,
+                eps=self.modes.eps,
+                isign=-1 if kind == 1 else 1,
+                nthreads=threads,
+                spread_sort=0 if ordered else 2,
+            )
         plan = self._plans[key]
         if self._points_of.get(key) is not points:
             plan.setpts(*points)
@@ -871,15 +916,17 @@ class SpectralSums:
         if not self._scaled_finite:
             return [np.full(self.modes.shape, np.nan + 0j) for _ in strengths]
         done = list(packed or ())
-        pairs = done + [np.asarray(strengths[i], dtype=np.float64) + 1j * strengths[i + 1]
-                        for i in range(2 * len(done), len(strengths) - 1, 2)]
+        pairs = done + [
+            np.asarray(strengths[i], dtype=np.float64) + 1j * strengths[i + 1]
+            for i in range(2 * len(done), len(strengths) - 1, 2)
+        ]
         if len(strengths) % 2:
             pairs.append(np.asarray(strengths[-1], dtype=np.complex128))
         plan = self._plan(1, len(pairs), points)
         out = plan.execute(np.stack(pairs) if len(pairs) > 1 else pairs[0], out=out)
         out = out if len(pairs) > 1 else out[None]
         coef = []
-        for c in out[:len(strengths) // 2]:
+        for c in out[: len(strengths) // 2]:
             flipped = np.conj(c[::-1, ::-1])  # conj c(-kappa)
             coef += [0.5 * (c + flipped), -0.5j * (c - flipped)]
         if len(strengths) % 2:
@@ -898,7 +945,7 @@ class SpectralSums:
         sums = []
         for o in self._type2_packed(points, fields):
             sums += [np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)]
-        return sums[:len(fields)]
+        return sums[: len(fields)]
 
     def _type2_packed(self, points, fields):
         """The sums of :meth:`_type2`, two fields to a complex row (the first the real part),
@@ -920,8 +967,13 @@ class SpectralSums:
             elif c2 is None:
                 _product(c1.ravel(), self._factor(d1).ravel(), data[i].ravel())
             else:
-                _pair_product(c1.ravel(), self._factor(d1).ravel(), c2.ravel(),
-                              self._factor(d2).ravel(), data[i].ravel())
+                _pair_product(
+                    c1.ravel(),
+                    self._factor(d1).ravel(),
+                    c2.ravel(),
+                    self._factor(d2).ravel(),
+                    data[i].ravel(),
+                )
         plan = self._plan(2, count, points)
         out = plan.execute(data if count > 1 else data[0], out=outs if count > 1 else outs[0])
         return out if count > 1 else out[None]
@@ -929,6 +981,7 @@ class SpectralSums:
 
 # The passes over the modes and the particles beside the transforms, parallel like them
 # (numpy's are serial: at 1e6 particles on two threads they were 8 ms of a 165 ms step)
+
 
 @nb.njit(cache=True, parallel=True)
 def _product(c, f, out):

@@ -95,8 +95,10 @@ def kernel_hessian(kernel, r):
     dq = 1e-6
     hi = np.minimum(q + dq, 1.0)
     lo = np.maximum(q - dq, 0.0)
-    df = (kernel_f_array(kernel.kind, hi, kernel.params)
-          - kernel_f_array(kernel.kind, lo, kernel.params)) / (hi - lo)
+    df = (
+        kernel_f_array(kernel.kind, hi, kernel.params)
+        - kernel_f_array(kernel.kind, lo, kernel.params)
+    ) / (hi - lo)
     outer = r[:, :, None] * r[:, None, :]
     eye = np.eye(2)[None]
     return (f[:, None, None] * eye + (df / (q * s * s))[:, None, None] * outer) / s**4
@@ -473,8 +475,10 @@ class StabilityEstimate:
         return out
 
     def __repr__(self):
-        return (f"StabilityEstimate(omega_max_dt={self.omega_max_dt:.4g}, f0_dt={self.f0_dt:.4g}, "
-                f"growth={self.growth:.6g}, stable={self.stable})")
+        return (
+            f"StabilityEstimate(omega_max_dt={self.omega_max_dt:.4g}, f0_dt={self.f0_dt:.4g}, "
+            f"growth={self.growth:.6g}, stable={self.stable})"
+        )
 
 
 class LatticeModes:
@@ -576,13 +580,22 @@ class LatticeModes:
         else:
             full = float(np.max(spectral_radius(step_matrices(scheme, self.D, dt, f0))))
         return StabilityEstimate(
-            omega_max=self.omega_max, omega_max_dt=self.omega_max * dt, f0_dt=f0 * dt,
-            growth=growth, full_growth=full, flow_growth=math.exp(self._flow(f0) * dt),
-            stable=bool(growth <= 1.0 + NEUTRAL_TOL), worst_k=self.kvecs[worst],
-            scheme=scheme, dt=float(dt), f0=float(f0))
+            omega_max=self.omega_max,
+            omega_max_dt=self.omega_max * dt,
+            f0_dt=f0 * dt,
+            growth=growth,
+            full_growth=full,
+            flow_growth=math.exp(self._flow(f0) * dt),
+            stable=bool(growth <= 1.0 + NEUTRAL_TOL),
+            worst_k=self.kvecs[worst],
+            scheme=scheme,
+            dt=float(dt),
+            f0=float(f0),
+        )
 
-    def largest_stable_dt(self, f0=0.0, scheme="verlet", dt_max=None, samples=400,
-                          per_octave=12, octaves=32):
+    def largest_stable_dt(
+        self, f0=0.0, scheme="verlet", dt_max=None, samples=400, per_octave=12, octaves=32
+    ):
         """Largest ``dt`` such that every step up to it is stable (:meth:`estimate`: no
         physically stable branch grows by more than ``1 + NEUTRAL_TOL`` per step, whatever
         the lattice's own instability does).

@@ -61,8 +61,9 @@ class ParticleSums(Protocol):
     def cell_order(self) -> np.ndarray:
         """``order[k]``: the storage slot of the ``k``-th particle in cell order."""
 
-    def depth_at_particles(self, *, out: np.ndarray | None = None,
-                           weights: np.ndarray | None = None) -> np.ndarray:
+    def depth_at_particles(
+        self, *, out: np.ndarray | None = None, weights: np.ndarray | None = None
+    ) -> np.ndarray:
         """Depth (3.2) at the particles, in storage order.
 
         Parameters
@@ -78,9 +79,13 @@ class ParticleSums(Protocol):
             The depth at each storage slot (``out`` when given).
         """
 
-    def acceleration(self, *, out: tuple[np.ndarray, np.ndarray] | None = None,
-                     depth: np.ndarray | None = None,
-                     ndens: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def acceleration(
+        self,
+        *,
+        out: tuple[np.ndarray, np.ndarray] | None = None,
+        depth: np.ndarray | None = None,
+        ndens: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The model's momentum form's acceleration at the particles, in storage order.
 
         Parameters
@@ -98,9 +103,9 @@ class ParticleSums(Protocol):
             The acceleration's components (``out`` when given).
         """
 
-    def grad_depth_at(self, x: np.ndarray, y: np.ndarray, *,
-                      out: tuple[np.ndarray, np.ndarray] | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+    def grad_depth_at(
+        self, x: np.ndarray, y: np.ndarray, *, out: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``grad h`` at points, which need not be folded into the box.
 
         Parameters
@@ -139,8 +144,14 @@ class ParticleSums(Protocol):
             The number density at each storage slot.
         """
 
-    def fields_at(self, x: np.ndarray, y: np.ndarray, *, shepard: bool = False,
-                  ndens: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def fields_at(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        *,
+        shepard: bool = False,
+        ndens: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
         """Depth, velocity, relative vorticity and ``hq`` at points.
 
         Parameters

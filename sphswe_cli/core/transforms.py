@@ -97,7 +97,7 @@ def hankel(kernel, k):
     out = np.empty(k.size)
     chunk = max(1, 2**22 // r.size)
     for i in range(0, k.size, chunk):
-        out[i:i + chunk] = j0(np.outer(k[i:i + chunk], r)) @ weight
+        out[i : i + chunk] = j0(np.outer(k[i : i + chunk], r)) @ weight
     return out
 
 

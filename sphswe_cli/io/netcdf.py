@@ -81,8 +81,9 @@ class Series:
         t = self.ds.createVariable(self.time, "f8", (self.time,))
         t.setncatts(time_attrs(u))
         step = self.ds.createVariable(layout.STEP, "i4", (self.time,))
-        step.setncatts({"long_name": "time step number of the record (0: the initial state)",
-                        "units": "1"})
+        step.setncatts(
+            {"long_name": "time step number of the record (0: the initial state)", "units": "1"}
+        )
         self.n = 0
 
     @classmethod
@@ -103,8 +104,9 @@ class Series:
         if not self.standard_names:  # CF tools read an axis as latitude/longitude: none
             attrs = {k: a for k, a in attrs.items() if k not in ("standard_name", "axis")}
         if dims[:1] == (self.time,):  # the step number is an auxiliary coordinate
-            attrs = dict(attrs, coordinates=" ".join(
-                filter(None, (attrs.get("coordinates"), layout.STEP))))
+            attrs = dict(
+                attrs, coordinates=" ".join(filter(None, (attrs.get("coordinates"), layout.STEP)))
+            )
         v.setncatts(attrs)
         return v
 
@@ -129,9 +131,11 @@ class Series:
         need = self.record_bytes + RESERVE
         left = room(self.path)
         if left < need:
-            raise NoRoom(f"{self.path}: no room for frame {i} ({need - RESERVE:,} bytes, and "
-                         f"{RESERVE:,} kept in reserve; {max(left, 0):,} bytes left on the "
-                         "disk or under the file-size limit)")
+            raise NoRoom(
+                f"{self.path}: no room for frame {i} ({need - RESERVE:,} bytes, and "
+                f"{RESERVE:,} kept in reserve; {max(left, 0):,} bytes left on the "
+                "disk or under the file-size limit)"
+            )
         try:
             self.ds[self.time][i] = t
             if step is not None and layout.STEP in self.ds.variables:  # older runs have none
@@ -186,10 +190,19 @@ DIMENSIONLESS = "1"
 
 # a quantity's dimensions as (power of length, power of time)
 _DIMENSIONS = {
-    "length": (1, 0), "velocity": (1, -1), "area": (2, 0), "volume": (3, 0),
-    "rate": (0, -1), "pv": (-1, -1), "energy": (5, -2), "energy_H": (2, -2),
-    "momentum": (4, -1), "momentum_plain": (1, -1), "circulation": (2, -1),
-    "volume_pv": (2, -1), "volume_pv2": (1, -2),
+    "length": (1, 0),
+    "velocity": (1, -1),
+    "area": (2, 0),
+    "volume": (3, 0),
+    "rate": (0, -1),
+    "pv": (-1, -1),
+    "energy": (5, -2),
+    "energy_H": (2, -2),
+    "momentum": (4, -1),
+    "momentum_plain": (1, -1),
+    "circulation": (2, -1),
+    "volume_pv": (2, -1),
+    "volume_pv2": (1, -2),
 }
 
 
@@ -232,10 +245,18 @@ def time_attrs(u):
     plain model time in the run's time unit (which xarray leaves as numbers)."""
     units = u["time_coordinate"]
     if " since " in units:
-        return {"standard_name": "time", "long_name": "model time", "units": units,
-                "calendar": "standard", "units_metadata": "leap_seconds: none", "axis": "T"}
-    return {"long_name": "model time" + (" (dimensionless)" if units == DIMENSIONLESS
-                                         else ""), "units": units}
+        return {
+            "standard_name": "time",
+            "long_name": "model time",
+            "units": units,
+            "calendar": "standard",
+            "units_metadata": "leap_seconds: none",
+            "axis": "T",
+        }
+    return {
+        "long_name": "model time" + (" (dimensionless)" if units == DIMENSIONLESS else ""),
+        "units": units,
+    }
 
 
 def _record_dimension(ds):
@@ -262,39 +283,72 @@ def dimensional(u):
 
 def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
     """Open ``trajectories.nc`` and write the per-particle constants."""
-    s = Series(path, attrs=dict(attrs, featureType="trajectory"), u=u,
-               dims=[("trajectory", ids.size)], dtype=dtype)
-    tid = s.variable("trajectory", ("trajectory",), {
-        "cf_role": "trajectory_id", "long_name": "particle identity"}, dtype="i4")
+    s = Series(
+        path,
+        attrs=dict(attrs, featureType="trajectory"),
+        u=u,
+        dims=[("trajectory", ids.size)],
+        dtype=dtype,
+    )
+    tid = s.variable(
+        "trajectory",
+        ("trajectory",),
+        {"cf_role": "trajectory_id", "long_name": "particle identity"},
+        dtype="i4",
+    )
     tid[:] = ids
     coords = f"{s.time} x y"
     spec = {
-        "x": {"standard_name": "projection_x_coordinate",
-              "long_name": "particle position along x (folded into the periodic box)",
-              "units": u["length"]},
-        "y": {"standard_name": "projection_y_coordinate",
-              "long_name": "particle position along y (folded into the periodic box)",
-              "units": u["length"]},
-        "u": {"standard_name": "sea_water_x_velocity", "long_name": "particle velocity U, x",
-              "units": u["velocity"], "coordinates": coords},
-        "v": {"standard_name": "sea_water_y_velocity", "long_name": "particle velocity U, y",
-              "units": u["velocity"], "coordinates": coords},
-        "depth": {"standard_name": "sea_floor_depth_below_sea_surface",
-                  "long_name": "SPH layer depth h(X_k), equation (3.2)",
-                  "units": u["length"], "coordinates": coords},
+        "x": {
+            "standard_name": "projection_x_coordinate",
+            "long_name": "particle position along x (folded into the periodic box)",
+            "units": u["length"],
+        },
+        "y": {
+            "standard_name": "projection_y_coordinate",
+            "long_name": "particle position along y (folded into the periodic box)",
+            "units": u["length"],
+        },
+        "u": {
+            "standard_name": "sea_water_x_velocity",
+            "long_name": "particle velocity U, x",
+            "units": u["velocity"],
+            "coordinates": coords,
+        },
+        "v": {
+            "standard_name": "sea_water_y_velocity",
+            "long_name": "particle velocity U, y",
+            "units": u["velocity"],
+            "coordinates": coords,
+        },
+        "depth": {
+            "standard_name": "sea_floor_depth_below_sea_surface",
+            "long_name": "SPH layer depth h(X_k), equation (3.2)",
+            "units": u["length"],
+            "coordinates": coords,
+        },
     }
     for name in ("x", "y"):  # positions always: they locate every other field
         s.variable(name, (s.time, "trajectory"), spec[name])
     for name in fields:
         if name not in ("x", "y"):
             s.variable(name, (s.time, "trajectory"), spec[name])
-    m = s.variable("mass", ("trajectory",), {
-        "long_name": "particle mass m_k (a fluid volume: depth times area)",
-        "units": u["volume"]}, dtype="f8")
+    m = s.variable(
+        "mass",
+        ("trajectory",),
+        {"long_name": "particle mass m_k (a fluid volume: depth times area)", "units": u["volume"]},
+        dtype="f8",
+    )
     m[:] = mass
-    q = s.variable("pv", ("trajectory",), {
-        "long_name": "potential vorticity label q_k = (zeta0 + f0) / h at t = 0",
-        "units": u["pv"]}, dtype="f8")
+    q = s.variable(
+        "pv",
+        ("trajectory",),
+        {
+            "long_name": "potential vorticity label q_k = (zeta0 + f0) / h at t = 0",
+            "units": u["pv"],
+        },
+        dtype="f8",
+    )
     q[:] = pv
     s.ds.sync()
     return s
@@ -302,34 +356,62 @@ def trajectory_file(path, *, ids, mass, pv, fields, attrs, u, dtype):
 
 def grid_file(path, *, xg, yg, fields, attrs, u, dtype):
     """Open ``grid.nc`` with its coordinates."""
-    s = Series(path, attrs=attrs, u=u,
-               dims=[("y", yg.size), ("x", xg.size)], dtype=dtype)
-    x = s.variable("x", ("x",), {"standard_name": "projection_x_coordinate",
-                                 "long_name": "x coordinate of grid cell centres",
-                                 "units": u["length"], "axis": "X"}, dtype="f8")
+    s = Series(path, attrs=attrs, u=u, dims=[("y", yg.size), ("x", xg.size)], dtype=dtype)
+    x = s.variable(
+        "x",
+        ("x",),
+        {
+            "standard_name": "projection_x_coordinate",
+            "long_name": "x coordinate of grid cell centres",
+            "units": u["length"],
+            "axis": "X",
+        },
+        dtype="f8",
+    )
     x[:] = xg
-    y = s.variable("y", ("y",), {"standard_name": "projection_y_coordinate",
-                                 "long_name": "y coordinate of grid cell centres",
-                                 "units": u["length"], "axis": "Y"}, dtype="f8")
+    y = s.variable(
+        "y",
+        ("y",),
+        {
+            "standard_name": "projection_y_coordinate",
+            "long_name": "y coordinate of grid cell centres",
+            "units": u["length"],
+            "axis": "Y",
+        },
+        dtype="f8",
+    )
     y[:] = yg
     spec = {
-        "depth": {"standard_name": "sea_floor_depth_below_sea_surface",
-                  "long_name": "Shepard-normalised SPH depth h(x) / sum_j W_j(x)/n_j, n_j the "
-                               "number density at particle j (free of the kernel's lattice "
-                               "ripple)", "units": u["length"]},
-        "depth_sph": {"long_name": "the model's SPH depth h(x) = sum_j m_j W_j(x), equation "
-                                   "(3.2)", "units": u["length"]},
-        "u": {"standard_name": "sea_water_x_velocity",
-              "long_name": "interpolated velocity u(x), equation (3.4), x",
-              "units": u["velocity"]},
-        "v": {"standard_name": "sea_water_y_velocity",
-              "long_name": "interpolated velocity u(x), equation (3.4), y",
-              "units": u["velocity"]},
-        "vorticity": {"standard_name": "ocean_relative_vorticity",
-                      "long_name": "relative vorticity of the interpolated velocity, curl u",
-                      "units": u["rate"]},
-        "hq": {"long_name": "SPH interpolated sum_k q_k m_k W (equals curl u + f0 at t = 0)",
-               "units": u["rate"]},
+        "depth": {
+            "standard_name": "sea_floor_depth_below_sea_surface",
+            "long_name": "Shepard-normalised SPH depth h(x) / sum_j W_j(x)/n_j, n_j the "
+            "number density at particle j (free of the kernel's lattice "
+            "ripple)",
+            "units": u["length"],
+        },
+        "depth_sph": {
+            "long_name": "the model's SPH depth h(x) = sum_j m_j W_j(x), equation (3.2)",
+            "units": u["length"],
+        },
+        "u": {
+            "standard_name": "sea_water_x_velocity",
+            "long_name": "interpolated velocity u(x), equation (3.4), x",
+            "units": u["velocity"],
+        },
+        "v": {
+            "standard_name": "sea_water_y_velocity",
+            "long_name": "interpolated velocity u(x), equation (3.4), y",
+            "units": u["velocity"],
+        },
+        "vorticity": {
+            "standard_name": "ocean_relative_vorticity",
+            "long_name": "relative vorticity of the interpolated velocity, curl u",
+            "units": u["rate"],
+        },
+        "hq": {
+            "long_name": "SPH interpolated sum_k q_k m_k W (equals curl u + f0 at t = 0)",
+            "units": u["rate"],
+        },
     }
     for name in fields:
         s.variable(name, (s.time, "y", "x"), spec[name])
@@ -353,43 +435,72 @@ def diagnostics_file(path, *, attrs, u, optional=(), loops=(), kinds=()):
         for name, spec in layout.LOOP_DIAGNOSTICS.items():
             spec = dict(spec, units=u[spec["units"]])
             s.variable(name, (s.time, "loop"), spec, dtype="f8")
-        s.variable(layout.LOOP_NPOINTS, (s.time, "loop"), {"long_name": "points on the loop",
-                                                            "units": "1"}, dtype="i4")
-        s.variable(layout.LOOP_STATUS, (s.time, "loop"), {
-            "long_name": "health of the loop (0: healthy)",
-            "flag_masks": np.array(list(layout.LOOP_FLAGS.values()), dtype="i4"),
-            "flag_meanings": " ".join(layout.LOOP_FLAGS),
-            "valid_range": np.array([0, sum(layout.LOOP_FLAGS.values())], dtype="i4")},
-            dtype="i4")
+        s.variable(
+            layout.LOOP_NPOINTS,
+            (s.time, "loop"),
+            {"long_name": "points on the loop", "units": "1"},
+            dtype="i4",
+        )
+        s.variable(
+            layout.LOOP_STATUS,
+            (s.time, "loop"),
+            {
+                "long_name": "health of the loop (0: healthy)",
+                "flag_masks": np.array(list(layout.LOOP_FLAGS.values()), dtype="i4"),
+                "flag_meanings": " ".join(layout.LOOP_FLAGS),
+                "valid_range": np.array([0, sum(layout.LOOP_FLAGS.values())], dtype="i4"),
+            },
+            dtype="i4",
+        )
     s.ds.sync()
     return s
 
 
 def _loop_coordinate(s, loops, kinds):
     """``loops``: (kind, name) per loop; ``kinds``: every kind, in flag-value order."""
-    lp = s.variable("loop", ("loop",), {"long_name": "loop index (scenario order)",
-                                        "units": "1"}, dtype="i4")
+    lp = s.variable(
+        "loop", ("loop",), {"long_name": "loop index (scenario order)", "units": "1"}, dtype="i4"
+    )
     lp[:] = np.arange(len(loops))
-    kind = s.variable(layout.LOOP_KIND, ("loop",), {
-        "long_name": "kind of loop", "flag_values": np.arange(len(kinds), dtype="i4"),
-        "flag_meanings": " ".join(kinds)}, dtype="i4")
+    kind = s.variable(
+        layout.LOOP_KIND,
+        ("loop",),
+        {
+            "long_name": "kind of loop",
+            "flag_values": np.arange(len(kinds), dtype="i4"),
+            "flag_meanings": " ".join(kinds),
+        },
+        dtype="i4",
+    )
     kind[:] = [kinds.index(k) for k, _ in loops]
     s.set_attrs({layout.LOOP_NAMES_ATTR: layout.encode_loop_names([n for _, n in loops])})
 
 
 def loops_file(path, *, loops, kinds, capacity, attrs, u, dtype):
     """Open ``loops.nc``: loop point positions per output frame, padded to ``capacity``."""
-    s = Series(path, attrs=attrs, u=u,
-               dims=[("loop", len(loops)), ("loop_point", capacity)], dtype=dtype)
+    s = Series(
+        path, attrs=attrs, u=u, dims=[("loop", len(loops)), ("loop_point", capacity)], dtype=dtype
+    )
     _loop_coordinate(s, loops, kinds)
     fill = np.float32(np.nan) if dtype == "f4" else np.float64(np.nan)
     for name, axis in (("loop_x", "x"), ("loop_y", "y")):
-        s.variable(name, (s.time, "loop", "loop_point"), {
-            "standard_name": f"projection_{axis}_coordinate",
-            "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
-            "units": u["length"]}, dtype=dtype, fill_value=fill)
-    s.variable(layout.LOOP_NPOINTS, (s.time, "loop"), {"long_name": "points on the loop",
-                                                       "units": "1"}, dtype="i4")
+        s.variable(
+            name,
+            (s.time, "loop", "loop_point"),
+            {
+                "standard_name": f"projection_{axis}_coordinate",
+                "long_name": f"loop point {axis}, unwrapped (not folded into the box)",
+                "units": u["length"],
+            },
+            dtype=dtype,
+            fill_value=fill,
+        )
+    s.variable(
+        layout.LOOP_NPOINTS,
+        (s.time, "loop"),
+        {"long_name": "points on the loop", "units": "1"},
+        dtype="i4",
+    )
     s.ds.sync()
     return s
 
@@ -410,8 +521,9 @@ def _copy(src, dst, records=None, options=lambda var, time: {}):
         var.set_auto_maskandscale(False)
         attrs = {k: var.getncattr(k) for k in var.ncattrs()}
         fill = attrs.pop("_FillValue", None)
-        out = dst.createVariable(name, var.dtype, var.dimensions, fill_value=fill,
-                                 **options(var, time))
+        out = dst.createVariable(
+            name, var.dtype, var.dimensions, fill_value=fill, **options(var, time)
+        )
         out.set_auto_maskandscale(False)
         out.setncatts(attrs)
         if var.dimensions[:1] == (time,):
@@ -432,8 +544,10 @@ def truncate_records(path, n):
         if len(src.dimensions[time]) == n and src.data_model == FORMAT:
             return
         if len(src.dimensions[time]) < n:
-            raise ValueError(f"{path} holds {len(src.dimensions[time])} records, fewer "
-                             f"than the {n} its checkpoint saw")
+            raise ValueError(
+                f"{path} holds {len(src.dimensions[time])} records, fewer "
+                f"than the {n} its checkpoint saw"
+            )
         tmp = f"{path}.truncating"
         # always netCDF-3: a compressed (netCDF-4) file that is extended goes back to the
         # format a crash cannot corrupt, and is compressed again when the run completes
@@ -450,6 +564,7 @@ def compress(path, level=4):
     the shuffle filter, record variables chunked in whole frames of about
     :data:`CHUNK_BYTES`; atomically (a temporary file, then renamed), and only where the
     result is smaller. Returns ``(bytes before, bytes after)``."""
+
     def options(var, time):
         if not var.dimensions:
             return {}
@@ -512,7 +627,7 @@ def classic_header(buf):
         nonlocal pos
         if pos + n > len(buf):
             raise ValueError("the header is cut short")
-        out = buf[pos:pos + n]
+        out = buf[pos : pos + n]
         pos += n
         return out
 
@@ -576,8 +691,9 @@ def classic_header(buf):
             attrs()
             tag()  # type
             vsize = count()
-            begin = struct.unpack(">q" if version in (2, 5) else ">i",
-                                  take(8 if version in (2, 5) else 4))[0]
+            begin = struct.unpack(
+                ">q" if version in (2, 5) else ">i", take(8 if version in (2, 5) else 4)
+            )[0]
             if any(i < 0 or i >= len(dims) for i in ids):
                 raise ValueError("a variable over an unknown dimension")
             if ids and dims[ids[0]] == 0:  # a record variable
@@ -625,8 +741,10 @@ def classic_shortfall(path, records=None):
     size = os.path.getsize(path)
     need = h.data_end(records)
     if size < need:
-        return (f"its header counts {h.numrecs} records, which need {need:,} bytes, "
-                f"and it holds {size:,} (truncated)")
+        return (
+            f"its header counts {h.numrecs} records, which need {need:,} bytes, "
+            f"and it holds {size:,} (truncated)"
+        )
     return None
 
 

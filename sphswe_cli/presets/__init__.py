@@ -7,13 +7,22 @@ the initial depth ``h0(x, y)`` and velocity ``(u0, v0)(x, y)`` as functions of a
 """
 
 from . import (
-                               balanced_vortex,
-                               gaussian_bump,
-                               inertia_gravity_wave,
-                               random_balanced,
-                               rest,
-                               shear_layer,
+    balanced_vortex,
+    gaussian_bump,
+    inertia_gravity_wave,
+    random_balanced,
+    rest,
+    shear_layer,
 )
 
-PRESETS = {m.NAME: m for m in (rest, gaussian_bump, inertia_gravity_wave, balanced_vortex,
-                               shear_layer, random_balanced)}
+PRESETS = {
+    m.NAME: m
+    for m in (
+        rest,
+        gaussian_bump,
+        inertia_gravity_wave,
+        balanced_vortex,
+        shear_layer,
+        random_balanced,
+    )
+}

@@ -19,10 +19,12 @@ DEFAULTS = {"physics": {"f0": 1.0}, "time": {"steps": 400}}
 
 class Params(Section):
     H: float = Field(1.0, gt=0, description="Background depth.")
-    amplitude: float = Field(-0.1, description="Depth anomaly A at the centre (negative: a "
-                             "low, cyclonic for f0 > 0).")
-    radius: float = Field(0.1, gt=0, description="e-folding radius R, as a fraction of the "
-                          "shorter box side.")
+    amplitude: float = Field(
+        -0.1, description="Depth anomaly A at the centre (negative: a low, cyclonic for f0 > 0)."
+    )
+    radius: float = Field(
+        0.1, gt=0, description="e-folding radius R, as a fraction of the shorter box side."
+    )
     balance: str = Field("gradient_wind", description="'geostrophic' or 'gradient_wind'.")
     x0: float = Field(0.5, description="Centre x, as a fraction of Lx.")
     y0: float = Field(0.5, description="Centre y, as a fraction of Ly.")
@@ -33,17 +35,21 @@ def fields(p, sc):
     c0, f0 = sc.physics.c0, sc.physics.f0
     R = p.radius * min(Lx, Ly)
     if p.balance not in ("geostrophic", "gradient_wind"):
-        raise ValueError(f"initial.params.balance must be 'geostrophic' or 'gradient_wind', "
-                         f"got {p.balance!r}")
+        raise ValueError(
+            f"initial.params.balance must be 'geostrophic' or 'gradient_wind', got {p.balance!r}"
+        )
     if p.balance == "geostrophic" and f0 == 0:
         raise ValueError("initial.params.balance 'geostrophic' needs physics.f0 != 0")
     if p.balance == "gradient_wind" and f0 == 0 and p.amplitude > 0:
-        raise ValueError("initial.params: a cyclostrophic vortex (f0 = 0) must be a low "
-                         "(amplitude < 0)")
+        raise ValueError(
+            "initial.params: a cyclostrophic vortex (f0 = 0) must be a low (amplitude < 0)"
+        )
     # the largest 4 c0 h_r / r is at the centre: -8 c0 A / R^2
     if p.balance == "gradient_wind" and f0 != 0 and f0 * f0 - 8 * c0 * p.amplitude / R**2 < 0:
-        raise ValueError("initial.params: this high is too strong for gradient-wind balance "
-                         "(f0^2 < 8 c0 amplitude / R^2); weaken it or use a low")
+        raise ValueError(
+            "initial.params: this high is too strong for gradient-wind balance "
+            "(f0^2 < 8 c0 amplitude / R^2); weaken it or use a low"
+        )
 
     def depth(x, y):
         dx, dy = offset(x, y, p.x0 * Lx, p.y0 * Ly, Lx, Ly)
@@ -68,6 +74,8 @@ def solution(p, sc):
     """The exact solution at time ``t`` of the gradient-wind vortex: the initial state (a
     steady state of the continuous equations). The geostrophic vortex has none."""
     if p.balance != "gradient_wind":
-        raise ValueError("the geostrophic vortex is not a steady state (it adjusts); only "
-                         "initial.params.balance 'gradient_wind' has an exact solution")
+        raise ValueError(
+            "the geostrophic vortex is not a steady state (it adjusts); only "
+            "initial.params.balance 'gradient_wind' has an exact solution"
+        )
     return lambda t: fields(p, sc)

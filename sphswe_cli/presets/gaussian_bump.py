@@ -14,10 +14,16 @@ DEFAULTS = {"time": {"steps": 400}}
 
 class Params(Section):
     H: float = Field(1.0, gt=0, description="Background depth.")
-    amplitude: float = Field(0.1, description="Height of the bump (H + amplitude at the "
-                             "centre; must keep the depth positive).")
-    width: float = Field(0.1, gt=0, description="Standard deviation of the bump, as a "
-                         "fraction of the shorter box side.")
+    amplitude: float = Field(
+        0.1,
+        description="Height of the bump (H + amplitude at the "
+        "centre; must keep the depth positive).",
+    )
+    width: float = Field(
+        0.1,
+        gt=0,
+        description="Standard deviation of the bump, as a fraction of the shorter box side.",
+    )
     x0: float = Field(0.5, description="Centre x, as a fraction of Lx.")
     y0: float = Field(0.5, description="Centre y, as a fraction of Ly.")
 

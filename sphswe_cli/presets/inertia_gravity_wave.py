@@ -60,7 +60,6 @@ def solution(p, sc):
         # the wave travels along k: shift the initial fields by omega t / |k| along it
         k2 = kx * kx + ky * ky
         sx, sy = omega * t * kx / k2, omega * t * ky / k2
-        return (lambda x, y: depth0(x - sx, y - sy),
-                lambda x, y: velocity0(x - sx, y - sy))
+        return (lambda x, y: depth0(x - sx, y - sy), lambda x, y: velocity0(x - sx, y - sy))
 
     return at

@@ -22,10 +22,16 @@ class Params(Section):
     rms_speed: float = Field(0.05, ge=0, description="Root-mean-square speed of the flow.")
     # at most 256 periods a box: the plan samples the fields on a 512 x 512 grid, which
     # resolves no more (and a huge k_max would enumerate its modes without end)
-    k_min: int = Field(1, gt=0, le=256, description="Smallest wave number (periods per "
-                       "box, at most 256).")
-    k_max: int = Field(4, gt=0, le=256, description="Largest wave number (periods per box, "
-                       "at most 256: the finest the plan's sampling grid resolves).")
+    k_min: int = Field(
+        1, gt=0, le=256, description="Smallest wave number (periods per box, at most 256)."
+    )
+    k_max: int = Field(
+        4,
+        gt=0,
+        le=256,
+        description="Largest wave number (periods per box, "
+        "at most 256: the finest the plan's sampling grid resolves).",
+    )
     slope: float = Field(1.5, description="Amplitudes fall as |k|^-slope.")
 
 
@@ -35,8 +41,12 @@ def fields(p, sc):
     if p.k_max < p.k_min:
         raise ValueError("initial.params.k_max must be at least k_min")
     rng = np.random.default_rng(sc.seed)
-    modes = [(m, n) for m in range(-p.k_max, p.k_max + 1) for n in range(0, p.k_max + 1)
-             if p.k_min <= math.hypot(m, n) <= p.k_max and (n > 0 or m > 0)]
+    modes = [
+        (m, n)
+        for m in range(-p.k_max, p.k_max + 1)
+        for n in range(0, p.k_max + 1)
+        if p.k_min <= math.hypot(m, n) <= p.k_max and (n > 0 or m > 0)
+    ]
     kx = np.array([2 * math.pi * m / Lx for m, _ in modes])
     ky = np.array([2 * math.pi * n / Ly for _, n in modes])
     kk = np.hypot(kx, ky)

@@ -23,11 +23,17 @@ DEFAULTS = {"time": {"steps": 400}}
 class Params(Section):
     H: float = Field(1.0, gt=0, description="Mean depth.")
     U: float = Field(0.1, description="Jet speed.")
-    thickness: float = Field(0.05, gt=0, le=1, description="Shear-layer thickness d, as a "
-                             "fraction of Ly (at most 1: beyond it the two layers are one "
-                             "sinusoid-like profile of vanishing amplitude).")
-    perturbation: float = Field(0.01, ge=0, description="Amplitude of the v perturbation, "
-                                "as a fraction of U.")
+    thickness: float = Field(
+        0.05,
+        gt=0,
+        le=1,
+        description="Shear-layer thickness d, as a "
+        "fraction of Ly (at most 1: beyond it the two layers are one "
+        "sinusoid-like profile of vanishing amplitude).",
+    )
+    perturbation: float = Field(
+        0.01, ge=0, description="Amplitude of the v perturbation, as a fraction of U."
+    )
     modes: int = Field(4, gt=0, description="Number of x-modes in the perturbation.")
 
 
@@ -58,17 +64,19 @@ def fields(p, sc):
 
     def depth(x, y):
         # the integral of u/U, odd about Ly/2 (where it is -Ly/2), so its box mean is -Ly/2
-        integral = image_sum(lambda z: d * _logcosh((z - a) / d) - d * _logcosh((z - b) / d),
-                             y) - y
+        integral = image_sum(lambda z: d * _logcosh((z - a) / d) - d * _logcosh((z - b) / d), y) - y
         return np.broadcast_to(p.H - f0 / c0 * p.U * (integral + 0.5 * Ly), np.shape(x))
 
     def velocity(x, y):
         jets = image_sum(lambda z: np.tanh((z - a) / d) - np.tanh((z - b) / d), y)
         u = np.broadcast_to(p.U * (jets - 1.0), np.shape(x))
-        envelope = image_sum(lambda z: np.exp(-(((z - a) / (2 * d)) ** 2)) +
-                             np.exp(-(((z - b) / (2 * d)) ** 2)), y)
-        wave = sum(A * np.sin(2 * math.pi * (m + 1) * x / Lx + ph)
-                   for m, (A, ph) in enumerate(zip(amps, phases)))
+        envelope = image_sum(
+            lambda z: np.exp(-(((z - a) / (2 * d)) ** 2)) + np.exp(-(((z - b) / (2 * d)) ** 2)), y
+        )
+        wave = sum(
+            A * np.sin(2 * math.pi * (m + 1) * x / Lx + ph)
+            for m, (A, ph) in enumerate(zip(amps, phases))
+        )
         return u, p.perturbation * p.U * envelope * wave / p.modes
 
     return depth, velocity

@@ -70,8 +70,7 @@ def _orders(value, default):
 
 
 def _matches(key, prefixes):
-    return not prefixes or any(key == p or key.startswith((p + ".", p + "["))
-                               for p in prefixes)
+    return not prefixes or any(key == p or key.startswith((p + ".", p + "[")) for p in prefixes)
 
 
 def culprits(scenario, prefixes=(), values=None):
@@ -85,8 +84,10 @@ def culprits(scenario, prefixes=(), values=None):
     leaves = numeric_leaves(scenario.model_dump())
     leaves.update(values or {})
     defaults = _defaults(scenario)
-    ranked = sorted(((_orders(v, defaults.get(k)), k, v) for k, v in leaves.items()
-                     if _matches(k, prefixes)), key=lambda t: -t[0])
+    ranked = sorted(
+        ((_orders(v, defaults.get(k)), k, v) for k, v in leaves.items() if _matches(k, prefixes)),
+        key=lambda t: -t[0],
+    )
     extreme = [(k, v) for o, k, v in ranked if o >= EXTREME_ORDERS]
     if extreme:
         return extreme

@@ -23,13 +23,30 @@ from scipy import special
 from ..errors import shorten
 
 FUNCTIONS = {
-    "sin": np.sin, "cos": np.cos, "tan": np.tan, "arcsin": np.arcsin, "arccos": np.arccos,
-    "arctan": np.arctan, "arctan2": np.arctan2, "sinh": np.sinh, "cosh": np.cosh,
-    "tanh": np.tanh, "exp": np.exp, "log": np.log, "log10": np.log10, "sqrt": np.sqrt,
-    "abs": np.abs, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum,
-    "where": np.where, "floor": np.floor, "sign": np.sign,
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "arcsin": np.arcsin,
+    "arccos": np.arccos,
+    "arctan": np.arctan,
+    "arctan2": np.arctan2,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "tanh": np.tanh,
+    "exp": np.exp,
+    "log": np.log,
+    "log10": np.log10,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "hypot": np.hypot,
+    "minimum": np.minimum,
+    "maximum": np.maximum,
+    "where": np.where,
+    "floor": np.floor,
+    "sign": np.sign,
     # erf for smooth steps and fronts, mod for periodic wrapping (mod(x - x0, Lx))
-    "erf": special.erf, "mod": np.mod,
+    "erf": special.erf,
+    "mod": np.mod,
 }
 #: how many arguments each function takes: a ufunc's inputs only (a further positional
 #: argument would be its ``out``, an array to write into: the coordinates themselves), and
@@ -40,11 +57,16 @@ VARIABLES = ("x", "y")
 MAX_LENGTH = 10_000
 MAX_DEPTH = 400
 
-_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-           ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod}
+_BINOPS = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+    ast.Mod: operator.mod,
+}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
-_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
-            ast.GtE: operator.ge}
+_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge}
 
 
 class ExpressionError(ValueError):
@@ -61,8 +83,10 @@ def constants(given, base):
     out = dict(base)
     for name, value in given.items():
         if name in VARIABLES or name in FUNCTIONS or name in NAMES or name in base:
-            raise ExpressionError(f"{name!r} is taken (x, y, pi, e, the functions and "
-                                  f"{', '.join(base)} are); choose another name")
+            raise ExpressionError(
+                f"{name!r} is taken (x, y, pi, e, the functions and "
+                f"{', '.join(base)} are); choose another name"
+            )
         try:
             if isinstance(value, str):
                 number = Expression(value, out, variables=()).value()
@@ -115,61 +139,73 @@ class Expression:
         self.shown = shorten(text)  # how messages quote it
         self.constants = dict(NAMES, **(constants or {}))
         if len(text) > MAX_LENGTH:
-            raise ExpressionError(f"expression of {len(text)} characters is longer than the "
-                                  f"{MAX_LENGTH} allowed (starts {text[:40]!r})")
+            raise ExpressionError(
+                f"expression of {len(text)} characters is longer than the "
+                f"{MAX_LENGTH} allowed (starts {text[:40]!r})"
+            )
         try:
             tree = ast.parse(text.strip(), mode="eval")
         except SyntaxError as exc:
             raise ExpressionError(f"cannot parse {self.shown}: {exc.msg}") from None
         except (RecursionError, MemoryError):
-            raise ExpressionError(f"{self.shown} is nested too deeply to parse (at most "
-                                  f"{MAX_DEPTH} levels)") from None
+            raise ExpressionError(
+                f"{self.shown} is nested too deeply to parse (at most {MAX_DEPTH} levels)"
+            ) from None
         depth = _depth(tree.body)
         if depth > MAX_DEPTH:
-            raise ExpressionError(f"{self.shown} nests {depth} levels deep, more than the "
-                                  f"{MAX_DEPTH} allowed (a sum of n terms nests n deep)")
+            raise ExpressionError(
+                f"{self.shown} nests {depth} levels deep, more than the "
+                f"{MAX_DEPTH} allowed (a sum of n terms nests n deep)"
+            )
         self._check(tree.body)
         self._tree = tree.body
 
     def _check(self, node):
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
-                raise ExpressionError(f"only numbers are allowed as literals in "
-                                      f"{self.shown}")
+                raise ExpressionError(f"only numbers are allowed as literals in {self.shown}")
         elif isinstance(node, ast.Name):
             if node.id not in self.variables and node.id not in self.constants:
                 allowed = ", ".join(list(self.variables) + sorted(self.constants))
-                raise ExpressionError(f"unknown name {node.id!r} in {self.shown}; "
-                                      f"allowed names: {allowed}")
+                raise ExpressionError(
+                    f"unknown name {node.id!r} in {self.shown}; allowed names: {allowed}"
+                )
         elif isinstance(node, ast.BinOp):
             if type(node.op) not in _BINOPS:
-                raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
-                                      f"{self.shown}")
+                raise ExpressionError(
+                    f"operator {type(node.op).__name__} is not allowed in {self.shown}"
+                )
             self._check(node.left)
             self._check(node.right)
         elif isinstance(node, ast.UnaryOp):
             if type(node.op) not in _UNARY:
-                raise ExpressionError(f"operator {type(node.op).__name__} is not allowed in "
-                                      f"{self.shown}")
+                raise ExpressionError(
+                    f"operator {type(node.op).__name__} is not allowed in {self.shown}"
+                )
             self._check(node.operand)
         elif isinstance(node, ast.Compare):
             if len(node.ops) != 1 or type(node.ops[0]) not in _COMPARE:
-                raise ExpressionError(f"only single <, <=, >, >= comparisons are allowed in "
-                                      f"{self.shown}")
+                raise ExpressionError(
+                    f"only single <, <=, >, >= comparisons are allowed in {self.shown}"
+                )
             self._check(node.left)
             self._check(node.comparators[0])
         elif isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name):
-                raise ExpressionError(f"attribute access and computed calls are not allowed "
-                                      f"in {self.shown}")
+                raise ExpressionError(
+                    f"attribute access and computed calls are not allowed in {self.shown}"
+                )
             if node.func.id not in FUNCTIONS:
-                raise ExpressionError(f"function {node.func.id!r} is not allowed in "
-                                      f"{self.shown}; allowed: "
-                                      f"{', '.join(sorted(FUNCTIONS))}")
+                raise ExpressionError(
+                    f"function {node.func.id!r} is not allowed in "
+                    f"{self.shown}; allowed: "
+                    f"{', '.join(sorted(FUNCTIONS))}"
+                )
             if node.keywords:
                 words = ", ".join(f"{k.arg}=" if k.arg else "**" for k in node.keywords)
-                raise ExpressionError(f"keyword arguments ({words}) are not allowed in "
-                                      f"{self.shown}")
+                raise ExpressionError(
+                    f"keyword arguments ({words}) are not allowed in {self.shown}"
+                )
             for a in node.args:  # a starred argument is refused here, before it is counted
                 self._check(a)
             want = ARITY[node.func.id]
@@ -177,14 +213,18 @@ class Expression:
                 raise ExpressionError(
                     f"{node.func.id}() takes {want} argument{'s' if want > 1 else ''}, "
                     f"{len(node.args)} given in {self.shown}"
-                    + (" (a further argument would be an output array to write into)"
-                       if len(node.args) > want else ""))
+                    + (
+                        " (a further argument would be an output array to write into)"
+                        if len(node.args) > want
+                        else ""
+                    )
+                )
         elif isinstance(node, ast.Attribute):
-            raise ExpressionError(f"attribute access ('.{node.attr}') is not allowed in "
-                                  f"{self.shown}")
+            raise ExpressionError(
+                f"attribute access ('.{node.attr}') is not allowed in {self.shown}"
+            )
         else:
-            raise ExpressionError(f"{type(node).__name__} is not allowed in "
-                                  f"{self.shown}")
+            raise ExpressionError(f"{type(node).__name__} is not allowed in {self.shown}")
 
     def _eval(self, node, env):
         if isinstance(node, ast.Constant):
@@ -192,13 +232,13 @@ class Expression:
         if isinstance(node, ast.Name):
             return env[node.id]
         if isinstance(node, ast.BinOp):
-            return _BINOPS[type(node.op)](self._eval(node.left, env),
-                                          self._eval(node.right, env))
+            return _BINOPS[type(node.op)](self._eval(node.left, env), self._eval(node.right, env))
         if isinstance(node, ast.UnaryOp):
             return _UNARY[type(node.op)](self._eval(node.operand, env))
         if isinstance(node, ast.Compare):
-            return _COMPARE[type(node.ops[0])](self._eval(node.left, env),
-                                               self._eval(node.comparators[0], env))
+            return _COMPARE[type(node.ops[0])](
+                self._eval(node.left, env), self._eval(node.comparators[0], env)
+            )
         return FUNCTIONS[node.func.id](*[self._eval(a, env) for a in node.args])
 
     def _evaluate(self, env):
@@ -224,8 +264,10 @@ class Expression:
         try:
             out = np.broadcast_to(np.asarray(out, dtype=float), shape)
         except (TypeError, ValueError):
-            raise ExpressionError(f"{self.shown} does not give one number per point (a "
-                                  "function called with too few arguments?)") from None
+            raise ExpressionError(
+                f"{self.shown} does not give one number per point (a "
+                "function called with too few arguments?)"
+            ) from None
         if not np.all(np.isfinite(out)):
             raise ExpressionError(f"{self.shown} gives non-finite values in the domain")
         return np.array(out)

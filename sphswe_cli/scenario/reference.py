@@ -32,8 +32,10 @@ def _strip(tp):
 
 
 #: what an empty list of sections looks like filled, in ``sphswe init``'s comments
-EXAMPLES = {"loops": "[{kind: particles, shape: circle, radius: 0.2}]",
-            "superpose": "[{preset: balanced_vortex, params: {amplitude: 0.05, x0: 0.3}}]"}
+EXAMPLES = {
+    "loops": "[{kind: particles, shape: circle, radius: 0.2}]",
+    "superpose": "[{preset: balanced_vortex, params: {amplitude: 0.05, x0: 0.3}}]",
+}
 
 
 def _section(tp):
@@ -48,8 +50,12 @@ def _section(tp):
 
 def _inline(value):
     """A default as one line of YAML (flow style: ``[x, y]``, ``{f0: 1.0}``)."""
-    return yaml.safe_dump(value, default_flow_style=True, width=10**6).strip() \
-        .removesuffix("...").strip()
+    return (
+        yaml.safe_dump(value, default_flow_style=True, width=10**6)
+        .strip()
+        .removesuffix("...")
+        .strip()
+    )
 
 
 def _cell(text):
@@ -61,8 +67,7 @@ def _flat(d, prefix=""):
     """``{"time": {"steps": 400}}`` as ``["time.steps: 400"]``."""
     out = []
     for k, v in d.items():
-        out += _flat(v, f"{prefix}{k}.") if isinstance(v, dict) else \
-            [f"{prefix}{k}: {_inline(v)}"]
+        out += _flat(v, f"{prefix}{k}.") if isinstance(v, dict) else [f"{prefix}{k}: {_inline(v)}"]
     return out
 
 
@@ -73,22 +78,29 @@ def _rows(model, prefix=""):
             is_list = typing.get_origin(_strip(field.annotation)) is list
             yield from _rows(sub, f"{prefix}{name}{'[]' if is_list else ''}.")
             continue
-        shown = "(required)" if field.is_required() else \
-            _inline(field.get_default(call_default_factory=True))
-        yield (f"{prefix}{name}", _type_name(field.annotation), shown,
-               field.description or "")
+        shown = (
+            "(required)"
+            if field.is_required()
+            else _inline(field.get_default(call_default_factory=True))
+        )
+        yield (f"{prefix}{name}", _type_name(field.annotation), shown, field.description or "")
 
 
 def render():
     """Markdown for ``docs/scenario.md``."""
-    out = ["# Scenario reference", "",
-           "Generated from the schema (`sphswe reference`); do not edit by hand.", "",
-           "A scenario is one YAML 1.2 file (`1e-3` is a float). Values are layered: built-in "
-           "defaults, then the preset's defaults, then the file, then `--set KEY=VALUE` "
-           "(dotted keys, typed by this schema; repeated, the last one for a key wins). "
-           "Unknown keys are errors. A key given twice within one YAML mapping (in a file, "
-           "or in a `--set` value such as `{a: 1, a: 2}`) is an error naming both places: "
-           "YAML 1.2 requires unique keys.", ""]
+    out = [
+        "# Scenario reference",
+        "",
+        "Generated from the schema (`sphswe reference`); do not edit by hand.",
+        "",
+        "A scenario is one YAML 1.2 file (`1e-3` is a float). Values are layered: built-in "
+        "defaults, then the preset's defaults, then the file, then `--set KEY=VALUE` "
+        "(dotted keys, typed by this schema; repeated, the last one for a key wins). "
+        "Unknown keys are errors. A key given twice within one YAML mapping (in a file, "
+        "or in a `--set` value such as `{a: 1, a: 2}`) is an error naming both places: "
+        "YAML 1.2 requires unique keys.",
+        "",
+    ]
     out += ["| key | type | default | meaning |", "|---|---|---|---|"]
     for key, tp, default, desc in _rows(Scenario):
         out.append(f"| `{key}` | {_cell(tp)} | `{_cell(default)}` | {_cell(desc)} |")
@@ -96,8 +108,10 @@ def render():
     for pname, mod in PRESETS.items():
         out += [f"### `{pname}`", "", (mod.__doc__ or "").strip(), ""]
         if mod.DEFAULTS:
-            out += ["Preset defaults: " + ", ".join(f"`{line}`" for line in _flat(mod.DEFAULTS)),
-                    ""]
+            out += [
+                "Preset defaults: " + ", ".join(f"`{line}`" for line in _flat(mod.DEFAULTS)),
+                "",
+            ]
         out += ["| param | type | default | meaning |", "|---|---|---|---|"]
         for key, tp, default, desc in _rows(mod.Params):
             out.append(f"| `{key}` | {_cell(tp)} | `{_cell(default)}` | {_cell(desc)} |")
@@ -123,8 +137,11 @@ def commented_yaml(scenario, header="", params_model=None):
                 sub = params_model
             if isinstance(value, list) and sub is not None:
                 text = yaml12.dump({name: value}).rstrip()
-                lines.append(f"{pad}# e.g. {name}: {EXAMPLES.get(name, '[]')}" if not value
-                             else f"{pad}{text}")
+                lines.append(
+                    f"{pad}# e.g. {name}: {EXAMPLES.get(name, '[]')}"
+                    if not value
+                    else f"{pad}{text}"
+                )
                 if not value:
                     lines.append(f"{pad}{text}")
                 continue
@@ -139,5 +156,6 @@ def commented_yaml(scenario, header="", params_model=None):
                 text = yaml12.dump({name: value}).rstrip()
                 for line in text.splitlines():
                     lines.append(f"{pad}{line}")
+
     emit(Scenario, data, 0)
     return "\n".join(lines) + "\n"

@@ -33,13 +33,14 @@ def read_source(source):
         try:
             files = rundir.find_run(path)
         except InputError:
-            raise InputError(f"{source}: a directory, but not a sphswe run (no "
-                             f"{layout.RUN_FILES[0]} with a stored scenario)") from None
+            raise InputError(
+                f"{source}: a directory, but not a sphswe run (no "
+                f"{layout.RUN_FILES[0]} with a stored scenario)"
+            ) from None
         rundir.verify_once(files)  # a damaged file is named, never read
         text = rundir.run_attribute(files / layout.DIAGNOSTICS, layout.SCENARIO_ATTR)
         if text is None:
-            raise InputError(f"{source}: {files / layout.DIAGNOSTICS} holds no stored "
-                             "scenario")
+            raise InputError(f"{source}: {files / layout.DIAGNOSTICS} holds no stored scenario")
         return text, f"{path} (stored scenario)"
     try:
         return path.read_text(), str(path)
@@ -64,8 +65,10 @@ def parse_yaml(text, where):
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise InputError(f"{where}: a scenario must be a mapping of sections (domain, "
-                         f"physics, ...), not a {type(data).__name__}")
+        raise InputError(
+            f"{where}: a scenario must be a mapping of sections (domain, "
+            f"physics, ...), not a {type(data).__name__}"
+        )
     return data
 
 
@@ -96,9 +99,12 @@ def _field_type(path, preset_params):
         if part not in model.model_fields:
             choices = list(model.model_fields)
             close = difflib.get_close_matches(part, choices, n=1)
-            hint = f"; did you mean {'.'.join(parts[:i] + close)!r}?" if close else \
-                f"; valid keys here: {', '.join(choices)}"
-            raise InputError(f"--set {path}: unknown key {'.'.join(parts[:i + 1])!r}{hint}")
+            hint = (
+                f"; did you mean {'.'.join(parts[:i] + close)!r}?"
+                if close
+                else f"; valid keys here: {', '.join(choices)}"
+            )
+            raise InputError(f"--set {path}: unknown key {'.'.join(parts[: i + 1])!r}{hint}")
         tp = _strip_optional(model.model_fields[part].annotation)
         if path.startswith("initial.params.") and i == 1:
             if preset_params is None:
@@ -107,8 +113,9 @@ def _field_type(path, preset_params):
             continue
         if i < len(parts) - 1:
             if not (isinstance(tp, type) and issubclass(tp, BaseModel)):
-                raise InputError(f"--set {path}: {'.'.join(parts[:i + 1])!r} is a value, not "
-                                 "a section")
+                raise InputError(
+                    f"--set {path}: {'.'.join(parts[: i + 1])!r} is a value, not a section"
+                )
             model = tp
         else:
             return tp
@@ -130,11 +137,13 @@ def apply_override(data, item, preset_params=None):
         try:
             value = yaml12.load(text) if text.strip() else None
         except yaml12.DuplicateKeyError as exc:
-            raise InputError(f"--set {shorten(item)}: "
-                             + exc.describe((key,) + exc.path, text=text)) from None
+            raise InputError(
+                f"--set {shorten(item)}: " + exc.describe((key,) + exc.path, text=text)
+            ) from None
         except yaml12.DocumentError as exc:
-            raise InputError(f"--set {yaml12.dotted((key,) + exc.path)}: refused: "
-                             f"{exc.detail}") from None
+            raise InputError(
+                f"--set {yaml12.dotted((key,) + exc.path)}: refused: {exc.detail}"
+            ) from None
         except Exception:
             raise InputError(f"--set {key}: cannot parse the value {shorten(text)}") from None
     node = data
@@ -190,8 +199,11 @@ def format_validation_error(exc, where, root=Scenario, prefix=()):
             parent = _model_at(err["loc"][:-1], root)
             key = str(err["loc"][-1])
             close = difflib.get_close_matches(key, list(parent.model_fields), n=1)
-            hint = f" (did you mean {_format_loc(loc[:-1] + (close[0],))!r}?)" if close else \
-                f" (valid keys: {', '.join(parent.model_fields)})"
+            hint = (
+                f" (did you mean {_format_loc(loc[:-1] + (close[0],))!r}?)"
+                if close
+                else f" (valid keys: {', '.join(parent.model_fields)})"
+            )
             msgs.append(f"unknown key {path!r}{hint}")
         elif err["type"] in ("value_error", "assertion_error"):
             msg = str(err["ctx"]["error"]) if "ctx" in err else err["msg"]
@@ -216,8 +228,10 @@ def _unwritable(text):
     try:
         text.encode("utf-8")
     except UnicodeEncodeError as exc:
-        return exc.start, ("a lone surrogate (a \\ud800-style escape, or a byte that is not "
-                           "UTF-8) that UTF-8 cannot encode")
+        return exc.start, (
+            "a lone surrogate (a \\ud800-style escape, or a byte that is not "
+            "UTF-8) that UTF-8 cannot encode"
+        )
     i = text.find("\0")
     if i >= 0:
         return i, "the NUL character, which ends a text in the netCDF files"
@@ -249,9 +263,11 @@ def _check_string(text, path, where, is_key=False):
     i, why = bad
     what = "the key" if is_key else "the text"
     name = yaml12.dotted(path[:-1] if is_key else path) or "scenario"
-    raise InputError(f"{where}: {name}: {what} {shorten(text)} holds {text[i]!r} at "
-                     f"character {i + 1}, {why}, so it cannot be written to the run's files; "
-                     "remove it")
+    raise InputError(
+        f"{where}: {name}: {what} {shorten(text)} holds {text[i]!r} at "
+        f"character {i + 1}, {why}, so it cannot be written to the run's files; "
+        "remove it"
+    )
 
 
 #: keys that come in pairs, one of which is given (the other null): a layer that gives one
@@ -281,8 +297,11 @@ def _cooperate(data, overrides):
     keys = {item.split("=", 1)[0].strip() for item in overrides}
     for section, a, b in PAIRS:
         for mine, other in ((a, b), (b, a)):
-            if f"{section}.{mine}" in keys and f"{section}.{other}" not in keys and \
-                    _given(data, section, mine):
+            if (
+                f"{section}.{mine}" in keys
+                and f"{section}.{other}" not in keys
+                and _given(data, section, mine)
+            ):
                 data[section][other] = None
             if _given(data, section, mine) and other not in data[section]:
                 data[section][other] = None
@@ -308,8 +327,10 @@ def resolve(data, overrides=(), where="scenario"):
         if not isinstance(name, str) or name not in presets:
             close = difflib.get_close_matches(str(name), list(presets), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise InputError(f"{where}: unknown preset initial.preset={name!r}{hint} "
-                             f"(choose one of {', '.join(presets)}; see 'sphswe presets')")
+            raise InputError(
+                f"{where}: unknown preset initial.preset={name!r}{hint} "
+                f"(choose one of {', '.join(presets)}; see 'sphswe presets')"
+            )
         module = presets[name]
         data = deep_merge(_yield_to(module.DEFAULTS, data), data)
     elif isinstance(data.get("initial"), dict) and "preset" not in data["initial"]:
@@ -325,26 +346,34 @@ def resolve(data, overrides=(), where="scenario"):
     consts = initial_constants(scenario, where)
     params = None
     if module is not None:
-        params = _preset_params(module, scenario.initial.params, consts, where,
-                                ("initial", "params"))
+        params = _preset_params(
+            module, scenario.initial.params, consts, where, ("initial", "params")
+        )
         scenario.initial.params = params.model_dump()
     for i, item in enumerate(scenario.initial.superpose):
         prefix = ("initial", f"superpose[{i}]", "params")
         if item.preset not in presets:
             close = difflib.get_close_matches(item.preset, list(presets), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise InputError(f"{where}: unknown preset initial.superpose[{i}].preset="
-                             f"{item.preset!r}{hint} (choose one of {', '.join(presets)})")
-        item.params = _preset_params(presets[item.preset], item.params, consts, where,
-                                     prefix).model_dump()
+            raise InputError(
+                f"{where}: unknown preset initial.superpose[{i}].preset="
+                f"{item.preset!r}{hint} (choose one of {', '.join(presets)})"
+            )
+        item.params = _preset_params(
+            presets[item.preset], item.params, consts, where, prefix
+        ).model_dump()
     return scenario, params
 
 
 def initial_constants(scenario, where="scenario"):
     """The names every initial expression may use: ``Lx, Ly, c0, f0`` and
     ``initial.constants`` evaluated in order (an InputError names a bad one)."""
-    base = {"Lx": scenario.domain.Lx, "Ly": scenario.domain.Ly,
-            "c0": scenario.physics.c0, "f0": scenario.physics.f0}
+    base = {
+        "Lx": scenario.domain.Lx,
+        "Ly": scenario.domain.Ly,
+        "c0": scenario.physics.c0,
+        "f0": scenario.physics.f0,
+    }
     try:
         return expressions.constants(scenario.initial.constants, base)
     except expressions.ExpressionError as exc:
@@ -371,15 +400,13 @@ def _preset_params(module, given, consts, where, prefix):
                 raise InputError(f"{where}: {name}: {exc}") from None
             if fields[key].annotation is int:
                 if number != round(number):
-                    raise InputError(f"{where}: {name}={value!r} is {number:g}, not a "
-                                     "whole number")
+                    raise InputError(f"{where}: {name}={value!r} is {number:g}, not a whole number")
                 number = int(round(number))
             given[key] = number
     try:
         return module.Params.model_validate(given)
     except ValidationError as exc:
-        raise InputError(format_validation_error(exc, where, module.Params,
-                                                 prefix)) from None
+        raise InputError(format_validation_error(exc, where, module.Params, prefix)) from None
 
 
 def load(source, overrides=()):

@@ -17,20 +17,30 @@ class Loader12(yaml.SafeLoader):
 
 
 Loader12.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v
-        if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:int",
-                       "tag:yaml.org,2002:float", "tag:yaml.org,2002:null")]
+    k: [
+        (tag, rx)
+        for tag, rx in v
+        if tag
+        not in (
+            "tag:yaml.org,2002:bool",
+            "tag:yaml.org,2002:int",
+            "tag:yaml.org,2002:float",
+            "tag:yaml.org,2002:null",
+        )
+    ]
     for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
 }
 
 _RESOLVERS = [
     ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
     ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
-    ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$",
-     "-+0123456789"),
-    ("tag:yaml.org,2002:float",
-     r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
-     r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$", "-+0123456789."),
+    ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+    (
+        "tag:yaml.org,2002:float",
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        "-+0123456789.",
+    ),
 ]
 for _tag, _rx, _first in _RESOLVERS:
     Loader12.add_implicit_resolver(_tag, re.compile(_rx), list(_first))
@@ -101,13 +111,20 @@ class DuplicateKeyError(DocumentError):
         """The message for the key at ``path``; ``text``: the one-line text the document
         was (a ``--set`` value), whose columns are then given instead of its lines."""
         (l1, c1), (l2, c2) = self.marks
-        at = f"lines {l1} and {l2}" if l1 != l2 else \
-            f"columns {c1} and {c2}" if text is not None else f"line {l1}, columns {c1} and {c2}"
+        at = (
+            f"lines {l1} and {l2}"
+            if l1 != l2
+            else f"columns {c1} and {c2}"
+            if text is not None
+            else f"line {l1}, columns {c1} and {c2}"
+        )
         if text is not None:
             at += f" of {shorten(text)}"
-        return (f"duplicate key {dotted(path)!r} ({at}): YAML requires the keys of a mapping "
-                "to be unique, and the later one would silently replace the earlier; keep "
-                "one")
+        return (
+            f"duplicate key {dotted(path)!r} ({at}): YAML requires the keys of a mapping "
+            "to be unique, and the later one would silently replace the earlier; keep "
+            "one"
+        )
 
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -142,8 +159,7 @@ def check_unique_keys(loader, root):
         if len(path) > MAX_DEPTH:
             raise DocumentError(f"the document nests more than {MAX_DEPTH} levels deep")
         if isinstance(node, yaml.SequenceNode):
-            stack.extend((item, path + (i,)) for i, item in
-                         reversed(list(enumerate(node.value))))
+            stack.extend((item, path + (i,)) for i, item in reversed(list(enumerate(node.value))))
         elif isinstance(node, yaml.MappingNode):
             first = {}
             children = []
@@ -175,8 +191,9 @@ def check_size(data, max_nodes=MAX_NODES):
             return 1
         if isinstance(x, int):
             if abs(x) > MAX_INT:
-                raise DocumentError(f"{shorten(x, 40)} is an integer beyond 64 bits (more than "
-                                    "19 digits)", path)
+                raise DocumentError(
+                    f"{shorten(x, 40)} is an integer beyond 64 bits (more than 19 digits)", path
+                )
             return 1
         if not isinstance(x, (dict, list, tuple, set)):
             return 1  # a date, bytes: one value
@@ -196,8 +213,10 @@ def check_size(data, max_nodes=MAX_NODES):
                 if n > max_nodes:
                     break
         if n > max_nodes:
-            raise DocumentError(f"the document expands to more than {max_nodes:,} values "
-                                "(aliases repeating aliases?)")
+            raise DocumentError(
+                f"the document expands to more than {max_nodes:,} values "
+                "(aliases repeating aliases?)"
+            )
         memo[key] = n
         return n
 
@@ -250,5 +269,6 @@ _Dumper.add_representer(str, _represent_str)
 
 def dump(data):
     """YAML text that :func:`load` reads back to equal data (floats bit for bit)."""
-    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False,
-                     allow_unicode=True)
+    return yaml.dump(
+        data, Dumper=_Dumper, sort_keys=False, default_flow_style=False, allow_unicode=True
+    )

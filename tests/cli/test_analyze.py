@@ -24,15 +24,26 @@ def sweep(tmp_path_factory):
     base = tmp_path_factory.mktemp("sweep")
     scen = base / "s.yaml"
     # SMALL has its own diagnostics section (a second one would be a duplicate key)
-    scen.write_text(SMALL.replace("diagnostics:\n", "diagnostics:\n  quality: true\n")
-                    + "initial:\n  preset: random_balanced\nloops:\n  - kind: tracer\n"
-                    "    radius: 0.2\n  - kind: particles\n    radius: 0.2\n")
+    scen.write_text(
+        SMALL.replace("diagnostics:\n", "diagnostics:\n  quality: true\n")
+        + "initial:\n  preset: random_balanced\nloops:\n  - kind: tracer\n"
+        "    radius: 0.2\n  - kind: particles\n    radius: 0.2\n"
+    )
     runs = []
     for support in (2.5, 3.0):
         for f0 in (1.0, 2.0):
             run = base / f"run_s{support}_f{f0}"
-            res = cli("run", scen, "-o", run, "-q", "--set", f"kernel.support={support}",
-                      "--set", f"physics.f0={f0}")
+            res = cli(
+                "run",
+                scen,
+                "-o",
+                run,
+                "-q",
+                "--set",
+                f"kernel.support={support}",
+                "--set",
+                f"physics.f0={f0}",
+            )
             assert res.exit_code == 0, res.output
             runs.append(run)
     return runs
@@ -81,11 +92,23 @@ def test_table_and_plots(sweep, tmp_path):
 
 def test_partial_run_is_analysed(tmp_path):
     scen = tmp_path / "long.yaml"
-    scen.write_text("particles:\n  count: 20000\ntime:\n  steps: 100000\noutput:\n"
-                    "  every_steps: 5\ndiagnostics:\n  every_steps: 5\nloops:\n"
-                    "  - kind: particles\n    radius: 0.2\n")
-    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o",
-                             str(tmp_path / "RUN"), "-q"])
+    scen.write_text(
+        "particles:\n  count: 20000\ntime:\n  steps: 100000\noutput:\n"
+        "  every_steps: 5\ndiagnostics:\n  every_steps: 5\nloops:\n"
+        "  - kind: particles\n    radius: 0.2\n"
+    )
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "run",
+            str(scen),
+            "-o",
+            str(tmp_path / "RUN"),
+            "-q",
+        ]
+    )
     wait_for_records(tmp_path / "RUN.partial" / "diagnostics.nc", 4)
     proc.kill()
     proc.wait()
@@ -110,18 +133,21 @@ def test_the_conflict_experiment(tmp_path):
     bounded under (3.6), H under (3.7)."""
     env = dict(os.environ, SPHSWE=str(Path(sys.executable).parent / "sphswe"))
     if (ROOT / ".venv" / "bin" / "sphswe").exists():  # as after make demo: no activation,
-        env.pop("SPHSWE")                            # nothing on PATH, the script finds it
+        env.pop("SPHSWE")  # nothing on PATH, the script finds it
         env["PATH"] = "/usr/bin:/bin"
     script = ROOT / "experiments" / "conflict" / "run.sh"
     out = tmp_path / "conflict"
-    res = subprocess.run(["bash", str(script), str(out)], capture_output=True, text=True,
-                         env=env, timeout=600)
+    res = subprocess.run(
+        ["bash", str(script), str(out)], capture_output=True, text=True, env=env, timeout=600
+    )
     assert res.returncode == 0, res.stderr
     assert "loop0_max_rel_change" in res.stdout  # the one table
     circ, change = {}, {}
     for name in ("m3.6_unequal", "m3.7_unequal", "m3.6_equal", "m3.7_equal"):
-        with xr.open_dataset(out / name / "diagnostics.nc") as ds, \
-                xr.open_dataset(out / name / "trajectories.nc") as tr:
+        with (
+            xr.open_dataset(out / name / "diagnostics.nc") as ds,
+            xr.open_dataset(out / name / "trajectories.nc") as tr,
+        ):
             g = ds["circulation_trapezoid"].values[:, 0]
             circ[name] = g
             change[name] = np.max(np.abs(g - g[0])) / abs(g[0])
@@ -136,8 +162,9 @@ def test_the_conflict_experiment(tmp_path):
     assert np.max(np.abs(circ["m3.6_equal"] - circ["m3.7_equal"])) < 1e-12
     # with unequal masses (3.7) loses E, the energy it does not conserve
     with xr.open_dataset(out / "m3.7_unequal" / "diagnostics.nc") as ds:
-        assert np.abs(ds["E_rel_change"].values).max() > 100 * np.abs(
-            ds["H_rel_change"].values).max()
+        assert (
+            np.abs(ds["E_rel_change"].values).max() > 100 * np.abs(ds["H_rel_change"].values).max()
+        )
 
 
 def test_folders_of_runs_and_globs_skip_what_is_not_a_run(sweep, tmp_path):
@@ -158,8 +185,9 @@ def test_folders_of_runs_and_globs_skip_what_is_not_a_run(sweep, tmp_path):
 def test_figures_of_same_named_runs_in_two_folders_both_exist(sweep, tmp_path):
     for folder in ("a", "b"):
         shutil.copytree(sweep[0], tmp_path / folder / "run")
-    res = cli("analyze", tmp_path / "a" / "run", tmp_path / "b" / "run", "--plot",
-              tmp_path / "figs")
+    res = cli(
+        "analyze", tmp_path / "a" / "run", tmp_path / "b" / "run", "--plot", tmp_path / "figs"
+    )
     assert res.exit_code == 0, res.output
     names = {p.name for p in (tmp_path / "figs").glob("*_energy.png")}
     assert names == {"a__run_energy.png", "b__run_energy.png"}
@@ -169,19 +197,19 @@ def test_columns_and_markdown(sweep):
     res = cli("analyze", *sweep, "--format", "markdown", "--columns", "E_*,loop*_health")
     assert res.exit_code == 0, res.output
     lines = res.stdout.splitlines()
-    assert lines[0] == ("| run | E_max_rel_change | E_drift_rate | loop0_health | "
-                        "loop1_health |")
+    assert lines[0] == ("| run | E_max_rel_change | E_drift_rate | loop0_health | loop1_health |")
     assert lines[1].startswith("|---|") and len(lines) == 2 + len(sweep)
     res = cli("analyze", *sweep, "--format", "csv", "--columns", "physics.f0,wall_s")
-    assert list(csv.DictReader(io.StringIO(res.stdout)))[0].keys() == {"run", "physics.f0",
-                                                                       "wall_s"}
+    assert list(csv.DictReader(io.StringIO(res.stdout)))[0].keys() == {
+        "run",
+        "physics.f0",
+        "wall_s",
+    }
     res = cli("analyze", *sweep, "--columns", "nope")
-    assert res.exit_code == 2 and "no column 'nope'" in res.stderr and "E_drift_rate" in \
-        res.stderr
+    assert res.exit_code == 2 and "no column 'nope'" in res.stderr and "E_drift_rate" in res.stderr
 
 
-def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_integers(
-        tmp_path):
+def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_integers(tmp_path):
     scen = tmp_path / "rest.yaml"
     scen.write_text(SMALL + "loops:\n  - kind: particles\n")  # no flow, no rotation: 0
     assert cli("run", scen, "-o", tmp_path / "RUN", "-q").exit_code == 0
@@ -197,15 +225,24 @@ def test_a_series_that_starts_at_zero_has_an_absolute_change_and_counts_are_inte
 
 
 def test_figures_in_several_formats_and_a_movie(sweep, tmp_path):
-    res = cli("analyze", sweep[0], "--plot", tmp_path / "f", "--plot-format", "png,svg",
-              "--movie", "vorticity")
+    res = cli(
+        "analyze",
+        sweep[0],
+        "--plot",
+        tmp_path / "f",
+        "--plot-format",
+        "png,svg",
+        "--movie",
+        "vorticity",
+    )
     assert res.exit_code == 0, res.output
     names = {p.name for p in (tmp_path / "f").iterdir()}
     stem = sweep[0].name
     for kind in ("energy", "circulation", "depth", "vorticity", "pv"):
         assert {f"{stem}_{kind}.png", f"{stem}_{kind}.svg"} <= names
-    movie = [n for n in names if n.startswith(f"{stem}_vorticity.") and
-             n.endswith((".mp4", ".gif"))]
+    movie = [
+        n for n in names if n.startswith(f"{stem}_vorticity.") and n.endswith((".mp4", ".gif"))
+    ]
     assert movie and (tmp_path / "f" / movie[0]).stat().st_size > 1000
     for bad in (["--plot-format", "bmp"], ["--movie", "nope"]):
         res = cli("analyze", sweep[0], "--plot", tmp_path / "g", *bad)

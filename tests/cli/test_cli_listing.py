@@ -22,8 +22,7 @@ print(",".join(heavy))
 
 
 def test_the_listing_imports_no_command_module():
-    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"sphswe --help imported {out.stdout.strip()}"
 
 

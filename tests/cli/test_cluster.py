@@ -69,10 +69,18 @@ name: "f0={physics.f0}"
 """
 
 
-@pytest.mark.parametrize("text,kind,seconds", [
-    ("1-02:00:00", "slurm", 93600), ("00:30:00", "pbs", 1800), ("30", "slurm", 1800),
-    ("30", "pbs", 30), ("02:30", "lsf", 9000), ("02:30", "sge", 150), ("90", "lsf", 5400),
-])
+@pytest.mark.parametrize(
+    "text,kind,seconds",
+    [
+        ("1-02:00:00", "slurm", 93600),
+        ("00:30:00", "pbs", 1800),
+        ("30", "slurm", 1800),
+        ("30", "pbs", 30),
+        ("02:30", "lsf", 9000),
+        ("02:30", "sge", 150),
+        ("90", "lsf", 5400),
+    ],
+)
 def test_walltimes_are_read_as_each_scheduler_writes_them(text, kind, seconds):
     assert sw.walltime_seconds(text, kind) == seconds
 
@@ -84,10 +92,14 @@ def test_a_walltime_that_is_not_one_is_refused(text):
 
 
 def test_cluster_options_are_read_as_yaml_values():
-    assert sw.cluster_options(["cores=4", "queue=short", "walltime=01:00:00",
-                               "job_extra_directives=[--qos=low]"]) == {
-        "cores": 4, "queue": "short", "walltime": "01:00:00",
-        "job_extra_directives": ["--qos=low"]}
+    assert sw.cluster_options(
+        ["cores=4", "queue=short", "walltime=01:00:00", "job_extra_directives=[--qos=low]"]
+    ) == {
+        "cores": 4,
+        "queue": "short",
+        "walltime": "01:00:00",
+        "job_extra_directives": ["--qos=low"],
+    }
     with pytest.raises(InputError, match="KEY=VALUE"):
         sw.cluster_options(["cores"])
 
@@ -103,13 +115,27 @@ def _files(tmp_path):
     return tmp_path / "sweep.yaml"
 
 
-@pytest.mark.parametrize("args,words", [
-    (["--cluster-option", "cores=1"], ["--cluster-option", "need --cluster"]),
-    (["--cluster", "slurm", "--scheduler", "tcp://127.0.0.1:1"], ["give one of them"]),
-    (["--cluster", "slurm", "--cluster-option", "cores=1", "--cluster-option",
-      "memory=1GB", "--cluster-option", "nosuch=1"], ["SLURMCluster refused", "nosuch"]),
-    (["--cluster", "slurm", "--cluster-option", "walltime=soon"], ["walltime 'soon'"]),
-])
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["--cluster-option", "cores=1"], ["--cluster-option", "need --cluster"]),
+        (["--cluster", "slurm", "--scheduler", "tcp://127.0.0.1:1"], ["give one of them"]),
+        (
+            [
+                "--cluster",
+                "slurm",
+                "--cluster-option",
+                "cores=1",
+                "--cluster-option",
+                "memory=1GB",
+                "--cluster-option",
+                "nosuch=1",
+            ],
+            ["SLURMCluster refused", "nosuch"],
+        ),
+        (["--cluster", "slurm", "--cluster-option", "walltime=soon"], ["walltime 'soon'"]),
+    ],
+)
 def test_bad_cluster_settings_are_refused_before_anything_runs(tmp_path, args, words):
     res = cli("sweep", _files(tmp_path), "-o", tmp_path / "OUT", *args)
     assert res.exit_code == 2, res.output
@@ -126,8 +152,9 @@ def _standins(tmp_path):
     for name, text in (("sbatch", SBATCH), ("scancel", SCANCEL)):
         (bin_dir / name).write_text(text)
         (bin_dir / name).chmod(0o755)
-    env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ['PATH']}",
-               SPHSWE_STANDIN_JOBS=str(jobs))
+    env = dict(
+        os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ['PATH']}", SPHSWE_STANDIN_JOBS=str(jobs)
+    )
     return env, jobs
 
 
@@ -144,19 +171,52 @@ def _arrays(run):
 @pytest.mark.slow
 def test_a_slurm_sweep_equals_the_local_one_with_jobs_cancelled_and_timed_out(tmp_path):
     sweep = _files(tmp_path)
-    local = subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "sweep", str(sweep), "-o",
-                            str(tmp_path / "LOCAL"), "--workers", "2"],
-                           capture_output=True, text=True, timeout=600)
+    local = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "sweep",
+            str(sweep),
+            "-o",
+            str(tmp_path / "LOCAL"),
+            "--workers",
+            "2",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert local.returncode == 0, local.stderr
     env, jobs = _standins(tmp_path)
     out = tmp_path / "SLURM"
     # a walltime of 30 s: a run pauses about 15 s after its job started, and resumes in
     # the next job (or on the same worker's time left)
-    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "sweep", str(sweep), "-o",
-                             str(out), "--cluster", "slurm", "--cluster-option", "cores=1",
-                             "--cluster-option", "memory=1GB", "--cluster-option",
-                             "walltime=00:00:30", "--max-jobs", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "sweep",
+            str(sweep),
+            "-o",
+            str(out),
+            "--cluster",
+            "slurm",
+            "--cluster-option",
+            "cores=1",
+            "--cluster-option",
+            "memory=1GB",
+            "--cluster-option",
+            "walltime=00:00:30",
+            "--max-jobs",
+            "2",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         deadline, victim = time.time() + 300, None
         while victim is None and time.time() < deadline:

@@ -29,14 +29,19 @@ def test_a_second_run_into_the_same_directory_is_refused(tmp_path):
     scen = tmp_path / "long.yaml"
     scen.write_text(LONG)
     run = tmp_path / "RUN"
-    first = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o",
-                              str(run), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
+    first = subprocess.Popen(
+        [sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o", str(run), "-q"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         wait_for_records(tmp_path / "RUN.partial" / "trajectories.nc", 3)
-        for args in (["run", scen, "-o", run, "-q", "--overwrite"],
-                     ["run", "--resume", run, "-q"],
-                     ["run", "--resume", tmp_path / "RUN.partial", "-q"]):
+        for args in (
+            ["run", scen, "-o", run, "-q", "--overwrite"],
+            ["run", "--resume", run, "-q"],
+            ["run", "--resume", tmp_path / "RUN.partial", "-q"],
+        ):
             res = cli(*args)
             assert res.exit_code == 2, (args, res.output)
             assert "is being written by sphswe process" in res.stderr
@@ -62,8 +67,11 @@ def test_the_lock_of_a_killed_run_does_not_outlive_it(tmp_path):
     scen = tmp_path / "long.yaml"
     scen.write_text(LONG)
     run = tmp_path / "RUN"
-    first = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o",
-                              str(run), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = subprocess.Popen(
+        [sys.executable, "-m", "sphswe_cli.cli", "run", str(scen), "-o", str(run), "-q"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     wait_for_records(tmp_path / "RUN.partial" / "trajectories.nc", 2)
     first.kill()
     first.wait(timeout=60)

@@ -34,8 +34,14 @@ def _run_limited(tmp_path, script_args, fsize=FSIZE, code=None):
         resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
 
     args = ["-c", code, *script_args] if code else ["-m", "sphswe_cli.cli", *script_args]
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True,
-                          preexec_fn=limit, timeout=300, cwd=tmp_path)
+    return subprocess.run(
+        [sys.executable, *args],
+        capture_output=True,
+        text=True,
+        preexec_fn=limit,
+        timeout=300,
+        cwd=tmp_path,
+    )
 
 
 def _frames_intact(partial):
@@ -125,8 +131,12 @@ def read_only_dir(tmp_path):
         yield d
         d.chmod(0o755)
         return
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(d)],
-                      capture_output=True).returncode != 0:
+    if (
+        subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(d)], capture_output=True
+        ).returncode
+        != 0
+    ):
         pytest.skip("root without mount: no way to make a read-only directory here")
     try:
         yield d

@@ -34,8 +34,7 @@ def test_experiment_runs_as_is(tmp_path, path):
         assert abs(ds[key].values).max() < 1e-3
 
 
-@pytest.mark.parametrize("name", sorted(p.stem for p in PRESET_FILES
-                                        if p.stem not in ("demo",)))
+@pytest.mark.parametrize("name", sorted(p.stem for p in PRESET_FILES if p.stem not in ("demo",)))
 def test_a_preset_scenario_is_what_sphswe_init_writes(name):
     # experiments/PRESET.yaml is `sphswe init PRESET`: its comments and defaults stay true
     from sphswe_cli.presets import PRESETS
@@ -44,5 +43,6 @@ def test_a_preset_scenario_is_what_sphswe_init_writes(name):
         pytest.skip(f"{name} is not a preset's scenario")
     res = cli("init", name)
     assert res.exit_code == 0, res.output
-    assert (EXPERIMENTS / f"{name}.yaml").read_text() == res.stdout, \
+    assert (EXPERIMENTS / f"{name}.yaml").read_text() == res.stdout, (
         f"regenerate it: sphswe init {name} -o experiments/{name}.yaml --overwrite"
+    )

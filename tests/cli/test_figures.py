@@ -13,7 +13,9 @@ from matplotlib.colors import to_rgb
 from sphswe_cli import analyze as an
 from tests.helpers import SMALL, cli
 
-VORTEX = SMALL + """\
+VORTEX = (
+    SMALL
+    + """\
 initial:
   preset: balanced_vortex
 loops:
@@ -23,6 +25,7 @@ loops:
   - kind: particles
     radius: 0.1
 """
+)
 
 FIELD_FIGURES = ("depth", "vorticity", "pv")
 
@@ -49,13 +52,21 @@ def drawn(monkeypatch):
         for ax in fig.axes:
             if ax.get_label() == "<colorbar>":
                 continue
-            panels.append({
-                "lines": [(ln.get_label(), ln.get_linewidth(), to_rgb(ln.get_color()))
-                          for ln in ax.get_lines()],
-                "texts": [t.get_text() for t in ax.texts],
-                "title": ax.get_title(),
-                "meshes": [np.asarray(m.get_array()) for m in ax.collections
-                           if m.__class__.__name__ == "QuadMesh"]})
+            panels.append(
+                {
+                    "lines": [
+                        (ln.get_label(), ln.get_linewidth(), to_rgb(ln.get_color()))
+                        for ln in ax.get_lines()
+                    ],
+                    "texts": [t.get_text() for t in ax.texts],
+                    "title": ax.get_title(),
+                    "meshes": [
+                        np.asarray(m.get_array())
+                        for m in ax.collections
+                        if m.__class__.__name__ == "QuadMesh"
+                    ],
+                }
+            )
             legend = ax.get_legend()
             if legend is not None:
                 seen[name + ".legend"] = [t.get_text() for t in legend.get_texts()]
@@ -120,8 +131,7 @@ def test_field_figures_show_the_start_and_the_end(vortex, tmp_path, drawn):
         assert sum(1 for p in drawn[name] if p["meshes"]) == 2, name
 
 
-def test_against_a_reference_each_field_figure_has_a_difference_panel(vortex, tmp_path,
-                                                                      drawn):
+def test_against_a_reference_each_field_figure_has_a_difference_panel(vortex, tmp_path, drawn):
     res = cli("analyze", vortex, "--reference", "analytic", "--plot", tmp_path / "p")
     assert res.exit_code == 0, res.output
     for name in FIELD_FIGURES:
@@ -165,15 +175,27 @@ def test_a_movie_of_few_frames_lasts_at_least_five_seconds(vortex, tmp_path):
     for field in ("vorticity", "particles"):
         res = cli("analyze", vortex, "--plot", tmp_path / field, "--movie", field)
         assert res.exit_code == 0, res.output
-        (movie,) = [p for p in (tmp_path / field).iterdir()
-                    if p.suffix in (".gif", ".mp4")]
+        (movie,) = [p for p in (tmp_path / field).iterdir() if p.suffix in (".gif", ".mp4")]
         assert "s" in res.stderr and movie.name in res.stderr  # the note says how long
         if movie.suffix == ".gif":
             seconds = gif_seconds(movie)
         else:
             if shutil.which("ffprobe") is None:
                 pytest.skip("an MP4 without ffprobe to measure it")
-            seconds = float(subprocess.run(
-                ["ffprobe", "-v", "error", "-show_entries", "format=duration", "-of",
-                 "csv=p=0", str(movie)], capture_output=True, text=True).stdout)
+            seconds = float(
+                subprocess.run(
+                    [
+                        "ffprobe",
+                        "-v",
+                        "error",
+                        "-show_entries",
+                        "format=duration",
+                        "-of",
+                        "csv=p=0",
+                        str(movie),
+                    ],
+                    capture_output=True,
+                    text=True,
+                ).stdout
+            )
         assert seconds >= 5.0, (movie, seconds)  # (at 10 frames a second: 0.3 s)

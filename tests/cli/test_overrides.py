@@ -28,17 +28,20 @@ def flatten(d, prefix=""):
     return out
 
 
-@pytest.mark.parametrize("item,key,value", [
-    ("kernel.support=3", "kernel.support", 3.0),
-    ("time.dt=1e-3", "time.dt", 0.001),
-    ("physics.f0=0.5", "physics.f0", 0.5),
-    ("momentum=3.7", "momentum", "3.7"),
-    ("name=3.7", "name", "3.7"),  # a string field keeps the text
-    ("particles.lattice=square", "particles.lattice", "square"),
-    ("output.grid_size=[8, 6]", "output.grid_size", [8, 6]),
-    ("output.grid=false", "output.grid", False),
-    ("time.steps=7", "time.steps", 7),
-])
+@pytest.mark.parametrize(
+    "item,key,value",
+    [
+        ("kernel.support=3", "kernel.support", 3.0),
+        ("time.dt=1e-3", "time.dt", 0.001),
+        ("physics.f0=0.5", "physics.f0", 0.5),
+        ("momentum=3.7", "momentum", "3.7"),
+        ("name=3.7", "name", "3.7"),  # a string field keeps the text
+        ("particles.lattice=square", "particles.lattice", "square"),
+        ("output.grid_size=[8, 6]", "output.grid_size", [8, 6]),
+        ("output.grid=false", "output.grid", False),
+        ("time.steps=7", "time.steps", 7),
+    ],
+)
 def test_set_changes_exactly_the_named_value(small_yaml, item, key, value):
     base = flatten(resolved(small_yaml))
     new = flatten(resolved(small_yaml, item))
@@ -80,8 +83,14 @@ def test_resolved_scenario_is_a_fixed_point():
 
 def test_stored_scenario_reproduces_the_run_bit_for_bit(tmp_path, small_yaml):
     first = tmp_path / "A"
-    args = ["--set", "initial.preset=random_balanced", "--set", "particles.jitter=0.2",
-            "--set", "time.cfl=0.3"]
+    args = [
+        "--set",
+        "initial.preset=random_balanced",
+        "--set",
+        "particles.jitter=0.2",
+        "--set",
+        "time.cfl=0.3",
+    ]
     assert cli("run", small_yaml, "-o", first, "-q", *args).exit_code == 0
     # validate RUN re-creates the scenario; run RUN repeats it
     res = cli("validate", first)
@@ -96,15 +105,24 @@ def test_stored_scenario_reproduces_the_run_bit_for_bit(tmp_path, small_yaml):
                 assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
 
 
-@pytest.mark.parametrize("text,sets,expect", [
-    ("time:\n  t_end: 0.5\n", [], {"time.steps": None, "time.t_end": 0.5}),
-    ("initial:\n  preset: balanced_vortex\ntime:\n  t_end: 0.5\n", [],
-     {"time.steps": None}),  # the preset's default steps: 400 yields to the file
-    ("time:\n  steps: 10\n", ["time.t_end=1.0"], {"time.steps": None, "time.t_end": 1.0}),
-    ("time:\n  dt: 0.01\noutput:\n  every_steps: 10\n", ["output.every_time=0.1"],
-     {"output.every_steps": None, "output.every_time": 0.1}),
-    ("time:\n  t_end: 0.5\n", ["time.steps=7"], {"time.steps": 7, "time.t_end": None}),
-])
+@pytest.mark.parametrize(
+    "text,sets,expect",
+    [
+        ("time:\n  t_end: 0.5\n", [], {"time.steps": None, "time.t_end": 0.5}),
+        (
+            "initial:\n  preset: balanced_vortex\ntime:\n  t_end: 0.5\n",
+            [],
+            {"time.steps": None},
+        ),  # the preset's default steps: 400 yields to the file
+        ("time:\n  steps: 10\n", ["time.t_end=1.0"], {"time.steps": None, "time.t_end": 1.0}),
+        (
+            "time:\n  dt: 0.01\noutput:\n  every_steps: 10\n",
+            ["output.every_time=0.1"],
+            {"output.every_steps": None, "output.every_time": 0.1},
+        ),
+        ("time:\n  t_end: 0.5\n", ["time.steps=7"], {"time.steps": 7, "time.t_end": None}),
+    ],
+)
 def test_giving_one_of_a_pair_clears_the_other_below(tmp_path, text, sets, expect):
     scen = tmp_path / "s.yaml"
     scen.write_text(text)

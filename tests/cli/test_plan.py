@@ -61,12 +61,10 @@ def test_the_plans_numbers(tmp_path):
     # spectrally, with lattice masses (its kernel matrix is ill-conditioned on the lattice)
     assert plan.kernel == "periodic_gaussian" and plan.masses == "lattice"
     assert plan.evaluation == "spectral" and plan.tolerance == 1e-8
-    assert plan.support == pytest.approx(core.DEFAULT_SUPPORT["periodic_gaussian"] *
-                                         plan.spacing)
+    assert plan.support == pytest.approx(core.DEFAULT_SUPPORT["periodic_gaussian"] * plan.spacing)
     assert plan.kernel_params == {"width": pytest.approx(3.5 * plan.spacing), "order": 8}
     assert plan.accuracy.mass_conditioning < 1e-8
-    expect_dt = 0.3 * plan.support / (math.sqrt(sc.physics.c0 * plan.depth_max0) +
-                                      plan.speed_max0)
+    expect_dt = 0.3 * plan.support / (math.sqrt(sc.physics.c0 * plan.depth_max0) + plan.speed_max0)
     assert plan.dt == pytest.approx(expect_dt, rel=1e-15) and plan.dt_from == "time.cfl"
     assert plan.steps == math.ceil(1.0 / plan.dt) and plan.t_end >= 1.0
     assert plan.stability.stable and 0 < plan.stability.omega_max_dt < 2
@@ -86,26 +84,40 @@ def test_the_plans_numbers(tmp_path):
 
 
 def _data():
-    return {"initial": {"preset": "balanced_vortex"}, "particles": {"count": 900},
-            "time": {"cfl": 0.3, "dt": None, "steps": None, "t_end": 1.0}}
+    return {
+        "initial": {"preset": "balanced_vortex"},
+        "particles": {"count": 900},
+        "time": {"cfl": 0.3, "dt": None, "steps": None, "t_end": 1.0},
+    }
 
 
 def test_a_model_time_cadence_must_be_whole_steps_of_a_chosen_dt():
-    sc, params = resolve(dict(_data(), time={"dt": 0.03, "steps": 100},
-                              output={"every_steps": None, "every_time": 0.2}))
+    sc, params = resolve(
+        dict(
+            _data(),
+            time={"dt": 0.03, "steps": 100},
+            output={"every_steps": None, "every_time": 0.2},
+        )
+    )
     from sphswe_cli.errors import InputError
 
     with pytest.raises(InputError, match="output.every_time=0.2 is not a whole number"):
         make_plan(sc, params)
-    plan = make_plan(*resolve(dict(_data(), time={"dt": 0.01, "steps": 100},
-                                   output={"every_steps": None, "every_time": 0.2})))
+    plan = make_plan(
+        *resolve(
+            dict(
+                _data(),
+                time={"dt": 0.01, "steps": 100},
+                output={"every_steps": None, "every_time": 0.2},
+            )
+        )
+    )
     assert plan.output_every == 20
 
 
 def test_validate_build_checks_what_needs_particles(tmp_path):
     path = tmp_path / "s.yaml"
-    path.write_text("particles:\n  count: 400\nloops:\n  - kind: particles\n"
-                    "    radius: 0.001\n")
+    path.write_text("particles:\n  count: 400\nloops:\n  - kind: particles\n    radius: 0.001\n")
     assert cli("validate", path).exit_code == 0
     res = cli("validate", path, "--build")
     assert res.exit_code == 2 and "too small" in res.stderr and "Traceback" not in res.output
@@ -135,8 +147,7 @@ initial:
 
 
 @pytest.mark.parametrize("jitter,warned", [(0.2, True), (0.05, False)])
-def test_interpolated_masses_spread_past_the_cells_areas_are_warned_about(tmp_path, jitter,
-                                                                          warned):
+def test_interpolated_masses_spread_past_the_cells_areas_are_warned_about(tmp_path, jitter, warned):
     # the cubic spline's indefinite matrix on a lattice jittered by 0.2 spacings: masses
     # from 0.07 to 1.7 times the lattice masses (the cells' areas vary at most 5.4-fold)
     scen = tmp_path / "jittered.yaml"

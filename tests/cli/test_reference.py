@@ -31,12 +31,17 @@ output:
 
 def band_limited(Lx, Ly, nmax=(5, 4), seed=0):
     rng = np.random.default_rng(seed)
-    terms = [(a, b, rng.normal(), rng.uniform(0, 2 * math.pi))
-             for a in range(-nmax[0], nmax[0] + 1) for b in range(-nmax[1], nmax[1] + 1)]
+    terms = [
+        (a, b, rng.normal(), rng.uniform(0, 2 * math.pi))
+        for a in range(-nmax[0], nmax[0] + 1)
+        for b in range(-nmax[1], nmax[1] + 1)
+    ]
 
     def f(X, Y):
-        return sum(c * np.cos(2 * math.pi * (a * X / Lx + b * Y / Ly) + ph)
-                   for a, b, c, ph in terms)
+        return sum(
+            c * np.cos(2 * math.pi * (a * X / Lx + b * Y / Ly) + ph) for a, b, c, ph in terms
+        )
+
     return f
 
 
@@ -93,8 +98,9 @@ def test_the_analytic_wave_and_a_gridded_file_of_it_agree(wave_run, tmp_path):
         scenario = yaml12.load(ds.getncattr("scenario"))
         times = ds["time"][:].data
     mod = PRESETS["inertia_gravity_wave"]
-    sol = mod.solution(mod.Params.model_validate(scenario["initial"]["params"]),
-                       _namespace(scenario))
+    sol = mod.solution(
+        mod.Params.model_validate(scenario["initial"]["params"]), _namespace(scenario)
+    )
     # a coarse node-based grid holds the mode-1 wave exactly
     n = 8
     x = np.arange(n) / n
@@ -126,9 +132,12 @@ def test_the_analytic_solutions_match_their_formulas():
 
     # the linear wave solves the linearised equations: h_t + H div u = 0,
     # u_t - f0 v + c0 h_x = 0, v_t + f0 u + c0 h_y = 0 (central differences)
-    sc, p = resolve({"initial": {"preset": "inertia_gravity_wave",
-                                 "params": {"mode_x": 2, "mode_y": 1}},
-                     "physics": {"f0": 1.5, "c0": 2.0}})
+    sc, p = resolve(
+        {
+            "initial": {"preset": "inertia_gravity_wave", "params": {"mode_x": 2, "mode_y": 1}},
+            "physics": {"f0": 1.5, "c0": 2.0},
+        }
+    )
     sol = PRESETS["inertia_gravity_wave"].solution(p, sc)
     X, Y = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 1, 5))
     t, e = 0.37, 1e-5
@@ -166,8 +175,9 @@ def test_mismatches_are_refused(wave_run, tmp_path):
     assert "t = 0.4 lies outside the reference's span, t = 0 to 0.3" in res.stderr
     assert "Traceback" not in res.output and len(res.stderr.strip().splitlines()) == 1
     bump = tmp_path / "bump.yaml"
-    bump.write_text("particles:\n  count: 400\ninitial:\n  preset: gaussian_bump\n"
-                    "time:\n  steps: 5\n")
+    bump.write_text(
+        "particles:\n  count: 400\ninitial:\n  preset: gaussian_bump\ntime:\n  steps: 5\n"
+    )
     assert cli("run", bump, "-o", tmp_path / "BUMP", "-q").exit_code == 0
     res = cli("analyze", tmp_path / "BUMP", "--reference", "analytic")
     assert res.exit_code == 2 and "no exact solution" in res.stderr
@@ -197,16 +207,13 @@ def test_a_reference_of_other_physics_is_refused_naming_both_values(wave_run, tm
     assert res.exit_code == 2 and "its physics.c0 is 3, the run's 1" in res.stderr
 
 
-def test_the_figures_against_a_reference_show_the_error_and_the_difference(wave_run,
-                                                                           tmp_path):
-    res = cli("analyze", wave_run / "RUN", "--reference", "analytic", "--plot",
-              tmp_path / "p")
+def test_the_figures_against_a_reference_show_the_error_and_the_difference(wave_run, tmp_path):
+    res = cli("analyze", wave_run / "RUN", "--reference", "analytic", "--plot", tmp_path / "p")
     assert res.exit_code == 0, res.output
     names = {p.name for p in (tmp_path / "p").iterdir()}
     assert {"RUN_error.png", "RUN_depth_difference.png", "RUN_depth.png"} <= names, names
     res = cli("analyze", wave_run / "RUN", "--plot", tmp_path / "q")  # no reference: none
-    assert not any("error" in p.name or "difference" in p.name
-                   for p in (tmp_path / "q").iterdir())
+    assert not any("error" in p.name or "difference" in p.name for p in (tmp_path / "q").iterdir())
 
 
 def test_time_weights_interpolate_cubics_exactly_inside_the_span_only():
@@ -226,8 +233,9 @@ def test_a_reference_at_another_cadence_is_interpolated_in_time(wave_run, tmp_pa
     # the same run written every 30 steps (0.06) for longer: of the run's times (every
     # 0.1 to 0.4) it has only 0 and 0.3; the others fall between its records
     other = tmp_path / "cadence.yaml"
-    other.write_text(WAVE.replace("steps: 200", "steps: 240").replace("every_steps: 50",
-                                                                      "every_steps: 30"))
+    other.write_text(
+        WAVE.replace("steps: 200", "steps: 240").replace("every_steps: 50", "every_steps: 30")
+    )
     assert cli("run", other, "-o", tmp_path / "REF", "-q").exit_code == 0
     e = report(wave_run / "RUN", "--reference", tmp_path / "REF")["error"]
     assert e["times"] == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4])
@@ -277,11 +285,18 @@ def test_the_reference_quality_is_reported_and_checked(wave_run, tmp_path):
     assert q["u_U_rms_rel"] == own["u_U_rms_rel"] > data["quality"]["u_U_rms_rel"]
     assert "is of worse quality than the run it judges" in res.stderr
     assert "u_U_rms_rel" in res.stderr and "COARSE" in res.stderr
-    table = cli("analyze", run, "--reference", tmp_path / "COARSE", "--format", "csv",
-                "--columns", "ref_u_U_rms_rel,u_U_rms_rel")
+    table = cli(
+        "analyze",
+        run,
+        "--reference",
+        tmp_path / "COARSE",
+        "--format",
+        "csv",
+        "--columns",
+        "ref_u_U_rms_rel,u_U_rms_rel",
+    )
     row = table.stdout.splitlines()[1].split(",")
-    assert float(row[1]) == pytest.approx(own["u_U_rms_rel"]) and float(row[1]) > \
-        float(row[2])
+    assert float(row[1]) == pytest.approx(own["u_U_rms_rel"]) and float(row[1]) > float(row[2])
     # the coarse run judged by the fine one: no warning
     res = cli("analyze", tmp_path / "COARSE", "--reference", run)
     assert res.exit_code == 0 and "worse quality" not in res.stderr

@@ -43,8 +43,7 @@ def test_one_run_is_a_vertical_report_within_the_width(runs):
     lines = res.stdout.splitlines()
     assert max(map(len, lines)) <= REPORT_WIDTH, res.stdout
     heads = [line.split("  ")[0] for line in lines if not line.startswith(" ")]
-    for head in ("run", "status", "energy E", "momenta", "mass", "loop cyclone", "quality",
-                 "cost"):
+    for head in ("run", "status", "energy E", "momenta", "mass", "loop cyclone", "quality", "cost"):
         assert head in heads, res.stdout
     assert any(h.startswith("error vs ") for h in heads) and "reference" in heads
     assert "healthy" in res.stdout and "(persistence)" in res.stdout

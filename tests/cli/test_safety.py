@@ -49,6 +49,7 @@ def _error(res, *words):
 
 # -- what may be deleted -------------------------------------------------------------------
 
+
 def test_overwrite_leaves_a_folder_that_is_not_a_run_alone(scene, tmp_path):
     d = tmp_path / "thesis"
     d.mkdir()
@@ -69,8 +70,9 @@ def test_overwrite_replaces_a_run_but_not_a_file_put_into_it(scene, tmp_path):
     assert (run / "notes.md").read_text() == "mine"
 
 
-@pytest.mark.parametrize("where", ["", ".", "..", "/", "cwd", "home", "ancestor", "scenario",
-                                   "symlink", "dangling"])
+@pytest.mark.parametrize(
+    "where", ["", ".", "..", "/", "cwd", "home", "ancestor", "scenario", "symlink", "dangling"]
+)
 def test_dangerous_outputs_are_refused(scene, tmp_path, monkeypatch, where):
     work = tmp_path / "work"
     work.mkdir()
@@ -82,9 +84,14 @@ def test_dangerous_outputs_are_refused(scene, tmp_path, monkeypatch, where):
     monkeypatch.chdir(work)
     os.symlink(tmp_path, work / "link")
     os.symlink(tmp_path / "nowhere", work / "dangling")
-    target = {"cwd": str(work), "home": str(home), "ancestor": str(tmp_path),
-              "scenario": str(scene.parent), "symlink": "link",
-              "dangling": "dangling"}.get(where, where)
+    target = {
+        "cwd": str(work),
+        "home": str(home),
+        "ancestor": str(tmp_path),
+        "scenario": str(scene.parent),
+        "symlink": "link",
+        "dangling": "dangling",
+    }.get(where, where)
     _error(cli("run", scene, "-o", target, "--overwrite"), repr(target))
     assert (work / "keep.txt").is_file() and (tmp_path / "keep.txt").is_file()
     assert scene.is_file() and (home.exists())
@@ -92,8 +99,25 @@ def test_dangerous_outputs_are_refused(scene, tmp_path, monkeypatch, where):
 
 
 def test_sweep_names_are_injective_plain_folders():
-    values = ["..", ".", "", "/", "a/b", "../x", "%2E", "%", ".hidden", "a b", "a_b", "a%20b",
-              "é", "\\", "~", "x" * 300, "x" * 299 + "y"]
+    values = [
+        "..",
+        ".",
+        "",
+        "/",
+        "a/b",
+        "../x",
+        "%2E",
+        "%",
+        ".hidden",
+        "a b",
+        "a_b",
+        "a%20b",
+        "é",
+        "\\",
+        "~",
+        "x" * 300,
+        "x" * 299 + "y",
+    ]
     names = [folder_name(v) for v in values]
     assert len(set(names)) == len(names), names
     for n in names:
@@ -106,8 +130,8 @@ def test_a_sweep_stays_inside_its_directory(tmp_path, scene):
     from sphswe_cli import sweep
 
     (tmp_path / "sweep.yaml").write_text(
-        f"base: {scene.name}\ngrid:\n  product:\n    name: ['..', '.', 'a/b']\n"
-        "name: '{name}'\n")
+        f"base: {scene.name}\ngrid:\n  product:\n    name: ['..', '.', 'a/b']\nname: '{{name}}'\n"
+    )
     _, _, runs = sweep.load(tmp_path / "sweep.yaml")
     out = tmp_path / "out"
     for name, _, _ in runs:
@@ -127,6 +151,7 @@ def test_max_wall_must_be_finite(scene, tmp_path):
 
 
 # -- what is trusted -----------------------------------------------------------------------
+
 
 @pytest.fixture
 def two_runs(scene, tmp_path):
@@ -240,8 +265,12 @@ def test_a_first_frame_that_cannot_be_written_leaves_failed_files(scene, tmp_pat
     def limit():
         resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
 
-    proc = subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "run", str(scene), "-o",
-                           str(run), "-q"], capture_output=True, text=True, preexec_fn=limit)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sphswe_cli.cli", "run", str(scene), "-o", str(run), "-q"],
+        capture_output=True,
+        text=True,
+        preexec_fn=limit,
+    )
     assert proc.returncode == 1, proc.stderr
     partial = rundir.partial_of(run)
     for name in (layout.DIAGNOSTICS, layout.TRAJECTORIES):
@@ -259,7 +288,8 @@ def test_a_file_of_the_users_named_like_the_lock_is_left_alone(scene, tmp_path):
 
 def test_a_sweep_run_may_not_take_a_name_the_sweep_writes(tmp_path, scene):
     (tmp_path / "sweep.yaml").write_text(
-        f"base: {scene.name}\ngrid:\n  product:\n    name: ['summary.csv']\nname: '{{name}}'\n")
+        f"base: {scene.name}\ngrid:\n  product:\n    name: ['summary.csv']\nname: '{{name}}'\n"
+    )
     _error(cli("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out"), "summary.csv")
 
 
@@ -281,8 +311,9 @@ def _data(run):
     return out
 
 
-@pytest.mark.parametrize("phase", ["after-the-last-step", "after-the-final-checkpoint",
-                                   "after-closing", "after-sealing"])
+@pytest.mark.parametrize(
+    "phase", ["after-the-last-step", "after-the-final-checkpoint", "after-closing", "after-sealing"]
+)
 @pytest.mark.parametrize("how", ["resume", "skip-existing"])
 def test_a_run_stopped_in_any_phase_of_its_end_is_completed(scene, tmp_path, phase, how):
     """The states a kill leaves at each phase of a run's end, made from a finished run:
@@ -305,8 +336,11 @@ def test_a_run_stopped_in_any_phase_of_its_end_is_completed(scene, tmp_path, pha
             checkpoint.latest(partial).unlink()  # the final one was never written
     elif phase == "after-closing":
         rundir.write_marker(partial, run_id=run_id)
-    args = (("run", "--resume", run, "-q") if how == "resume" else
-            ("run", scene, "-o", run, "-q", "--skip-existing"))
+    args = (
+        ("run", "--resume", run, "-q")
+        if how == "resume"
+        else ("run", scene, "-o", run, "-q", "--skip-existing")
+    )
     res = cli(*args)
     assert res.exit_code == 0, res.stderr
     assert run.is_dir() and not partial.exists()

@@ -61,8 +61,10 @@ def test_a_feature_the_kernel_does_not_resolve_is_warned_about(tmp_path):
 def test_an_expression_that_does_not_join_across_the_edges_is_warned_about(tmp_path):
     text = 'initial:\n  preset: null\n  depth: "1 + 0.01*tanh({x})"\n'
     err, _ = _plan(tmp_path, text.format(x="x"))
-    assert "initial.depth: the expression does not join across the box's x edges: it " \
+    assert (
+        "initial.depth: the expression does not join across the box's x edges: it "
         "jumps by 0.00762" in err
+    )
     err, _ = _plan(tmp_path, text.format(x="sin(2*pi*x)"))  # periodic
     assert "does not join" not in err
 
@@ -73,15 +75,20 @@ def test_the_lattice_warning_suggests_a_setting_that_it_checked(tmp_path):
     scen = tmp_path / "shear.yaml"
     assert cli("init", "shear_layer", "-o", scen).exit_code == 0
     for kernel in ("cubic_spline", "wendland_c2"):
-        res = cli("validate", scen, "--set", f"kernel.type={kernel}",
-                  "--set", "kernel.support=3")
+        res = cli("validate", scen, "--set", f"kernel.type={kernel}", "--set", "kernel.support=3")
         if "linearly unstable" not in res.stderr:
             continue
-        said = re.search(r"cluster; (kernel\.support=([\d.]+)|the default kernel \((\w+) at "
-                         r"([\d.]+) spacings\)) is stable on this lattice \(checked", res.stderr)
+        said = re.search(
+            r"cluster; (kernel\.support=([\d.]+)|the default kernel \((\w+) at "
+            r"([\d.]+) spacings\)) is stable on this lattice \(checked",
+            res.stderr,
+        )
         assert said, res.stderr
-        sets = ["--set", f"kernel.type={kernel}", "--set", f"kernel.support={said[2]}"] \
-            if said[2] else []
+        sets = (
+            ["--set", f"kernel.type={kernel}", "--set", f"kernel.support={said[2]}"]
+            if said[2]
+            else []
+        )
         again = cli("validate", scen, *sets)
         assert again.exit_code == 0 and "linearly unstable" not in again.stderr, again.stderr
         break

@@ -11,8 +11,12 @@ from tests.helpers import cli
 
 CLEAN = ("periodic_gaussian", "periodic_imq", "gaussian")
 #: the warnings a compact or cut kernel may draw at its defaults, each a measured fact
-EARNED = ("ripples the depth by", "is linearly unstable", "is cut where it is still",
-          "still holds a feature to")
+EARNED = (
+    "ripples the depth by",
+    "is linearly unstable",
+    "is cut where it is still",
+    "still holds a feature to",
+)
 
 
 def _validate(tmp_path, preset, kernel):

@@ -49,8 +49,12 @@ def _files(tmp_path, steps=20, sweep=SWEEP):
 
 
 def _sweep(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "sphswe_cli.cli", "sweep", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "sphswe_cli.cli", "sweep", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def _close(a, b):
@@ -81,9 +85,23 @@ def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
     for f0 in (1.0, 2.0, 3.0):
         for support, nmin in ((5, 6), (6, 7)):
             name = f"f0={f0}_s={support}"
-            r = cli("run", tmp_path / "base.yaml", "-o", loop / name, "-q", "--threads", 1,
-                    "--set", "time.steps=20", "--set", f"physics.f0={f0}", "--set",
-                    f"kernel.support={support}", "--set", f"kernel.min_neighbours={nmin}")
+            r = cli(
+                "run",
+                tmp_path / "base.yaml",
+                "-o",
+                loop / name,
+                "-q",
+                "--threads",
+                1,
+                "--set",
+                "time.steps=20",
+                "--set",
+                f"physics.f0={f0}",
+                "--set",
+                f"kernel.support={support}",
+                "--set",
+                f"kernel.min_neighbours={nmin}",
+            )
             assert r.exit_code == 0, r.output
     shell = _by_name(json.loads(cli("analyze", loop, "--format", "json").stdout))
     swept = _by_name(summary)
@@ -107,8 +125,12 @@ def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
 
 def _cmdline(pid):
     try:
-        return (Path("/proc") / str(pid) / "cmdline").read_bytes().replace(b"\0", b" ").decode(
-            errors="replace")
+        return (
+            (Path("/proc") / str(pid) / "cmdline")
+            .read_bytes()
+            .replace(b"\0", b" ")
+            .decode(errors="replace")
+        )
     except OSError:
         return ""
 
@@ -124,9 +146,22 @@ def _open_files(pid):
 def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
     sweep = _files(tmp_path, steps=1500)
     out = tmp_path / "OUT"
-    proc = subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", "sweep", str(sweep), "-o",
-                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "sweep",
+            str(sweep),
+            "-o",
+            str(out),
+            "--workers",
+            "2",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.time() + 120
         victim = None
@@ -152,18 +187,26 @@ def test_the_runs_of_a_killed_worker_still_complete(tmp_path):
     assert all(r["status"].startswith("complete") for r in summary["runs"])
 
 
-@pytest.mark.parametrize("text,words", [
-    (SWEEP.replace("physics.f0", "physics.f00"), ["sweep run", "physics.f00",
-                                                  "did you mean 'physics.f0'"]),
-    (SWEEP.replace("base: base.yaml", "base: nowhere.yaml"), ["base 'nowhere.yaml'",
-                                                              "does not exist"]),
-    ("base: base.yaml\ngrid: {}\n", ["grid is empty"]),
-    ("base: base.yaml\ngrid:\n  product:\n    physics.f0: []\n", ["physics.f0",
-                                                                 "empty list"]),
-    (SWEEP.replace("grid:", "gird:"), ["gird"]),
-    (SWEEP.replace('"f0={physics.f0}_s={kernel.support}"', '"{physics.c0}"'),
-     ["{physics.c0}", "not a grid key"]),
-])
+@pytest.mark.parametrize(
+    "text,words",
+    [
+        (
+            SWEEP.replace("physics.f0", "physics.f00"),
+            ["sweep run", "physics.f00", "did you mean 'physics.f0'"],
+        ),
+        (
+            SWEEP.replace("base: base.yaml", "base: nowhere.yaml"),
+            ["base 'nowhere.yaml'", "does not exist"],
+        ),
+        ("base: base.yaml\ngrid: {}\n", ["grid is empty"]),
+        ("base: base.yaml\ngrid:\n  product:\n    physics.f0: []\n", ["physics.f0", "empty list"]),
+        (SWEEP.replace("grid:", "gird:"), ["gird"]),
+        (
+            SWEEP.replace('"f0={physics.f0}_s={kernel.support}"', '"{physics.c0}"'),
+            ["{physics.c0}", "not a grid key"],
+        ),
+    ],
+)
 def test_bad_sweep_files_are_refused_naming_the_problem(tmp_path, text, words):
     sweep = _files(tmp_path, sweep=text)
     res = cli("sweep", sweep, "-o", tmp_path / "OUT")
@@ -175,9 +218,11 @@ def test_bad_sweep_files_are_refused_naming_the_problem(tmp_path, text, words):
 
 
 def test_an_extended_sweep_appends_its_new_runs_and_lists_none_twice(tmp_path):
-    small = SWEEP.replace("[1.0, 2.0, 3.0]", "[1.0]").replace(
-        "kernel.support: [5, 6]", "kernel.support: [5]").replace(
-        "kernel.min_neighbours: [6, 7]", "kernel.min_neighbours: [6]")
+    small = (
+        SWEEP.replace("[1.0, 2.0, 3.0]", "[1.0]")
+        .replace("kernel.support: [5, 6]", "kernel.support: [5]")
+        .replace("kernel.min_neighbours: [6, 7]", "kernel.min_neighbours: [6]")
+    )
     sweep = _files(tmp_path, sweep=small)
     res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 1)
     assert res.returncode == 0, res.stderr

@@ -51,15 +51,17 @@ _BASE = settings(
     derandomize=SCALE == 1,
     database=None,
     print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
-                           HealthCheck.data_too_large],
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.data_too_large,
+    ],
 )
 
 
 def fuzz_settings(examples, deadline_s=20.0):
     """Settings of one fuzz test: ``examples`` times the scale, ``deadline_s`` per example."""
-    return settings(_BASE, max_examples=examples * SCALE,
-                    deadline=timedelta(seconds=deadline_s))
+    return settings(_BASE, max_examples=examples * SCALE, deadline=timedelta(seconds=deadline_s))
 
 
 # --------------------------------------------------------------------------------------
@@ -110,15 +112,19 @@ SECTION_FIELDS, FIELD_CHOICES = _walk(Scenario)
 TOP_KEYS = sorted(Scenario.model_fields)
 PRESET_NAMES = sorted(PRESETS)
 PRESET_PARAMS = sorted({k for m in PRESETS.values() for k in m.Params.model_fields})
-ALL_FIELD_NAMES = sorted(set(TOP_KEYS) | {k for v in SECTION_FIELDS.values() for k in v} |
-                         set(PRESET_PARAMS))
+ALL_FIELD_NAMES = sorted(
+    set(TOP_KEYS) | {k for v in SECTION_FIELDS.values() for k in v} | set(PRESET_PARAMS)
+)
 #: every dotted key ``--set`` knows (lists such as ``loops`` are one value)
 DOTTED_KEYS = sorted(
-    [k for k in TOP_KEYS if k not in SECTION_FIELDS or k == "loops"] +
-    [f"{s}.{k}" for s, ks in SECTION_FIELDS.items() if s != "loops" for k in ks] +
-    [f"initial.params.{k}" for k in PRESET_PARAMS])
+    [k for k in TOP_KEYS if k not in SECTION_FIELDS or k == "loops"]
+    + [f"{s}.{k}" for s, ks in SECTION_FIELDS.items() if s != "loops" for k in ks]
+    + [f"initial.params.{k}" for k in PRESET_PARAMS]
+)
 FIELD_CHOICES = {k: sorted(v) for k, v in FIELD_CHOICES.items()} | {
-    "preset": PRESET_NAMES, "balance": ["geostrophic", "gradient_wind"]}
+    "preset": PRESET_NAMES,
+    "balance": ["geostrophic", "gradient_wind"],
+}
 LITERAL_CHOICES = sorted({c for v in FIELD_CHOICES.values() for c in v})
 
 
@@ -163,6 +169,7 @@ def _cap_address_space(headroom):
 @contextmanager
 def _watchdog(seconds):
     """Raise :class:`Hang` in the main thread after ``seconds`` of wall time."""
+
     def fire(signum, frame):
         raise Hang(f"the invocation ran past the {seconds:g} s watchdog")
 
@@ -177,8 +184,10 @@ def _watchdog(seconds):
 
 #: what the worker runs before it takes requests: every import, and the numba kernels of
 #: runs with and without loops loaded, so that the deadlines measure the input paths
-WARM_UP = SMALL + "loops:\n  - kind: tracer\n  - kind: particles\n    shape: rectangle\n" \
+WARM_UP = (
+    SMALL + "loops:\n  - kind: tracer\n  - kind: particles\n    shape: rectangle\n"
     "    size: [0.4, 0.3]\n"
+)
 
 
 def _serve(conn, headroom):
@@ -246,8 +255,9 @@ class Outcome:
 
     @classmethod
     def of(cls, res):
-        out = cls(res.exit_code, res.stdout[:KEEP], res.stderr[:KEEP], res.output[:KEEP],
-                  len(res.output))
+        out = cls(
+            res.exit_code, res.stdout[:KEEP], res.stderr[:KEEP], res.output[:KEEP], len(res.output)
+        )
         exc = res.exception
         if exc is not None and not isinstance(exc, SystemExit):
             out.error, out.origin = type(exc).__name__, _origin(exc)
@@ -346,29 +356,35 @@ def check_result(res, args, codes, input_size):
     stdout."""
     shown = " ".join(repr(str(a))[:300] for a in args)
     if res.crash is not None:
-        raise _finding("crash", res.crash)(
-            f"sphswe {shown}: the process died (signal {res.crash})")
+        raise _finding("crash", res.crash)(f"sphswe {shown}: the process died (signal {res.crash})")
     if res.hang:
         raise _finding("hang", "")(f"sphswe {shown}: no answer, killed")
     if res.error is not None:
         raise _finding(res.error, res.origin)(
             f"sphswe {shown}: uncaught {res.error} (exit {res.exit_code}):\n"
-            f"{_tail(res.traceback, 12)}")
+            f"{_tail(res.traceback, 12)}"
+        )
     assert res.exit_code in codes, (
         f"sphswe {shown}: exit {res.exit_code}, expected one of {sorted(codes)}; stderr:\n"
-        f"{_tail(res.stderr)}")
+        f"{_tail(res.stderr)}"
+    )
     assert TRACEBACK not in res.output, f"sphswe {shown}: a traceback:\n{_tail(res.output)}"
     if res.output_size > output_limit(input_size):
         raise _finding("output_size", "")(
             f"sphswe {shown}: {res.output_size:,} characters of output for {input_size:,} of "
-            f"input; stderr starts {res.stderr[:300]!r}")
+            f"input; stderr starts {res.stderr[:300]!r}"
+        )
     if res.exit_code == 2:
-        lines = [ln for ln in res.stderr.rstrip("\n").split("\n")
-                 if not ln.startswith(("sphswe: warning: ", "# "))]
+        lines = [
+            ln
+            for ln in res.stderr.rstrip("\n").split("\n")
+            if not ln.startswith(("sphswe: warning: ", "# "))
+        ]
         if not (len(lines) == 1 and lines[0].startswith("sphswe: error: ")):
             raise _finding("message", "")(
                 f"sphswe {shown}: exit 2 without a one-line error message; stderr:\n"
-                f"{res.stderr[:2000]}")
+                f"{res.stderr[:2000]}"
+            )
         assert res.stdout == "", f"sphswe {shown}: exit 2 but stdout {res.stdout[:300]!r}"
 
 

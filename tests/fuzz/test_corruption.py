@@ -56,8 +56,10 @@ def runs(worker, tmp_path_factory):
     """``(A, B, analyze report of A, validate output of A)``."""
     d = tmp_path_factory.mktemp("corruption")
     (d / "s.yaml").write_text(SCENARIO)
-    for args in (("run", "s.yaml", "-o", "A", "-q"),
-                 ("run", "s.yaml", "-o", "B", "-q", "--set", "time.steps=10")):
+    for args in (
+        ("run", "s.yaml", "-o", "A", "-q"),
+        ("run", "s.yaml", "-o", "B", "-q", "--set", "time.steps=10"),
+    ):
         res = worker.invoke(d, *args)
         assert res.exit_code == 0, res.stderr
     report = worker.invoke(d, "analyze", "A", "--format", "json", "--reference", "analytic")
@@ -135,15 +137,18 @@ def _edit(path, frac):
         path.write_text(json.dumps(data))
     else:
         data = checkpoint.load(path)
-        data["scenario"] = np.array(str(data["scenario"][()]).replace("count: 256",
-                                                                      "count: 255"))
+        data["scenario"] = np.array(str(data["scenario"][()]).replace("count: 256", "count: 255"))
         with open(path, "wb") as f:
             np.savez(f, **data)
 
 
 def damage(path, kind, frac, bit):
-    {"truncate": lambda: _truncate(path, frac), "bitflip": lambda: _bitflip(path, frac, bit),
-     "remove": lambda: _remove(path, frac), "edit": lambda: _edit(path, frac)}[kind]()
+    {
+        "truncate": lambda: _truncate(path, frac),
+        "bitflip": lambda: _bitflip(path, frac, bit),
+        "remove": lambda: _remove(path, frac),
+        "edit": lambda: _edit(path, frac),
+    }[kind]()
 
 
 def _names(res, path):
@@ -162,8 +167,12 @@ def assert_same_data(a_dir, b_dir):
 
 
 @fuzz_settings(24, deadline_s=120.0)
-@given(target=st.sampled_from(TARGETS), kind=st.sampled_from(KINDS),
-       frac=st.floats(0.0, 1.0), bit=st.integers(0, 7))
+@given(
+    target=st.sampled_from(TARGETS),
+    kind=st.sampled_from(KINDS),
+    frac=st.floats(0.0, 1.0),
+    bit=st.integers(0, 7),
+)
 @example(target=layout.TRAJECTORIES, kind="truncate", frac=0.8, bit=0)
 @example(target=layout.DIAGNOSTICS, kind="bitflip", frac=0.9, bit=3)
 @example(target=layout.GRID, kind="remove", frac=0.5, bit=0)

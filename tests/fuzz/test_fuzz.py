@@ -49,20 +49,37 @@ FULL = {
     "name": "fuzz base",
     "domain": {"Lx": 1.0, "Ly": 1.0, "length_unit": "m", "time_unit": "s"},
     "physics": {"c0": 1.0, "f0": 0.5},
-    "particles": {"lattice": "hex", "count": 400, "jitter": 0.0, "placement": "lattice",
-                  "masses": "auto"},
+    "particles": {
+        "lattice": "hex",
+        "count": 400,
+        "jitter": 0.0,
+        "placement": "lattice",
+        "masses": "auto",
+    },
     "kernel": {"type": "gaussian", "support": 6.0, "min_neighbours": 6.0},
     "momentum": "3.6",
     # (a bump wider than the kernel resolves at 400 particles: 4 spacings)
     "initial": {"preset": "gaussian_bump", "params": {"amplitude": 0.1, "width": 0.25}},
     "time": {"scheme": "verlet", "cfl": 0.25, "steps": 5},
-    "output": {"every_steps": 5, "grid_size": [8, 8], "dtype": "float32",
-               "particle_fields": ["u", "v", "depth"]},
+    "output": {
+        "every_steps": 5,
+        "grid_size": [8, 8],
+        "dtype": "float32",
+        "particle_fields": ["u", "v", "depth"],
+    },
     "diagnostics": {"every_steps": 1, "enstrophy": True},
     "checkpoint": {"every_steps": 5, "keep": 2},
-    "loops": [{"name": "c", "kind": "tracer", "shape": "circle", "radius": 0.2,
-               "n_points": 64, "max_points": 256},
-              {"kind": "particles", "shape": "rectangle", "size": [0.4, 0.3]}],
+    "loops": [
+        {
+            "name": "c",
+            "kind": "tracer",
+            "shape": "circle",
+            "radius": 0.2,
+            "n_points": 64,
+            "max_points": 256,
+        },
+        {"kind": "particles", "shape": "rectangle", "size": [0.4, 0.3]},
+    ],
     "seed": 1,
 }
 #: initial expressions instead of a preset, t_end and every_time instead of steps
@@ -70,8 +87,12 @@ EXPR = {
     "name": "fuzz expressions",
     "particles": {"count": 400},
     "kernel": {"type": "gaussian", "support": 5.0},
-    "initial": {"preset": None, "depth": "1 + 0.1*sin(2*pi*x/Lx)",
-                "u": "0.01*cos(2*pi*y/Ly)", "v": 0.0},
+    "initial": {
+        "preset": None,
+        "depth": "1 + 0.1*sin(2*pi*x/Lx)",
+        "u": "0.01*cos(2*pi*y/Ly)",
+        "v": 0.0,
+    },
     "time": {"dt": 0.01, "steps": None, "t_end": 0.05},
     "output": {"every_steps": None, "every_time": 0.05},
     "diagnostics": {"every_steps": 1},
@@ -88,17 +109,70 @@ def dump(doc):
 # --------------------------------------------------------------------------------------
 # values
 
-EXTREMES = [0, 1, -1, 3, 4, 5, 8, 400, 10**12, 2**63, -2**63, 10**30, 10**400, 0.0, -0.0, 0.5,
-            1e-9, 1e-300, 5e-324, 1e308, -1e308, 1.7976931348623157e308, math.inf, -math.inf,
-            math.nan, "", " ", "null", "~", "1e3", "3.6", "3.7", "abc", "x", "\n", "\x00",
-            "é", "0x10", True, False, None, [], {}, [1, 2], [0, 0], [2, 10**9], [[0, 0]]]
+EXTREMES = [
+    0,
+    1,
+    -1,
+    3,
+    4,
+    5,
+    8,
+    400,
+    10**12,
+    2**63,
+    -(2**63),
+    10**30,
+    10**400,
+    0.0,
+    -0.0,
+    0.5,
+    1e-9,
+    1e-300,
+    5e-324,
+    1e308,
+    -1e308,
+    1.7976931348623157e308,
+    math.inf,
+    -math.inf,
+    math.nan,
+    "",
+    " ",
+    "null",
+    "~",
+    "1e3",
+    "3.6",
+    "3.7",
+    "abc",
+    "x",
+    "\n",
+    "\x00",
+    "é",
+    "0x10",
+    True,
+    False,
+    None,
+    [],
+    {},
+    [1, 2],
+    [0, 0],
+    [2, 10**9],
+    [[0, 0]],
+]
 SCALARS = st.one_of(
-    st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=16),
-    st.sampled_from(EXTREMES), st.sampled_from(LITERAL_CHOICES))
+    st.none(),
+    st.booleans(),
+    st.integers(),
+    st.floats(),
+    st.text(max_size=16),
+    st.sampled_from(EXTREMES),
+    st.sampled_from(LITERAL_CHOICES),
+)
 KEYS = st.one_of(st.sampled_from(ALL_FIELD_NAMES), st.text(max_size=12))
 VALUES = st.recursive(
-    SCALARS, lambda inner: st.lists(inner, max_size=4) |
-    st.dictionaries(KEYS, inner, max_size=4), max_leaves=12)
+    SCALARS,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(KEYS, inner, max_size=4),
+    max_leaves=12,
+)
 
 
 def _section_strategy(name):
@@ -113,8 +187,11 @@ def _section_strategy(name):
 
 #: documents shaped like scenarios: real sections holding real keys with random values
 SHAPED = st.fixed_dictionaries(
-    {}, optional={k: (_section_strategy(k) if k in SECTION_FIELDS else VALUES) | VALUES
-                  for k in TOP_KEYS})
+    {},
+    optional={
+        k: (_section_strategy(k) if k in SECTION_FIELDS else VALUES) | VALUES for k in TOP_KEYS
+    },
+)
 
 
 def alias_bomb(depth, width, where):
@@ -130,11 +207,52 @@ def alias_bomb(depth, width, where):
     return "\n".join(lines) + "\n"
 
 
-YAML_TOKENS = ["a", "name", "domain", "Lx", ":", ": ", "- ", "\n", "  ", "[", "]", "{", "}",
-               ",", "'", '"', "&x ", "*x", "? ", "|", ">", "#", "!!str ", "!!int ", "!!float ",
-               "!!binary ", "!!set ", "!!omap ", "!!python/object/apply:os.system ",
-               "!!python/name:os.system", f"['touch {SENTINEL}']", "%YAML 1.2\n", "---\n",
-               "...\n", "1e400", ".nan", "0x", "0o7", "1", "-", "\t", "\\", "\x85", "\ufeff"]
+YAML_TOKENS = [
+    "a",
+    "name",
+    "domain",
+    "Lx",
+    ":",
+    ": ",
+    "- ",
+    "\n",
+    "  ",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    "'",
+    '"',
+    "&x ",
+    "*x",
+    "? ",
+    "|",
+    ">",
+    "#",
+    "!!str ",
+    "!!int ",
+    "!!float ",
+    "!!binary ",
+    "!!set ",
+    "!!omap ",
+    "!!python/object/apply:os.system ",
+    "!!python/name:os.system",
+    f"['touch {SENTINEL}']",
+    "%YAML 1.2\n",
+    "---\n",
+    "...\n",
+    "1e400",
+    ".nan",
+    "0x",
+    "0o7",
+    "1",
+    "-",
+    "\t",
+    "\\",
+    "\x85",
+    "\ufeff",
+]
 CODE_TAGS = [
     f"!!python/object/apply:os.system ['touch {SENTINEL}']\n",
     f"name: !!python/object/apply:os.system ['touch {SENTINEL}']\n",
@@ -144,20 +262,67 @@ CODE_TAGS = [
 ]
 
 #: YAML spellings of scalars that a dumper never writes
-RAW_SCALARS = ["0x" + "f" * 4000, "0o" + "7" * 5000, "9" * 5000, "1e99999", "-1e99999", "1e-99999",
-               ".inf", "-.Inf", ".NaN", "0x", "0o8", "08", "+1", "1_000", "0b101", "1.", ".5",
-               "1e3", "+.5e-3", "-0", "-0.0", "Null", "NULL", "True", "yes", "off", "~", "''",
-               '""', "[]", "{}", "!!null ''", "!!bool true", "!!int '3'", "!!float '1'",
-               "!!str 3", "!!binary aGk=", "!!timestamp 2001-12-14", "2001-12-14", "12:30:00",
-               "=", "<<", "{<<: {a: 1}}", "&x 1", "*x", "|\n  text", ">-\n  a\n  b"]
+RAW_SCALARS = [
+    "0x" + "f" * 4000,
+    "0o" + "7" * 5000,
+    "9" * 5000,
+    "1e99999",
+    "-1e99999",
+    "1e-99999",
+    ".inf",
+    "-.Inf",
+    ".NaN",
+    "0x",
+    "0o8",
+    "08",
+    "+1",
+    "1_000",
+    "0b101",
+    "1.",
+    ".5",
+    "1e3",
+    "+.5e-3",
+    "-0",
+    "-0.0",
+    "Null",
+    "NULL",
+    "True",
+    "yes",
+    "off",
+    "~",
+    "''",
+    '""',
+    "[]",
+    "{}",
+    "!!null ''",
+    "!!bool true",
+    "!!int '3'",
+    "!!float '1'",
+    "!!str 3",
+    "!!binary aGk=",
+    "!!timestamp 2001-12-14",
+    "2001-12-14",
+    "12:30:00",
+    "=",
+    "<<",
+    "{<<: {a: 1}}",
+    "&x 1",
+    "*x",
+    "|\n  text",
+    ">-\n  a\n  b",
+]
 
 
 def raw_at_key(key, raw):
     """The small valid scenario with the raw YAML scalar ``raw`` at the dotted ``key``."""
     *sections, last = key.split(".")
     block = "".join("  " * n + f"{s}:\n" for n, s in enumerate(sections))
-    return SMALL.replace("time:\n  steps: 20\n", "") + block + \
-        "  " * len(sections) + f"{last}: {raw}\n"
+    return (
+        SMALL.replace("time:\n  steps: 20\n", "")
+        + block
+        + "  " * len(sections)
+        + f"{last}: {raw}\n"
+    )
 
 
 YAML_DOCUMENTS = st.one_of(
@@ -167,10 +332,26 @@ YAML_DOCUMENTS = st.one_of(
     st.text(max_size=200),
     st.lists(st.sampled_from(YAML_TOKENS), max_size=40).map("".join),
     st.sampled_from(CODE_TAGS),
-    st.builds(alias_bomb, st.integers(1, 6), st.integers(1, 10),
-              st.sampled_from(["name", "seed", "momentum", "time.steps", "domain.Lx",
-                               "kernel.type", "initial.params", "initial.depth",
-                               "output.grid_size", "loops", "nosuchsection.key"])),
+    st.builds(
+        alias_bomb,
+        st.integers(1, 6),
+        st.integers(1, 10),
+        st.sampled_from(
+            [
+                "name",
+                "seed",
+                "momentum",
+                "time.steps",
+                "domain.Lx",
+                "kernel.type",
+                "initial.params",
+                "initial.depth",
+                "output.grid_size",
+                "loops",
+                "nosuchsection.key",
+            ]
+        ),
+    ),
 )
 
 
@@ -245,10 +426,15 @@ def _at(doc, path):
 
 
 INTS_LIKE = st.one_of(
-    st.sampled_from([v for v in EXTREMES if type(v) is int]), st.integers(-10, 10**6))
+    st.sampled_from([v for v in EXTREMES if type(v) is int]), st.integers(-10, 10**6)
+)
 FLOATS_LIKE = st.one_of(
-    st.sampled_from([v for v in EXTREMES if type(v) is float]), st.floats(),
-    st.floats(-10.0, 10.0), st.floats(0.0, 1e-6), INTS_LIKE)
+    st.sampled_from([v for v in EXTREMES if type(v) is float]),
+    st.floats(),
+    st.floats(-10.0, 10.0),
+    st.floats(0.0, 1e-6),
+    INTS_LIKE,
+)
 FACTORS = st.sampled_from([0.5, 2.0, 10.0, 1e3, 1e-3, -1.0, 1e100, 1e-100])
 
 
@@ -272,7 +458,8 @@ def _like(key, value):
 
 def _leaf(value):
     return not isinstance(value, (dict, list)) or (
-        bool(value) and all(isinstance(v, (int, float)) for v in value))
+        bool(value) and all(isinstance(v, (int, float)) for v in value)
+    )
 
 
 @st.composite
@@ -299,8 +486,9 @@ def mutated(draw, doc, max_ops=4):
             else:
                 del parent[path[-1]]
             continue
-        path = draw(st.sampled_from([p for p in [(), *paths]
-                                     if isinstance(_at(doc, p), (dict, list))]))
+        path = draw(
+            st.sampled_from([p for p in [(), *paths] if isinstance(_at(doc, p), (dict, list))])
+        )
         node = _at(doc, path)
         value = copy.deepcopy(draw(VALUES))  # sampled lists are shared objects
         if isinstance(node, dict):
@@ -336,7 +524,8 @@ def test_mutated_scenarios(worker, doc):
         again = _validate(worker, res.stdout)
         assert again.exit_code == 0 and again.stdout == res.stdout, (
             f"the resolved scenario does not reproduce itself:\n{res.stdout}\n---\n"
-            f"{again.stdout or again.stderr}")
+            f"{again.stdout or again.stderr}"
+        )
 
 
 # --------------------------------------------------------------------------------------
@@ -376,9 +565,23 @@ SET_KEYS = st.one_of(
     st.sampled_from(DOTTED_KEYS),
     st.sampled_from(DOTTED_KEYS).map(_typo),
     st.sampled_from(DOTTED_KEYS).map(lambda k: k + ".x"),
-    st.sampled_from(["initial.params", "loops.0.radius", "loops.0", "name.x", ".", "..",
-                     "a..b", " physics.c0 ", "initial.preset", "initial.params.H",
-                     "initial.params.__class__", "__class__", "__dict__.x"]),
+    st.sampled_from(
+        [
+            "initial.params",
+            "loops.0.radius",
+            "loops.0",
+            "name.x",
+            ".",
+            "..",
+            "a..b",
+            " physics.c0 ",
+            "initial.preset",
+            "initial.params.H",
+            "initial.params.__class__",
+            "__class__",
+            "__dict__.x",
+        ]
+    ),
     st.lists(st.text(max_size=6), min_size=1, max_size=4).map(".".join),
     st.text(max_size=20),
 )
@@ -386,11 +589,34 @@ SET_VALUES = st.one_of(
     st.text(max_size=30),
     VALUES.map(_render),
     st.sampled_from(PRESET_NAMES + LITERAL_CHOICES),
-    st.sampled_from(["", " ", "null", "~", "1e400", "-1e400", ".nan", "0x" + "f" * 40,
-                     "9" * 5000, "[1, 2", "{a: 1", "*a", "&a 1", "!!binary aGk=", "- 1",
-                     "a: b", "# comment", "'quoted'", '"1.0"', "[1, [2, [3]]]",
-                     f"!!python/object/apply:os.system ['touch {SENTINEL}']",
-                     f"__import__('os').system('touch {SENTINEL}')", "\x00", "\n"]),
+    st.sampled_from(
+        [
+            "",
+            " ",
+            "null",
+            "~",
+            "1e400",
+            "-1e400",
+            ".nan",
+            "0x" + "f" * 40,
+            "9" * 5000,
+            "[1, 2",
+            "{a: 1",
+            "*a",
+            "&a 1",
+            "!!binary aGk=",
+            "- 1",
+            "a: b",
+            "# comment",
+            "'quoted'",
+            '"1.0"',
+            "[1, [2, [3]]]",
+            f"!!python/object/apply:os.system ['touch {SENTINEL}']",
+            f"__import__('os').system('touch {SENTINEL}')",
+            "\x00",
+            "\n",
+        ]
+    ),
     st.builds(flow_bomb, st.integers(1, 6), st.integers(1, 10)),
 )
 SET_ITEMS = st.one_of(
@@ -398,18 +624,20 @@ SET_ITEMS = st.one_of(
     st.builds(lambda k, v: f" {k} = {v} ", SET_KEYS, SET_VALUES),
     st.builds(lambda k, v: f"{k}{v}", SET_KEYS, SET_VALUES),
     st.sampled_from(PRESET_NAMES + ["nosuchpreset", "null", ""]).map(
-        lambda p: f"initial.preset={p}"),
+        lambda p: f"initial.preset={p}"
+    ),
 )
 
 
 @fuzz_settings(300)
-@given(base=st.sampled_from(sorted(BASES)), items=st.lists(SET_ITEMS, min_size=1,
-                                                             max_size=4))
+@given(base=st.sampled_from(sorted(BASES)), items=st.lists(SET_ITEMS, min_size=1, max_size=4))
 @example(base="small", items=["time.steps=" + flow_bomb(6, 10)])
 @example(base="small", items=["seed=0x" + "f" * 4000])
 @example(base="small", items=["a\nb=1"])
-@example(base="small", items=[f"initial.depth=__import__('os').system('touch {SENTINEL}')",
-                              "initial.preset=null"])
+@example(
+    base="small",
+    items=[f"initial.depth=__import__('os').system('touch {SENTINEL}')", "initial.preset=null"],
+)
 def test_random_set_overrides(worker, base, items):
     """Random ``--set KEY=VALUE`` strings (real key paths, typos, paths into values, random
     text; values of every type, unparseable YAML, alias bombs, code) on a valid scenario:
@@ -421,18 +649,60 @@ def test_random_set_overrides(worker, base, items):
 # --------------------------------------------------------------------------------------
 # 4. random expressions
 
-ALLOWED_FUNCTIONS = ["sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh",
-                     "cosh", "tanh", "exp", "log", "log10", "sqrt", "abs", "hypot", "minimum",
-                     "maximum", "where", "floor", "sign", "erf", "mod"]
-FORBIDDEN_FUNCTIONS = ["__import__", "open", "eval", "exec", "compile", "getattr", "globals",
-                       "vars", "print", "input", "breakpoint", "float", "int", "len", "range",
-                       "max", "pow", "np.sin", "numpy.exp", "os.system", "x.__class__"]
+ALLOWED_FUNCTIONS = [
+    "sin",
+    "cos",
+    "tan",
+    "arcsin",
+    "arccos",
+    "arctan",
+    "arctan2",
+    "sinh",
+    "cosh",
+    "tanh",
+    "exp",
+    "log",
+    "log10",
+    "sqrt",
+    "abs",
+    "hypot",
+    "minimum",
+    "maximum",
+    "where",
+    "floor",
+    "sign",
+    "erf",
+    "mod",
+]
+FORBIDDEN_FUNCTIONS = [
+    "__import__",
+    "open",
+    "eval",
+    "exec",
+    "compile",
+    "getattr",
+    "globals",
+    "vars",
+    "print",
+    "input",
+    "breakpoint",
+    "float",
+    "int",
+    "len",
+    "range",
+    "max",
+    "pow",
+    "np.sin",
+    "numpy.exp",
+    "os.system",
+    "x.__class__",
+]
 #: each of these would create the sentinel file if it were run
 CODE = [
     f"__import__('os').system('touch {SENTINEL}')",
     f"open('{SENTINEL}', 'w')",
     f"eval(\"__import__('os').system('touch {SENTINEL}')\")",
-    f"exec('open(\"{SENTINEL}\", \"w\")')",
+    f'exec(\'open("{SENTINEL}", "w")\')',
     f"os.system('touch {SENTINEL}')",
     f"getattr(__import__('os'), 'system')('touch {SENTINEL}')",
     f"(lambda: open('{SENTINEL}', 'w'))()",
@@ -440,7 +710,7 @@ CODE = [
     f"{{open('{SENTINEL}', 'w')}}",
     f"sin(open('{SENTINEL}', 'w'))",
     f"x if open('{SENTINEL}', 'w') else y",
-    f"f'{{open(\"{SENTINEL}\", \"w\")}}'",
+    f'f\'{{open("{SENTINEL}", "w")}}\'',
     f"(sentinel := open('{SENTINEL}', 'w'))",
     f"sin.__globals__['__builtins__']['open']('{SENTINEL}', 'w')",
     "x.__class__.__mro__[-1].__subclasses__()",
@@ -452,16 +722,56 @@ CODE = [
 NUMBERS = st.one_of(
     st.integers(0, 10**6).map(str),
     st.floats(allow_nan=False, allow_infinity=False).map(repr),
-    st.sampled_from(["0", "0.0", "1", "2", "0.5", "1e308", "1e-308", "1e400", "5e-324", "9" * 400,
-                     "0x1F", "0b101", "0o17", "1_000", "1j", ".5", "1.", "1e", "10**400",
-                     "2**1000", "True", "None", "'1'", "b'1'", "..."]))
+    st.sampled_from(
+        [
+            "0",
+            "0.0",
+            "1",
+            "2",
+            "0.5",
+            "1e308",
+            "1e-308",
+            "1e400",
+            "5e-324",
+            "9" * 400,
+            "0x1F",
+            "0b101",
+            "0o17",
+            "1_000",
+            "1j",
+            ".5",
+            "1.",
+            "1e",
+            "10**400",
+            "2**1000",
+            "True",
+            "None",
+            "'1'",
+            "b'1'",
+            "...",
+        ]
+    ),
+)
 GOOD_NAMES = st.sampled_from(["x", "y", "Lx", "Ly", "pi", "e", "c0", "f0"])
-BAD_NAMES = st.sampled_from(["z", "np", "os", "sys", "nan", "inf", "__builtins__", "__name__",
-                             "__import__", "open", "eval", SENTINEL])
+BAD_NAMES = st.sampled_from(
+    [
+        "z",
+        "np",
+        "os",
+        "sys",
+        "nan",
+        "inf",
+        "__builtins__",
+        "__name__",
+        "__import__",
+        "open",
+        "eval",
+        SENTINEL,
+    ]
+)
 ATOMS = st.one_of(NUMBERS, GOOD_NAMES, GOOD_NAMES, BAD_NAMES, st.sampled_from(CODE))
 BINARY = ["+", "-", "*", "/", "**", "%"]
-BAD_BINARY = ["//", "@", "<<", ">>", "&", "|", "^", " and ", " or ", "==", "!=", " is ",
-              " in "]
+BAD_BINARY = ["//", "@", "<<", ">>", "&", "|", "^", " and ", " or ", "==", "!=", " is ", " in "]
 COMPARE = ["<", "<=", ">", ">="]
 
 
@@ -471,8 +781,22 @@ def _extend(inner):
 
     @st.composite
     def node(draw):
-        kind = draw(st.sampled_from(["binop", "binop", "paren", "unary", "call", "call",
-                                     "where", "compare", "attribute", "subscript"]))
+        kind = draw(
+            st.sampled_from(
+                [
+                    "binop",
+                    "binop",
+                    "paren",
+                    "unary",
+                    "call",
+                    "call",
+                    "where",
+                    "compare",
+                    "attribute",
+                    "subscript",
+                ]
+            )
+        )
         a = draw(inner)
         if kind in ("binop", "paren"):
             op, b = draw(st.sampled_from(BINARY * 3 + BAD_BINARY)), draw(inner)
@@ -482,13 +806,14 @@ def _extend(inner):
         if kind == "call":
             name = draw(st.sampled_from(ALLOWED_FUNCTIONS * 2 + FORBIDDEN_FUNCTIONS))
             more = draw(st.lists(inner, max_size=2))
-            return f"{name}({', '.join([a, *more][:draw(st.integers(0, 1 + len(more)))])})"
+            return f"{name}({', '.join([a, *more][: draw(st.integers(0, 1 + len(more)))])})"
         if kind == "where":
             op = draw(st.sampled_from(COMPARE))
             return f"where({a} {op} {draw(inner)}, {draw(inner)}, {draw(inner)})"
         if kind == "compare":
-            ops = draw(st.lists(st.sampled_from(COMPARE * 2 + ["==", "!="]), min_size=1,
-                                max_size=2))
+            ops = draw(
+                st.lists(st.sampled_from(COMPARE * 2 + ["==", "!="]), min_size=1, max_size=2)
+            )
             return a + "".join(f" {op} {draw(inner)}" for op in ops)
         return f"({a}).real" if kind == "attribute" else f"{a}[0]"
 
@@ -522,23 +847,51 @@ def deep_expression(kind, depth, atom):
 EXPRESSIONS = st.one_of(
     GRAMMAR,
     st.sampled_from(CODE),
-    st.builds(long_expression, st.lists(SIMPLE, min_size=1, max_size=4),
-              st.lists(st.sampled_from(BINARY), min_size=1, max_size=3), st.integers(1, 6000)),
-    st.builds(deep_expression, st.sampled_from(["parens", "calls", "minus", "power", "sums",
-                                                "where"]),
-              st.integers(1, 3000), SIMPLE),
-    st.sampled_from(["1 + 0.1*sin(2*pi*x/Lx)", "where(x < 0.5, 1, 2)", "1 + 0*x",
-                     "exp(-((x-Lx/2)**2 + (y-Ly/2)**2)/0.01)", "-1 + 0*x", "0", "1/0",
-                     "log(0*x)", "sqrt(-1)", "x % 0", "(-1)**0.5", "where(x)", "where()",
-                     "hypot(x)", "arctan2()", "1e308*1e308", "minimum(x, y, x)"]),
+    st.builds(
+        long_expression,
+        st.lists(SIMPLE, min_size=1, max_size=4),
+        st.lists(st.sampled_from(BINARY), min_size=1, max_size=3),
+        st.integers(1, 6000),
+    ),
+    st.builds(
+        deep_expression,
+        st.sampled_from(["parens", "calls", "minus", "power", "sums", "where"]),
+        st.integers(1, 3000),
+        SIMPLE,
+    ),
+    st.sampled_from(
+        [
+            "1 + 0.1*sin(2*pi*x/Lx)",
+            "where(x < 0.5, 1, 2)",
+            "1 + 0*x",
+            "exp(-((x-Lx/2)**2 + (y-Ly/2)**2)/0.01)",
+            "-1 + 0*x",
+            "0",
+            "1/0",
+            "log(0*x)",
+            "sqrt(-1)",
+            "x % 0",
+            "(-1)**0.5",
+            "where(x)",
+            "where()",
+            "hypot(x)",
+            "arctan2()",
+            "1e308*1e308",
+            "minimum(x, y, x)",
+        ]
+    ),
     st.floats(),
     st.integers(),
 )
 
 
 @fuzz_settings(300)
-@given(expr=EXPRESSIONS, target=st.sampled_from(["depth", "u", "v"]),
-       route=st.sampled_from(["file", "set"]), build=st.integers(0, 3).map(lambda i: i == 0))
+@given(
+    expr=EXPRESSIONS,
+    target=st.sampled_from(["depth", "u", "v"]),
+    route=st.sampled_from(["file", "set"]),
+    build=st.integers(0, 3).map(lambda i: i == 0),
+)
 @example(expr="where(x)", target="depth", route="file", build=False)
 @example(expr="-" * 5000 + "1", target="depth", route="file", build=False)
 @example(expr="1+" * 5000 + "1", target="u", route="file", build=False)
@@ -557,12 +910,14 @@ def test_random_expressions(worker, expr, target, route, build):
     base = SMALL + "initial:\n  preset: null\n"
     if route == "file":
         given_text = json.dumps(expr) if isinstance(expr, str) else repr(expr)
-        text = base + ("" if target == "depth" else "  depth: '1'\n") + \
-            f"  {target}: {given_text}\n"
+        text = (
+            base + ("" if target == "depth" else "  depth: '1'\n") + f"  {target}: {given_text}\n"
+        )
         _validate(worker, text, build=build)
     else:
-        _validate(worker, base + "  depth: '1'\n", extra=[f"--set=initial.{target}={expr}"],
-                  build=build)
+        _validate(
+            worker, base + "  depth: '1'\n", extra=[f"--set=initial.{target}={expr}"], build=build
+        )
 
 
 # --------------------------------------------------------------------------------------
@@ -592,14 +947,26 @@ def _tiny(doc):
 
 
 @fuzz_settings(50, deadline_s=60.0)
-@given(doc=st.one_of(mutated(FULL, max_ops=3), mutated(EXPR, max_ops=3)).map(_tiny),
-       command=st.sampled_from(["run", "validate --build"]))
-@example(doc=_with(FULL, ("loops", 0), {"kind": "tracer", "shape": "ellipse",
-                                        "semi_axes": [1e300, 1e-300]}), command="run")
-@example(doc=_with(FULL, ("loops", 1), {"kind": "particles", "shape": "circle",
-                                        "radius": 1e300}), command="validate --build")
-@example(doc=_with(EXPR, ("loops", 0), {"kind": "particles", "shape": "ellipse",
-                                        "semi_axes": [1e4, 0.1]}), command="validate --build")
+@given(
+    doc=st.one_of(mutated(FULL, max_ops=3), mutated(EXPR, max_ops=3)).map(_tiny),
+    command=st.sampled_from(["run", "validate --build"]),
+)
+@example(
+    doc=_with(
+        FULL, ("loops", 0), {"kind": "tracer", "shape": "ellipse", "semi_axes": [1e300, 1e-300]}
+    ),
+    command="run",
+)
+@example(
+    doc=_with(FULL, ("loops", 1), {"kind": "particles", "shape": "circle", "radius": 1e300}),
+    command="validate --build",
+)
+@example(
+    doc=_with(
+        EXPR, ("loops", 0), {"kind": "particles", "shape": "ellipse", "semi_axes": [1e4, 0.1]}
+    ),
+    command="validate --build",
+)
 @example(doc=_with(FULL, ("output", "particle_fields"), ["u", "u"]), command="run")
 def test_mutated_tiny_scenarios_build_and_run(worker, doc, command):
     """Mutated tiny scenarios (at most 400 particles, 5 steps) built (``validate --build``)

@@ -35,9 +35,25 @@ DECOYS = {
     "work/data/a.txt": "measurements\n",
     "work/data/sub/b.txt": "more\n",
 }
-COMPONENTS = [".", "..", "", "data", "sub", "a.txt", "thesis.tex", "scenario.yaml", "done",
-              "link", "dangling", "new", "work", "notes.txt", "checkpoints",
-              "diagnostics.nc", "done.partial"]
+COMPONENTS = [
+    ".",
+    "..",
+    "",
+    "data",
+    "sub",
+    "a.txt",
+    "thesis.tex",
+    "scenario.yaml",
+    "done",
+    "link",
+    "dangling",
+    "new",
+    "work",
+    "notes.txt",
+    "checkpoints",
+    "diagnostics.nc",
+    "done.partial",
+]
 
 
 @pytest.fixture(scope="module")
@@ -81,12 +97,16 @@ def _intact(root):
 
 
 PATHS = st.builds(
-    lambda absolute, parts, slash: ("{ROOT}/" if absolute else "") + "/".join(parts)
-    + ("/" if slash else ""),
-    st.booleans(), st.lists(st.sampled_from(COMPONENTS), min_size=0, max_size=4),
-    st.booleans())
-FLAGS = st.sampled_from([(), ("--overwrite",), ("--skip-existing",),
-                         ("--overwrite", "--skip-existing")])
+    lambda absolute, parts, slash: (
+        ("{ROOT}/" if absolute else "") + "/".join(parts) + ("/" if slash else "")
+    ),
+    st.booleans(),
+    st.lists(st.sampled_from(COMPONENTS), min_size=0, max_size=4),
+    st.booleans(),
+)
+FLAGS = st.sampled_from(
+    [(), ("--overwrite",), ("--skip-existing",), ("--overwrite", "--skip-existing")]
+)
 
 
 @fuzz_settings(60, deadline_s=60.0)

@@ -21,8 +21,10 @@ sys.path.insert(0, str(ROOT / "experiments" / "tradeoff"))
 def test_a_uniform_depth_on_a_perfect_lattice_grids_uniform(tmp_path):
     # a box that holds a perfect hexagonal lattice of 64 x 64 particles, default settings
     path = tmp_path / "rest.yaml"
-    path.write_text(f"domain:\n  Lx: 64.0\n  Ly: {64 * math.sqrt(3) / 2!r}\nparticles:\n"
-                    "  count: 4096\ntime:\n  steps: 1\n")
+    path.write_text(
+        f"domain:\n  Lx: 64.0\n  Ly: {64 * math.sqrt(3) / 2!r}\nparticles:\n"
+        "  count: 4096\ntime:\n  steps: 1\n"
+    )
     assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
     with netCDF4.Dataset(tmp_path / "RUN" / "grid.nc") as ds:
         depth = ds["depth"][0].data.astype(float)
@@ -33,8 +35,20 @@ def test_the_vortex_grids_its_initial_depth(tmp_path):
     from sphswe_cli.presets import PRESETS
     from sphswe_cli.scenario.resolve import load
 
-    assert cli("run", VORTEX, "-o", tmp_path / "RUN", "-q", "--set", "time.steps=1",
-               "--set", "time.t_end=null").exit_code == 0
+    assert (
+        cli(
+            "run",
+            VORTEX,
+            "-o",
+            tmp_path / "RUN",
+            "-q",
+            "--set",
+            "time.steps=1",
+            "--set",
+            "time.t_end=null",
+        ).exit_code
+        == 0
+    )
     sc, params, _ = load(tmp_path / "RUN")
     depth, _ = PRESETS["balanced_vortex"].fields(params, sc)
     with netCDF4.Dataset(tmp_path / "RUN" / "grid.nc") as ds:
@@ -63,8 +77,11 @@ def test_the_defaults_reach_1e_4_at_16384_and_converge_at_fourth_order(tmp_path)
         spectral.main([str(run), "-o", str(tmp_path / f"ref{n}.nc"), "--n", "64"])
         res = cli("analyze", run, "--reference", tmp_path / f"ref{n}.nc", "--format", "json")
         e = json.loads(res.stdout)["runs"][0]["error"]
-        errors[n] = (e["depth"]["rel_l2"], e["persistence"]["depth"]["rel_l2"],
-                     e["grid_depth"]["rel_l2"])
+        errors[n] = (
+            e["depth"]["rel_l2"],
+            e["persistence"]["depth"]["rel_l2"],
+            e["grid_depth"]["rel_l2"],
+        )
     (e4, _, _), (e16, p16, g16) = errors[4096], errors[16384]
     assert p16 == pytest.approx(0.0167, rel=0.02)  # the vortex adjusts by 1.7%
     assert e16 <= 1e-4, errors  # measured 5.8e-5 (against 128 x 128)
@@ -72,16 +89,33 @@ def test_the_defaults_reach_1e_4_at_16384_and_converge_at_fourth_order(tmp_path)
     assert g16 <= 1.5 * e16, errors  # the gridded depth holds the particles' accuracy
 
 
-@pytest.mark.parametrize("order, width", [(2, None), (4, None), (6, None), (8, None),
-                                          (6, 3.0), (8, 3.0)])
+@pytest.mark.parametrize(
+    "order, width", [(2, None), (4, None), (6, None), (8, None), (6, 3.0), (8, 3.0)]
+)
 def test_the_gridded_depth_holds_the_particles_accuracy(tmp_path, order, width):
     # kernels of order 4 and more have negative lobes; the Shepard-normalised grid depth
     # must stay within 1.5x of the particles' own error (measured 0.89x to 0.99x)
     extra = ["--set", f"kernel.width={width}"] if width else []
     run = tmp_path / "RUN"
-    assert cli("run", ROOT / "experiments" / "demo.yaml", "-o", run, "-q",
-               "--set", "particles.count=4096", "--set", "time.t_end=0.25",
-               "--set", "loops=[]", "--set", f"kernel.order={order}", *extra).exit_code == 0
+    assert (
+        cli(
+            "run",
+            ROOT / "experiments" / "demo.yaml",
+            "-o",
+            run,
+            "-q",
+            "--set",
+            "particles.count=4096",
+            "--set",
+            "time.t_end=0.25",
+            "--set",
+            "loops=[]",
+            "--set",
+            f"kernel.order={order}",
+            *extra,
+        ).exit_code
+        == 0
+    )
     res = cli("analyze", run, "--reference", "analytic", "--format", "json")
     e = json.loads(res.stdout)["runs"][0]["error"]
     assert e["grid_depth"]["rel_l2"] <= 1.5 * e["depth"]["rel_l2"], e

@@ -40,10 +40,13 @@ def assert_bounded_without_trend(err):
     assert np.max(np.abs(err[-q:])) <= 2.0 * np.max(np.abs(err[:q]))
 
 
-@pytest.mark.parametrize("momentum,kept,lost,pkey", [
-    ("3.6", "E", "H", "momentum_mass"),
-    ("3.7", "H", "E", "momentum"),
-])
+@pytest.mark.parametrize(
+    "momentum,kept,lost,pkey",
+    [
+        ("3.6", "E", "H", "momentum_mass"),
+        ("3.7", "H", "E", "momentum"),
+    ],
+)
 def test_unequal_masses_each_form_keeps_its_own_energy(momentum, kept, lost, pkey):
     model, state = make_scene(20, 20, momentum=momentum, mass=bumpy_mass(5.0), vel=swirl(0.3))
     assert state.mass.max() / state.mass.min() >= 4.0

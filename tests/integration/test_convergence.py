@@ -11,8 +11,9 @@ T = 2.0
 
 def final_state(scheme, steps, f0):
     # Wendland C4: smooth enough at its support for order-4 error expansions to hold
-    model, state = make_scene(12, 12, kernel="wendland_c4", support=3.0, f0=f0,
-                              vel=swirl(0.2), jitter=0.1, seed=2)
+    model, state = make_scene(
+        12, 12, kernel="wendland_c4", support=3.0, f0=f0, vel=swirl(0.2), jitter=0.1, seed=2
+    )
     core.Stepper(model, state, dt=T / steps, scheme=scheme).step(steps)
     return model, state.positions(), state.velocities()
 

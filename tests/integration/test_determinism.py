@@ -32,8 +32,15 @@ loops:
 """
 FILES = ("trajectories.nc", "grid.nc", "diagnostics.nc", "loops.nc")
 # attributes that describe the run's session, not its result
-SESSION = {"wall_time_s", "core_time_s", "particle_steps_per_second", "history",
-           "command_line", "date_created", "run_id"}
+SESSION = {
+    "wall_time_s",
+    "core_time_s",
+    "particle_steps_per_second",
+    "history",
+    "command_line",
+    "date_created",
+    "run_id",
+}
 
 
 def _run(tmp_path, name, threads):
@@ -47,8 +54,10 @@ def _run(tmp_path, name, threads):
 
 def _compare(a, b, rtol):
     for name in FILES:
-        with xr.open_dataset(a / name, decode_times=False) as x, \
-                xr.open_dataset(b / name, decode_times=False) as y:
+        with (
+            xr.open_dataset(a / name, decode_times=False) as x,
+            xr.open_dataset(b / name, decode_times=False) as y,
+        ):
             assert set(x.data_vars) == set(y.data_vars)
             for v in x.data_vars:
                 p, q = x[v].values, y[v].values

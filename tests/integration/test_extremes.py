@@ -88,6 +88,7 @@ def _stable_limit(tmp_path, sets):
 
 # -- the time step ---------------------------------------------------------------------------
 
+
 def test_dt_at_90_percent_of_the_stable_limit_runs_accurately(tmp_path):
     sets = ["initial.preset=gaussian_bump"]
     dt = 0.9 * _stable_limit(tmp_path, sets)
@@ -111,8 +112,12 @@ def test_f0_dt_from_0_to_10_runs_or_is_refused_in_a_resonance_band(tmp_path, f0_
     sets = ["initial.preset=balanced_vortex", "kernel.type=gaussian"]
     dt = _plan(tmp_path, sets)["dt"]
     sets += [f"time.dt={dt}", f"physics.f0={f0_dt / dt}"]
-    plan_ok = cli("validate", tmp_path / "s.yaml", "--json", *sum((["--set", s] for s in sets),
-                                                                  [])).exit_code == 0
+    plan_ok = (
+        cli(
+            "validate", tmp_path / "s.yaml", "--json", *sum((["--set", s] for s in sets), [])
+        ).exit_code
+        == 0
+    )
     if plan_ok:
         # stable (every stable branch of the step neutral, docs/model.md §8) but, within
         # half a radian of the resonance at 2 pi, inaccurate: 8.3e-3 measured at f0 dt = 6
@@ -121,8 +126,11 @@ def test_f0_dt_from_0_to_10_runs_or_is_refused_in_a_resonance_band(tmp_path, f0_
         near = abs(f0_dt - 2 * math.pi) < 0.5
         _runs_within(tmp_path, sets, 2e-2 if near else 1e-3)
     else:
-        _refused(tmp_path, sets, ["unstable", f"f0*dt = {f0_dt:.4g}", "resonance band",
-                                  "largest stable dt"])
+        _refused(
+            tmp_path,
+            sets,
+            ["unstable", f"f0*dt = {f0_dt:.4g}", "resonance band", "largest stable dt"],
+        )
 
 
 @pytest.mark.parametrize("f0", [100.0, 1000.0])
@@ -131,8 +139,9 @@ def test_f0_up_to_1e3(tmp_path, f0):
     res = _run(tmp_path, sets)
     if res.exit_code == 2:  # the CFL step falls in a resonance band: refused, with a way out
         assert "resonance band" in res.stderr and "largest stable dt" in res.stderr
-        dt = float(res.stderr.split("largest stable dt for this scene is ")[1].split()[0]
-                   .rstrip(";,"))
+        dt = float(
+            res.stderr.split("largest stable dt for this scene is ")[1].split()[0].rstrip(";,")
+        )
         sets.append(f"time.dt={0.95 * dt}")
         res = _run(tmp_path, sets)
     assert res.exit_code == 0, res.output
@@ -141,6 +150,7 @@ def test_f0_up_to_1e3(tmp_path, f0):
 
 
 # -- physics and initial state ---------------------------------------------------------------
+
 
 @pytest.mark.parametrize("c0", [1e-3, 1e-1, 1e1, 1e3])
 def test_c0_from_1e_3_to_1e3_gives_the_same_dimensionless_run(tmp_path, c0):
@@ -160,9 +170,17 @@ def test_a_1e_10_perturbation_stays_linear_to_round_off(tmp_path):
     for amp in (1e-10, 2e-10):
         d = tmp_path / f"a{amp}"
         d.mkdir()
-        res = _run(d, ["initial.preset=gaussian_bump", f"initial.params.amplitude={amp}",
-                       "kernel.type=gaussian",
-                       "output.dtype=float64", "output.every_steps=25", "time.steps=400"])
+        res = _run(
+            d,
+            [
+                "initial.preset=gaussian_bump",
+                f"initial.params.amplitude={amp}",
+                "kernel.type=gaussian",
+                "output.dtype=float64",
+                "output.every_steps=25",
+                "time.steps=400",
+            ],
+        )
         assert res.exit_code == 0, res.output
         with xr.open_dataset(d / "RUN" / "trajectories.nc") as ds:
             out.append(np.hypot(ds["u"].values, ds["v"].values))
@@ -171,14 +189,17 @@ def test_a_1e_10_perturbation_stays_linear_to_round_off(tmp_path):
     assert np.min(signal) > 1e-12  # the wave is there
     assert np.max(noise) < 1e-12  # round-off of O(1) sums, times a few hundred
     assert np.max(noise / (2 * signal)) < 1e-2
-    assert np.max(noise[len(noise) // 2:]) < 10 * np.max(noise[:len(noise) // 2])  # no growth
+    assert np.max(noise[len(noise) // 2 :]) < 10 * np.max(noise[: len(noise) // 2])  # no growth
 
 
 def test_depth_within_1_percent_of_zero_runs_or_is_refused_with_the_place(tmp_path):
     low = ["initial.preset=gaussian_bump", "initial.params.amplitude=-0.99"]  # h_min 0.01
     # interpolated masses cannot make so steep a hole: refused, naming where
-    _refused(tmp_path, low + ["kernel.type=gaussian", "particles.masses=interpolate"],
-             ["non-positive mass", "at (x, y)"])
+    _refused(
+        tmp_path,
+        low + ["kernel.type=gaussian", "particles.masses=interpolate"],
+        ["non-positive mass", "at (x, y)"],
+    )
     # lattice masses (the default kernel's, by conditioning) run it, the energy bounded
     _runs_within(tmp_path, low, 1e-2)
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
@@ -189,45 +210,58 @@ def test_depth_within_1_percent_of_zero_runs_or_is_refused_with_the_place(tmp_pa
 def test_mass_ratios_up_to_1e3(tmp_path, ratio):
     # (3.6) conserves E exactly whatever the masses; H, which (3.6) does not conserve, shows
     # what unequal masses cost (3e-2 at 100, 6e-2 at 1000)
-    _runs_within(tmp_path, ["initial.preset=gaussian_bump", "particles.masses=alternating",
-                            f"particles.mass_ratio={ratio}"], 1e-3)
+    _runs_within(
+        tmp_path,
+        [
+            "initial.preset=gaussian_bump",
+            "particles.masses=alternating",
+            f"particles.mass_ratio={ratio}",
+        ],
+        1e-3,
+    )
 
 
 # -- sizes and supports ----------------------------------------------------------------------
+
 
 def test_the_smallest_particle_count_the_direct_gaussian_allows(tmp_path):
     # direct sums: the support (6 spacings) must stay below half the box, so 150 particles
     # is the smallest; the default's spectral sums have no such limit
     g = ["kernel.type=gaussian"]
-    _refused(tmp_path, g + ["particles.count=144"], ["kernel.support=6",
-                                                     "half the shorter box"])
+    _refused(tmp_path, g + ["particles.count=144"], ["kernel.support=6", "half the shorter box"])
     _runs_within(tmp_path, g + ["particles.count=150", "initial.preset=gaussian_bump"], 1e-2)
     (tmp_path / "default").mkdir()
-    _runs_within(tmp_path / "default", ["particles.count=64", "initial.preset=gaussian_bump"],
-                 1e-2)
+    _runs_within(tmp_path / "default", ["particles.count=64", "initial.preset=gaussian_bump"], 1e-2)
 
 
-def test_the_largest_particle_count_that_fits_in_memory_is_planned_and_one_beyond_refused(
-        tmp_path):
+def test_the_largest_particle_count_that_fits_in_memory_is_planned_and_one_beyond_refused(tmp_path):
     memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     fits = int(0.8 * memory / 460)  # 400 bytes a particle, 60 for its share of the grid
     plan = _plan(tmp_path, [f"particles.count={fits}"])
     assert plan["memory_bytes"] < memory
-    res = cli("validate", tmp_path / "s.yaml", "--set",
-              f"particles.count={int(1.2 * memory / 400)}")
+    res = cli(
+        "validate", tmp_path / "s.yaml", "--set", f"particles.count={int(1.2 * memory / 400)}"
+    )
     assert res.exit_code == 2 and "particles.count" in res.stderr and "GiB" in res.stderr
 
 
 @pytest.mark.parametrize("support,ok", [(11.9, True), (12.0, False)])
 def test_support_just_inside_and_just_outside_half_the_box(tmp_path, support, ok):
-    sets = [f"kernel.support={support}", "initial.preset=gaussian_bump", "time.steps=20",
-            "kernel.type=gaussian"]  # (direct sums: the limit is theirs)
+    sets = [
+        f"kernel.support={support}",
+        "initial.preset=gaussian_bump",
+        "time.steps=20",
+        "kernel.type=gaussian",
+    ]  # (direct sums: the limit is theirs)
     if ok:
         # a Gaussian 3 spacings wide makes the interpolation matrix nearly singular: its
         # exact solve (FFT, on the lattice) needs a negative mass, which is refused, saying
         # so; masses 'auto' take lattice masses there (the conditioning), which run
-        _refused(tmp_path, sets + ["particles.masses=interpolate"],
-                 ["non-positive mass", "masses 'lattice'"])
+        _refused(
+            tmp_path,
+            sets + ["particles.masses=interpolate"],
+            ["non-positive mass", "masses 'lattice'"],
+        )
         _runs_within(tmp_path, sets, 1e-3)
     else:
         _refused(tmp_path, sets, [f"kernel.support={support:g}", "half the shorter box"])
@@ -236,8 +270,12 @@ def test_support_just_inside_and_just_outside_half_the_box(tmp_path, support, ok
 @pytest.mark.parametrize("support,ok", [(1.5, True), (1.49, False)])
 def test_support_just_inside_and_just_outside_the_neighbour_limit(tmp_path, support, ok):
     # pi s^2 - 1 >= kernel.min_neighbours = 6: s >= 1.4927
-    sets = [f"kernel.support={support}", "kernel.type=wendland_c2",
-            "initial.preset=gaussian_bump", "time.steps=20"]
+    sets = [
+        f"kernel.support={support}",
+        "kernel.type=wendland_c2",
+        "initial.preset=gaussian_bump",
+        "time.steps=20",
+    ]
     assert (math.pi * support**2 - 1 >= 6) == ok
     if ok:
         _runs_within(tmp_path, sets, 1e-2)

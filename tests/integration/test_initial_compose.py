@@ -21,8 +21,8 @@ DIPOLE = pathlib.Path(__file__).resolve().parents[2] / "experiments" / "dipole.y
 #: of the box, wrapped to the nearest image with mod) in the depth expression
 LONG_HAND = {
     "depth": "1 - 0.03*exp(-((mod(x - 0.38 + 0.5, 1) - 0.5)**2 + (mod(y - 0.5 + 0.5, 1) "
-             "- 0.5)**2)/0.1**2) + 0.03*exp(-((mod(x - 0.62 + 0.5, 1) - 0.5)**2 + "
-             "(mod(y - 0.5 + 0.5, 1) - 0.5)**2)/0.1**2)",
+    "- 0.5)**2)/0.1**2) + 0.03*exp(-((mod(x - 0.62 + 0.5, 1) - 0.5)**2 + "
+    "(mod(y - 0.5 + 0.5, 1) - 0.5)**2)/0.1**2)",
 }
 
 
@@ -33,8 +33,9 @@ def _scene(data):
 
 def _short_run(data):
     """The dipole without its run keys (the particles are what is compared)."""
-    return {k: v for k, v in data.items() if k not in ("time", "output", "loops")} | \
-        {"time": {"steps": 2}}
+    return {k: v for k, v in data.items() if k not in ("time", "output", "loops")} | {
+        "time": {"steps": 2}
+    }
 
 
 def test_the_dipole_is_short_and_equals_its_long_hand_form():
@@ -52,17 +53,25 @@ def test_the_dipole_is_short_and_equals_its_long_hand_form():
     assert np.max(np.hypot(a.u, a.v)) > 0.03  # a flow, not rest
 
 
-@pytest.mark.parametrize("f0, amplitude, radius", [(6.0, 0.03, 0.1), (6.0, -0.03, 0.1),
-                                                   (2.0, -0.1, 0.1), (-4.0, 0.01, 0.08)])
+@pytest.mark.parametrize(
+    "f0, amplitude, radius",
+    [(6.0, 0.03, 0.1), (6.0, -0.03, 0.1), (2.0, -0.1, 0.1), (-4.0, 0.01, 0.08)],
+)
 def test_the_gradient_wind_balance_of_a_round_vortex_is_the_presets_exact_one(
-        f0, amplitude, radius):
+    f0, amplitude, radius
+):
     # the nonlinear balance equation is the divergence of v^2/r + f0 v = c0 h_r: for a
     # round vortex it has the preset's closed-form gradient wind as its solution
     p = {"amplitude": amplitude, "radius": radius, "balance": "gradient_wind"}
-    exact, pe = resolve({"physics": {"f0": f0}, "initial": {"preset": "balanced_vortex",
-                                                              "params": p}})
-    spec, ps = resolve({"physics": {"f0": f0}, "initial": {
-        "preset": "balanced_vortex", "params": p, "balance": "gradient_wind"}})
+    exact, pe = resolve(
+        {"physics": {"f0": f0}, "initial": {"preset": "balanced_vortex", "params": p}}
+    )
+    spec, ps = resolve(
+        {
+            "physics": {"f0": f0},
+            "initial": {"preset": "balanced_vortex", "params": p, "balance": "gradient_wind"},
+        }
+    )
     _, ve = initial.initial_fields(exact, pe)
     _, vs = initial.initial_fields(spec, ps)
     rng = np.random.default_rng(3)
@@ -76,26 +85,37 @@ def test_the_gradient_wind_balance_of_a_round_vortex_is_the_presets_exact_one(
 
 
 def test_geostrophic_balance_is_the_closed_form_one():
-    sc, _ = resolve({"physics": {"f0": 2.0, "c0": 3.0}, "initial": {
-        "preset": None, "depth": "1 + 0.05*sin(2*pi*x)*cos(4*pi*y) + 0.02*cos(2*pi*y)",
-        "balance": "geostrophic"}})
+    sc, _ = resolve(
+        {
+            "physics": {"f0": 2.0, "c0": 3.0},
+            "initial": {
+                "preset": None,
+                "depth": "1 + 0.05*sin(2*pi*x)*cos(4*pi*y) + 0.02*cos(2*pi*y)",
+                "balance": "geostrophic",
+            },
+        }
+    )
     _, vel = initial.initial_fields(sc, None)
     rng = np.random.default_rng(4)
     x, y = rng.uniform(0, 1, 500), rng.uniform(0, 1, 500)
     u, v = vel(x, y)
     g = 3.0 / 2.0
     hx = 0.05 * 2 * np.pi * np.cos(2 * np.pi * x) * np.cos(4 * np.pi * y)
-    hy = -0.05 * 4 * np.pi * np.sin(2 * np.pi * x) * np.sin(4 * np.pi * y) \
-        - 0.02 * 2 * np.pi * np.sin(2 * np.pi * y)
+    hy = -0.05 * 4 * np.pi * np.sin(2 * np.pi * x) * np.sin(
+        4 * np.pi * y
+    ) - 0.02 * 2 * np.pi * np.sin(2 * np.pi * y)
     assert np.max(np.abs(u + g * hy)) < 1e-12 and np.max(np.abs(v - g * hx)) < 1e-12
 
 
 def test_superposed_presets_add_their_anomalies_and_velocities():
-    one = {"preset": "balanced_vortex", "params": {"amplitude": -0.04, "x0": 0.3,
-                                                    "balance": "geostrophic"}}
+    one = {
+        "preset": "balanced_vortex",
+        "params": {"amplitude": -0.04, "x0": 0.3, "balance": "geostrophic"},
+    }
     two = {"preset": "gaussian_bump", "params": {"amplitude": 0.02, "x0": 0.7, "H": 3.0}}
-    sc, params = resolve({"physics": {"f0": 3.0}, "initial": {
-        "params": {"H": 2.0}, "superpose": [one, two]}})
+    sc, params = resolve(
+        {"physics": {"f0": 3.0}, "initial": {"params": {"H": 2.0}, "superpose": [one, two]}}
+    )
     depth, vel = initial.initial_fields(sc, params)
     parts = []
     for item in (one, two):
@@ -110,31 +130,55 @@ def test_superposed_presets_add_their_anomalies_and_velocities():
 
 
 def test_constants_are_evaluated_in_order_and_used_by_params_and_expressions():
-    sc, _ = resolve({"initial": {"preset": None,
-                                 "constants": {"A": 0.1, "B": "2*A + Lx", "n": 3},
-                                 "depth": "1 + A*cos(n*2*pi*x/Lx) + 0*B"}})
+    sc, _ = resolve(
+        {
+            "initial": {
+                "preset": None,
+                "constants": {"A": 0.1, "B": "2*A + Lx", "n": 3},
+                "depth": "1 + A*cos(n*2*pi*x/Lx) + 0*B",
+            }
+        }
+    )
     depth, _ = initial.initial_fields(sc, None)
     assert depth(np.array([0.0]), np.array([0.0]))[0] == pytest.approx(1.1, abs=1e-15)
-    sc, params = resolve({"initial": {"preset": "gaussian_bump", "constants": {"a": 0.01},
-                                      "params": {"amplitude": "3*a", "x0": "1/4"}}})
+    sc, params = resolve(
+        {
+            "initial": {
+                "preset": "gaussian_bump",
+                "constants": {"a": 0.01},
+                "params": {"amplitude": "3*a", "x0": "1/4"},
+            }
+        }
+    )
     assert params.amplitude == pytest.approx(0.03) and params.x0 == 0.25
 
 
-@pytest.mark.parametrize("initial_keys, words", [
-    ({"constants": {"x": 1.0}}, ["initial.constants", "'x' is taken"]),
-    ({"constants": {"A": "B + 1"}}, ["initial.constants.A", "unknown name 'B'"]),
-    ({"constants": {"A": "y"}}, ["initial.constants.A", "unknown name 'y'"]),
-    ({"constants": {"2a": 1.0}}, ["'2a' is not a name"]),
-    ({"params": {"amplitude": "nope"}}, ["initial.params.amplitude", "unknown name"]),
-    ({"params": {"mode_x": "1.5"}, "preset": "inertia_gravity_wave"},
-     ["initial.params.mode_x", "not a whole number"]),
-    ({"superpose": [{"preset": "balanced_vortx"}]},
-     ["initial.superpose[0].preset", "did you mean 'balanced_vortex'"]),
-    ({"superpose": [{"preset": "gaussian_bump", "params": {"radios": 1}}]},
-     ["initial.superpose[0].params.radios"]),
-    ({"preset": None, "depth": "1", "u": "0", "balance": "geostrophic"},
-     ["initial.balance", "initial.u cannot be given"]),
-])
+@pytest.mark.parametrize(
+    "initial_keys, words",
+    [
+        ({"constants": {"x": 1.0}}, ["initial.constants", "'x' is taken"]),
+        ({"constants": {"A": "B + 1"}}, ["initial.constants.A", "unknown name 'B'"]),
+        ({"constants": {"A": "y"}}, ["initial.constants.A", "unknown name 'y'"]),
+        ({"constants": {"2a": 1.0}}, ["'2a' is not a name"]),
+        ({"params": {"amplitude": "nope"}}, ["initial.params.amplitude", "unknown name"]),
+        (
+            {"params": {"mode_x": "1.5"}, "preset": "inertia_gravity_wave"},
+            ["initial.params.mode_x", "not a whole number"],
+        ),
+        (
+            {"superpose": [{"preset": "balanced_vortx"}]},
+            ["initial.superpose[0].preset", "did you mean 'balanced_vortex'"],
+        ),
+        (
+            {"superpose": [{"preset": "gaussian_bump", "params": {"radios": 1}}]},
+            ["initial.superpose[0].params.radios"],
+        ),
+        (
+            {"preset": None, "depth": "1", "u": "0", "balance": "geostrophic"},
+            ["initial.balance", "initial.u cannot be given"],
+        ),
+    ],
+)
 def test_bad_composition_keys_are_named(initial_keys, words):
     data = {"physics": {"f0": 1.0}, "initial": {"preset": "gaussian_bump", **initial_keys}}
     with pytest.raises(InputError) as err:
@@ -144,16 +188,23 @@ def test_bad_composition_keys_are_named(initial_keys, words):
         assert w in str(err.value), str(err.value)
 
 
-@pytest.mark.parametrize("f0, depth, words", [
-    (0.0, "1 + 0.01*cos(2*pi*x)", ["physics.f0 != 0"]),
-    # a high beyond f0^2 = 8 c0 A / R^2 (here 40 > 36) has no gradient-wind balance
-    (6.0, "1 + 0.05*exp(-((x-0.5)**2 + (y-0.5)**2)/0.01)", ["on a high", "-4"]),
-    # a depth with a step at the box's edge cannot be balanced spectrally
-    (1.0, "1 + 0.01*x", ["not smooth enough", "write it periodic"]),
-])
+@pytest.mark.parametrize(
+    "f0, depth, words",
+    [
+        (0.0, "1 + 0.01*cos(2*pi*x)", ["physics.f0 != 0"]),
+        # a high beyond f0^2 = 8 c0 A / R^2 (here 40 > 36) has no gradient-wind balance
+        (6.0, "1 + 0.05*exp(-((x-0.5)**2 + (y-0.5)**2)/0.01)", ["on a high", "-4"]),
+        # a depth with a step at the box's edge cannot be balanced spectrally
+        (1.0, "1 + 0.01*x", ["not smooth enough", "write it periodic"]),
+    ],
+)
 def test_a_depth_without_a_balance_is_refused_with_the_reason(f0, depth, words):
-    sc, _ = resolve({"physics": {"f0": f0}, "initial": {
-        "preset": None, "depth": depth, "balance": "gradient_wind"}})
+    sc, _ = resolve(
+        {
+            "physics": {"f0": f0},
+            "initial": {"preset": None, "depth": depth, "balance": "gradient_wind"},
+        }
+    )
     with pytest.raises(InputError) as err:
         initial.initial_fields(sc, None)
     msg = str(err.value)
@@ -162,8 +213,9 @@ def test_a_depth_without_a_balance_is_refused_with_the_reason(f0, depth, words):
 
 def test_the_balance_keeps_a_band_that_holds_the_series():
     # a smooth field needs few modes: the evaluation's rounding floor stays low
-    vel = balance.balanced_velocity(lambda x, y: 1 + 0.01 * np.cos(2 * math.pi * x),
-                                    "geostrophic", 1.0, 1.0, 1.0, 1.0)
+    vel = balance.balanced_velocity(
+        lambda x, y: 1 + 0.01 * np.cos(2 * math.pi * x), "geostrophic", 1.0, 1.0, 1.0, 1.0
+    )
     assert vel.grid == (128, 128) and max(vel._half) <= 3
     u, v = vel(np.array([0.25]), np.array([0.0]))
     assert v[0] == pytest.approx(-0.01 * 2 * math.pi, rel=1e-13) and abs(u[0]) < 1e-16
@@ -172,9 +224,10 @@ def test_the_balance_keeps_a_band_that_holds_the_series():
 def test_a_composed_state_has_no_analytic_reference():
     from sphswe_cli.solution_error import analytic_solution
 
-    for extra in ({"balance": "geostrophic"},
-                  {"superpose": [{"preset": "gaussian_bump", "params": {}}]}):
-        sc, _ = resolve({"physics": {"f0": 1.0}, "initial": {
-            "preset": "balanced_vortex", **extra}})
+    for extra in (
+        {"balance": "geostrophic"},
+        {"superpose": [{"preset": "gaussian_bump", "params": {}}]},
+    ):
+        sc, _ = resolve({"physics": {"f0": 1.0}, "initial": {"preset": "balanced_vortex", **extra}})
         with pytest.raises(InputError, match="whose exact solution is not the preset's"):
             analytic_solution(sc.model_dump())

@@ -25,8 +25,7 @@ def observed_growth(lattice, kernel, support, n=24, efolds=12.0, seed=3):
     rate = modes.growth_rate(0.0)
     pos = pos + 1e-9 * np.random.default_rng(seed).standard_normal(pos.shape)
     model = core.Model(Lx=Lx, Ly=Ly, kernel=k, c0=1.0)
-    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(N, Lx * Ly / N),
-                                   box=(Lx, Ly))
+    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(N, Lx * Ly / N), box=(Lx, Ly))
     dt = 0.05 / modes.omega_max
     stepper = core.Stepper(model, state, dt=dt)
     steps = int(efolds / rate / dt / 40) + 1
@@ -39,25 +38,34 @@ def observed_growth(lattice, kernel, support, n=24, efolds=12.0, seed=3):
     return rate, float(np.polyfit(t[half:], amp[half:], 1)[0])
 
 
-@pytest.mark.parametrize("lattice,kernel,support", [("hex", "wendland_c2", 3.0),
-                                                    ("square", "wendland_c2", 2.5),
-                                                    ("hex", "imq", 2.5)])
+@pytest.mark.parametrize(
+    "lattice,kernel,support",
+    [("hex", "wendland_c2", 3.0), ("square", "wendland_c2", 2.5), ("hex", "imq", 2.5)],
+)
 def test_predicted_growth_is_observed(lattice, kernel, support):
     predicted, observed = observed_growth(lattice, kernel, support)
     assert predicted > 0
     assert observed == pytest.approx(predicted, rel=0.2), (predicted, observed)
 
 
-UNSTABLE = [("hex", "wendland_c2", s) for s in (2.0, 2.1, 2.2, 2.9, 3.0, 3.1, 3.2, 3.8, 3.9,
-                                               4.0, 4.1, 4.8, 4.9, 5.0)] + \
-    [("square", "wendland_c2", 2.5), ("hex", "imq", 2.5)]
+UNSTABLE = [
+    ("hex", "wendland_c2", s)
+    for s in (2.0, 2.1, 2.2, 2.9, 3.0, 3.1, 3.2, 3.8, 3.9, 4.0, 4.1, 4.8, 4.9, 5.0)
+] + [("square", "wendland_c2", 2.5), ("hex", "imq", 2.5)]
 
 
 @pytest.mark.parametrize("lattice,kernel,support", UNSTABLE)
 def test_the_warning_fires_for_unstable_lattices(tmp_path, lattice, kernel, support):
-    res = cli("validate", _rest(tmp_path), "--set",
-              f"particles.lattice={lattice}", "--set", f"kernel.type={kernel}", "--set",
-              f"kernel.support={support}")
+    res = cli(
+        "validate",
+        _rest(tmp_path),
+        "--set",
+        f"particles.lattice={lattice}",
+        "--set",
+        f"kernel.type={kernel}",
+        "--set",
+        f"kernel.support={support}",
+    )
     assert res.exit_code == 0, res.output
     assert "is linearly unstable" in res.stderr, res.stderr
 

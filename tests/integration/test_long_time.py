@@ -17,8 +17,16 @@ from tests.helpers import bumpy_mass, make_scene, swirl
 def energy_error(kernel, support, momentum, key, records, steps_per_record, dt=0.05):
     """``key`` (E or H) relative to its start, and the times, every ``steps_per_record``
     steps of the swirling scene with masses varying 1 to 2 (12 x 12 hex lattice, f0 0.3)."""
-    model, state = make_scene(12, 12, momentum=momentum, kernel=kernel, support=support,
-                              mass=bumpy_mass(2.0), vel=swirl(0.05), f0=0.3)
+    model, state = make_scene(
+        12,
+        12,
+        momentum=momentum,
+        kernel=kernel,
+        support=support,
+        mass=bumpy_mass(2.0),
+        vel=swirl(0.05),
+        f0=0.3,
+    )
     stepper = core.Stepper(model, state, dt=dt)
     e0 = core.diagnostics(stepper)[key]
     values, times = [], []
@@ -69,8 +77,9 @@ def test_the_high_order_gaussians_keep_energy_and_momentum_over_1e4_steps(order)
     """The Gaussians of order 4 to 8 (negative lobes, a positive transform) under (3.6):
     E bounded with no trend over 1e4 steps, the mass-weighted momentum (turned back by the
     rotation) at round-off."""
-    model, state = make_scene(12, 12, kernel="gaussian", support=5.0, order=order,
-                              mass=bumpy_mass(2.0), vel=swirl(0.05))
+    model, state = make_scene(
+        12, 12, kernel="gaussian", support=5.0, order=order, mass=bumpy_mass(2.0), vel=swirl(0.05)
+    )
     stepper = core.Stepper(model, state, dt=0.05)
     d0 = core.diagnostics(stepper)
     errs, times, moms = [], [], []

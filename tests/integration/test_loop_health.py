@@ -70,9 +70,19 @@ def test_an_unhealthy_loop_is_flagged_everywhere(tmp_path):
 
 def test_a_healthy_loop_is_not_flagged(tmp_path):
     run = tmp_path / "RUN"
-    res = cli("run", ROOT / "experiments" / "demo.yaml", "-o", run, "-q", "--set",
-              "particles.count=4096", "--set", "output.grid=false",
-              "--set", "time.t_end=1.6666666666666667")
+    res = cli(
+        "run",
+        ROOT / "experiments" / "demo.yaml",
+        "-o",
+        run,
+        "-q",
+        "--set",
+        "particles.count=4096",
+        "--set",
+        "output.grid=false",
+        "--set",
+        "time.t_end=1.6666666666666667",
+    )
     assert res.exit_code == 0, res.output
     assert "loop" not in res.stderr
     with xr.open_dataset(run / "diagnostics.nc") as ds:

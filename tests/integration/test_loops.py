@@ -112,9 +112,11 @@ def test_rotating_kelvin_gamma_conserved_and_relative_circulation_follows_area(t
 
 def test_enstrophies_constant_and_quality_vanishes_for_uniform_flow(tmp_path):
     path = tmp_path / "uniform.yaml"
-    path.write_text("particles:\n  count: 900\ninitial:\n  preset: null\n  depth: '1'\n"
-                    "  u: '0.3'\n  v: '-0.1'\ntime:\n  steps: 40\ndiagnostics:\n"
-                    "  quality: true\n  every_steps: 10\n")
+    path.write_text(
+        "particles:\n  count: 900\ninitial:\n  preset: null\n  depth: '1'\n"
+        "  u: '0.3'\n  v: '-0.1'\ntime:\n  steps: 40\ndiagnostics:\n"
+        "  quality: true\n  every_steps: 10\n"
+    )
     assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         # zero to the sums' accuracy: the default's spectral sums are accurate to
@@ -125,8 +127,10 @@ def test_enstrophies_constant_and_quality_vanishes_for_uniform_flow(tmp_path):
 
 def test_enstrophies_are_constant_to_round_off(tmp_path):
     path = tmp_path / "e.yaml"
-    path.write_text("particles:\n  count: 900\n  jitter: 0.2\ninitial:\n  preset: "
-                    "random_balanced\ntime:\n  steps: 200\n")
+    path.write_text(
+        "particles:\n  count: 900\n  jitter: 0.2\ninitial:\n  preset: "
+        "random_balanced\ntime:\n  steps: 200\n"
+    )
     assert cli("run", path, "-o", tmp_path / "RUN", "-q").exit_code == 0
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         for key in ("enstrophy_q", "enstrophy_q2"):
@@ -136,8 +140,14 @@ def test_enstrophies_are_constant_to_round_off(tmp_path):
 
 # the figures at t = 0 for the smooth presets (scenario files: 4096 particles, Wendland C2
 # with support 2.5 mean spacings, lattice masses), measured when written; bounds a little above
-C2_LATTICE = ("--set", "kernel.type=wendland_c2", "--set", "kernel.support=2.5", "--set",
-              "particles.masses=lattice")
+C2_LATTICE = (
+    "--set",
+    "kernel.type=wendland_c2",
+    "--set",
+    "kernel.support=2.5",
+    "--set",
+    "particles.masses=lattice",
+)
 T0_FIGURES = {
     "inertia_gravity_wave": (0.0021, 1.7),  # hq relative to a vorticity of f0 A / H = 0.01
     "balanced_vortex": (0.017, 0.031),
@@ -151,8 +161,21 @@ def test_quality_is_small_at_t0_for_the_smooth_presets(tmp_path, preset):
     from pathlib import Path
 
     scen = Path(__file__).resolve().parents[2] / "experiments" / f"{preset}.yaml"
-    assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
-               "--set", "time.steps=1", *C2_LATTICE).exit_code == 0
+    assert (
+        cli(
+            "run",
+            scen,
+            "-o",
+            tmp_path / "RUN",
+            "-q",
+            "--set",
+            "diagnostics.quality=true",
+            "--set",
+            "time.steps=1",
+            *C2_LATTICE,
+        ).exit_code
+        == 0
+    )
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         uU, hq = float(ds["u_U_rms_rel"].values[0]), float(ds["hq_rms_rel"].values[0])
     bound_uU, bound_hq = T0_FIGURES[preset]
@@ -163,9 +186,23 @@ def test_quality_measures_grow_in_a_shear_flow(tmp_path):
     from pathlib import Path
 
     scen = Path(__file__).resolve().parents[2] / "experiments" / "shear_layer.yaml"
-    assert cli("run", scen, "-o", tmp_path / "RUN", "-q", "--set", "diagnostics.quality=true",
-               "--set", "time.steps=600", "--set", "initial.params.U=0.3",
-               *C2_LATTICE).exit_code == 0
+    assert (
+        cli(
+            "run",
+            scen,
+            "-o",
+            tmp_path / "RUN",
+            "-q",
+            "--set",
+            "diagnostics.quality=true",
+            "--set",
+            "time.steps=600",
+            "--set",
+            "initial.params.U=0.3",
+            *C2_LATTICE,
+        ).exit_code
+        == 0
+    )
     with xr.open_dataset(tmp_path / "RUN" / "diagnostics.nc") as ds:
         uU, hq = ds["u_U_rms_rel"].values, ds["hq_rms_rel"].values
     assert uU[-1] > 5 * uU[0] and hq[-1] > 5 * hq[0]
@@ -179,16 +216,18 @@ def test_lattice_ripple_figures_and_the_warning(tmp_path):
     assert 0.03 < c2 < 0.06 and g4 < 3e-4  # docs/analyze.md's figures (4.5e-2, 1.2e-4)
     path = tmp_path / "t.yaml"
     path.write_text("particles:\n  count: 400\nloops:\n  - kind: tracer\n")
-    res = cli("validate", path, "--set", "kernel.type=wendland_c2", "--set",
-              "kernel.support=2.5")
-    assert res.exit_code == 0 and "warning: tracer loops feel the kernel's lattice ripple" \
-        in res.stderr
+    res = cli("validate", path, "--set", "kernel.type=wendland_c2", "--set", "kernel.support=2.5")
+    assert (
+        res.exit_code == 0
+        and "warning: tracer loops feel the kernel's lattice ripple" in res.stderr
+    )
     quiet = cli("validate", path, "--set", "kernel.type=gaussian", "--set", "kernel.support=4")
     assert "warning" not in quiet.stderr
 
 
-@pytest.mark.parametrize("kernel,support", [("gaussian", 4.0), ("wendland_c4", 5.0),
-                                            ("wendland_c2", 2.5)])
+@pytest.mark.parametrize(
+    "kernel,support", [("gaussian", 4.0), ("wendland_c4", 5.0), ("wendland_c2", 2.5)]
+)
 def test_particle_chain_circulation_follows_the_lattice_shear_branch(kernel, support):
     """Why a particle chain is not a Kelvin loop: under (3.6), on an unperturbed lattice and
     a near-linear flow, its circulation decays as ``cos(omega_T t)``, with ``omega_T`` the
@@ -201,8 +240,7 @@ def test_particle_chain_circulation_follows_the_lattice_shear_branch(kernel, sup
     from sphswe_cli.scenario.schema import Loop
 
     model, state = make_scene(48, 48, vel=swirl(0.01), kernel=kernel, support=support)
-    x, y = curve(Loop(radius=12.0, center=[model.Lx / 2, model.Ly / 2]), model.Lx,
-                 model.Ly, 400)
+    x, y = curve(Loop(radius=12.0, center=[model.Lx / 2, model.Ly / 2]), model.Lx, model.Ly, 400)
     pos = state.positions()
     ids, nx, ny = nearest_chain(x, y, pos[:, 0], pos[:, 1], model.Lx, model.Ly)
     chains = ParticleChains([ids], state, model.Lx, model.Ly, [(nx, ny)])
@@ -211,7 +249,6 @@ def test_particle_chain_circulation_follows_the_lattice_shear_branch(kernel, sup
     drop = 1.0 - chains.circulation(0, state, 0.0)[1] / g0
     a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, 48, 48)
     k = 2 * math.pi / model.Lx
-    _, slow = stability.omega_lattice(model.kernel, a1, a2, [[k, 0.0]],
-                                      model.area / state.n, 0.0)
+    _, slow = stability.omega_lattice(model.kernel, a1, a2, [[k, 0.0]], model.area / state.n, 0.0)
     predicted = 1.0 - math.cos(slow[0] * 40.0)
     assert drop == pytest.approx(predicted, rel=0.35), (drop, predicted)

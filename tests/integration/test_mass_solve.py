@@ -13,8 +13,9 @@ from sphswe_cli.scenario.resolve import resolve
 
 @pytest.mark.parametrize("support,indefinite", [(2.4, False), (4.0, True)])
 def test_interpolate_masses_solves_an_indefinite_kernel_matrix(support, indefinite):
-    sc, params = resolve({"particles": {"count": 900},
-                          "kernel": {"type": "cubic_spline", "support": support}})
+    sc, params = resolve(
+        {"particles": {"count": 900}, "kernel": {"type": "cubic_spline", "support": support}}
+    )
     plan = make_plan(sc, params)
     kernel, _ = _kernel(sc, plan.spacing, plan.support)
     nx, ny = plan.lattice_shape
@@ -28,8 +29,9 @@ def test_interpolate_masses_solves_an_indefinite_kernel_matrix(support, indefini
     area = 1.0 / pos.shape[0]
     exact = area * (1.0 + 0.3 * rng.uniform(-1, 1, pos.shape[0]))  # rough: every mode
     target = W @ exact
-    m, _, residual = initial.interpolated_masses(plan.model(sc), pos, target,
-                                                          np.full_like(exact, area), 1e-10)
+    m, _, residual = initial.interpolated_masses(
+        plan.model(sc), pos, target, np.full_like(exact, area), 1e-10
+    )
     assert residual < 1e-9
     # the error bound: relative residual times the condition number (1e5 at 4 spacings)
     cond = np.abs(eig).max() / np.abs(eig).min()
@@ -45,17 +47,21 @@ def _dense(kernel, pos):
 
 
 @pytest.mark.parametrize("lattice", ["hex", "square"])
-@pytest.mark.parametrize("kernel", [{"type": "cubic_spline", "support": 4.0},
-                                    {"type": "gaussian", "order": 4, "width": 3.0,
-                                     "support": 5.5},
-                                    pytest.param({"type": "gaussian", "order": 8,
-                                                  "width": 1.5}, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "kernel",
+    [
+        {"type": "cubic_spline", "support": 4.0},
+        {"type": "gaussian", "order": 4, "width": 3.0, "support": 5.5},
+        pytest.param({"type": "gaussian", "order": 8, "width": 1.5}, marks=pytest.mark.slow),
+    ],
+)
 def test_the_lattice_solve_is_exact_where_minres_struggles(lattice, kernel):
     """On an unjittered lattice the kernel matrix is block-circulant: its FFT solve
     reproduces a known mass field (rough: every mode) against the dense matrix, including
     the wide and indefinite kernels whose matrices are nearly singular."""
-    sc, params = resolve({"particles": {"count": 900, "lattice": lattice}, "kernel": kernel,
-                          "time": {"cfl": 0.1}})  # a high order's omega_max is higher
+    sc, params = resolve(
+        {"particles": {"count": 900, "lattice": lattice}, "kernel": kernel, "time": {"cfl": 0.1}}
+    )  # a high order's omega_max is higher
     plan = make_plan(sc, params)
     model = plan.model(sc)
     nx, ny = plan.lattice_shape
@@ -78,9 +84,12 @@ def test_the_lattice_solve_of_a_periodic_kernel_uses_its_exact_transform():
     residual, measured by spectral sums to 1e-12, is at rounding."""
     from sphswe_cli import core
 
-    sc, params = resolve({"particles": {"count": 1024},
-                          "kernel": {"type": "periodic_gaussian", "order": 6, "width": 3.0,
-                                     "tolerance": 1e-6}})
+    sc, params = resolve(
+        {
+            "particles": {"count": 1024},
+            "kernel": {"type": "periodic_gaussian", "order": 6, "width": 3.0, "tolerance": 1e-6},
+        }
+    )
     plan = make_plan(sc, params)
     model = plan.model(sc)
     nx, ny = plan.lattice_shape
@@ -88,8 +97,9 @@ def test_the_lattice_solve_of_a_periodic_kernel_uses_its_exact_transform():
     target = 1.0 + 0.01 * np.sin(2 * np.pi * pos[:, 0]) * np.cos(4 * np.pi * pos[:, 1])
     m, conditioning = initial.lattice_mass_solve(model, "hex", nx, ny, pos, target)
     assert conditioning < 1e-6  # nearly singular: the premise
-    tight = core.Model(Lx=1.0, Ly=1.0, kernel=model.kernel, c0=1.0, evaluation="spectral",
-                       tolerance=1e-12)
+    tight = core.Model(
+        Lx=1.0, Ly=1.0, kernel=model.kernel, c0=1.0, evaluation="spectral", tolerance=1e-12
+    )
     state = core.State.from_arrays(pos, np.zeros_like(pos), m, box=(1.0, 1.0))
     h = core.make_sums(model=tight, state=state).depth_at_particles()
     assert np.linalg.norm(h - target) / np.linalg.norm(target) < 1e-10

@@ -23,8 +23,9 @@ def _scene(kernel_name, momentum, precision, n=900, seed=3, f0=0.0):
     pos = np.column_stack([rng.uniform(0, LX, n), rng.uniform(0, LY, n)])
     vel = 0.1 * rng.standard_normal((n, 2))
     mass = rng.uniform(0.5, 1.5, n)
-    kernel = core.make_kernel(kernel_name, core.DEFAULT_SUPPORT[kernel_name]
-                              * core.mean_spacing(n, LX, LY))
+    kernel = core.make_kernel(
+        kernel_name, core.DEFAULT_SUPPORT[kernel_name] * core.mean_spacing(n, LX, LY)
+    )
     model = core.Model(Lx=LX, Ly=LY, kernel=kernel, c0=1.0, f0=f0, momentum=momentum)
     state = core.State.from_arrays(pos, vel, mass, box=(LX, LY))
     return model, state.astype(precision, box=(LX, LY))
@@ -33,9 +34,10 @@ def _scene(kernel_name, momentum, precision, n=900, seed=3, f0=0.0):
 # the three kernel formulas of different shape (a root, a quotient, the exponential) under
 # (3.6); (3.7), whose loop differs only by the mass it adds, with one (every float32 gather
 # costs the suite a compilation)
-@pytest.mark.parametrize("kernel_name, momentum",
-                         [("wendland_c2", "3.6"), ("cubic_spline", "3.6"), ("gaussian", "3.6"),
-                          ("wendland_c2", "3.7")])
+@pytest.mark.parametrize(
+    "kernel_name, momentum",
+    [("wendland_c2", "3.6"), ("cubic_spline", "3.6"), ("gaussian", "3.6"), ("wendland_c2", "3.7")],
+)
 def test_float32_sums_equal_the_all_pairs_sums_to_float32_rounding(kernel_name, momentum):
     model, state = _scene(kernel_name, momentum, "float32")
     depth = np.empty(state.n, np.float32)
@@ -45,8 +47,9 @@ def test_float32_sums_equal_the_all_pairs_sums_to_float32_rounding(kernel_name, 
     x, y, m = (a.astype(np.float64) for a in (state.x, state.y, state.mass))
     k = model.kernel
     rx, ry, rh = np.empty(state.n), np.empty(state.n), np.empty(state.n)
-    forces.accel_direct(x, y, m, LX, LY, k.support, k.kind, k.params, 1.0,
-                        momentum == "3.7", rx, ry)
+    forces.accel_direct(
+        x, y, m, LX, LY, k.support, k.kind, k.params, 1.0, momentum == "3.7", rx, ry
+    )
     forces.depth_direct(x, y, m, LX, LY, k.support, k.kind, k.params, rh)
     scale = np.abs(np.concatenate([rx, ry])).max()
     assert np.abs(ax - rx).max() < 2e-5 * scale
@@ -137,8 +140,10 @@ def runs(tmp_path_factory):
 
 
 def test_a_float32_run_writes_its_files_and_conserves_to_a_rounding_floor(runs):
-    with xr.open_dataset(runs["float32"] / "diagnostics.nc") as d32, \
-            xr.open_dataset(runs["float64"] / "diagnostics.nc") as d64:
+    with (
+        xr.open_dataset(runs["float32"] / "diagnostics.nc") as d32,
+        xr.open_dataset(runs["float64"] / "diagnostics.nc") as d64,
+    ):
         e32 = float(np.abs(d32["E_rel_change"]).max())
         e64 = float(np.abs(d64["E_rel_change"]).max())
         # float32 rounding adds to the splitting's own energy error, but stays small

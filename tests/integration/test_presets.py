@@ -43,9 +43,12 @@ def analytic_vorticity(name, sc, p, x, y):
         from sphswe_cli.presets.shear_layer import _images
 
         d = p["thickness"] * Ly
-        return sum(-p["U"] / d * (np.cosh((y - s - Ly / 4) / d) ** -2 -
-                                  np.cosh((y - s - 3 * Ly / 4) / d) ** -2)
-                   for s in _images(d, Ly))
+        return sum(
+            -p["U"]
+            / d
+            * (np.cosh((y - s - Ly / 4) / d) ** -2 - np.cosh((y - s - 3 * Ly / 4) / d) ** -2)
+            for s in _images(d, Ly)
+        )
     raise KeyError(name)
 
 
@@ -62,9 +65,14 @@ CASES = {
 @pytest.mark.parametrize("masses", ["lattice", "equal", "interpolate"])
 @pytest.mark.parametrize("name", list(CASES))
 def test_preset_masses_and_pv(name, masses):
-    data = {"initial": {"preset": name, "params": CASES[name]},
-            "particles": {"count": 2500, "masses": masses,
-                          "placement": "equal_mass" if masses == "equal" else "lattice"}}
+    data = {
+        "initial": {"preset": name, "params": CASES[name]},
+        "particles": {
+            "count": 2500,
+            "masses": masses,
+            "placement": "equal_mass" if masses == "equal" else "lattice",
+        },
+    }
     if masses == "interpolate":
         # interpolation needs a well-conditioned kernel matrix: the Gaussian of order 2 (the
         # default kernel's is 2e-15; its masses are lattice masses, test_experiments)
@@ -108,8 +116,10 @@ def test_random_balanced_is_geostrophic_and_nondivergent():
     f0, c0 = sc.physics.f0, sc.physics.c0
     # f0 u_perp = -c0 grad h  <=>  f0 (-v, u) = -c0 (hx, hy)
     assert np.allclose(f0 * v, c0 * hx, atol=1e-8) and np.allclose(-f0 * u, c0 * hy, atol=1e-8)
-    div = ((velocity(x + e, y)[0] - velocity(x - e, y)[0]) +
-           (velocity(x, y + e)[1] - velocity(x, y - e)[1])) / (2 * e)
+    div = (
+        (velocity(x + e, y)[0] - velocity(x - e, y)[0])
+        + (velocity(x, y + e)[1] - velocity(x, y - e)[1])
+    ) / (2 * e)
     assert np.max(np.abs(div)) < 1e-8
     speed = np.sqrt(np.mean(u**2 + v**2))
     assert speed == pytest.approx(params.rms_speed, rel=0.3)
@@ -127,10 +137,13 @@ def test_gradient_wind_vortex_is_a_steady_state_of_the_continuum():
 
 
 def test_alternating_masses_keep_the_depth_and_the_total():
-    sc, params = resolve({"initial": {"preset": "rest", "params": {"H": 2.5}},
-                          "particles": {"count": 2304, "masses": "alternating",
-                                        "mass_ratio": 4.0}, "kernel": {"type": "wendland_c4",
-                                                                       "support": 7.0}})
+    sc, params = resolve(
+        {
+            "initial": {"preset": "rest", "params": {"H": 2.5}},
+            "particles": {"count": 2304, "masses": "alternating", "mass_ratio": 4.0},
+            "kernel": {"type": "wendland_c4", "support": 7.0},
+        }
+    )
     prep = build(make_plan(sc, params), sc, params)
     st, ini = prep.state, prep.initial
     assert st.mass.max() / st.mass.min() == pytest.approx(4.0, rel=1e-12)
@@ -142,8 +155,11 @@ def test_alternating_masses_keep_the_depth_and_the_total():
 def test_alternating_masses_need_an_even_number_of_rows():
     from sphswe_cli.errors import InputError
 
-    sc, params = resolve({"particles": {"count": 30, "lattice": "square",
-                                        "masses": "alternating"},
-                          "kernel": {"support": 1.5, "min_neighbours": 0}})
+    sc, params = resolve(
+        {
+            "particles": {"count": 30, "lattice": "square", "masses": "alternating"},
+            "kernel": {"support": 1.5, "min_neighbours": 0},
+        }
+    )
     with pytest.raises(InputError, match="even number of lattice rows"):
         make_plan(sc, params)

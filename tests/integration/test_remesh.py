@@ -21,8 +21,9 @@ def _stepper(kernel, width, order, shift=(0.5, 0.3)):
     spacing = 1.0 / N
     if kernel == "periodic_gaussian":
         k = core.make_kernel(kernel, 1.0, width=width * spacing, order=order)
-        model = core.Model(Lx=1.0, Ly=1.0, kernel=k, c0=1.0, f0=6.0, evaluation="spectral",
-                           tolerance=1e-10)
+        model = core.Model(
+            Lx=1.0, Ly=1.0, kernel=k, c0=1.0, f0=6.0, evaluation="spectral", tolerance=1e-10
+        )
     else:
         k = core.make_kernel(kernel, 2.5 * spacing)
         model = core.Model(Lx=1.0, Ly=1.0, kernel=k, c0=1.0, f0=6.0)
@@ -39,15 +40,17 @@ def _stepper(kernel, width, order, shift=(0.5, 0.3)):
 #: what each mass rule leaves of the depth and the velocity at the sites, on the
 #: periodic Gaussian (measured 5e-6, 6e-10 and 1e-12 for the depth); the Wendland kernel's
 #: lattice ripple between the old particles (2 %) is no remesh error, and is not bounded
-@pytest.mark.parametrize("kernel,width,order,masses,bound", [
-    ("periodic_gaussian", 3.5, 8, "lattice", 3e-5),
-    ("periodic_gaussian", 3.5, 8, "corrected", 3e-9),
-    ("periodic_gaussian", 2.0, 4, "corrected", 3e-6),
-    ("periodic_gaussian", 2.0, 4, "interpolate", 1e-9),
-    ("wendland_c2", None, None, "corrected", None),
-])
-def test_a_remesh_keeps_mass_and_momentum_and_the_fields(kernel, width, order, masses,
-                                                         bound):
+@pytest.mark.parametrize(
+    "kernel,width,order,masses,bound",
+    [
+        ("periodic_gaussian", 3.5, 8, "lattice", 3e-5),
+        ("periodic_gaussian", 3.5, 8, "corrected", 3e-9),
+        ("periodic_gaussian", 2.0, 4, "corrected", 3e-6),
+        ("periodic_gaussian", 2.0, 4, "interpolate", 1e-9),
+        ("wendland_c2", None, None, "corrected", None),
+    ],
+)
+def test_a_remesh_keeps_mass_and_momentum_and_the_fields(kernel, width, order, masses, bound):
     st = _stepper(kernel, width, order)
     s = st.state
     sites = initial.lattice_points("square", N, N, 1.0, 1.0)
@@ -105,8 +108,10 @@ loops:
 
 def _same(a, b):
     for name in (layout.DIAGNOSTICS, layout.GRID, layout.LOOPS):
-        with xr.open_dataset(a / name, decode_times=False) as x, \
-                xr.open_dataset(b / name, decode_times=False) as y:
+        with (
+            xr.open_dataset(a / name, decode_times=False) as x,
+            xr.open_dataset(b / name, decode_times=False) as y,
+        ):
             assert x.sizes == y.sizes, name
             for v in list(x.data_vars):
                 assert np.array_equal(x[v].values, y[v].values, equal_nan=True), (name, v)
@@ -121,8 +126,7 @@ def test_a_remeshed_run_is_extended_bit_for_bit(tmp_path):
     # stopped at step 40, a remesh step: the checkpoint holds the remeshed particles
     r = cli_subprocess("run", scen, "-o", part, "-q", "--threads", 1, "--set", "time.steps=40")
     assert r.returncode == 0, r.stderr
-    r = cli_subprocess("run", "--resume", part, "-q", "--threads", 1,
-                       "--set", "time.steps=80")
+    r = cli_subprocess("run", "--resume", part, "-q", "--threads", 1, "--set", "time.steps=80")
     assert r.returncode == 0, r.stderr
     _same(whole, part)
     with xr.open_dataset(whole / layout.DIAGNOSTICS) as ds:
@@ -132,13 +136,16 @@ def test_a_remeshed_run_is_extended_bit_for_bit(tmp_path):
         assert 1e-12 < e.max() < 1e-3  # energy is not: the remeshes move it, a little
 
 
-@pytest.mark.parametrize("setting,culprit", [
-    (["--set", "output.trajectories=true"], "output.trajectories"),
-    (["--set", "loops=[{kind: particles, radius: 0.2}]"], "loops[0]"),
-    (["--set", "remesh.every_steps=500"], "remesh.every_steps=500"),
-    (["--set", "remesh.every_time=0.1"], "remesh.every_"),  # both cadences
-    (["--set", "remesh.masses=nearest"], "remesh.masses"),
-])
+@pytest.mark.parametrize(
+    "setting,culprit",
+    [
+        (["--set", "output.trajectories=true"], "output.trajectories"),
+        (["--set", "loops=[{kind: particles, radius: 0.2}]"], "loops[0]"),
+        (["--set", "remesh.every_steps=500"], "remesh.every_steps=500"),
+        (["--set", "remesh.every_time=0.1"], "remesh.every_"),  # both cadences
+        (["--set", "remesh.masses=nearest"], "remesh.masses"),
+    ],
+)
 def test_what_a_remesh_cannot_mean_is_refused(tmp_path, setting, culprit):
     scen = tmp_path / "remeshed.yaml"
     scen.write_text(REMESHED.format(steps=80))

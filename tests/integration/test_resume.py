@@ -47,8 +47,13 @@ FILES = (layout.DIAGNOSTICS, layout.TRAJECTORIES, layout.GRID, layout.LOOPS)
 
 
 def sphswe(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "sphswe_cli.cli", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
 
 
 def records(path):
@@ -71,8 +76,10 @@ def stop_after(proc, path, n, sig, timeout=120.0):
 
 def assert_same_data(a_dir, b_dir, files=FILES):
     for name in files:
-        with xr.open_dataset(a_dir / name, decode_times=False) as a, \
-                xr.open_dataset(b_dir / name, decode_times=False) as b:
+        with (
+            xr.open_dataset(a_dir / name, decode_times=False) as a,
+            xr.open_dataset(b_dir / name, decode_times=False) as b,
+        ):
             assert a.sizes == b.sizes, name
             for v in list(a.data_vars) + list(a.coords):
                 assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
@@ -86,8 +93,11 @@ def scenario(tmp_path_factory):
 
 
 # (two threads, slower to start and bitwise the same as one, in make slow)
-@pytest.fixture(scope="module", params=[1, pytest.param(2, marks=pytest.mark.slow)],
-                ids=["1-thread", "2-threads"])
+@pytest.fixture(
+    scope="module",
+    params=[1, pytest.param(2, marks=pytest.mark.slow)],
+    ids=["1-thread", "2-threads"],
+)
 def reference(request, scenario, tmp_path_factory):
     threads = request.param
     # a few steps of the same scene first, so that every run below loads the core from
@@ -95,8 +105,12 @@ def reference(request, scenario, tmp_path_factory):
     # the last bit from one that loads it (docs/running.md, "Reproducibility"), and the guarantee is
     # between runs of the cached core
     warm = tmp_path_factory.mktemp(f"warm{threads}") / "RUN"
-    assert sphswe("run", scenario, "-o", warm, "-q", "--threads", threads, "--set",
-                  "time.steps=12").wait(timeout=600) == 0
+    assert (
+        sphswe(
+            "run", scenario, "-o", warm, "-q", "--threads", threads, "--set", "time.steps=12"
+        ).wait(timeout=600)
+        == 0
+    )
     run = tmp_path_factory.mktemp(f"ref{threads}") / "RUN"
     proc = sphswe("run", scenario, "-o", run, "-q", "--threads", threads)
     out, err = proc.communicate(timeout=600)
@@ -105,8 +119,9 @@ def reference(request, scenario, tmp_path_factory):
 
 
 @pytest.mark.parametrize("at_record", [9, 45, 85])
-def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(reference, scenario, tmp_path,
-                                                             at_record):
+def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(
+    reference, scenario, tmp_path, at_record
+):
     threads, ref = reference
     run = tmp_path / "RUN"
     proc = sphswe("run", scenario, "-o", run, "-q", "--threads", threads)
@@ -122,8 +137,10 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(reference, scenari
     out, err = res.communicate(timeout=600)
     assert res.returncode == 0, err
     assert not partial.exists() and out.strip() == str(run)
-    with xr.open_dataset(run / layout.DIAGNOSTICS) as ds, \
-            xr.open_dataset(ref / layout.DIAGNOSTICS) as expected:
+    with (
+        xr.open_dataset(run / layout.DIAGNOSTICS) as ds,
+        xr.open_dataset(ref / layout.DIAGNOSTICS) as expected,
+    ):
         # the status and the loops' health (flagged on this rippling kernel) carry over
         assert ds.attrs["run_status"] == expected.attrs["run_status"]
         assert ds.attrs["run_status"].startswith("complete")
@@ -133,8 +150,7 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(reference, scenari
 
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_signals_checkpoint_mark_the_files_and_resume(reference, scenario, tmp_path, sig,
-                                                      code):
+def test_signals_checkpoint_mark_the_files_and_resume(reference, scenario, tmp_path, sig, code):
     threads, ref = reference
     if threads == 2 and sig == signal.SIGINT:
         pytest.skip("one signal with two threads is enough")
@@ -179,14 +195,16 @@ def test_a_finished_run_is_extended(reference, scenario, tmp_path):
     if threads == 2:
         pytest.skip("once is enough")
     run = tmp_path / "RUN"
-    first = sphswe("run", scenario, "-o", run, "-q", "--threads", threads,
-                   "--set", f"time.steps={STEPS // 2}")
+    first = sphswe(
+        "run", scenario, "-o", run, "-q", "--threads", threads, "--set", f"time.steps={STEPS // 2}"
+    )
     assert first.wait(timeout=600) == 0
     again = sphswe("run", "--resume", run, "-q", "--threads", threads)
     out, err = again.communicate(timeout=600)
     assert again.returncode == 2 and "already at step" in err
-    more = sphswe("run", "--resume", run, "-q", "--threads", threads,
-                  "--set", f"time.steps={STEPS}")
+    more = sphswe(
+        "run", "--resume", run, "-q", "--threads", threads, "--set", f"time.steps={STEPS}"
+    )
     out, err = more.communicate(timeout=600)
     assert more.returncode == 0, err
     # the first run ended on its cadences, so the extension is the long run itself
@@ -223,9 +241,11 @@ def test_a_spectral_run_resumed_is_bitwise_the_uninterrupted_run(tmp_path, at):
     scene = tmp_path / "spectral.yaml"
     scene.write_text(SPECTRAL)
     whole, part = tmp_path / "WHOLE", tmp_path / "PART"
-    for args in (("run", scene, "-o", whole), ("run", scene, "-o", part, "--set",
-                                               f"time.steps={at}"),
-                 ("run", "--resume", part, "--set", "time.steps=100")):
+    for args in (
+        ("run", scene, "-o", whole),
+        ("run", scene, "-o", part, "--set", f"time.steps={at}"),
+        ("run", "--resume", part, "--set", "time.steps=100"),
+    ):
         proc = sphswe(*args, "-q", "--threads", 1)
         _, err = proc.communicate(timeout=600)
         assert proc.returncode == 0, err

@@ -17,8 +17,9 @@ NX = 24
 @pytest.mark.parametrize("scheme", ["verlet", "yoshida4", "blanes_moan4"])
 def test_uniform_flow_is_an_exact_inertial_oscillation(f0_dt, scheme):
     u0, v0 = 0.3, -0.2
-    model, state = make_scene(NX, NX, f0=f0_dt / 0.1, vel=lambda x, y, Lx, Ly: (
-        np.full_like(x, u0), np.full_like(x, v0)))
+    model, state = make_scene(
+        NX, NX, f0=f0_dt / 0.1, vel=lambda x, y, Lx, Ly: (np.full_like(x, u0), np.full_like(x, v0))
+    )
     stepper = core.Stepper(model, state, dt=0.1, scheme=scheme)
     for _ in range(5):
         stepper.step(37)
@@ -39,9 +40,12 @@ def geostrophic_vortex(x, y, Lx, Ly, c0=1.0, f0=1.0, amp=0.1, radius=4.0):
 def test_balanced_vortex_at_f0_dt_one_keeps_E_bounded():
     f0, dt = 1.0, 1.0
     model, state = make_scene(
-        NX, NX, f0=f0,
+        NX,
+        NX,
+        f0=f0,
         mass=lambda x, y, Lx, Ly: geostrophic_vortex(x, y, Lx, Ly, f0=f0)[0],
-        vel=lambda x, y, Lx, Ly: geostrophic_vortex(x, y, Lx, Ly, f0=f0)[1])
+        vel=lambda x, y, Lx, Ly: geostrophic_vortex(x, y, Lx, Ly, f0=f0)[1],
+    )
     stepper = core.Stepper(model, state, dt=dt)
     E = [core.diagnostics(stepper)["E"]]
     for _ in range(200):

@@ -31,8 +31,9 @@ def _lattice_state(L, spacing=1.0, seed=2):
     Lx, Ly = core.hex_box(nx, ny, L / nx)
     pos = core.hex_lattice(nx, ny, Lx, Ly)
     pos = pos + 0.02 * np.random.default_rng(seed).standard_normal(pos.shape)
-    state = core.State.from_arrays(pos, np.zeros_like(pos), np.full(pos.shape[0], 1.0),
-                                   box=(Lx, Ly))
+    state = core.State.from_arrays(
+        pos, np.zeros_like(pos), np.full(pos.shape[0], 1.0), box=(Lx, Ly)
+    )
     return state, Lx, Ly
 
 
@@ -41,12 +42,32 @@ def _errors(kernel, state, Lx, Ly, tolerance, momentum):
     the contract's scales."""
     n = state.n
     ax0, ay0, h0 = np.empty(n), np.empty(n), np.empty(n)
-    forces.accel_direct(state.x, state.y, state.mass, Lx, Ly, kernel.support, kernel.kind,
-                        kernel.params, 1.0, momentum == "3.7", ax0, ay0)
-    forces.depth_direct(state.x, state.y, state.mass, Lx, Ly, kernel.support, kernel.kind,
-                        kernel.params, h0)
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=kernel, c0=1.0, momentum=momentum,
-                       evaluation="spectral", tolerance=tolerance)
+    forces.accel_direct(
+        state.x,
+        state.y,
+        state.mass,
+        Lx,
+        Ly,
+        kernel.support,
+        kernel.kind,
+        kernel.params,
+        1.0,
+        momentum == "3.7",
+        ax0,
+        ay0,
+    )
+    forces.depth_direct(
+        state.x, state.y, state.mass, Lx, Ly, kernel.support, kernel.kind, kernel.params, h0
+    )
+    model = core.Model(
+        Lx=Lx,
+        Ly=Ly,
+        kernel=kernel,
+        c0=1.0,
+        momentum=momentum,
+        evaluation="spectral",
+        tolerance=tolerance,
+    )
     sums = core.make_sums(model=model, state=state)
     h = np.empty(n)
     ax, ay = sums.acceleration(depth=h, ndens=np.empty(n))
@@ -87,8 +108,7 @@ def test_spectral_sums_at_points_equal_the_direct_gathers():
     L = 36.0
     state = _random_state(1200, L, seed=5)
     direct = core.Sums(model=core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0), state=state)
-    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
-                       tolerance=1e-6)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral", tolerance=1e-6)
     sums = core.make_sums(model=model, state=state)
     rng = np.random.default_rng(9)
     px, py = rng.uniform(-L, 2 * L, 500), rng.uniform(-L, 2 * L, 500)  # folded into the box
@@ -129,8 +149,7 @@ def test_the_periodic_gaussian_equals_its_converged_image_sum_to_1e_10():
     h1 = _gaussian_images(state, L, width, images=3)[0]
     assert np.abs(h1 - h0).max() < 1e-14  # the image sum has converged
     kernel = core.make_kernel("periodic_gaussian", 4 * width)
-    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
-                       tolerance=1e-10)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral", tolerance=1e-10)
     h = np.empty(state.n)
     ax, ay = core.make_sums(model=model, state=state).acceleration(depth=h)
     hbar = state.mass.sum() / L**2
@@ -152,8 +171,16 @@ def test_transforms_of_the_kernels():
     imq = core.make_kernel("periodic_imq", 5.0, R=2.0, c=0.25)
     w = spectral.transform(imq, np.array([0.0, 1.0, 2.0]))
     assert w[0] == 1.0
-    assert np.allclose(w[1:], 2 * math.pi * 2.0 * np.exp(-0.5 * np.array([1.0, 2.0]))
-                       / np.array([1.0, 2.0]) / (2 * math.pi * 0.25 * 2.0**2), rtol=1e-14)
+    assert np.allclose(
+        w[1:],
+        2
+        * math.pi
+        * 2.0
+        * np.exp(-0.5 * np.array([1.0, 2.0]))
+        / np.array([1.0, 2.0])
+        / (2 * math.pi * 0.25 * 2.0**2),
+        rtol=1e-14,
+    )
 
 
 def test_modes_follow_the_tolerance_and_the_width():
@@ -171,14 +198,20 @@ def test_modes_follow_the_tolerance_and_the_width():
 #: the kernels whose cut the reach tests follow: the default (the periodic Gaussian of order
 #: 8, 3.5 spacings wide), the truncated Gaussians of order 2 and 6 and two compact kernels at
 #: their default supports (in spacings = box units here)
-REACH_KERNELS = [("periodic_gaussian", 6.0, {"width": 3.5, "order": 8}),
-                 ("gaussian", 6.0, {"width": 1.5}),
-                 ("gaussian", 6.0, {"width": 1.5, "order": 6}),
-                 ("wendland_c2", 2.5, {}), ("cubic_spline", 2.4, {})]
+REACH_KERNELS = [
+    ("periodic_gaussian", 6.0, {"width": 3.5, "order": 8}),
+    ("gaussian", 6.0, {"width": 1.5}),
+    ("gaussian", 6.0, {"width": 1.5, "order": 6}),
+    ("wendland_c2", 2.5, {}),
+    ("cubic_spline", 2.4, {}),
+]
 
 
-@pytest.mark.parametrize("name,support,params", REACH_KERNELS,
-                         ids=[f"{n}-{p.get('order', 2)}" for n, _, p in REACH_KERNELS])
+@pytest.mark.parametrize(
+    "name,support,params",
+    REACH_KERNELS,
+    ids=[f"{n}-{p.get('order', 2)}" for n, _, p in REACH_KERNELS],
+)
 def test_the_cut_does_not_depend_on_how_far_the_tails_are_integrated(name, support, params):
     """576 particles in a 24 x 24 box: the largest mode number kept (``n1``, of ``2 n1 + 1``
     modes a side) is the same to one when the tails' samples reach twice as far, and (where
@@ -210,12 +243,15 @@ def test_the_tails_beyond_the_samples_are_the_transforms_own_integrals():
     their transforms, and a compact kernel's power law against its own samples."""
     from scipy.integrate import quad
 
-    for kernel in (core.make_kernel("periodic_gaussian", 6.0, width=1.5),
-                   core.make_kernel("periodic_gaussian", 6.0, width=3.5, order=8),
-                   core.make_kernel("periodic_imq", 5.0)):
+    for kernel in (
+        core.make_kernel("periodic_gaussian", 6.0, width=1.5),
+        core.make_kernel("periodic_gaussian", 6.0, width=3.5, order=8),
+        core.make_kernel("periodic_imq", 5.0),
+    ):
         for K in (1.0, 3.0, 6.0):
             for m in (1, 2, 3):
                 for square in (False, True):
+
                     def f(k, m=m, square=square, kernel=kernel):
                         w = spectral.transform(kernel, np.array([k]))[0]
                         return k**m * (w * w if square else w)
@@ -223,22 +259,32 @@ def test_the_tails_beyond_the_samples_are_the_transforms_own_integrals():
                     exact = quad(f, K, np.inf, epsabs=0.0, epsrel=1e-12, limit=200)[0]
                     got = spectral._periodic_beyond(kernel, K, m, square)
                     assert got == pytest.approx(exact, rel=1e-9, abs=1e-300), (
-                        kernel.name, K, m, square)
+                        kernel.name,
+                        K,
+                        m,
+                        square,
+                    )
     # the power law's integral equals the trapezoidal rule on its samples to 1e-5
     tail = spectral._tail(core.make_kernel("cubic_spline", 2.4))
     n = tail.values.size
     _, mean, square = tail.samples(40 * n)
     k = tail.dk * np.arange(1, 40 * n + 1)
-    for m, f, sq in ((1, mean, False), (2, mean, False), (1, square, True),
-                     (3, square, True)):
+    for m, f, sq in ((1, mean, False), (2, mean, False), (1, square, True), (3, square, True)):
         part = np.trapezoid((k**m * f)[n:], k[n:]) + tail.beyond(k[-1], m, sq)
         assert part == pytest.approx(tail.beyond(k[n], m, sq), rel=1e-5), (m, sq)
 
 
-@pytest.mark.parametrize("name,support,params", [
-    ("wendland_c2", 2.5, {}), ("wendland_c4", 5.0, {}), ("cubic_spline", 2.4, {}),
-    ("gaussian", 6.0, {}), ("gaussian", 5.0, {"width": 1.0, "order": 6}),
-    ("imq", 5.0, {})])
+@pytest.mark.parametrize(
+    "name,support,params",
+    [
+        ("wendland_c2", 2.5, {}),
+        ("wendland_c4", 5.0, {}),
+        ("cubic_spline", 2.4, {}),
+        ("gaussian", 6.0, {}),
+        ("gaussian", 5.0, {"width": 1.0, "order": 6}),
+        ("imq", 5.0, {}),
+    ],
+)
 def test_compact_transforms_fall_like_their_stated_power(name, support, params):
     """Each compact kernel's transform follows the power of :data:`spectral.DECAY_POWER`
     (the cubic spline ``k^-4.5``, Wendland C2 ``k^-5``, C4 ``k^-7``, the truncated kernels
@@ -251,8 +297,8 @@ def test_compact_transforms_fall_like_their_stated_power(name, support, params):
     assert not tail.fitted and tail.power == spectral.DECAY_POWER[kernel.kind]
     k = np.linspace(tail.end, 2 * tail.end, 2 * tail.values.size + 1)[1:]
     e = np.abs(spectral.hankel(kernel, k)) * k**tail.power
-    assert e.max() <= tail.peak, (e.max() / tail.peak)
-    assert e.mean() == pytest.approx(tail.mean, rel=0.05), (e.mean() / tail.mean)
+    assert e.max() <= tail.peak, e.max() / tail.peak
+    assert e.mean() == pytest.approx(tail.mean, rel=0.05), e.mean() / tail.mean
     assert np.sqrt(np.mean(e * e)) == pytest.approx(tail.rms, rel=0.05)
 
 
@@ -268,8 +314,7 @@ def test_a_nan_position_gives_nan_sums_not_a_crash():
     L = 20.0
     state = _random_state(400, L)
     kernel = core.make_kernel("periodic_gaussian", 6.0)
-    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
-                       tolerance=1e-6)
+    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral", tolerance=1e-6)
     state.x[7] = np.nan
     ax, ay = core.make_sums(model=model, state=state).acceleration()
     assert np.isnan(ax).all() and np.isnan(ay).all()
@@ -281,8 +326,9 @@ def test_spectral_sums_conserve_momentum_and_energy_over_a_short_run():
     state.u *= 0.05
     state.v *= 0.05
     kernel = core.make_kernel("periodic_gaussian", 6.0)
-    model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral",
-                       tolerance=1e-10, momentum="3.6")
+    model = core.Model(
+        Lx=L, Ly=L, kernel=kernel, c0=1.0, evaluation="spectral", tolerance=1e-10, momentum="3.6"
+    )
     stepper = core.Stepper(model, state, dt=0.05)
     e0 = core.diagnostics(stepper)["E"]
     p0 = core.momentum_mass(state)
@@ -307,8 +353,16 @@ def test_the_particles_are_kept_in_cell_order_and_the_run_does_not_notice():
         state.u *= 0.3
         state.v *= 0.3
         kernel = core.make_kernel("periodic_gaussian", 4.0)
-        model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, f0=0.5, evaluation="spectral",
-                           tolerance=1e-10, momentum="3.6")
+        model = core.Model(
+            Lx=L,
+            Ly=L,
+            kernel=kernel,
+            c0=1.0,
+            f0=0.5,
+            evaluation="spectral",
+            tolerance=1e-10,
+            momentum="3.6",
+        )
         stepper = core.Stepper(model, state, dt=0.05, reorder_every=every)
         stepper.step(20)
         runs[every] = state, stepper

@@ -23,8 +23,10 @@ def _mode_sum(kernel, state, L, reach):
     kx, ky = np.meshgrid(k, k, indexing="ij")
     w = spectral.transform(kernel, np.hypot(kx, ky)).ravel() / L**2
     kx, ky = kx.ravel(), ky.ravel()
-    c = (state.mass[None, :] * np.exp(-1j * (kx[:, None] * state.x[None, :]
-                                            + ky[:, None] * state.y[None, :]))).sum(axis=1)
+    c = (
+        state.mass[None, :]
+        * np.exp(-1j * (kx[:, None] * state.x[None, :] + ky[:, None] * state.y[None, :]))
+    ).sum(axis=1)
     e = np.exp(1j * (kx[None, :] * state.x[:, None] + ky[None, :] * state.y[:, None]))
     h = np.real(e @ (w * c))
     gx = np.real(e @ (1j * kx * w * c))
@@ -33,16 +35,25 @@ def _mode_sum(kernel, state, L, reach):
 
 
 #: every kernel at a support below half the 12 x 12 box (in spacings = box units here)
-SWEEP_KERNELS = [("wendland_c2", 2.5, {}), ("wendland_c4", 5.0, {}),
-                 ("cubic_spline", 2.4, {}), ("gaussian", 5.0, {"width": 1.25}),
-                 ("gaussian", 5.0, {"width": 1.0, "order": 6}), ("imq", 5.0, {}),
-                 ("periodic_gaussian", 6.0, {}), ("periodic_gaussian", 6.0, {"order": 4}),
-                 ("periodic_imq", 5.0, {})]
+SWEEP_KERNELS = [
+    ("wendland_c2", 2.5, {}),
+    ("wendland_c4", 5.0, {}),
+    ("cubic_spline", 2.4, {}),
+    ("gaussian", 5.0, {"width": 1.25}),
+    ("gaussian", 5.0, {"width": 1.0, "order": 6}),
+    ("imq", 5.0, {}),
+    ("periodic_gaussian", 6.0, {}),
+    ("periodic_gaussian", 6.0, {"order": 4}),
+    ("periodic_imq", 5.0, {}),
+]
 SWEEP_TOLERANCES = (1e-2, 3e-3, 1e-3, 1e-4, 1e-6, 1e-8, 1e-10)
 
 
-@pytest.mark.parametrize("name,support,params", SWEEP_KERNELS,
-                         ids=[f"{n}-{p.get('order', 2)}" for n, _, p in SWEEP_KERNELS])
+@pytest.mark.parametrize(
+    "name,support,params",
+    SWEEP_KERNELS,
+    ids=[f"{n}-{p.get('order', 2)}" for n, _, p in SWEEP_KERNELS],
+)
 def test_the_tolerance_contract_holds_over_the_whole_range(name, support, params):
     """144 random particles in a 12 x 12 box, 3 seeds, (3.7), every tolerance from 1e-2 to
     the tightest accepted: the depth within half of tolerance * h_mean and the
@@ -72,30 +83,49 @@ def test_the_tolerance_contract_holds_over_the_whole_range(name, support, params
 
             reach = fourier_reach(kernel)
             h0, gx, gy = _mode_sum(kernel, state, L, reach)
-            _, nx_, ny_ = _mode_sum(kernel, core.State.from_arrays(
-                np.column_stack([state.x, state.y]), np.zeros((n, 2)), np.ones(n),
-                box=(L, L)), L, reach)
+            _, nx_, ny_ = _mode_sum(
+                kernel,
+                core.State.from_arrays(
+                    np.column_stack([state.x, state.y]), np.zeros((n, 2)), np.ones(n), box=(L, L)
+                ),
+                L,
+                reach,
+            )
             refs.append((h0, -0.5 * (state.mass * nx_ + gx), -0.5 * (state.mass * ny_ + gy)))
         else:
             ax0, ay0, h0 = np.empty(n), np.empty(n), np.empty(n)
-            forces.accel_direct(state.x, state.y, state.mass, L, L, kernel.support,
-                                kernel.kind, kernel.params, 1.0, True, ax0, ay0)
-            forces.depth_direct(state.x, state.y, state.mass, L, L, kernel.support,
-                                kernel.kind, kernel.params, h0)
+            forces.accel_direct(
+                state.x,
+                state.y,
+                state.mass,
+                L,
+                L,
+                kernel.support,
+                kernel.kind,
+                kernel.params,
+                1.0,
+                True,
+                ax0,
+                ay0,
+            )
+            forces.depth_direct(
+                state.x, state.y, state.mass, L, L, kernel.support, kernel.kind, kernel.params, h0
+            )
             refs.append((h0, ax0, ay0))
     worst = 0.0
     for tol in tolerances:
-        model = core.Model(Lx=L, Ly=L, kernel=kernel, c0=1.0, momentum="3.7",
-                           evaluation="spectral", tolerance=tol)
+        model = core.Model(
+            Lx=L, Ly=L, kernel=kernel, c0=1.0, momentum="3.7", evaluation="spectral", tolerance=tol
+        )
         G = model.spectral_modes(n).grad_scale
         for seed, (state, (h0, ax0, ay0)) in enumerate(zip(states, refs)):
             hbar = state.mass.sum() / L**2
             h = np.empty(n)
             ax, ay = core.make_sums(model=model, state=state).acceleration(
-                depth=h, ndens=np.empty(n))
+                depth=h, ndens=np.empty(n)
+            )
             acc = max(np.abs(ax - ax0).max(), np.abs(ay - ay0).max()) / (hbar * G)
             depth = np.abs(h - h0).max() / hbar
             worst = max(worst, acc / tol, depth / tol)
-            assert acc <= 0.5 * tol and depth <= 0.5 * tol, (tol, seed, acc / tol,
-                                                              depth / tol)
+            assert acc <= 0.5 * tol and depth <= 0.5 * tol, (tol, seed, acc / tol, depth / tol)
     assert worst > 1e-3  # the check has teeth

@@ -30,8 +30,9 @@ def solver():
 
 def _scene(Lx, Ly, c0, f0):
     """What a preset reads of a scenario."""
-    return SimpleNamespace(domain=SimpleNamespace(Lx=Lx, Ly=Ly),
-                           physics=SimpleNamespace(c0=c0, f0=f0))
+    return SimpleNamespace(
+        domain=SimpleNamespace(Lx=Lx, Ly=Ly), physics=SimpleNamespace(c0=c0, f0=f0)
+    )
 
 
 def _wave(A, kx, ky, H, c0, f0, t):
@@ -80,11 +81,14 @@ def test_the_reference_runs_the_linear_inertia_gravity_wave_at_its_exact_frequen
     speed = omega * p.amplitude / (p.H * math.hypot(kx, ky))
     errors = {}
     for cfl in (0.2, 0.1):
-        sp, (_, end) = solver.solve(depth0, velocity0, Lx=Lx, Ly=Ly, c0=c0, f0=f0,
-                                    times=[0.0, period], n=32, cfl=cfl)
+        sp, (_, end) = solver.solve(
+            depth0, velocity0, Lx=Lx, Ly=Ly, c0=c0, f0=f0, times=[0.0, period], n=32, cfl=cfl
+        )
         u, v = velocity(sp.X, sp.Y)
-        errors[cfl] = (np.abs(end["depth"] - depth(sp.X, sp.Y)).max() / p.amplitude,
-                       max(np.abs(end["u"] - u).max(), np.abs(end["v"] - v).max()) / speed)
+        errors[cfl] = (
+            np.abs(end["depth"] - depth(sp.X, sp.Y)).max() / p.amplitude,
+            max(np.abs(end["u"] - u).max(), np.abs(end["v"] - v).max()) / speed,
+        )
     assert max(errors[0.2]) < 1e-6, errors
     assert max(errors[0.1]) < 1e-7, errors
 
@@ -105,14 +109,17 @@ def test_the_reference_keeps_the_gradient_wind_vortex_steady(solver):
     for balance in ("gradient_wind", "geostrophic"):
         p = balanced_vortex.Params(balance=balance)
         depth, velocity = balanced_vortex.fields(p, scene)
-        sp, (_, end) = solver.solve(depth, velocity, Lx=1.0, Ly=1.0, c0=1.0, f0=1.0,
-                                    times=[0.0, 0.5], n=64)
+        sp, (_, end) = solver.solve(
+            depth, velocity, Lx=1.0, Ly=1.0, c0=1.0, f0=1.0, times=[0.0, 0.5], n=64
+        )
         if balance == "gradient_wind":  # the exact solution at t: the initial state
             depth, velocity = balanced_vortex.solution(p, scene)(0.5)
         u, v = velocity(sp.X, sp.Y)
         speed = np.hypot(u, v).max()
-        moved[balance] = (np.abs(end["depth"] - depth(sp.X, sp.Y)).max() / abs(p.amplitude),
-                          max(np.abs(end["u"] - u).max(), np.abs(end["v"] - v).max()) / speed)
+        moved[balance] = (
+            np.abs(end["depth"] - depth(sp.X, sp.Y)).max() / abs(p.amplitude),
+            max(np.abs(end["u"] - u).max(), np.abs(end["v"] - v).max()) / speed,
+        )
     steady, adjusting = moved["gradient_wind"], moved["geostrophic"]
     assert steady[0] < 1e-6 and steady[1] < 1e-5, moved
     assert adjusting[0] > 0.1, moved  # the check can tell a steady state from one that is not

@@ -37,8 +37,7 @@ def observed_threshold(f0, lo, hi, scheme="verlet"):
 def modes():
     model, state = make_scene(NX, NX)
     a1, a2 = core.lattice_vectors("hex", model.Lx, model.Ly, NX, NX)
-    return stability.LatticeModes(model.kernel, a1, a2, model.c0,
-                                  state.mass.sum() / model.area)
+    return stability.LatticeModes(model.kernel, a1, a2, model.c0, state.mass.sum() / model.area)
 
 
 @pytest.mark.parametrize("f0", [0.0, 1.4])  # f0 dt* = 0 and about 1.7
@@ -56,12 +55,18 @@ def test_estimate_matches_observed_blow_up_of_verlet(modes, f0):
 
 def test_estimate_matches_observed_blow_up_of_an_order_four_scheme(modes):
     predicted = modes.largest_stable_dt(0.0, scheme="yoshida4")
-    observed = observed_threshold(0.0, 0.6 * predicted, 1.4 * predicted, scheme="yoshida4",)
+    observed = observed_threshold(
+        0.0,
+        0.6 * predicted,
+        1.4 * predicted,
+        scheme="yoshida4",
+    )
     assert observed == pytest.approx(predicted, rel=0.2)
 
 
-@pytest.mark.parametrize("f0_dt,bound", [(0.0, 4.0), (1.0, 3.66), (2.0, 2.57), (3.0, 0.43),
-                                         (4.0, 4.0), (5.0, 4.0)])
+@pytest.mark.parametrize(
+    "f0_dt,bound", [(0.0, 4.0), (1.0, 3.66), (2.0, 2.57), (3.0, 0.43), (4.0, 4.0), (5.0, 4.0)]
+)
 def test_longitudinal_map_of_the_design(f0_dt, bound):
     got = stability.longitudinal_bound(f0_dt)
     if f0_dt >= 4.0:
@@ -101,9 +106,13 @@ def test_lattice_instability_is_not_blamed_on_the_step():
 
 
 # lattices that are themselves unstable (the exact flow grows somewhere in the zone)
-UNSTABLE_LATTICES = [("hex", "wendland_c2", 3.0), ("square", "wendland_c2", 2.5),
-                     ("hex", "imq", 2.5), ("hex", "cubic_spline", 3.0),
-                     ("square", "cubic_spline", 3.0)]
+UNSTABLE_LATTICES = [
+    ("hex", "wendland_c2", 3.0),
+    ("square", "wendland_c2", 2.5),
+    ("hex", "imq", 2.5),
+    ("hex", "cubic_spline", 3.0),
+    ("square", "cubic_spline", 3.0),
+]
 
 
 def branch_growth(scheme, lam, dt):

@@ -11,8 +11,9 @@ from tests.helpers import bumpy_mass, make_scene, swirl
 def run(threads, momentum):
     numba.set_num_threads(threads)
     try:
-        model, state = make_scene(24, 24, momentum=momentum, mass=bumpy_mass(3.0),
-                                  vel=swirl(0.3), f0=0.4, jitter=0.2)
+        model, state = make_scene(
+            24, 24, momentum=momentum, mass=bumpy_mass(3.0), vel=swirl(0.3), f0=0.4, jitter=0.2
+        )
         stepper = core.Stepper(model, state, dt=0.05, reorder_every=5)
         stepper.step(60)
         d = core.diagnostics(stepper)

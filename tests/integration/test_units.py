@@ -59,22 +59,25 @@ def test_the_plan_is_the_same_in_every_box(runs):
     assert base["masses"] == "interpolate"
     for L, (plan, _) in runs.items():
         s = plan["stability"]
-        assert s["omega_max_dt"] == pytest.approx(base["stability"]["omega_max_dt"],
-                                                  rel=1e-10), L
+        assert s["omega_max_dt"] == pytest.approx(base["stability"]["omega_max_dt"], rel=1e-10), L
         assert plan["dt"] == pytest.approx(base["dt"] * L, rel=1e-12), L
         assert not plan["warnings"], (L, plan["warnings"])
 
 
 def test_the_energy_and_the_depth_are_the_same_in_every_box(runs):
     _, ref = runs[1]
-    with xr.open_dataset(ref / layout.DIAGNOSTICS, decode_times=False) as d0, \
-            xr.open_dataset(ref / layout.GRID, decode_times=False) as g0:
+    with (
+        xr.open_dataset(ref / layout.DIAGNOSTICS, decode_times=False) as d0,
+        xr.open_dataset(ref / layout.GRID, decode_times=False) as g0,
+    ):
         e0 = d0["E_rel_change"].values
         h0 = g0["depth"].values
         for L in (64, 256):
             _, run = runs[L]
-            with xr.open_dataset(run / layout.DIAGNOSTICS, decode_times=False) as d, \
-                    xr.open_dataset(run / layout.GRID, decode_times=False) as g:
+            with (
+                xr.open_dataset(run / layout.DIAGNOSTICS, decode_times=False) as d,
+                xr.open_dataset(run / layout.GRID, decode_times=False) as g,
+            ):
                 assert np.max(np.abs(d["E_rel_change"].values - e0)) < 1e-10, L
                 assert np.max(np.abs(g["depth"].values - h0)) < 1e-10, L
                 assert np.allclose(g["x"].values, g0["x"].values * L, rtol=1e-12)

@@ -21,8 +21,7 @@ from tests.helpers import periodic_diff
 NX, NY, MODE = 48, 56, 2
 
 
-def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6, mode=MODE,
-                       **summing):
+def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6, mode=MODE, **summing):
     """``(measured, continuum, lattice)`` frequencies of a travelling wave of ``mode``
     wavelengths along x; ``summing``: the model's ``evaluation`` and ``tolerance``."""
     Lx, Ly = core.hex_box(NX, NY, 1.0)
@@ -33,8 +32,9 @@ def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6, mo
     k = 2 * math.pi * mode / Lx
     omega = float(stability.omega_continuum(kernel, k, c0, depth, f0)[0])
     a1, a2 = core.lattice_vectors("hex", Lx, Ly, NX, NY)
-    omega_lat = float(stability.omega_lattice(kernel, a1, a2, [[k, 0.0]], c0 * depth * cell,
-                                              f0)[0][0])
+    omega_lat = float(
+        stability.omega_lattice(kernel, a1, a2, [[k, 0.0]], c0 * depth * cell, f0)[0][0]
+    )
     # travelling wave with the inertia-gravity polarisation
     phase = k * pos0[:, 0]
     pos = pos0 + eps * np.column_stack([np.cos(phase), f0 / omega * np.sin(phase)])
@@ -53,17 +53,25 @@ def measured_frequency(kernel_name, support, f0, c0=1.0, depth=1.0, eps=1e-6, mo
 
 
 @pytest.mark.parametrize("f0", [0.0, 0.1])
-@pytest.mark.parametrize("kernel,support", [("wendland_c2", 5.0), ("wendland_c4", 5.0),
-                                            ("cubic_spline", 5.0), ("gaussian", 5.0),
-                                            ("imq", 9.0)])
+@pytest.mark.parametrize(
+    "kernel,support",
+    [
+        ("wendland_c2", 5.0),
+        ("wendland_c4", 5.0),
+        ("cubic_spline", 5.0),
+        ("gaussian", 5.0),
+        ("imq", 9.0),
+    ],
+)
 def test_frequency_matches_the_continuum_relation_of_the_kernel(kernel, support, f0):
     measured, omega, _ = measured_frequency(kernel, support, f0)
     assert measured == pytest.approx(omega, rel=0.01)
 
 
 @pytest.mark.parametrize("f0", [0.0, 0.1])
-@pytest.mark.parametrize("kernel", ["wendland_c2", "wendland_c4", "cubic_spline", "gaussian",
-                                    "imq"])
+@pytest.mark.parametrize(
+    "kernel", ["wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq"]
+)
 def test_frequency_matches_the_lattice_relation(kernel, f0):
     measured, _, omega_lat = measured_frequency(kernel, 2.5, f0)
     assert measured == pytest.approx(omega_lat, rel=1e-3)
@@ -77,8 +85,9 @@ def test_periodic_imq_waves_follow_its_dispersion_relation(mode, f0):
     # lattice relation adds the aliasing of the reciprocal lattice. Measured: within 3.3e-5
     # to 4.1e-5 of the lattice relation (Verlet's own phase error at 200 steps a period,
     # (omega dt)^2 / 24 = 4.1e-5), 3.6e-5 to 1.6e-4 of the continuum one
-    measured, omega, omega_lat = measured_frequency("periodic_imq", 5.0, f0, mode=mode,
-                                                    evaluation="spectral", tolerance=1e-6)
+    measured, omega, omega_lat = measured_frequency(
+        "periodic_imq", 5.0, f0, mode=mode, evaluation="spectral", tolerance=1e-6
+    )
     assert measured == pytest.approx(omega_lat, rel=1e-4)
     assert measured == pytest.approx(omega, rel=0.01)
     # not the truncated kernel's local relation c0 H k^2: a different physics

@@ -22,8 +22,7 @@ def test_core_sources_import_only_numpy_numba_and_math():
                 names = [] if node.level else [node.module.split(".")[0]]
             else:
                 continue
-            allowed = {"numpy", "numba", "math", "functools", "inspect", "os", "typing",
-                       "zlib"}
+            allowed = {"numpy", "numba", "math", "functools", "inspect", "os", "typing", "zlib"}
             if path.name in ("spectral.py", "transforms.py"):
                 allowed |= {"scipy"}
             if path.name == "spectral.py":

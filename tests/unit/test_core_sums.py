@@ -24,8 +24,14 @@ def _methods(cls):
 def test_make_sums_picks_the_engine_of_the_model():
     state = _state()
     direct = core.Model(Lx=L, Ly=L, kernel=core.make_kernel("wendland_c2", 2.0), c0=1.0)
-    periodic = core.Model(Lx=L, Ly=L, kernel=core.make_kernel("periodic_gaussian", 2.0),
-                          c0=1.0, evaluation="spectral", tolerance=1e-6)
+    periodic = core.Model(
+        Lx=L,
+        Ly=L,
+        kernel=core.make_kernel("periodic_gaussian", 2.0),
+        c0=1.0,
+        evaluation="spectral",
+        tolerance=1e-6,
+    )
     a = core.make_sums(model=direct, state=state)
     b = core.make_sums(model=periodic, state=state)
     assert type(a) is core.Sums and type(b) is spectral.SpectralSums
@@ -36,9 +42,17 @@ def test_make_sums_picks_the_engine_of_the_model():
 
 def test_both_engines_have_every_method_of_the_interface_with_its_signature():
     wanted = _methods(sums.ParticleSums) - {"model", "state", "cell_sorted"}
-    assert wanted >= {"acceleration", "cell_ids", "cell_order", "depth_at",
-                      "depth_at_particles", "fields_at", "grad_depth_at", "invalidate",
-                      "number_density"}
+    assert wanted >= {
+        "acceleration",
+        "cell_ids",
+        "cell_order",
+        "depth_at",
+        "depth_at_particles",
+        "fields_at",
+        "grad_depth_at",
+        "invalidate",
+        "number_density",
+    }
     for engine in (core.Sums, spectral.SpectralSums):
         assert wanted <= _methods(engine), (engine, wanted - _methods(engine))
         for name in wanted:
@@ -47,8 +61,8 @@ def test_both_engines_have_every_method_of_the_interface_with_its_signature():
             if isinstance(proto, property):
                 assert isinstance(impl, property), (engine, name)
                 continue
-            want = [(p.name, p.kind, p.default)
-                    for p in inspect.signature(proto).parameters.values()]
-            got = [(p.name, p.kind, p.default)
-                   for p in inspect.signature(impl).parameters.values()]
+            want = [
+                (p.name, p.kind, p.default) for p in inspect.signature(proto).parameters.values()
+            ]
+            got = [(p.name, p.kind, p.default) for p in inspect.signature(impl).parameters.values()]
             assert got == want, (engine.__name__, name)

@@ -21,15 +21,23 @@ def brute_sums(model, state, px, py):
     w = np.where(r < k.support, k.value(r), 0.0) * state.mass
     g = np.where(r < k.support, k.grad_factor(r), 0.0) * state.mass
     h = w.sum(1)
-    return {"h": h, "hu": w @ state.u, "hv": w @ state.v, "hq": w @ state.pv,
-            "hx": (g * dx).sum(1), "hy": (g * dy).sum(1), "huy": (g * dy) @ state.u,
-            "hvx": (g * dx) @ state.v}
+    return {
+        "h": h,
+        "hu": w @ state.u,
+        "hv": w @ state.v,
+        "hq": w @ state.pv,
+        "hx": (g * dx).sum(1),
+        "hy": (g * dy).sum(1),
+        "huy": (g * dy) @ state.u,
+        "hvx": (g * dx) @ state.v,
+    }
 
 
 @pytest.fixture
 def small():
-    model, state = make_scene(10, 10, mass=bumpy_mass(3.0), vel=swirl(0.2), jitter=0.2,
-                              c0=2.0, f0=0.7)
+    model, state = make_scene(
+        10, 10, mass=bumpy_mass(3.0), vel=swirl(0.2), jitter=0.2, c0=2.0, f0=0.7
+    )
     state.pv = np.linspace(0.5, 1.5, state.n)
     return model, state
 
@@ -40,10 +48,10 @@ def test_energies_momenta_and_mass(small):
     assert np.allclose(depth, brute_sums(model, state, state.x, state.y)["h"], rtol=1e-12)
     d = core.summary(model, state, depth)
     m, u, v = state.mass, state.u, state.v
-    assert d["E"] == pytest.approx(0.5 * np.sum(m * (u**2 + v**2)) + 0.5 * 2.0 *
-                                   np.sum(m * depth), rel=1e-13)
-    assert d["H"] == pytest.approx(0.5 * np.sum(u**2 + v**2) + 0.5 * 2.0 * np.sum(depth),
-                                   rel=1e-13)
+    assert d["E"] == pytest.approx(
+        0.5 * np.sum(m * (u**2 + v**2)) + 0.5 * 2.0 * np.sum(m * depth), rel=1e-13
+    )
+    assert d["H"] == pytest.approx(0.5 * np.sum(u**2 + v**2) + 0.5 * 2.0 * np.sum(depth), rel=1e-13)
     assert np.allclose(d["momentum_mass"], [np.sum(m * u), np.sum(m * v)], rtol=1e-13)
     assert np.allclose(d["momentum"], [np.sum(u), np.sum(v)], rtol=1e-13)
     assert d["mass"] == pytest.approx(np.sum(m), rel=1e-14)
@@ -61,13 +69,16 @@ def test_enstrophies(small):
 
 def test_quality_measures_against_brute_force(small):
     model, state = small
-    gx, gy = np.meshgrid(np.linspace(0, model.Lx, 7, endpoint=False),
-                         np.linspace(0, model.Ly, 5, endpoint=False))
-    uU, hq = core.quality(sums=core.Sums(model=model, state=state), grid_x=gx, grid_y=gy,
-                          f0=model.f0)
+    gx, gy = np.meshgrid(
+        np.linspace(0, model.Lx, 7, endpoint=False), np.linspace(0, model.Ly, 5, endpoint=False)
+    )
+    uU, hq = core.quality(
+        sums=core.Sums(model=model, state=state), grid_x=gx, grid_y=gy, f0=model.f0
+    )
     at = brute_sums(model, state, state.x, state.y)
-    mismatch = np.sqrt(np.mean((state.u - at["hu"] / at["h"]) ** 2 +
-                               (state.v - at["hv"] / at["h"]) ** 2))
+    mismatch = np.sqrt(
+        np.mean((state.u - at["hu"] / at["h"]) ** 2 + (state.v - at["hv"] / at["h"]) ** 2)
+    )
     assert uU == pytest.approx(mismatch / np.sqrt(np.mean(state.u**2 + state.v**2)), rel=1e-10)
     g = brute_sums(model, state, gx.ravel(), gy.ravel())
     u, v = g["hu"] / g["h"], g["hv"] / g["h"]
@@ -77,11 +88,15 @@ def test_quality_measures_against_brute_force(small):
 
 
 def test_quality_of_a_uniform_flow_is_zero():
-    model, state = make_scene(10, 10, mass=bumpy_mass(2.0), jitter=0.3,
-                              vel=lambda x, y, Lx, Ly: (0.3 + 0 * x, -0.2 + 0 * y))
+    model, state = make_scene(
+        10,
+        10,
+        mass=bumpy_mass(2.0),
+        jitter=0.3,
+        vel=lambda x, y, Lx, Ly: (0.3 + 0 * x, -0.2 + 0 * y),
+    )
     gx, gy = np.meshgrid(np.arange(6) + 0.5, np.arange(4) + 0.5)
-    uU, _ = core.quality(sums=core.Sums(model=model, state=state), grid_x=gx, grid_y=gy,
-                         f0=0.0)
+    uU, _ = core.quality(sums=core.Sums(model=model, state=state), grid_x=gx, grid_y=gy, f0=0.0)
     assert uU < 1e-14
 
 
@@ -115,8 +130,9 @@ def test_loopset_reports_every_loop(small):
     tracer = core.TracerLoop(x, y, np.zeros(16), np.zeros(16), max_points=64)
     ids = np.arange(0, 40, 4)
     chains = core.ParticleChains([ids], state, model.Lx, model.Ly)
-    loops = core.LoopSet(core.Tracers([tracer], model.c0, model.f0), chains,
-                         [("tracer", 0), ("particles", 0)])
+    loops = core.LoopSet(
+        core.Tracers([tracer], model.c0, model.f0), chains, [("tracer", 0), ("particles", 0)]
+    )
     c = loops.circulations(state, model.f0)
     assert c["loop_npoints"].tolist() == [16, 10]
     assert c["loop_area"][0] == pytest.approx(area, rel=1e-13)

@@ -22,8 +22,19 @@ PACKAGE = "sphswe_cli"
 
 #: the core's modules whose every public function and class is documented so
 DOCUMENTED_MODULES = (
-    "diagnostics", "flows", "forces", "integrators", "interpolate", "kernels", "lattice",
-    "loops", "model", "neighbours", "stability", "sums", "transforms",
+    "diagnostics",
+    "flows",
+    "forces",
+    "integrators",
+    "interpolate",
+    "kernels",
+    "lattice",
+    "loops",
+    "model",
+    "neighbours",
+    "stability",
+    "sums",
+    "transforms",
 )
 
 _DASHES = re.compile(r"-{3,}")
@@ -71,8 +82,11 @@ def _gives(func):
     node = tree.body[0]
     returns = yields = False
     for sub in _own_nodes(node):
-        if isinstance(sub, ast.Return) and sub.value is not None and not (
-                isinstance(sub.value, ast.Constant) and sub.value.value is None):
+        if (
+            isinstance(sub, ast.Return)
+            and sub.value is not None
+            and not (isinstance(sub.value, ast.Constant) and sub.value.value is None)
+        ):
             returns = True
         elif isinstance(sub, (ast.Yield, ast.YieldFrom)):
             yields = True
@@ -116,8 +130,9 @@ def _documented(pairs):
         if inspect.isclass(target):
             out.append((qualname, target, "class"))
             for name, member, is_property in _members(target):
-                out.append((f"{qualname}.{name}", member, "property" if is_property
-                            else "function"))
+                out.append(
+                    (f"{qualname}.{name}", member, "property" if is_property else "function")
+                )
         elif inspect.isfunction(target):
             out.append((qualname, obj, "function"))
     return out
@@ -151,8 +166,7 @@ def _problems(obj, kind):
     missing = []
     if kind == "class":
         init = _class_init(obj)
-        if init is not None and _parameters(init) and not sections & {"Parameters",
-                                                                        "Attributes"}:
+        if init is not None and _parameters(init) and not sections & {"Parameters", "Attributes"}:
             missing.append("Parameters")
         return missing
     func = _unwrap(obj)
@@ -180,8 +194,7 @@ def test_exported_names_have_numpydoc_sections(name, obj, kind):
     assert _problems(obj, kind) == [], name
 
 
-@pytest.mark.parametrize(("name", "obj", "kind"), MODULE_NAMES,
-                         ids=[n for n, _, _ in MODULE_NAMES])
+@pytest.mark.parametrize(("name", "obj", "kind"), MODULE_NAMES, ids=[n for n, _, _ in MODULE_NAMES])
 def test_public_names_of_the_modules_have_numpydoc_sections(name, obj, kind):
     assert _problems(obj, kind) == [], name
 

@@ -13,8 +13,9 @@ from tests.helpers import make_scene, swirl
 @pytest.mark.parametrize("momentum", ["3.6", "3.7"])
 @pytest.mark.parametrize("kernel,support", [("periodic_gaussian", 6.0), ("wendland_c2", 2.5)])
 def test_the_force_is_the_same_bits_with_or_without_the_depth(kernel, support, momentum):
-    model, state = make_scene(20, 20, kernel=kernel, support=support, f0=1.0, vel=swirl(),
-                              jitter=0.2, momentum=momentum)
+    model, state = make_scene(
+        20, 20, kernel=kernel, support=support, f0=1.0, vel=swirl(), jitter=0.2, momentum=momentum
+    )
     stepper = core.Stepper(model, state, 0.01, scheme="verlet")
     stepper.step(3)
     n = state.n

@@ -38,13 +38,16 @@ def test_the_cut_kernel_is_the_laguerre_gaussian_normalised(order):
     assert k.order == order and k.kind == core.GAUSSIAN_KINDS[order]
     r = np.linspace(0.0, 4.0, 41)
     assert np.allclose(k.value(r), laguerre_kernel(r, width, order), rtol=0, atol=1e-13)
-    total = quad(lambda x: 2 * math.pi * x * k.value(np.array([x]))[0], 0, support,
-                 limit=200)[0]
+    total = quad(lambda x: 2 * math.pi * x * k.value(np.array([x]))[0], 0, support, limit=200)[0]
     assert abs(total - 1.0) < 1e-12
     # vanishing moments up to order 2m - 1: the second (and fourth, sixth) radial moments
     for p in range(2, order, 2):
-        moment = quad(lambda x, p=p: 2 * math.pi * x**(p + 1) * k.value(np.array([x]))[0], 0,
-                      support, limit=200)[0]
+        moment = quad(
+            lambda x, p=p: 2 * math.pi * x ** (p + 1) * k.value(np.array([x]))[0],
+            0,
+            support,
+            limit=200,
+        )[0]
         assert abs(moment) < 1e-10 * math.factorial(p // 2), (p, moment)  # vs a Gaussian's
     # the derivative is the value's
     x = np.array([0.2, 0.9, 1.7, 3.1, 5.0])
@@ -55,8 +58,15 @@ def test_the_cut_kernel_is_the_laguerre_gaussian_normalised(order):
     kk = np.array([0.0, 0.4, 1.0, 2.0, 3.5])
     want = closed_form(kk, width, order)
     assert np.abs(spectral.transform(k, kk) - want).max() < 1e-12
-    got = [quad(lambda x, q=q: 2 * math.pi * x * k.value(np.array([x]))[0] * j0(q * x), 0,
-                support, limit=400)[0] for q in kk]
+    got = [
+        quad(
+            lambda x, q=q: 2 * math.pi * x * k.value(np.array([x]))[0] * j0(q * x),
+            0,
+            support,
+            limit=400,
+        )[0]
+        for q in kk
+    ]
     assert np.abs(np.array(got) - want).max() < 1e-10
 
 
@@ -84,15 +94,16 @@ def test_direct_and_spectral_sums_of_every_order_agree_to_the_tolerance(order):
     rng = np.random.default_rng(order)
     L, n, tol = 30.0, 1000, 1e-7
     pos = rng.uniform(0, L, (n, 2))
-    state = core.State.from_arrays(pos, rng.standard_normal((n, 2)), rng.uniform(0.5, 1.5, n),
-                                   box=(L, L))
+    state = core.State.from_arrays(
+        pos, rng.standard_normal((n, 2)), rng.uniform(0.5, 1.5, n), box=(L, L)
+    )
     hbar = state.mass.sum() / L**2
     cut = core.make_kernel("gaussian", 6.0, width=1.0, order=order)
     ax0, ay0, h0 = np.empty(n), np.empty(n), np.empty(n)
-    forces.accel_direct(state.x, state.y, state.mass, L, L, cut.support, cut.kind,
-                        cut.params, 1.0, False, ax0, ay0)
-    forces.depth_direct(state.x, state.y, state.mass, L, L, cut.support, cut.kind,
-                        cut.params, h0)
+    forces.accel_direct(
+        state.x, state.y, state.mass, L, L, cut.support, cut.kind, cut.params, 1.0, False, ax0, ay0
+    )
+    forces.depth_direct(state.x, state.y, state.mass, L, L, cut.support, cut.kind, cut.params, h0)
     model = core.Model(Lx=L, Ly=L, kernel=cut, c0=1.0, evaluation="spectral", tolerance=tol)
     h = np.empty(n)
     ax, ay = core.make_sums(model=model, state=state).acceleration(depth=h)
@@ -110,8 +121,7 @@ def test_direct_and_spectral_sums_of_every_order_agree_to_the_tolerance(order):
         for j in (-1, 0, 1):
             dx = state.x[:, None] - state.x[None, :] + i * L
             dy = state.y[:, None] - state.y[None, :] + j * L
-            img += (state.mass[None, :] * laguerre_kernel(np.hypot(dx, dy), 1.0, order)
-                    ).sum(axis=1)
+            img += (state.mass[None, :] * laguerre_kernel(np.hypot(dx, dy), 1.0, order)).sum(axis=1)
     assert np.abs(h - img).max() < tol * hbar
 
 
@@ -136,12 +146,18 @@ def test_kernel_order_in_the_scenario():
     from sphswe_cli.scenario.resolve import resolve
 
     for kind in ("gaussian", "periodic_gaussian"):
-        sc, params = resolve({"particles": {"count": 400},
-                              "kernel": {"type": kind, "order": 6, "support": 6.0},
-                              "time": {"cfl": 0.1}})
+        sc, params = resolve(
+            {
+                "particles": {"count": 400},
+                "kernel": {"type": kind, "order": 6, "support": 6.0},
+                "time": {"cfl": 0.1},
+            }
+        )
         plan = make_plan(sc, params)
         assert plan.kernel_params["order"] == 6 and plan.model(sc).kernel.order == 6
-    for bad, key in (({"order": 3}, "kernel.order"),
-                     ({"type": "wendland_c2", "order": 4}, "kernel.order")):
+    for bad, key in (
+        ({"order": 3}, "kernel.order"),
+        ({"type": "wendland_c2", "order": 4}, "kernel.order"),
+    ):
         with pytest.raises(InputError, match=key):
             resolve({"kernel": bad})

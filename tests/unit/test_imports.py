@@ -29,11 +29,12 @@ def _imports(name, path, modules):
 
     def visit(node, inside):
         for child in ast.iter_child_nodes(node):
-            deeper = inside or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef,
-                                                  ast.Lambda))
+            deeper = inside or isinstance(
+                child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
+            )
             if isinstance(child, ast.ImportFrom):
                 if child.level:
-                    base = package.split(".")[:len(package.split(".")) - child.level + 1]
+                    base = package.split(".")[: len(package.split(".")) - child.level + 1]
                     mod = ".".join(base + ([child.module] if child.module else []))
                 else:
                     mod = child.module
@@ -45,8 +46,11 @@ def _imports(name, path, modules):
             visit(child, deeper)
 
     visit(ast.parse(path.read_text()), False)
-    return [(t, inside, line) for t, inside, line in found
-            if t in modules or t.split(".")[0] in LAZY or inside]
+    return [
+        (t, inside, line)
+        for t, inside, line in found
+        if t in modules or t.split(".")[0] in LAZY or inside
+    ]
 
 
 def test_imports_are_at_module_level_but_for_the_optional_libraries():
@@ -63,9 +67,10 @@ def test_imports_are_at_module_level_but_for_the_optional_libraries():
 
 def test_no_module_of_the_package_imports_itself_back():
     modules = _modules()
-    graph = {name: {t for t, _, _ in _imports(name, path, modules) if t in modules and
-                    t != name}
-             for name, path in modules.items()}
+    graph = {
+        name: {t for t, _, _ in _imports(name, path, modules) if t in modules and t != name}
+        for name, path in modules.items()
+    }
     # every import of a submodule runs its packages' __init__ first: the edges to a package
     # that ``from . import x`` makes are real only where the package imports back
     cycles, state, stack = [], {}, []
@@ -75,7 +80,7 @@ def test_no_module_of_the_package_imports_itself_back():
         stack.append(node)
         for nxt in sorted(graph[node]):
             if state.get(nxt) == "grey":
-                cycles.append(stack[stack.index(nxt):] + [nxt])
+                cycles.append(stack[stack.index(nxt) :] + [nxt])
             elif nxt not in state:
                 walk(nxt)
         stack.pop()

@@ -29,8 +29,15 @@ def kernel(request):
 
 def test_integrates_to_one(kernel):
     s = kernel.support
-    total, err = quad(lambda r: 2 * math.pi * r * kernel.value(np.array([r]))[0], 0.0, s,
-                      points=[0.5 * s], epsabs=1e-13, epsrel=1e-12, limit=200)
+    total, err = quad(
+        lambda r: 2 * math.pi * r * kernel.value(np.array([r]))[0],
+        0.0,
+        s,
+        points=[0.5 * s],
+        epsabs=1e-13,
+        epsrel=1e-12,
+        limit=200,
+    )
     assert abs(total - 1.0) < 1e-10, (total, err)
 
 
@@ -105,6 +112,7 @@ def test_the_vectorisable_exponential_and_reciprocal_are_accurate(precision, tol
     exact = np.array([float((-Decimal(float(v))).exp()) for v in x])
     assert np.abs(apply(exp_neg, x) / exact - 1.0).max() < tol
     u = np.linspace(0.5, 1.0, 2001).astype(precision)
+
     @numba.njit
     def negative(s, F):
         return reciprocal_half_1(s, F, F(-1.0))
@@ -130,8 +138,13 @@ def test_the_cubic_splines_derivative_is_the_quotient_to_rounding():
 
     getcontext().prec = 40
     k = core.make_kernel("cubic_spline", 1.0)
-    q = np.concatenate([np.linspace(0.0, 1.0, 4001), [0.5 - 1e-12, 0.5, 0.5 + 1e-12],
-                        np.nextafter(1.0, 0.0) - np.arange(5) * 1e-9])
+    q = np.concatenate(
+        [
+            np.linspace(0.0, 1.0, 4001),
+            [0.5 - 1e-12, 0.5, 0.5 + 1e-12],
+            np.nextafter(1.0, 0.0) - np.arange(5) * 1e-9,
+        ]
+    )
     q2 = q * q
 
     @numba.njit
@@ -145,8 +158,9 @@ def test_the_cubic_splines_derivative_is_the_quotient_to_rounding():
     exact = []
     for v in q2:
         d = Decimal(float(v)).sqrt()
-        exact.append(float(-6 * n * (2 - 3 * d) if d < Decimal("0.5")
-                           else -6 * n * (1 - d) ** 2 / d))
+        exact.append(
+            float(-6 * n * (2 - 3 * d) if d < Decimal("0.5") else -6 * n * (1 - d) ** 2 / d)
+        )
     exact = np.array(exact)
     got = apply(k.kind, q2, k.params)
     slack = 2 * np.spacing(1.0) * 48 * float(n) * (1.0 - q)

@@ -24,7 +24,7 @@ def _core_names_used(path, package=PACKAGE):
                 if node.level - 1 > depth:
                     continue
                 base = ["sphswe_cli"] + list(path.relative_to(package).parts[:-1])
-                base = base[:len(base) - (node.level - 1)]
+                base = base[: len(base) - (node.level - 1)]
                 mod = ".".join(base + ([mod] if mod else []))
             if mod == "sphswe_cli":
                 aliases |= {a.asname or a.name for a in node.names if a.name == "core"}
@@ -35,8 +35,11 @@ def _core_names_used(path, package=PACKAGE):
                 if a.name.startswith("sphswe_cli.core"):
                     used.append((a.name, "*module*"))
     for node in ast.walk(tree):
-        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
-                node.value.id in aliases:
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in aliases
+        ):
             used.append(("sphswe_cli.core", node.attr))
     return used
 
@@ -54,8 +57,9 @@ def test_the_check_sees_a_private_import(tmp_path):
     # the checker itself: a module that reaches into core.forces is caught
     (tmp_path / "sub").mkdir()
     fake = tmp_path / "sub" / "probe.py"
-    fake.write_text("from ..core.forces import accelerations\nfrom .. import core\n"
-                    "core.neighbours\n")
+    fake.write_text(
+        "from ..core.forces import accelerations\nfrom .. import core\ncore.neighbours\n"
+    )
     found = _core_names_used(fake, package=tmp_path)
     assert ("sphswe_cli.core.forces", "accelerations") in found
     assert ("sphswe_cli.core", "neighbours") in found and "neighbours" not in core.__all__
@@ -65,8 +69,11 @@ def _string_lists(path):
     """Every tuple, list or set literal of strings in a module, as a set of its strings."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
-            vals = [e.value for e in node.elts if isinstance(e, ast.Constant) and
-                    isinstance(e.value, str)]
+            vals = [
+                e.value
+                for e in node.elts
+                if isinstance(e, ast.Constant) and isinstance(e.value, str)
+            ]
             if len(vals) >= 2:
                 yield set(vals)
 
@@ -100,8 +107,11 @@ def test_each_list_of_names_exists_once():
 
 def test_file_names_are_written_once():
     for name in layout.RUN_FILES + (layout.CHECKPOINTS,):
-        homes = [str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
-                 if name in _string_constants(p)]
+        homes = [
+            str(p.relative_to(PACKAGE))
+            for p in PACKAGE.rglob("*.py")
+            if name in _string_constants(p)
+        ]
         assert homes == ["layout.py"], (name, homes)
 
 

@@ -14,13 +14,18 @@ def shoelace(x, y):
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-@pytest.mark.parametrize("loop,area", [
-    (Loop(shape="circle", radius=0.2, center=[0.3, 0.4]), math.pi * 0.04),
-    (Loop(shape="ellipse", semi_axes=[0.3, 0.1], angle=0.7), math.pi * 0.03),
-    (Loop(shape="rectangle", size=[0.4, 0.2], angle=0.3), 0.08),
-    (Loop(shape="points", points=[[0.1, 0.1], [0.6, 0.1], [0.6, 0.5], [0.1, 0.3]]),
-     0.5 * (0.4 + 0.2) * 0.5),
-])
+@pytest.mark.parametrize(
+    "loop,area",
+    [
+        (Loop(shape="circle", radius=0.2, center=[0.3, 0.4]), math.pi * 0.04),
+        (Loop(shape="ellipse", semi_axes=[0.3, 0.1], angle=0.7), math.pi * 0.03),
+        (Loop(shape="rectangle", size=[0.4, 0.2], angle=0.3), 0.08),
+        (
+            Loop(shape="points", points=[[0.1, 0.1], [0.6, 0.1], [0.6, 0.5], [0.1, 0.3]]),
+            0.5 * (0.4 + 0.2) * 0.5,
+        ),
+    ],
+)
 def test_curves_close_with_equal_arc_length_and_the_right_area(loop, area):
     x, y = curve(loop, 1.0, 1.0, 2000)
     seg = np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)
@@ -69,8 +74,10 @@ def test_loop_crossings_match_a_brute_force_count():
     assert crossings(np.cos(t), np.sin(t), 10**6) == 0  # a circle
     assert crossings(np.sin(t), np.sin(t) * np.cos(t), 10**6) == 1  # a figure eight
     rng = np.random.default_rng(3)
-    for x, y in [(np.sin(3 * t), np.sin(2 * t)),
-                 (np.sin(5 * t) + 0.3 * np.cos(7 * t), np.cos(3 * t)),
-                 (rng.uniform(size=120), rng.uniform(size=120))]:
+    for x, y in [
+        (np.sin(3 * t), np.sin(2 * t)),
+        (np.sin(5 * t) + 0.3 * np.cos(7 * t), np.cos(3 * t)),
+        (rng.uniform(size=120), rng.uniform(size=120)),
+    ]:
         assert crossings(x, y, 10**9) == _crossings_brute(x, y)
     assert crossings(rng.uniform(size=120), rng.uniform(size=120), 1) == 1  # stops early

@@ -52,8 +52,9 @@ def rel_err(a, b):
 
 @pytest.mark.parametrize("kind", ["random", "lattice", "edges"])
 @pytest.mark.parametrize("support", [0.45, 1.3, 2.4, 2.9, 3.4999])  # the last: just under LY/2
-@pytest.mark.parametrize("kernel_name", ["wendland_c2", "wendland_c4", "cubic_spline",
-                                         "gaussian", "imq"])
+@pytest.mark.parametrize(
+    "kernel_name", ["wendland_c2", "wendland_c4", "cubic_spline", "gaussian", "imq"]
+)
 def test_cell_list_matches_all_pairs(kind, support, kernel_name):
     rng = np.random.default_rng(7)
     pos = positions(kind, 900, rng)
@@ -89,18 +90,26 @@ def test_counting_sort_is_a_stable_permutation():
 
 
 @pytest.mark.parametrize("momentum", ["3.6", "3.7"])
-@pytest.mark.parametrize("kernel_name, precision",
-                         [("wendland_c2", "float64"), ("gaussian", "float64"),
-                          ("cubic_spline", "float64"), ("wendland_c2", "float32")])
-def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(momentum, kernel_name,
-                                                                    precision):
+@pytest.mark.parametrize(
+    "kernel_name, precision",
+    [
+        ("wendland_c2", "float64"),
+        ("gaussian", "float64"),
+        ("cubic_spline", "float64"),
+        ("wendland_c2", "float32"),
+    ],
+)
+def test_a_nan_velocity_is_still_caught_under_the_gathers_fastmath(
+    momentum, kernel_name, precision
+):
     # the gathers are compiled with fastmath but without nnan/ninf: a NaN injected into one
     # velocity must reach the run's non-finite check (and spreads to the neighbours' sums,
     # not optimised away as "impossible")
     pos = core.hex_lattice(20, 20, *core.hex_box(20, 20, 1.0))
     Lx, Ly = core.hex_box(20, 20, 1.0)
-    model = core.Model(Lx=Lx, Ly=Ly, kernel=core.make_kernel(kernel_name, 3.0), c0=1.0,
-                       momentum=momentum)
+    model = core.Model(
+        Lx=Lx, Ly=Ly, kernel=core.make_kernel(kernel_name, 3.0), c0=1.0, momentum=momentum
+    )
     state = core.State.from_arrays(pos, np.zeros_like(pos), np.ones(len(pos)), box=(Lx, Ly))
     state = state.astype(precision, box=(Lx, Ly))
     stepper = core.Stepper(model, state, dt=0.05)

@@ -16,8 +16,9 @@ def _scene(kernel_name, precision, n=700, seed=5):
     pos = np.column_stack([rng.uniform(0, LX, n), rng.uniform(0, LY, n)])
     vel = rng.standard_normal((n, 2))
     mass = rng.uniform(0.5, 1.5, n)
-    kernel = core.make_kernel(kernel_name, core.DEFAULT_SUPPORT[kernel_name]
-                              * core.mean_spacing(n, LX, LY))
+    kernel = core.make_kernel(
+        kernel_name, core.DEFAULT_SUPPORT[kernel_name] * core.mean_spacing(n, LX, LY)
+    )
     model = core.Model(Lx=LX, Ly=LY, kernel=kernel, c0=1.0)
     state = core.State.from_arrays(pos, vel, mass, pv=rng.uniform(1, 2, n), box=(LX, LY))
     return model, state.astype(precision, box=(LX, LY))
@@ -36,25 +37,43 @@ def _direct(model, state, px, py, volumes):
     r = np.hypot(dx, dy)
     W = k.value(r)
     G = k.grad_factor(r)  # grad W = G (dx, dy)
-    return np.array([W @ m, W @ (m * u), W @ (m * v), (G * dx) @ m, (G * dy) @ m,
-                     (G * dy) @ (m * u), (G * dx) @ (m * v), W @ (m * state.pv),
-                     W @ volumes])
+    return np.array(
+        [
+            W @ m,
+            W @ (m * u),
+            W @ (m * v),
+            (G * dx) @ m,
+            (G * dy) @ m,
+            (G * dy) @ (m * u),
+            (G * dx) @ (m * v),
+            W @ (m * state.pv),
+            W @ volumes,
+        ]
+    )
 
 
 # the kernel formulas of different shape (a root, a quotient, the exponential) from float64
 # particles, and float32 particles (the same float64 sums, compiled for float32 inputs) with
 # one: every gather costs the suite a compilation
-@pytest.mark.parametrize("kernel_name, precision",
-                         [("wendland_c2", "float64"), ("cubic_spline", "float64"),
-                          ("gaussian", "float64"), ("wendland_c2", "float32")])
+@pytest.mark.parametrize(
+    "kernel_name, precision",
+    [
+        ("wendland_c2", "float64"),
+        ("cubic_spline", "float64"),
+        ("gaussian", "float64"),
+        ("wendland_c2", "float32"),
+    ],
+)
 def test_fields_and_gradients_at_points_equal_the_all_pairs_sums(kernel_name, precision):
     model, state = _scene(kernel_name, precision)
     rng = np.random.default_rng(1)
     # points in the box, on its edges, and unwrapped images far outside it
-    px = np.concatenate([rng.uniform(0, LX, 300), [0.0, LX, 0.0, LX - 1e-9],
-                         rng.uniform(-3 * LX, 4 * LX, 100)])
-    py = np.concatenate([rng.uniform(0, LY, 300), [0.0, 0.0, LY, LY - 1e-9],
-                         rng.uniform(-5 * LY, 2 * LY, 100)])
+    px = np.concatenate(
+        [rng.uniform(0, LX, 300), [0.0, LX, 0.0, LX - 1e-9], rng.uniform(-3 * LX, 4 * LX, 100)]
+    )
+    py = np.concatenate(
+        [rng.uniform(0, LY, 300), [0.0, 0.0, LY, LY - 1e-9], rng.uniform(-5 * LY, 2 * LY, 100)]
+    )
     sums = core.Sums(model=model, state=state)
     ndens = sums.number_density()
     got = sums.fields_at(px, py, shepard=True, ndens=ndens)
@@ -62,8 +81,14 @@ def test_fields_and_gradients_at_points_equal_the_all_pairs_sums(kernel_name, pr
     ref = _direct(model, state, px, py, (1.0 / ndens).astype(np.float64))
     h, hu, hv, hx, hy, huy, hvx, hq, one = ref
     u, v = hu / h, hv / h
-    expect = {"depth": h, "u": u, "v": v, "hq": hq, "depth_shepard": h / one,
-              "vorticity": ((hvx - v * hx) - (huy - u * hy)) / h}
+    expect = {
+        "depth": h,
+        "u": u,
+        "v": v,
+        "hq": hq,
+        "depth_shepard": h / one,
+        "vorticity": ((hvx - v * hx) - (huy - u * hy)) / h,
+    }
     for name, want in expect.items():
         scale = np.abs(want).max()
         assert np.abs(got[name] - want).max() <= 1e-12 * scale, name

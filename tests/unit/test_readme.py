@@ -41,8 +41,10 @@ def test_the_api_page_runs_as_printed(tmp_path, monkeypatch):
     namespace = {}
     exec(compile(layers, "docs/api.md", "exec"), namespace)  # noqa: S102
     assert (tmp_path / "runs" / "v" / "diagnostics.nc").exists()
-    exec(compile(reading.replace("runs/demo", "runs/v"), "docs/api.md", "exec"),  # noqa: S102
-         {})
+    exec(
+        compile(reading.replace("runs/demo", "runs/v"), "docs/api.md", "exec"),  # noqa: S102
+        {},
+    )
 
 
 def test_the_readme_is_one_page_and_every_docs_page_is_reachable():

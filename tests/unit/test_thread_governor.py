@@ -10,8 +10,9 @@ def drive(speed, blocks=200, block_core_s=0.25, block_wall_s=0.25, **kw):
     Returns the thread count of each block and the notes."""
     notes, counts = [], []
     now = [0.0]
-    gov = ThreadGovernor(2, note=notes.append, set_threads=lambda n: None,
-                         clock=lambda: now[0], **kw)
+    gov = ThreadGovernor(
+        2, note=notes.append, set_threads=lambda n: None, clock=lambda: now[0], **kw
+    )
     sim = SimpleNamespace(timers={"core_s": 0.0})
     step = 0
     gov(sim, SimpleNamespace(step=step))
