@@ -207,6 +207,18 @@ def load(path):
     return base_text, where, runs
 
 
+def check(base_text, where, runs):
+    """Resolve every run's scenario (a few milliseconds each; the plans, which take longer,
+    are made in the workers): the first bad one is an :class:`InputError` naming the run,
+    before any cluster starts."""
+    data = parse_yaml(base_text, where)
+    for name, overrides, _ in runs:
+        try:
+            resolve(data, overrides, where)
+        except InputError as exc:
+            raise InputError(f"sweep run {name!r}: {exc}") from None
+
+
 def plan_one(base_text, where, name, overrides):
     """Resolve and plan one run of the sweep (no state is built), in a worker: returns
     ``(scenario, params, plan, None, seconds)``, or ``(None, None, None, message,
@@ -255,6 +267,8 @@ RUN_RESOURCE = "sphswe_run"
 MARGIN_FRACTION, MARGIN_MIN_S = 0.05, 60.0
 #: how often the sweep's progress line is printed (a failure is told at once)
 PROGRESS_SECONDS = 5.0
+#: how long the sweep waits to reach its dask scheduler
+SCHEDULER_TIMEOUT_S = 30
 #: how often the batch jobs are checked, and lost ones submitted again
 SUPERVISE_SECONDS = 5.0
 #: a paused run is submitted again; this many pauses in a row without a step stop it
@@ -618,6 +632,7 @@ def sweep(
         raise InputError("--cluster-option and --max-jobs need --cluster")
     options = cluster_options(cluster_option)
     base_text, where, runs = load(path)
+    check(base_text, where, runs)
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -640,7 +655,18 @@ def sweep(
     else:
         deployed = None
     try:
-        client = Client(deployed if deployed is not None else scheduler)
+        client = Client(
+            deployed if deployed is not None else scheduler, timeout=SCHEDULER_TIMEOUT_S
+        )
+    except (OSError, TimeoutError, ValueError) as exc:
+        if deployed is not None:
+            deployed.close()
+        raise InputError(
+            f"--scheduler {scheduler}: cannot reach a dask scheduler there "
+            f"({type(exc).__name__}: {_one_line(exc)})"
+            if scheduler
+            else f"cannot start the sweep's dask scheduler: {_one_line(exc)}"
+        ) from None
     except BaseException:
         if deployed is not None:
             deployed.close()

@@ -250,3 +250,36 @@ def test_a_slurm_sweep_equals_the_local_one_with_jobs_cancelled_and_timed_out(tm
         for k in a:
             assert np.array_equal(a[k], b[k]), (name, k)  # bit for bit
     assert any(r["sweep"]["pauses"] for r in summary["runs"]), "no run met the walltime"
+
+
+@pytest.mark.parametrize(
+    "kind,walltime,line",
+    [
+        ("slurm", "00:10:00", "#SBATCH -t 00:10:00"),
+        ("pbs", "00:10:00", "walltime=00:10:00"),
+        ("lsf", "00:10", "#BSUB -W 00:10"),
+        ("sge", "00:10:00", "h_rt=00:10:00"),
+    ],
+)
+def test_each_scheduler_gets_its_walltime_and_workers_that_retire_before_it(kind, walltime, line):
+    cluster, seconds = sw.job_cluster(
+        kind, {"cores": 2, "memory": "2GB", "walltime": walltime, "queue": "q1"}, threads_per_run=1
+    )
+    try:
+        script = cluster.job_script()
+    finally:
+        cluster.close()
+    assert seconds == 600
+    assert line in script and "q1" in script
+    # two workers of one thread, one run at a time each, retiring 30 s (half the margin of
+    # 60 s) before the walltime; a run's own limit is the full margin before it
+    assert "--nworkers 2" in script and "--nthreads 1" in script
+    assert "--lifetime 570s" in script and f"--resources {sw.RUN_RESOURCE}=1" in script
+
+
+def test_a_scheduler_that_is_not_there_is_refused_in_one_paragraph(tmp_path, monkeypatch):
+    monkeypatch.setattr(sw, "SCHEDULER_TIMEOUT_S", 2)
+    res = cli("sweep", _files(tmp_path), "-o", tmp_path / "OUT", "--scheduler", "tcp://127.0.0.1:9")
+    assert res.exit_code == 2, res.output
+    assert "cannot reach a dask scheduler" in res.stderr and "Traceback" not in res.output
+    assert not (tmp_path / "OUT").exists()
