@@ -231,7 +231,7 @@ checkpoint:
 """
 
 
-@pytest.mark.parametrize("at", [20, 80])
+@pytest.mark.parametrize("at", [20, pytest.param(80, marks=pytest.mark.slow)])
 def test_a_spectral_run_resumed_is_bitwise_the_uninterrupted_run(tmp_path, at):
     """The periodic kernel's sums (NUFFT) depend on the storage order: the force a resume
     recomputes is the one the uninterrupted run had with the depth fused into it, and it
