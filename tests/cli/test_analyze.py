@@ -126,6 +126,7 @@ def test_analyze_refuses_what_is_not_a_run(tmp_path):
     assert res.exit_code == 2 and "not a sphswe run" in res.stderr
 
 
+@pytest.mark.slow
 def test_the_conflict_experiment(tmp_path):
     """The paper's conflict, reproduced by experiments/conflict/run.sh as it is: with unequal
     masses (ratio 4) the (3.6) particle-loop circulation changes at least 100 times less than

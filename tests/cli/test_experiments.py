@@ -18,7 +18,12 @@ def test_there_is_a_scenario_for_every_preset():
     assert set(PRESETS) <= names
 
 
-@pytest.mark.parametrize("path", PRESET_FILES, ids=[p.stem for p in PRESET_FILES])
+# the demo (21 s; make demo runs it too) in make slow
+@pytest.mark.parametrize(
+    "path",
+    [pytest.param(p, marks=pytest.mark.slow) if p.stem == "demo" else p for p in PRESET_FILES],
+    ids=[p.stem for p in PRESET_FILES],
+)
 def test_experiment_runs_as_is(tmp_path, path):
     run = tmp_path / "RUN"
     res = cli("run", path, "-o", run, "-q")

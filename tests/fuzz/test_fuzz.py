@@ -505,6 +505,7 @@ def _with(base, path, value):
     return doc
 
 
+@pytest.mark.slow  # (27 s: make slow; the other fuzz tests run in make test)
 @fuzz_settings(300)
 @given(doc=st.one_of([mutated(BASES[name]) for name in sorted(BASES)]))
 @example(doc=_with(FULL, ("seed",), 10**400))

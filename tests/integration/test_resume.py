@@ -118,7 +118,11 @@ def reference(request, scenario, tmp_path_factory):
     return threads, run
 
 
-@pytest.mark.parametrize("at_record", [9, 45, 85])
+# (one kill in make test, all three in make slow)
+@pytest.mark.parametrize(
+    "at_record",
+    [pytest.param(9, marks=pytest.mark.slow), 45, pytest.param(85, marks=pytest.mark.slow)],
+)
 def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(
     reference, scenario, tmp_path, at_record
 ):
@@ -149,7 +153,9 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(
     assert_same_data(ref, run)
 
 
-@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+@pytest.mark.parametrize(
+    "sig,code", [pytest.param(signal.SIGTERM, 143, marks=pytest.mark.slow), (signal.SIGINT, 130)]
+)
 def test_signals_checkpoint_mark_the_files_and_resume(reference, scenario, tmp_path, sig, code):
     threads, ref = reference
     if threads == 2 and sig == signal.SIGINT:
