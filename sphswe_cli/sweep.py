@@ -715,17 +715,24 @@ def _run_sweep(
         jobs = max(1, min(todo, max_jobs or todo))
         deployed.scale(jobs=jobs)
     # every run planned before any starts (in the workers, once: each run takes its plan)
-    plans = client.gather(
-        client.map(
-            plan_one,
-            [base_text] * len(runs),
-            [where] * len(runs),
-            [name for name, _, _ in runs],
-            [overrides for _, overrides, _ in runs],
-            pure=False,
-            resources=resources,
+    try:
+        plans = client.gather(
+            client.map(
+                plan_one,
+                [base_text] * len(runs),
+                [where] * len(runs),
+                [name for name, _, _ in runs],
+                [overrides for _, overrides, _ in runs],
+                pure=False,
+                retries=2,
+                resources=resources,
+            )
         )
-    )
+    except Exception as exc:  # the workers lost, retries spent: nothing was written
+        raise SphsweError(
+            f"the sweep's workers failed while planning its runs ({type(exc).__name__}: "
+            f"{_one_line(exc)}); nothing was written"
+        ) from None
     bad = next((plan[3] for plan in plans if plan[3] is not None), None)
     if bad is not None:
         raise InputError(bad)
