@@ -14,6 +14,12 @@ Library code raises, it never prints or exits. Every exception carries its exit 
 import signal
 
 
+def one_line(exc):
+    """An exception's message as one line: line breaks the user typed (in a key, a value)
+    escaped."""
+    return str(exc).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def shorten(value, n=120):
     """``repr(value)`` for a message, cut to ``n`` characters: a value can be megabytes, or
     an integer whose decimal form Python refuses to write."""

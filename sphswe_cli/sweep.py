@@ -46,7 +46,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from . import analyze, rundir, runner
 from ._version import __version__
 from .destination import locked_by
-from .errors import InputError, SphsweError
+from .errors import InputError, SphsweError, one_line
 from .plan import make_plan
 from .progress import NullProgress
 from .scenario import yaml12
@@ -385,16 +385,16 @@ def run_one(planned, scenario_path, run_dir, overrides, threads, walltime_s=None
                     status="paused" if result.status == "paused" else "done", steps=result.steps
                 )
     except SphsweError as exc:
-        out.update(status=f"failed (exit {exc.exit_code})", message=_one_line(exc))
+        out.update(status=f"failed (exit {exc.exit_code})", message=one_line(exc))
     except Exception as exc:  # a bug: told in the summary, and the other runs go on
-        out.update(status="failed (exit 1)", message=f"{type(exc).__name__}: {_one_line(exc)}")
+        out.update(status="failed (exit 1)", message=f"{type(exc).__name__}: {one_line(exc)}")
     out["run_seconds"] = time.perf_counter() - t0
     out["warnings"] = progress.warnings
     if out["status"] != "paused" and analyze.is_run(run_dir):
         try:
             out["report"] = analyze.summarize(run_dir)
         except InputError as exc:
-            out.update(status="failed (exit 2)", message=_one_line(exc))
+            out.update(status="failed (exit 2)", message=one_line(exc))
     out["seconds"] = time.perf_counter() - t0
     out["report_seconds"] = out["seconds"] - out["run_seconds"]
     return out
@@ -409,10 +409,6 @@ def _wait_for_lock(run_dir):
         waited = True
         time.sleep(0.5)
     return waited
-
-
-def _one_line(exc):
-    return str(exc).replace("\n", "\\n")
 
 
 def _read_summary(out):
@@ -560,7 +556,7 @@ def job_cluster(kind, options, threads_per_run):
     except (TypeError, ValueError) as exc:
         raise InputError(
             f"--cluster {kind}: dask-jobqueue's {CLUSTERS[kind]} refused the "
-            f"settings: {_one_line(exc)} (from --cluster-option or "
+            f"settings: {one_line(exc)} (from --cluster-option or "
             f"jobqueue.{kind} in dask's configuration)"
         ) from None
     return cluster, wall_s
@@ -663,9 +659,9 @@ def sweep(
             deployed.close()
         raise InputError(
             f"--scheduler {scheduler}: cannot reach a dask scheduler there "
-            f"({type(exc).__name__}: {_one_line(exc)})"
+            f"({type(exc).__name__}: {one_line(exc)})"
             if scheduler
-            else f"cannot start the sweep's dask scheduler: {_one_line(exc)}"
+            else f"cannot start the sweep's dask scheduler: {one_line(exc)}"
         ) from None
     except BaseException:
         if deployed is not None:
@@ -731,7 +727,7 @@ def _run_sweep(
     except Exception as exc:  # the workers lost, retries spent: nothing was written
         raise SphsweError(
             f"the sweep's workers failed while planning its runs ({type(exc).__name__}: "
-            f"{_one_line(exc)}); nothing was written"
+            f"{one_line(exc)}); nothing was written"
         ) from None
     bad = next((plan[3] for plan in plans if plan[3] is not None), None)
     if bad is not None:
@@ -791,7 +787,7 @@ def _run_sweep(
                 o = {
                     "run": run,
                     "status": "failed (lost)",
-                    "message": _one_line(exc),
+                    "message": one_line(exc),
                     "resumed": False,
                     "warnings": [],
                     "report": None,

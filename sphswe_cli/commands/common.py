@@ -12,7 +12,7 @@ import warnings
 import click
 import numba
 
-from ..errors import InputError, RunStopped, SphsweError
+from ..errors import InputError, RunStopped, SphsweError, one_line
 from ..io import netcdf
 
 EXIT_INTERRUPTED = 130
@@ -32,23 +32,18 @@ def command(f):
                 warnings.simplefilter("ignore", RuntimeWarning)
                 return f(*args, **kwargs)
         except RunStopped as exc:
-            click.echo(f"sphswe: error: {_one_line(exc)}", err=True)
+            click.echo(f"sphswe: error: {one_line(exc)}", err=True)
             if exc.hint:
                 click.echo(f"sphswe: {exc.hint}", err=True)
             sys.exit(exc.exit_code)
         except SphsweError as exc:
-            click.echo(f"sphswe: error: {_one_line(exc)}", err=True)
+            click.echo(f"sphswe: error: {one_line(exc)}", err=True)
             _exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("sphswe: interrupted before the run started; nothing written", err=True)
             sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
-
-
-def _one_line(exc):
-    """The message as one line: line breaks the user typed (in a key, a value) escaped."""
-    return str(exc).replace("\r", "\\r").replace("\n", "\\n")
 
 
 def _exit(code):
