@@ -398,6 +398,7 @@ def test_compressed_output_holds_the_same_data_and_extends(tmp_path):
         assert ds.data_model == "NETCDF4"
 
 
+@pytest.mark.slow  # (14 s)
 def test_a_cold_cache_is_announced_and_a_warm_one_is_not(tmp_path, small_yaml):
     """numba compiles the core once per cache (about 8 s here); the notice comes first,
     and the compilation is done on a copy of the stepper before the run's timers start."""

@@ -72,6 +72,7 @@ def _by_name(summary):
     return {Path(r["path"]).name: r for r in summary["runs"]}
 
 
+@pytest.mark.slow  # (22 s)
 def test_a_sweep_equals_the_shell_loop_and_a_rerun_runs_nothing(tmp_path):
     sweep = _files(tmp_path)
     res = _sweep(sweep, "-o", tmp_path / "OUT", "--workers", 2)

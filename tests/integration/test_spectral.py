@@ -89,6 +89,7 @@ def test_spectral_equals_direct_for_a_compact_kernel_on_random_and_lattice_state
     assert acc < 1e-6 and depth < 1e-6
 
 
+@pytest.mark.slow  # (16 s)
 def test_spectral_equals_direct_to_1e_10():
     """800 random particles: with the transform's tail below the quadrature's rounding
     floor counted as zero, the cut fell short here and the gradient's error was 1.36 of the

@@ -54,6 +54,7 @@ def runs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow  # (with the next: a 20 s fixture of runs in three boxes)
 def test_the_plan_is_the_same_in_every_box(runs):
     base = runs[1][0]
     assert base["masses"] == "interpolate"
@@ -64,6 +65,7 @@ def test_the_plan_is_the_same_in_every_box(runs):
         assert not plan["warnings"], (L, plan["warnings"])
 
 
+@pytest.mark.slow
 def test_the_energy_and_the_depth_are_the_same_in_every_box(runs):
     _, ref = runs[1]
     with (
