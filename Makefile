@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast slow fuzz bench bench-sweep precision lint format docs demo tradeoff clean
+.PHONY: test test-fast slow fuzz bench bench-sweep precision lint format docs demo tradeoff predicted clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -57,7 +57,7 @@ demo: $(STAMP)
 	@echo "demo output: $(DEMO_RUN)/ (trajectories.nc, grid.nc, diagnostics.nc, loops.nc), figures in $(DEMO_RUN)-plots/"
 	@echo "open first: $(DEMO_RUN)-plots/$(notdir $(DEMO_RUN))_pv.png (PV at t = 0, at the end, and its error)"
 
-# The speed-accuracy experiments (about 50 minutes on 2 cores): runs into runs/tradeoff/,
+# The speed-accuracy experiments (about 70 minutes on 2 cores): runs into runs/tradeoff/,
 # CSV and figures into experiments/tradeoff/results/, docs/accuracy.md ("Choosing speed
 # or accuracy", "The long horizon") and docs/model.md §10 and §11 regenerated.
 TRADEOFF_OUT ?= runs/tradeoff
@@ -74,6 +74,14 @@ tradeoff: $(STAMP)
 	$(PY) experiments/tradeoff/plot.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --readme docs/accuracy.md
 	$(PY) experiments/tradeoff/longhorizon.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md --readme docs/accuracy.md
 	$(PY) experiments/tradeoff/remesh.py $(TRADEOFF_OUT) --figures experiments/tradeoff/results --docs docs/model.md
+	$(PY) experiments/tradeoff/predicted.py --docs docs/accuracy.md --csv experiments/tradeoff/results/predicted.csv
+	$(PY) experiments/tradeoff/targets.py $(TRADEOFF_OUT)/targets --docs docs/accuracy.md
+	cp $(TRADEOFF_OUT)/targets/targets*.csv experiments/tradeoff/results/
+
+# The predicted error beside the measured one on every case of make tradeoff (about 75 s;
+# plans only, from the CSVs in experiments/tradeoff/results/): the table in docs/accuracy.md.
+predicted: $(STAMP)
+	$(PY) experiments/tradeoff/predicted.py --docs docs/accuracy.md --csv experiments/tradeoff/results/predicted.csv
 
 # Regenerate the scenario reference page from the schema.
 docs: $(STAMP)

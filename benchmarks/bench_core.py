@@ -20,7 +20,9 @@ neighbours, momentum (3.6), Störmer–Verlet, float64, jittered hexagonal latti
 * the run overhead: a ``sphswe run`` of 1e5 particles and 100 steps at the default output and
   diagnostic cadences, its wall time split into core, diagnostics, output and the rest.
 
-Results go to ``benchmarks/results.json``; ``--readme`` rewrites the table between the
+Results go to ``benchmarks/results.json``, and the constants of the cost model that
+``accuracy.target_error`` prices runs with (``sphswe_cli/cost.py``) to
+``sphswe_cli/cost_model.json``; ``--readme`` rewrites the table between the
 ``<!-- bench:begin -->`` and ``<!-- bench:end -->`` markers of the README. ``--only spectral``
 (or any comma-separated parts of :data:`SECTIONS`) measures those parts again and keeps the
 others from the results file.
@@ -1047,6 +1049,13 @@ def main(argv=None):
         res["memory"] = memory_per_particle(max(sizes))
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     Path(args.output).write_text(json.dumps(res, indent=2) + "\n")
+    # the cost model's constants (sphswe_cli/cost.py), fitted to these measurements
+    from sphswe_cli import cost
+
+    constants = cost.fit(res)
+    (ROOT / "sphswe_cli" / cost.FILE).write_text(
+        json.dumps(constants, indent=1, sort_keys=True) + "\n"
+    )
     table = readme_table(res)
     print(table)
     if args.readme:

@@ -87,6 +87,14 @@ initial:
   superpose: []
   # Derive u and v from the total depth, spectrally on the periodic box, replacing every other velocity: 'geostrophic' (f0 u = -c0 dh/dy, f0 v = c0 dh/dx) or 'gradient_wind' (the nonlinear balance f0 lap(psi) + 2 (psi_xx psi_yy - psi_xy^2) = c0 lap(h), exact gradient-wind balance for a round vortex); needs physics.f0 != 0; null: the velocities as given.
   balance: null
+# An accuracy to reach instead of settings.
+accuracy:
+  # The depth anomaly's relative L2 error wanted at the end: the plan then chooses the particle count, the kernel, the composition and its step, and the precision (keys the scenario sets stay fixed) for the cheapest predicted run that reaches it; null to run the settings as given.
+  target_error: null
+  # target_error only: the most memory a chosen run may take, in GiB (default: the machine's physical memory).
+  max_memory_gib: null
+  # Written by sphswe: what target_error chose (the settings, their predicted error and cost, the runner-up). Leave it unset.
+  choice: null
 # Time stepping.
 time:
   # Composition: verlet, verlet_aba, yoshida4, blanes_moan4, blanes_moan4_nystrom, rk4 (default blanes_moan4: order 4, time-converged at the default step where Verlet's error is 30 times the kernel's; docs/model.md §3).

@@ -38,7 +38,9 @@ JSON layout (``--format json``), stable:
              "reference_quality": {"kind" ("run" | "file" | "analytic"), "time",
                                    "u_U_rms_rel", "u_U_rms_rel_initial", "hq_rms_rel",
                                    "hq_rms_rel_initial", "tolerance", "crossed",
-                                   "warnings": [text, ...]}}
+                                   "warnings": [text, ...]},
+             "predicted": the plan's accuracy.predicted_error for the end time
+                          ({"depth" | "velocity": {"total", "terms"}}) or null}
             (values at the run's last time, series at each of its output times, the
             reference interpolated in time between its records where it has none there;
             depth and velocity at the particles, vorticity and grid_depth on the grid;
@@ -342,6 +344,9 @@ def summarize(path, reference=None):
     if reference is not None:
         out["error"] = run_errors(run, out["scenario"], reference)
         out["error"]["reference_quality"] = reference_quality(reference, out)
+        # what the plan predicted for the end (docs/model.md §12), beside what was measured
+        accuracy = (out.get("plan") or {}).get("accuracy") or {}
+        out["error"]["predicted"] = accuracy.get("predicted_error")
     return out
 
 
@@ -536,6 +541,10 @@ def rows(reports):
             if rq.get("kind") == "run":
                 row["ref_u_U_rms_rel"] = rq.get("u_U_rms_rel")
                 row["ref_hq_rms_rel"] = rq.get("hq_rms_rel")
+        # the plan's prediction for the end, with or without a reference to measure against
+        pred = ((r.get("plan") or {}).get("accuracy") or {}).get("predicted_error") or {}
+        for f in ("depth", "velocity"):
+            row[f"{f}_err_predicted"] = pred[f]["total"] if pred.get(f) else None
         row["wall_s"] = r["cost"]["wall_seconds"]
         row["steps"] = r["cost"]["steps"]
         row["particle_steps_per_s"] = r["cost"]["particle_steps_per_second"]
@@ -656,6 +665,18 @@ def as_table(reports, wanted=None):
     return "\n".join(head + _lay_out(table, cols) + tail) + "\n"
 
 
+def _predicted_line(pred):
+    """The plan's predicted errors, each with its largest terms."""
+    parts = []
+    for f in ("depth", "velocity"):
+        if not pred.get(f):
+            continue
+        terms = sorted(pred[f]["terms"].items(), key=lambda kv: -kv[1])
+        big = ", ".join(f"{k} {_g(v)}" for k, v in terms[:2] if v > 0)
+        parts.append(f"{f} {_g(pred[f]['total'])}" + (f" ({big})" if big else ""))
+    return "before the run (plan): " + "; ".join(parts)
+
+
 def _g(v, unit=""):
     return "–" if v is None else f"{v:.3g}{unit}"
 
@@ -722,6 +743,9 @@ def as_report(r):
             if err.get(f)
         ]
         items.append((f"error vs {ref}", "relative L2 (persistence): " + ", ".join(parts)))
+        pred = err.get("predicted")
+        if pred:
+            items.append(("predicted", _predicted_line(pred)))
         rq = err.get("reference_quality") or {}
         if rq.get("kind") == "run":
             items.append(

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import cf_units
 import numpy as np
 
-from . import core, initial, loopbuild
+from . import core, initial, loopbuild, predict
 from .errors import InputError
 from .scenario import culprits
 from .scenario.schema import Kernel
@@ -110,6 +110,9 @@ class Accuracy:
     # (absent from the plans of runs written before they were estimated)
     mass_conditioning: float = math.nan
     time_error: float | None = None
+    #: the error predicted at the end (:func:`.predict.predict`): for ``depth`` and
+    #: ``velocity``, the ``total`` and its named ``terms``
+    predicted_error: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,8 @@ class RunPlan:
     scales: dict = dataclasses.field(default_factory=dict)
     #: how the CFL step was shortened to divide the output cadence ("" where it was not)
     dt_fitted: str = ""
+    #: what the scene does not ask for, and the run therefore does not compute
+    left_out: tuple = ()
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -172,8 +177,9 @@ class RunPlan:
         d = dict(d)
         d["stability"] = Stability(**d["stability"])
         d["accuracy"] = Accuracy(**d["accuracy"])
-        for key in ("lattice_shape", "grid_shape", "warnings"):
-            d[key] = tuple(d[key])
+        for key in ("lattice_shape", "grid_shape", "warnings", "left_out"):
+            if key in d:
+                d[key] = tuple(d[key])
         if d.get("modes") is not None:
             d["modes"] = tuple(d["modes"])
         d["loops"] = tuple(tuple(lp) for lp in d["loops"])
@@ -212,12 +218,24 @@ class RunPlan:
                     if v[0] is not None
                 ]
             elif isinstance(value, dict) and key != "kernel_params":
-                out += [f"{key}.{k}: {_show(v)}" for k, v in value.items()]
+                out += _flat_lines(key, value)
             elif key == "warnings":
                 out += [f"warning: {w}" for w in value]
+            elif key == "left_out":
+                out += [f"left_out: {w}" for w in value]
             else:
                 out.append(f"{key}: {_show(value)}")
         return out
+
+
+def _flat_lines(prefix, d):
+    out = []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out += _flat_lines(f"{prefix}.{k}", v)
+        else:
+            out.append(f"{prefix}.{k}: {_show(v)}")
+    return out
 
 
 def _show(v):
@@ -923,6 +941,12 @@ def _lattice(sc):
     p = sc.particles
     Lx, Ly = sc.domain.Lx, sc.domain.Ly
     key = "particles.count" if p.count is not None else "particles.spacing"
+    if p.count is None and p.spacing is None:
+        raise InputError(
+            "particles.count: null (and particles.spacing: null) leaves the count to "
+            "accuracy.target_error, whose search sphswe run and sphswe validate make; give a "
+            "count here"
+        )
     with _numbers(sc, "the lattice is fitted to the box", ("domain", key)):
         nx, ny = initial.lattice_shape(p.lattice, Lx, Ly, p.count, p.spacing)
         n = nx * ny
@@ -1090,6 +1114,32 @@ def _remesh(sc, dt, steps, conditioning, loops):
     return every, masses
 
 
+def _left_out(sc, masses, loops):
+    """What the scene does not ask for, which the run does not compute."""
+    out = []
+    if sc.physics.f0 == 0:
+        out.append("rotation: physics.f0 is 0, so the drift is the plain one")
+    if not loops:
+        out.append("circulation loops: none asked for (no loop gathers, no loops.nc)")
+    if masses == "equal":
+        out.append("the number density: with equal masses it is the depth over the mass")
+    if not sc.output.trajectories:
+        out.append("trajectories.nc: output.trajectories is false")
+    if not sc.output.grid:
+        out.append("grid.nc and its gathers: output.grid is false")
+    if not sc.diagnostics.enstrophy:
+        out.append("the PV and enstrophy sums: diagnostics.enstrophy is false")
+    if not sc.diagnostics.quality:
+        out.append("the flow-quality measures: diagnostics.quality is false")
+    if not sc.remesh.on:
+        out.append("remeshing: remesh is off")
+    out.append(
+        "the SPH depth at the particles between records: summed only at the steps a file "
+        "or a diagnostic records"
+    )
+    return tuple(out)
+
+
 def _make_plan(scenario, params, force=False):
     sc = scenario
     p = sc.particles
@@ -1194,6 +1244,7 @@ def _make_plan(scenario, params, force=False):
         sc, "the composition's time error is estimated", (dt_from, "time.scheme", "initial")
     ):
         time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
+        spectrum = predict.Spectrum(fields, Lx, Ly, sc.physics.c0, sc.physics.f0)
     with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
         # (an expression that jumps at the edges has no feature length but the jump's)
         periodicity = _periodicity(sc, depth_of, velocity_of)
@@ -1224,6 +1275,20 @@ def _make_plan(scenario, params, force=False):
             kernel, p.lattice, spacing, **summing
         )
     efoldings = lattice_rate * int(steps) * dt
+    alias = predict.alias_ripple(kernel, a1, a2)
+    with _numbers(sc, "the run's error is predicted", ("initial", "kernel", "time")):
+        predicted = predict.predict(
+            spectrum,
+            kernel,
+            masses=masses,
+            spacing=spacing,
+            dt=dt,
+            steps=int(steps),
+            scheme=sc.time.scheme,
+            disorder=alias + kernel.truncation,
+            precision=sc.precision,
+            sums_tolerance=None if spectral is None else spectral.eps,
+        )
     warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:
         warnings.append(
@@ -1304,6 +1369,7 @@ def _make_plan(scenario, params, force=False):
         )
     ck = sc.checkpoint
     return RunPlan(
+        left_out=_left_out(sc, masses, loops),
         lattice=p.lattice,
         masses=masses,
         lattice_shape=(nx, ny),
@@ -1345,6 +1411,7 @@ def _make_plan(scenario, params, force=False):
             truncation=float(kernel.truncation),
             mass_conditioning=conditioning,
             time_error=time_error,
+            predicted_error=predicted,
         ),
         loops=loops,
         warnings=tuple(warnings),

@@ -52,6 +52,7 @@ from .progress import NullProgress
 from .scenario import yaml12
 from .scenario.resolve import format_validation_error, parse_yaml, resolve
 from .section import Section
+from .target import settle
 
 TEMPLATE_FIELD = re.compile(r"\{([^{}]+)\}")
 
@@ -226,6 +227,7 @@ def plan_one(base_text, where, name, overrides):
     t0 = time.perf_counter()
     try:
         sc, params = resolve(parse_yaml(base_text, where), overrides, where)
+        sc = settle(sc, params)  # (accuracy.target_error: the settings it chooses)
         return sc, params, make_plan(sc, params), None, time.perf_counter() - t0
     except InputError as exc:
         return None, None, None, f"sweep run {name!r}: {exc}", time.perf_counter() - t0

@@ -113,3 +113,21 @@ SET_HELP = (
     "Override a scenario value, e.g. --set kernel.support=3 (repeatable; for the "
     "same key the last wins)."
 )
+
+
+#: ``--target-error`` of run and validate: ``accuracy.target_error``
+target_error_option = click.option(
+    "--target-error",
+    "target_error",
+    type=click.FloatRange(min=0, max=1, min_open=True, max_open=True),
+    default=None,
+    help="Choose the cheapest settings predicted to reach this relative depth error "
+    "(accuracy.target_error; the keys the scenario sets stay fixed).",
+)
+
+
+def with_target(overrides, target_error):
+    """The overrides with ``--target-error`` as ``accuracy.target_error``."""
+    if target_error is None:
+        return tuple(overrides)
+    return (*overrides, f"accuracy.target_error={target_error!r}")

@@ -8,7 +8,16 @@ from .. import rundir, runner
 from ..errors import InputError
 from ..progress import Progress, QuietProgress
 from ..scenario.resolve import load
-from .common import SET_HELP, command, command_line, set_threads, warn
+from ..target import settle
+from .common import (
+    SET_HELP,
+    command,
+    command_line,
+    set_threads,
+    target_error_option,
+    warn,
+    with_target,
+)
 
 
 @click.command()
@@ -60,6 +69,7 @@ from .common import SET_HELP, command, command_line, set_threads, warn
     help="Numba threads (default: "
     "NUMBA_NUM_THREADS, else OMP_NUM_THREADS, else the cores this process may use).",
 )
+@target_error_option
 @command
 def run(
     scenario,
@@ -73,6 +83,7 @@ def run(
     strict,
     force,
     threads,
+    target_error,
 ):
     """Run SCENARIO (a YAML file, or a run directory to repeat) into RUN, or continue a
     run with --resume RUN."""
@@ -99,7 +110,8 @@ def run(
             raise InputError("give a SCENARIO and -o RUN (or --resume RUN); see sphswe run --help")
 
         rundir.check_path(run_dir, protect=(scenario,))
-        sc, params, _ = load(scenario, overrides)
+        sc, params, _ = load(scenario, with_target(overrides, target_error))
+        sc = settle(sc, params)
         if skip_existing and rundir.completed(run_dir):
             click.echo(f"sphswe: {run_dir} exists and is complete; skipped", err=True)
             click.echo(str(run_dir))

@@ -11,7 +11,8 @@ from ..plan import make_plan
 from ..presets import PRESETS
 from ..scenario.reference import commented_yaml, render
 from ..scenario.resolve import load, resolve, to_yaml
-from .common import SET_HELP, command, warn
+from ..target import settle
+from .common import SET_HELP, command, target_error_option, warn, with_target
 
 
 @click.command()
@@ -28,8 +29,9 @@ from .common import SET_HELP, command, warn
     "--json", "as_json", is_flag=True, help='Print {"scenario": ..., "plan": ...} as JSON instead.'
 )
 @click.option("--strict", is_flag=True, help="Exit 2 when the scenario draws warnings.")
+@target_error_option
 @command
-def validate(scenario, overrides, build_state, as_json, strict):
+def validate(scenario, overrides, build_state, as_json, strict, target_error):
     """Check SCENARIO (a file or a run directory); print it fully resolved, and its plan.
 
     The resolved YAML goes to stdout; the run plan (every derived number: particles,
@@ -37,7 +39,8 @@ def validate(scenario, overrides, build_state, as_json, strict):
     stderr. With --json both go to stdout as one JSON document.
     """
 
-    sc, params, _ = load(scenario, overrides)
+    sc, params, _ = load(scenario, with_target(overrides, target_error))
+    sc = settle(sc, params)
     plan = make_plan(sc, params)
     built = ()
     if build_state:

@@ -73,7 +73,7 @@ from .model import (
     State,
 )
 from .neighbours import check_support
-from .stability import LatticeModes, StabilityEstimate, step_error
+from .stability import LatticeModes, StabilityEstimate, balance_error, step_error
 from .sums import ParticleSums
 from .transforms import fourier_reach
 
@@ -114,6 +114,7 @@ __all__ = [
     "SCHEMES",
     "Kernel",
     "step_error",
+    "balance_error",
     "LatticeModes",
     "LoopSet",
     "Model",

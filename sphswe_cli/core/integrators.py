@@ -256,12 +256,22 @@ class Stepper:
         self.force_evaluations += 1
         return ax, ay
 
+    def _with_depth(self):
+        """A force evaluation that leaves the depth and the number density too; with equal
+        masses the number density is the depth over the mass, and is not summed."""
+        self._depth = np.empty(self.state.n, self.state.precision)
+        mass = self.state.mass
+        if mass.size and np.all(mass == mass[0]):
+            self.accelerations(depth=self._depth)
+            self._ndens = self._depth / mass[0]
+        else:
+            self._ndens = np.empty(self.state.n, self.state.precision)
+            self.accelerations(depth=self._depth, ndens=self._ndens)
+
     def _forces(self):
         if not self._forces_valid:
             if self._want_depth:
-                self._depth = np.empty(self.state.n, self.state.precision)
-                self._ndens = np.empty(self.state.n, self.state.precision)
-                self.accelerations(depth=self._depth, ndens=self._ndens)
+                self._with_depth()
             else:
                 self.accelerations()
             self._forces_valid = True
@@ -285,9 +295,7 @@ class Stepper:
         nothing for schemes that start with a drift. The trajectory is the same either way:
         the force is the one the kick would compute."""
         if self.scheme.first == "B" and not self._forces_valid:
-            self._depth = np.empty(self.state.n, self.state.precision)
-            self._ndens = np.empty(self.state.n, self.state.precision)
-            self.accelerations(depth=self._depth, ndens=self._ndens)
+            self._with_depth()
             self._forces_valid = True
 
     def fields_at(self, x, y, *, shepard=False):

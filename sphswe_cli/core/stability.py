@@ -356,6 +356,48 @@ def step_error(kernel, k, c0, depth, f0, dt, scheme):
     return np.minimum(np.min(np.abs(lam - exact[:, None]), axis=1), 2.0)
 
 
+def balance_error(scheme, f0, stiffness, dt):
+    """The imbalance ``scheme`` sees in an exactly balanced flow: on a particle held by a
+    restoring force of ``stiffness`` (``c0`` times the depth's curvature) and the rotation
+    ``f0``, the relative difference between the velocity-to-displacement ratio of the
+    step matrix's slow eigenvector and the exact one (Verlet's is about
+    ``(f0 dt)^2 / 12``). A balanced flow started from the exact balance is off the
+    scheme's by this much, and adjusts.
+
+    Parameters
+    ----------
+    scheme : str
+        A key of :data:`~.integrators.SCHEMES`.
+    f0 : float
+        Coriolis parameter.
+    stiffness : float
+        The restoring force per unit displacement (its magnitude is used).
+    dt : float
+        The time step.
+
+    Returns
+    -------
+    float
+        The relative error, 0 where there is no slow motion.
+    """
+    K = abs(float(stiffness))
+    if K == 0.0 or dt == 0.0:
+        return 0.0
+    D = np.array([[[K, 0.0], [0.0, K]]])
+    lam, V = np.linalg.eig(step_matrices(scheme, D, dt, f0)[0])
+    J = np.zeros((4, 4))
+    J[0:2, 2:4] = np.eye(2)
+    J[2:4, 0:2] = -D[0]
+    J[2:4, 2:4] = [[0.0, f0], [-f0, 0.0]]
+    w, W = np.linalg.eig(J)
+    num = V[:, int(np.argmin(np.abs(np.angle(lam))))]
+    exact = W[:, int(np.argmin(np.abs(w.imag)))]
+    if abs(num[0]) == 0.0 or abs(exact[0]) == 0.0:
+        return 0.0
+    ratio_num, ratio_exact = num[2:4] / num[0], exact[2:4] / exact[0]
+    return float(np.linalg.norm(ratio_num - ratio_exact) / np.linalg.norm(ratio_exact))
+
+
 def spectral_radius(G):
     """The largest eigenvalue modulus of each matrix.
 

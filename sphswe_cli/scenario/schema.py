@@ -188,7 +188,8 @@ class Particles(Section):
 
     @model_validator(mode="after")
     def _count_or_spacing(self):
-        if (self.count is None) == (self.spacing is None):
+        # (both null is allowed here: accuracy.target_error then chooses the count)
+        if self.count is not None and self.spacing is not None:
             raise ValueError(
                 "give exactly one of particles.count and particles.spacing (set the other to null)"
             )
@@ -682,6 +683,31 @@ class Initial(Section):
         return self
 
 
+class Accuracy(Section):
+    """Ask for an accuracy instead of settings (docs/accuracy.md, "Asking for an accuracy")."""
+
+    target_error: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="The depth anomaly's relative L2 error wanted at the end: the plan then "
+        "chooses the particle count, the kernel, the composition and its step, and the "
+        "precision (keys the scenario sets stay fixed) for the cheapest predicted run that "
+        "reaches it; null to run the settings as given.",
+    )
+    max_memory_gib: float | None = Field(
+        None,
+        gt=0,
+        description="target_error only: the most memory a chosen run may take, in GiB "
+        "(default: the machine's physical memory).",
+    )
+    choice: dict | None = Field(
+        None,
+        description="Written by sphswe: what target_error chose (the settings, their "
+        "predicted error and cost, the runner-up). Leave it unset.",
+    )
+
+
 class Scenario(Section):
     """A complete run description."""
 
@@ -702,6 +728,9 @@ class Scenario(Section):
         "Diagnostics, grids and loops are summed in float64 either way.",
     )
     initial: Initial = Field(default_factory=Initial, description="Initial state.")
+    accuracy: Accuracy = Field(
+        default_factory=Accuracy, description="An accuracy to reach instead of settings."
+    )
     time: Time = Field(default_factory=Time, description="Time stepping.")
     output: Output = Field(default_factory=Output, description="Output files.")
     diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Diagnostics.")
@@ -718,6 +747,16 @@ class Scenario(Section):
     seed: int = Field(
         0, ge=0, description="Seed of every random choice (jitter, random presets, perturbations)."
     )
+
+    @model_validator(mode="after")
+    def _particle_count(self):
+        p = self.particles
+        if p.count is None and p.spacing is None and self.accuracy.target_error is None:
+            raise ValueError(
+                "give exactly one of particles.count and particles.spacing (set the other to "
+                "null), or accuracy.target_error to have the count chosen"
+            )
+        return self
 
     @field_validator("momentum", mode="before")
     @classmethod

@@ -40,7 +40,8 @@ def test_validate_prints_every_derived_number(tmp_path):
     for f in dataclasses.fields(RunPlan):
         if f.name in ("stability", "accuracy"):
             for g in dataclasses.fields({"stability": Stability, "accuracy": Accuracy}[f.name]):
-                assert f"{f.name}.{g.name}" in lines, (f.name, g.name)
+                key = f"{f.name}.{g.name}"  # (a dict's entries, one line each)
+                assert any(ln == key or ln.startswith(key + ".") for ln in lines), key
         elif f.name == "scales":  # one line a scale, with its unit
             assert "scales.wave_speed" in lines and "scales.feature_length" in lines
         elif f.name != "warnings":  # printed one per line, as "warning: ..."

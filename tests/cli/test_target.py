@@ -1,0 +1,99 @@
+"""accuracy.target_error: the chosen run, fixed keys, an unreachable target."""
+
+import json
+import pathlib
+
+import pytest
+
+from tests.helpers import cli
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+VORTEX = ROOT / "experiments" / "tradeoff" / "vortex.yaml"
+DEMO = ROOT / "experiments" / "demo.yaml"
+
+SCENE = ["--set", "particles.count=null", "--set", "time.t_end=0.3", "--set", "time.steps=null"]
+
+
+def choice(out):
+    return json.loads(out)["scenario"]["accuracy"]["choice"]
+
+
+@pytest.mark.slow  # (a search of about 20 plans: 15 s)
+def test_a_target_is_met_by_the_cheaper_of_the_candidates():
+    r = cli("validate", VORTEX, *SCENE, "--target-error", "1e-3", "--json")
+    assert r.exit_code == 0, r.stderr
+    doc = json.loads(r.stdout)
+    c = doc["scenario"]["accuracy"]["choice"]
+    chosen = c["chosen"]
+    assert chosen["predicted_error"] <= 1e-3
+    assert doc["plan"]["accuracy"]["predicted_error"]["depth"]["total"] <= 1e-3
+    # the plan is the chosen run's
+    assert doc["plan"]["particles"] == chosen["particles"]
+    assert doc["scenario"]["particles"]["count"] == chosen["settings"]["particles.count"]
+    if c["runner_up"]:
+        assert c["runner_up"]["predicted_seconds"] >= chosen["predicted_seconds"]
+        assert c["runner_up"]["predicted_error"] <= 1e-3
+
+
+def test_keys_the_user_sets_stay_fixed():
+    r = cli(
+        "validate",
+        VORTEX,
+        *SCENE,
+        "--set",
+        "particles.count=8192",
+        "--set",
+        "time.scheme=verlet",
+        "--target-error",
+        "0.5",
+        "--json",
+    )
+    assert r.exit_code == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["scenario"]["particles"]["count"] == 8192
+    assert doc["scenario"]["time"]["scheme"] == "verlet"
+    assert set(choice(r.stdout)["fixed"]) >= {"particles.count", "time.scheme"}
+
+
+@pytest.mark.slow  # (a search of about 40 plans)
+def test_an_unreachable_target_is_refused_with_the_best_reachable():
+    r = cli(
+        "validate",
+        VORTEX,
+        *SCENE,
+        "--target-error",
+        "1e-9",
+        "--set",
+        "accuracy.max_memory_gib=0.05",
+    )
+    assert r.exit_code == 2
+    assert "accuracy.target_error=1e-09" in r.stderr
+    assert "the best reachable is" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_analyze_prints_the_predicted_error_beside_the_measured(tmp_path):
+    run = tmp_path / "r"
+    r = cli(
+        "run",
+        DEMO,
+        "-o",
+        run,
+        "-q",
+        "--set",
+        "particles.count=8192",
+        "--set",
+        "time.t_end=0.5",
+        "--set",
+        "output.trajectories=true",
+    )
+    assert r.exit_code == 0, r.stderr
+    r = cli("analyze", run, "--reference", "analytic", "--format", "json")
+    assert r.exit_code == 0, r.stderr
+    err = json.loads(r.stdout)["runs"][0]["error"]
+    predicted = err["predicted"]["depth"]["total"]
+    assert 1 / 3 <= predicted / err["depth"]["rel_l2"] <= 3
+    text = cli("analyze", run, "--reference", "analytic").stdout
+    assert "predicted" in text and "before the run (plan)" in text
+    rows = cli("analyze", run, "--reference", "analytic", "--format", "csv").stdout
+    assert "depth_err_predicted" in rows.splitlines()[0]

@@ -1,0 +1,143 @@
+"""The error predicted before a run (sphswe_cli/predict.py), against independent numbers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sphswe_cli import core, predict
+from sphswe_cli.plan import make_plan
+from sphswe_cli.scenario.resolve import resolve
+
+BASE = {
+    "domain": {"Lx": 1.0, "Ly": 1.0},
+    "physics": {"c0": 1.0, "f0": 0.0},
+    "particles": {"count": 4096},
+    "time": {"steps": 20, "t_end": None},
+    "output": {"trajectories": False, "grid": False},
+}
+
+
+def plan_of(extra):
+    data = {k: dict(v) for k, v in BASE.items()}
+    for key, value in extra.items():
+        if "." not in key:
+            data[key] = value
+            continue
+        section, name = key.split(".", 1)
+        data.setdefault(section, {})[name] = value
+    sc, params = resolve(data)
+    return make_plan(sc, params)
+
+
+def terms(plan):
+    return plan.accuracy.predicted_error["depth"]["terms"]
+
+
+def test_every_term_is_named_for_depth_and_velocity():
+    p = plan_of({"initial.preset": "balanced_vortex", "physics.f0": 6.0})
+    p = p.accuracy.predicted_error
+    for field in ("depth", "velocity"):
+        assert set(p[field]["terms"]) == set(predict.TERMS)
+        total = math.sqrt(sum(v * v for v in p[field]["terms"].values()))
+        assert p[field]["total"] == pytest.approx(total)
+
+
+def test_kernel_term_is_the_smoothing_of_one_mode_with_lattice_masses():
+    # one Fourier mode: the SPH depth is the mode times What(k), so the bias is 1 - What(k)
+    plan = plan_of(
+        {
+            "initial.depth": "1 + 0.01*cos(2*pi*4*x)",
+            "particles.masses": "lattice",
+            "kernel.type": "periodic_gaussian",
+            "kernel.order": 2,
+        }
+    )
+    kernel = core.make_kernel(plan.kernel, plan.support, **plan.kernel_params)
+    w = float(np.real(core.spectral.transform(kernel, np.array([2 * math.pi * 4]))[0]))
+    assert terms(plan)["kernel"] == pytest.approx(1.0 - w, rel=1e-6)
+    # interpolated masses give the SPH depth the initial one: no bias at rest
+    interp = plan_of(
+        {
+            "initial.depth": "1 + 0.01*cos(2*pi*4*x)",
+            "particles.masses": "interpolate",
+            "kernel.type": "periodic_gaussian",
+            "kernel.order": 2,
+        }
+    )
+    assert terms(interp)["kernel"] < 1e-10
+
+
+def test_time_term_falls_as_the_compositions_order():
+    wave = {"initial.depth": "1 + 0.001*cos(2*pi*x)", "time.steps": None, "time.t_end": 1.0}
+    verlet = [
+        terms(plan_of({**wave, "time.scheme": "verlet", "time.dt": dt}))["time"]
+        for dt in (0.01, 0.005)
+    ]
+    bm4 = [
+        terms(plan_of({**wave, "time.scheme": "blanes_moan4", "time.dt": dt}))["time"]
+        for dt in (0.01, 0.005)
+    ]
+    assert verlet[0] / verlet[1] == pytest.approx(4.0, rel=0.1)  # second order
+    assert bm4[0] / bm4[1] == pytest.approx(16.0, rel=0.15)  # fourth order
+    assert bm4[0] < verlet[0] / 100
+
+
+def test_a_steady_vortex_excites_no_waves():
+    # gradient-wind balance is steady to all orders: no dispersion or time error
+    sc, params = resolve(
+        {
+            "particles": {"count": 4096, "masses": "interpolate"},
+            "physics": {"f0": 6.0},
+            "initial": {"preset": "balanced_vortex", "params": {"balance": "gradient_wind"}},
+            "time": {"steps": 20, "t_end": None},
+        }
+    )
+    t = terms(make_plan(sc, params))
+    assert t["dispersion"] < 1e-8 and t["time"] < 1e-8 and t["kernel"] < 1e-8
+
+
+def test_disorder_follows_the_ripple_and_the_strain():
+    vortex = {"initial.preset": "balanced_vortex", "physics.f0": 6.0}
+    narrow = terms(plan_of({**vortex, "kernel.type": "wendland_c2", "kernel.support": 2.5}))
+    wide = terms(plan_of({**vortex, "kernel.type": "wendland_c4", "kernel.support": 6}))
+    assert narrow["disorder"] > 10 * wide["disorder"]
+    # a flow that hardly moves the particles samples no ripple
+    still = terms(
+        plan_of(
+            {
+                "initial.depth": "1 + 1e-5*cos(2*pi*x)",
+                "kernel.type": "wendland_c2",
+                "kernel.support": 2.5,
+            }
+        )
+    )
+    assert still["disorder"] < 1e-3
+
+
+def test_alias_ripple_matches_the_measured_ripple_of_a_direct_kernel():
+    from sphswe_cli import initial
+
+    nx, ny = initial.lattice_shape("hex", 1.0, 1.0, 4096, None)
+    spacing = core.mean_spacing(nx * ny, 1.0, 1.0)
+    kernel = core.make_kernel("wendland_c4", 5 * spacing)
+    a1, a2 = core.lattice_vectors("hex", 1.0, 1.0, nx, ny)
+    measured, _ = initial.lattice_depth_ripple(kernel, "hex", spacing)
+    assert predict.alias_ripple(kernel, a1, a2) == pytest.approx(measured, rel=0.5)
+
+
+def test_float32_and_sums_floors():
+    base = {"initial.depth": "1 + 0.01*cos(2*pi*x)"}
+    t64, t32 = terms(plan_of(base)), terms(plan_of({**base, "precision": "float32"}))
+    assert t64["float32"] == 0.0 and t32["float32"] > 1e-6
+    spectral = terms(plan_of({**base, "kernel.tolerance": 1e-4}))
+    assert spectral["sums"] > 100 * terms(plan_of({**base, "kernel.tolerance": 1e-8}))["sums"]
+
+
+def test_no_prediction_without_an_anomaly_to_be_relative_to():
+    assert (
+        plan_of({"initial.depth": 1.0, "initial.u": "0.01*sin(2*pi*y)"}).accuracy.predicted_error
+        is None
+    )
+    at_rest = plan_of({"initial.depth": "1 + 0.01*cos(2*pi*x)"}).accuracy.predicted_error
+    assert at_rest["depth"]["total"] > 0 and at_rest["velocity"] is None
