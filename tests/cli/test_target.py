@@ -2,6 +2,8 @@
 
 import json
 import pathlib
+import subprocess
+import sys
 
 import pytest
 
@@ -97,3 +99,39 @@ def test_analyze_prints_the_predicted_error_beside_the_measured(tmp_path):
     assert "predicted" in text and "before the run (plan)" in text
     rows = cli("analyze", run, "--reference", "analytic", "--format", "csv").stdout
     assert "depth_err_predicted" in rows.splitlines()[0]
+
+
+@pytest.mark.slow  # (two searches and two runs in a sweep's workers: 40 s)
+def test_a_sweep_chooses_each_runs_settings_from_its_target(tmp_path):
+    (tmp_path / "sweep.yaml").write_text(
+        f"base: {VORTEX}\n"
+        "grid:\n  product:\n    accuracy.target_error: [0.01, 0.003]\n"
+        'name: "t={accuracy.target_error}"\n'
+        'set: ["time.t_end=0.4", "particles.count=null", "output.trajectories=false"]\n'
+    )
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphswe_cli.cli",
+            "sweep",
+            tmp_path / "sweep.yaml",
+            "-o",
+            tmp_path / "out",
+            "--workers",
+            "2",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    for run in summary["runs"]:
+        target = run["scenario"]["accuracy"]["target_error"]
+        choice = run["scenario"]["accuracy"]["choice"]
+        assert choice["target_error"] == target
+        assert run["plan"]["accuracy"]["predicted_error"]["depth"]["total"] <= target
+        assert (
+            run["scenario"]["particles"]["count"] == choice["chosen"]["settings"]["particles.count"]
+        )
