@@ -131,3 +131,24 @@ def with_target(overrides, target_error):
     if target_error is None:
         return tuple(overrides)
     return (*overrides, f"accuracy.target_error={target_error!r}")
+
+
+def announce_choice(scenario):
+    """Say on stderr what ``accuracy.target_error`` chose, and the runner-up."""
+    choice = scenario.accuracy.choice
+    if not choice or scenario.accuracy.target_error is None:
+        return
+
+    def what(c):
+        settings = ", ".join(f"{k}={v}" for k, v in c["settings"].items() if v is not None)
+        return (
+            f"{settings} (predicted error {c['predicted_error']:.2g}, about "
+            f"{c['predicted_seconds']:.3g} s of force evaluations)"
+        )
+
+    lines = [f"accuracy.target_error={choice['target_error']:g}: chose {what(choice['chosen'])}"]
+    if choice.get("runner_up"):
+        lines.append(f"runner-up: {what(choice['runner_up'])}")
+    lines += [f"caveat: {c}" for c in choice.get("caveats") or ()]
+    for line in lines:
+        click.echo(f"sphswe: {line}", err=True)

@@ -11,6 +11,7 @@ from ..scenario.resolve import load
 from ..target import settle
 from .common import (
     SET_HELP,
+    announce_choice,
     command,
     command_line,
     set_threads,
@@ -112,6 +113,7 @@ def run(
         rundir.check_path(run_dir, protect=(scenario,))
         sc, params, _ = load(scenario, with_target(overrides, target_error))
         sc = settle(sc, params)
+        announce_choice(sc)
         if skip_existing and rundir.completed(run_dir):
             click.echo(f"sphswe: {run_dir} exists and is complete; skipped", err=True)
             click.echo(str(run_dir))

@@ -12,7 +12,14 @@ from ..presets import PRESETS
 from ..scenario.reference import commented_yaml, render
 from ..scenario.resolve import load, resolve, to_yaml
 from ..target import settle
-from .common import SET_HELP, command, target_error_option, warn, with_target
+from .common import (
+    SET_HELP,
+    announce_choice,
+    command,
+    target_error_option,
+    warn,
+    with_target,
+)
 
 
 @click.command()
@@ -41,6 +48,7 @@ def validate(scenario, overrides, build_state, as_json, strict, target_error):
 
     sc, params, _ = load(scenario, with_target(overrides, target_error))
     sc = settle(sc, params)
+    announce_choice(sc)
     plan = make_plan(sc, params)
     built = ()
     if build_state:
