@@ -1123,6 +1123,8 @@ def _left_out(sc, masses, loops):
         out.append("circulation loops: none asked for (no loop gathers, no loops.nc)")
     if masses == "equal":
         out.append("the number density: with equal masses it is the depth over the mass")
+        if sc.momentum == core.MOMENTUM_DEPTH:
+            out.append("(3.7)'s own sum: with equal masses it is (3.6), which the run sums")
     if not sc.output.trajectories:
         out.append("trajectories.nc: output.trajectories is false")
     if not sc.output.grid:

@@ -26,6 +26,7 @@ import numpy as np
 
 from .forces import accelerations, depth_at_particles
 from .interpolate import PointBins, fields_at_points, grad_depth_at_points, pair_into
+from .lattice import equal_masses
 from .neighbours import CellList
 from .spectral import SpectralSums
 from .sums import ParticleSums
@@ -177,7 +178,9 @@ class Sums:
         cells = self.cells
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
-        accelerations(cells, m.kernel, m.c0, m.momentum, s.mass, ax, ay, depth, ndens)
+        # with equal masses (3.7)'s (m_k + m_j) / 2 is m_j: it is (3.6), one computation
+        form = "3.6" if m.momentum == "3.7" and equal_masses(s.mass) else m.momentum
+        accelerations(cells, m.kernel, m.c0, form, s.mass, ax, ay, depth, ndens)
         return ax, ay
 
     def grad_depth_at(self, x, y, *, out=None):

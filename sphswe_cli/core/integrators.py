@@ -18,6 +18,7 @@ import numpy as np
 
 from .evaluate import make_sums
 from .flows import drift, drift_rotating, kick, rotation_coefficients, wrap_array
+from .lattice import equal_masses
 from .loops import ParticleChains, Tracers
 from .model import State
 from .neighbours import reorder
@@ -261,7 +262,7 @@ class Stepper:
         masses the number density is the depth over the mass, and is not summed."""
         self._depth = np.empty(self.state.n, self.state.precision)
         mass = self.state.mass
-        if mass.size and np.all(mass == mass[0]):
+        if equal_masses(mass):
             self.accelerations(depth=self._depth)
             self._ndens = self._depth / mass[0]
         else:

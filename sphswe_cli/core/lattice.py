@@ -126,3 +126,20 @@ def mean_spacing(n, Lx, Ly):
         The spacing, in box units.
     """
     return math.sqrt(Lx * Ly / n)
+
+
+def equal_masses(mass):
+    """Whether every particle has the same mass (then (3.7) is (3.6), and the number
+    density is the depth over the mass).
+
+    Parameters
+    ----------
+    mass : ndarray
+        The particles' masses.
+
+    Returns
+    -------
+    bool
+        True for a non-empty array of one value.
+    """
+    return bool(mass.size) and bool(mass.min() == mass.max())

@@ -50,7 +50,7 @@ from .kernels import (
     WENDLAND_C2,
     WENDLAND_C4,
 )
-from .lattice import mean_spacing
+from .lattice import equal_masses, mean_spacing
 from .neighbours import CellList
 from .transforms import HANKEL_FLOOR, hankel, transform
 
@@ -700,7 +700,8 @@ class SpectralSums:
         """
         s, m = self.state, self.model
         ax, ay = (np.empty(s.n, s.precision), np.empty(s.n, s.precision)) if out is None else out
-        symmetric = m.momentum == "3.7"
+        # (with equal masses (3.7) is (3.6): m_k grad n = grad h)
+        symmetric = m.momentum == "3.7" and not equal_masses(s.mass)
         cm = self._masses()
         cn = self._number_coef
         fields = [(cm, "x"), (cm, "y")]

@@ -37,3 +37,27 @@ def test_equal_masses_take_the_number_density_from_the_depth():
         expected = stepper.sums.number_density()
         np.testing.assert_allclose(stepper._ndens, expected, rtol=1e-12)
         assert np.all(state.mass == state.mass[0]) != summed
+
+
+def test_equal_masses_make_37_the_36_sum():
+    # (3.7)'s (m_k + m_j) / 2 is m_j when the masses are equal: the same force as (3.6)
+    for tolerance, kernel, support in (
+        (None, "wendland_c4", 5.0),
+        (1e-10, "periodic_gaussian", None),
+    ):
+        kw = {} if support is None else {"support": support}
+        f = {}
+        for form in ("3.6", "3.7"):
+            model, state = make_scene(
+                16,
+                16,
+                kernel=kernel,
+                momentum=form,
+                vel=swirl(),
+                jitter=0.1,
+                tolerance=tolerance,
+                **kw,
+            )
+            f[form] = core.acceleration(model=model, state=state)
+        np.testing.assert_allclose(f["3.7"][0], f["3.6"][0], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(f["3.7"][1], f["3.6"][1], rtol=0, atol=1e-14)
