@@ -1114,6 +1114,36 @@ def _remesh(sc, dt, steps, conditioning, loops):
     return every, masses
 
 
+def _predicted(sc, fields, kernel, masses, spacing, dt, steps, vectors, spectral):
+    """The plan's ``accuracy.predicted_error`` (:func:`.predict.predict`); None where the
+    scene's numbers overflow the estimate (a prediction never refuses a run)."""
+    try:
+        with np.errstate(all="ignore"):
+            spectrum = predict.Spectrum(
+                fields, sc.domain.Lx, sc.domain.Ly, sc.physics.c0, sc.physics.f0
+            )
+            out = predict.predict(
+                spectrum,
+                kernel,
+                masses=masses,
+                spacing=spacing,
+                dt=dt,
+                steps=steps,
+                scheme=sc.time.scheme,
+                disorder=predict.alias_ripple(kernel, *vectors) + kernel.truncation,
+                precision=sc.precision,
+                sums_tolerance=None if spectral is None else spectral.eps,
+            )
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return None
+    if out is None:
+        return None
+    numbers = [out["depth"]["total"], *out["depth"]["terms"].values(), out["mixing"]]
+    if out["velocity"]:
+        numbers += [out["velocity"]["total"], *out["velocity"]["terms"].values()]
+    return out if all(math.isfinite(x) for x in numbers) else None
+
+
 def _left_out(sc, masses, loops):
     """What the scene does not ask for, which the run does not compute."""
     out = []
@@ -1246,7 +1276,6 @@ def _make_plan(scenario, params, force=False):
         sc, "the composition's time error is estimated", (dt_from, "time.scheme", "initial")
     ):
         time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
-        spectrum = predict.Spectrum(fields, Lx, Ly, sc.physics.c0, sc.physics.f0)
     with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
         # (an expression that jumps at the edges has no feature length but the jump's)
         periodicity = _periodicity(sc, depth_of, velocity_of)
@@ -1277,20 +1306,7 @@ def _make_plan(scenario, params, force=False):
             kernel, p.lattice, spacing, **summing
         )
     efoldings = lattice_rate * int(steps) * dt
-    alias = predict.alias_ripple(kernel, a1, a2)
-    with _numbers(sc, "the run's error is predicted", ("initial", "kernel", "time")):
-        predicted = predict.predict(
-            spectrum,
-            kernel,
-            masses=masses,
-            spacing=spacing,
-            dt=dt,
-            steps=int(steps),
-            scheme=sc.time.scheme,
-            disorder=alias + kernel.truncation,
-            precision=sc.precision,
-            sums_tolerance=None if spectral is None else spectral.eps,
-        )
+    predicted = _predicted(sc, fields, kernel, masses, spacing, dt, int(steps), (a1, a2), spectral)
     warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:
         warnings.append(
