@@ -658,79 +658,30 @@ def _periodicity(sc, depth, velocity):
     return out
 
 
-#: shells of |k| on which the time error's wave numbers are gathered
-TIME_ERROR_BINS = 256
-
-
-def _time_error(sc, kernel, fields, dt, steps, spacing):
+def _time_error(sc, kernel, spec, dt, steps, spacing):
     """The composition's expected error of the depth anomaly at the end, by linear wave
     theory: the inertia-gravity waves of the flow (the initial state's own, and those its
     nonlinear tendency excites: the tendency's part off the steady vortical mode, over the
     wave's frequency), mis-stepped at each wave number by
     :func:`core.step_error`, ``steps`` times; a relative L2 norm of the anomaly.
-    None where the depth is uniform. ``spacing``: the particles' mean spacing."""
-    h, u, v = fields
-    Lx, Ly = sc.domain.Lx, sc.domain.Ly
-    n = h.shape[0]
-    H = float(np.mean(h))
-    f0, c0 = sc.physics.f0, sc.physics.c0
-    kx = 2.0 * math.pi * np.fft.fftfreq(n, Lx / n)[None, :]
-    ky = 2.0 * math.pi * np.fft.fftfreq(n, Ly / n)[:, None]
-    k2 = kx * kx + ky * ky
-
-    def dx(a):
-        return np.real(np.fft.ifft2(1j * kx * np.fft.fft2(a)))
-
-    def dy(a):
-        return np.real(np.fft.ifft2(1j * ky * np.fft.fft2(a)))
-
-    hh = np.fft.fft2(h - H)
-    norm = float(np.sum(np.abs(hh) ** 2))
+    None where the depth is uniform. ``spec``: the initial :class:`.predict.Spectrum`;
+    ``spacing``: the particles' mean spacing."""
+    norm = spec.norm_h**2
     if not norm > 0.0:
         return None
-    state = np.stack([hh, np.fft.fft2(u), np.fft.fft2(v)])
-    tend = np.stack(
-        [
-            np.fft.fft2(-(dx(h * u) + dy(h * v))),
-            np.fft.fft2(-(u * dx(u) + v * dy(u)) + f0 * v - c0 * dx(h)),
-            np.fft.fft2(-(u * dx(v) + v * dy(v)) - f0 * u - c0 * dy(h)),
-        ]
-    )
-    # the steady (vortical) mode of the linear equations at each k, and the energy inner
-    # product in which the modes are orthogonal: c0 h h* + H (u u* + v v*)
-    g = np.stack(
-        [np.full_like(hh, f0), -1j * c0 * ky * np.ones_like(hh), 1j * c0 * kx * np.ones_like(hh)]
-    )
-    weight = np.array([c0, H, H])[:, None, None]
-    gg = np.sum(weight * np.abs(g) ** 2, axis=0)
-
-    def off_mode(a):
-        """The depth-equivalent amplitude of a's part off the vortical mode: the square
-        root of its energy over c0 (the depth of a wave with that energy)."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            c = np.where(gg > 0, np.sum(weight * a * np.conj(g), axis=0) / gg, 0.0)
-        off = a - c[None] * g
-        return np.sqrt(np.sum(weight * np.abs(off) ** 2, axis=0) / c0)
-
-    omega = np.sqrt(f0 * f0 + c0 * H * k2)
+    omega = spec.omega()
     with np.errstate(divide="ignore", invalid="ignore"):
-        excited = np.where(omega > 0, off_mode(tend) / omega, 0.0)
-    amp = off_mode(state) + excited
+        excited = np.where(omega > 0, spec.split(spec.tendency(spec.h))[1] / omega, 0.0)
+    amp = spec.wave + excited
     amp[0, 0] = 0.0
-    keep = amp**2 > 1e-30 * norm
-    if not keep.any():
+    # the step's error depends on |k| alone: shells of |k| (merged beyond 2 pi / spacing,
+    # which the particles miss)
+    centre, total = predict.shells(spec.k, amp**2, 2.0 * math.pi / spacing, floor=1e-30 * norm)
+    if not centre.size:
         return 0.0
-    # the step's error depends on |k| alone: TIME_ERROR_BINS shells of |k| at their
-    # power-weighted mean |k| (merged beyond 2 pi / spacing, which the particles miss)
-    k, power = np.minimum(np.sqrt(k2[keep]), 2.0 * math.pi / spacing), amp[keep] ** 2
-    edges = np.linspace(0.0, float(k.max()) * (1.0 + 1e-12), TIME_ERROR_BINS + 1)
-    shell = np.clip(np.searchsorted(edges, k, side="right") - 1, 0, TIME_ERROR_BINS - 1)
-    total = np.bincount(shell, power, TIME_ERROR_BINS)
-    full = total > 0
-    centre = np.bincount(shell, power * k, TIME_ERROR_BINS)[full] / total[full]
-    err = core.step_error(kernel, centre, c0, H, f0, dt, sc.time.scheme)
+    err = core.step_error(kernel, centre, sc.physics.c0, spec.H, sc.physics.f0, dt, sc.time.scheme)
     growth = np.minimum(steps * err, 2.0)
-    return float(math.sqrt(np.sum(total[full] * growth**2) / norm))
+    return float(math.sqrt(np.sum(total * growth**2) / norm))
 
 
 def _instability_message(sc, dt, est, modes):
@@ -1114,14 +1065,11 @@ def _remesh(sc, dt, steps, conditioning, loops):
     return every, masses
 
 
-def _predicted(sc, fields, kernel, masses, spacing, dt, steps, vectors, spectral):
+def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectral):
     """The plan's ``accuracy.predicted_error`` (:func:`.predict.predict`); None where the
     scene's numbers overflow the estimate (a prediction never refuses a run)."""
     try:
         with np.errstate(all="ignore"):
-            spectrum = predict.Spectrum(
-                fields, sc.domain.Lx, sc.domain.Ly, sc.physics.c0, sc.physics.f0
-            )
             out = predict.predict(
                 spectrum,
                 kernel,
@@ -1275,7 +1223,9 @@ def _make_plan(scenario, params, force=False):
     with _numbers(
         sc, "the composition's time error is estimated", (dt_from, "time.scheme", "initial")
     ):
-        time_error = _time_error(sc, kernel, fields, dt, int(steps), spacing)
+        with np.errstate(all="ignore"):
+            spectrum = predict.Spectrum(fields, Lx, Ly, sc.physics.c0, sc.physics.f0)
+        time_error = _time_error(sc, kernel, spectrum, dt, int(steps), spacing)
     with _numbers(sc, "the flow's scales are measured", ("initial", "physics", "domain")):
         # (an expression that jumps at the edges has no feature length but the jump's)
         periodicity = _periodicity(sc, depth_of, velocity_of)
@@ -1306,7 +1256,9 @@ def _make_plan(scenario, params, force=False):
             kernel, p.lattice, spacing, **summing
         )
     efoldings = lattice_rate * int(steps) * dt
-    predicted = _predicted(sc, fields, kernel, masses, spacing, dt, int(steps), (a1, a2), spectral)
+    predicted = _predicted(
+        sc, spectrum, kernel, masses, spacing, dt, int(steps), (a1, a2), spectral
+    )
     warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:
         warnings.append(

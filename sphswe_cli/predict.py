@@ -80,8 +80,9 @@ class Spectrum:
         #: the restoring force on a displaced particle: c0 times the depth's largest
         #: curvature (half its Laplacian)
         self.stiffness = 0.5 * c0 * float(np.max(np.abs(self.dx(self.dx(h)) + self.dy(self.dy(h)))))
-        vortical, wave = self.split(self.state)
-        ev, ew = float(np.sum(vortical**2)), float(np.sum(wave**2))
+        #: the initial state's depth-equivalent amplitudes in the two modes (:meth:`split`)
+        self.vortical, self.wave = self.split(self.state)
+        ev, ew = float(np.sum(self.vortical**2)), float(np.sum(self.wave**2))
         #: the energy fraction of the flow in its steady (vortical) mode
         self.balanced = ev / (ev + ew) if ev + ew > 0 else 0.0
 
@@ -117,11 +118,10 @@ class Spectrum:
     def excursion(self, T):
         """How long the flow carries a particle one way over ``T``: ``T`` for its steady
         part, ``1 / omega`` (at most ``T``) for its waves, weighted by their energies."""
-        vortical, wave = self.split(self.state)
-        ev, ew = float(np.sum(vortical**2)), float(np.sum(wave**2))
+        ev, ew = float(np.sum(self.vortical**2)), float(np.sum(self.wave**2))
         if not ev + ew > 0:
             return 0.0
-        omega = float(np.sum(wave**2 * self.omega()) / ew) if ew > 0 else 0.0
+        omega = float(np.sum(self.wave**2 * self.omega()) / ew) if ew > 0 else 0.0
         back = min(T, 1.0 / omega) if omega > 0 else T
         return (ev * T + ew * back) / (ev + ew)
 
@@ -158,10 +158,13 @@ def _waves(spec, tend):
     return amp
 
 
-def _shells(k, power, kmax):
+def shells(k, power, kmax, floor=None):
     """``(centre, power)`` of :data:`SHELLS` shells of ``|k|`` (at their power-weighted mean
-    ``|k|``) holding ``power``, wave numbers beyond ``kmax`` merged at ``kmax``."""
-    keep = power > 1e-30 * max(float(np.sum(power)), 1e-300)
+    ``|k|``) holding ``power`` (entries at or below ``floor``, by default 1e-30 of the
+    total, left out), wave numbers beyond ``kmax`` merged at ``kmax``."""
+    if floor is None:
+        floor = 1e-30 * max(float(np.sum(power)), 1e-300)
+    keep = power > floor
     if not keep.any():
         return np.zeros(0), np.zeros(0)
     k, power = np.minimum(k[keep], kmax), power[keep]
@@ -235,7 +238,7 @@ def predict(
     amp = _waves(spec, tend)
     shift = np.minimum(np.abs(spec.omega(w) - omega) * T, CAP)
     terms["dispersion"] = PHASES * _rel(amp * shift, norm)
-    centre, power = _shells(spec.k, amp**2, kmax)
+    centre, power = shells(spec.k, amp**2, kmax)
     if centre.size:
         err = core.step_error(kernel, centre, spec.c0, spec.H, spec.f0, dt, scheme)
         terms["time"] = PHASES * _rel(np.sqrt(power) * np.minimum(steps * err, CAP), norm)

@@ -2,12 +2,10 @@
 
 import json
 import pathlib
-import subprocess
-import sys
 
 import pytest
 
-from tests.helpers import cli
+from tests.helpers import cli, cli_subprocess
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 VORTEX = ROOT / "experiments" / "tradeoff" / "vortex.yaml"
@@ -109,21 +107,8 @@ def test_a_sweep_chooses_each_runs_settings_from_its_target(tmp_path):
         'name: "t={accuracy.target_error}"\n'
         'set: ["time.t_end=0.4", "particles.count=null", "output.trajectories=false"]\n'
     )
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "sphswe_cli.cli",
-            "sweep",
-            tmp_path / "sweep.yaml",
-            "-o",
-            tmp_path / "out",
-            "--workers",
-            "2",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
+    res = cli_subprocess(
+        "sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out", "--workers", "2", timeout=600
     )
     assert res.returncode == 0, res.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
