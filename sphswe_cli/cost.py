@@ -8,8 +8,9 @@ A step costs its scheme's force evaluations, each of them:
   spreading to and from the grid, whose width grows with the digits asked, and the FFTs);
 
 at the thread count the run will use (1, or 2 and more), float32 faster by the measured
-factor. ``benchmarks/bench_core.py`` fits the constants (:func:`fit`) to its own
-measurements and writes them to ``cost_model.json`` beside this module.
+factor; a remesh costs one force evaluation's sums (two when corrected).
+``benchmarks/bench_core.py`` fits the constants (:func:`fit`) to its own measurements and
+writes them to ``cost_model.json`` beside this module.
 """
 
 import json
@@ -44,7 +45,12 @@ def seconds(plan, scheme_forces, threads, precision="float64", constants=None):
     step = scheme_forces * force
     if precision == "float32":
         step /= c["float32_speedup"]
-    return plan.steps * step
+    total = plan.steps * step
+    if plan.remesh_every:  # a remesh sums the old particles' fields at the sites, and a
+        # corrected one the new particles' own (measured: 0.2 to 1 step's cost each)
+        sums = 2 if plan.remesh_masses == "corrected" else 1
+        total += plan.steps // plan.remesh_every * sums * force
+    return total
 
 
 def fit(results):

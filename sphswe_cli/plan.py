@@ -1065,7 +1065,7 @@ def _remesh(sc, dt, steps, conditioning, loops):
     return every, masses
 
 
-def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectral):
+def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectral, remesh):
     """The plan's ``accuracy.predicted_error`` (:func:`.predict.predict`); None where the
     scene's numbers overflow the estimate (a prediction never refuses a run)."""
     try:
@@ -1081,6 +1081,7 @@ def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectr
                 disorder=predict.alias_ripple(kernel, *vectors) + kernel.truncation,
                 precision=sc.precision,
                 sums_tolerance=None if spectral is None else spectral.eps,
+                remesh=remesh,
             )
     except (ArithmeticError, ValueError, np.linalg.LinAlgError):
         return None
@@ -1257,7 +1258,16 @@ def _make_plan(scenario, params, force=False):
         )
     efoldings = lattice_rate * int(steps) * dt
     predicted = _predicted(
-        sc, spectrum, kernel, masses, spacing, dt, int(steps), (a1, a2), spectral
+        sc,
+        spectrum,
+        kernel,
+        masses,
+        spacing,
+        dt,
+        int(steps),
+        (a1, a2),
+        spectral,
+        None if remesh_every is None else (remesh_every, remesh_masses),
     )
     warnings = forced + scale_warnings
     if efoldings > LATTICE_EFOLDINGS_WARNING:

@@ -13,6 +13,9 @@ are independent and add in quadrature. docs/model.md §12 derives each:
   flow's distance from the composition's own balance;
 * ``disorder``: the kernel's lattice ripple and cut-off, sampled as noise by the
   particles the flow moves off the lattice: a law fitted once on measurements;
+* ``remesh``: what the remeshes of a remeshed run smooth: the kernel's bias once per remesh
+  with lattice masses, squared with corrected ones, nothing with interpolated ones (a
+  remeshed run's disorder and mixing are counted over the time between remeshes only);
 * ``sums``: the sums' own floor: the spectral sums' tolerance, or float64's rounding;
 * ``float32``: the rounding floor of single precision.
 """
@@ -39,7 +42,7 @@ FLOAT32_STEPS_POWER = 0.25
 #: a phase error e on a standing wave leaves |cos(wt) - cos(wt + e)|, whose mean square
 #: over the waves' phases is e^2 / 2
 PHASES = math.sqrt(0.5)
-TERMS = ("kernel", "dispersion", "time", "disorder", "sums", "float32")
+TERMS = ("kernel", "dispersion", "time", "disorder", "remesh", "sums", "float32")
 #: above this mixing index (:meth:`Spectrum.mixing`) the flow disorders its particles within
 #: the run, and the noise that makes is not in the prediction (docs/model.md §12)
 MIXING_CAVEAT = 0.25
@@ -48,6 +51,10 @@ MIXING_CAVEAT = 0.25
 SUMS_RMS = 0.1
 #: float64's rounding, relative, per sqrt(step), on the mean depth
 FLOAT64_ROUNDING = 2.0**-52
+#: the power of the kernel's bias ``1 - What`` that one remesh leaves on the depth, by how
+#: it makes its masses (:mod:`.remesh`): lattice masses smooth once more, the Richardson
+#: step squares that, interpolated masses are the depth at every site
+REMESH_BIAS_POWER = {"lattice": 1, "corrected": 2, "interpolate": None}
 
 
 def _grid(shape, Lx, Ly):
@@ -194,7 +201,18 @@ def alias_ripple(kernel, a1, a2, images=8):
 
 
 def predict(
-    spec, kernel, *, masses, spacing, dt, steps, scheme, disorder, precision, sums_tolerance=None
+    spec,
+    kernel,
+    *,
+    masses,
+    spacing,
+    dt,
+    steps,
+    scheme,
+    disorder,
+    precision,
+    sums_tolerance=None,
+    remesh=None,
 ):
     """The predicted error: ``{"depth": {"total", "terms"}, "velocity": {...}}``; None for
     a uniform initial depth, whose anomaly no error can be relative to.
@@ -203,7 +221,8 @@ def predict(
     ``spacing``: the particles' mean spacing; ``disorder``: the lattice's depth ripple
     (:func:`alias_ripple`) and the kernel's truncation, relative to the mean depth;
     ``precision``: ``float64`` or ``float32``; ``sums_tolerance``: the spectral sums'
-    relative accuracy (the NUFFTs' tolerance; None for direct sums).
+    relative accuracy (the NUFFTs' tolerance; None for direct sums); ``remesh``: ``(steps
+    between remeshes, masses)`` of a remeshed run, or None.
     """
     if not spec.norm_h > 0:
         return None
@@ -245,7 +264,16 @@ def predict(
     # the balanced part of the flow, off the scheme's own balance (docs/model.md §12)
     imbalance = core.balance_error(scheme, spec.f0, spec.stiffness, dt)
     terms["time"] = math.hypot(terms["time"], spec.balanced * imbalance)
-    moved = min(spec.speed * spec.excursion(T) / spacing, 1.0)
+    # a remesh puts the particles back on their lattice: what disorders them is the flow
+    # between two remeshes
+    fresh = T if remesh is None else min(T, dt * remesh[0])
+    if remesh is not None:
+        power = REMESH_BIAS_POWER[remesh[1]]
+        if power is not None:
+            count = steps // remesh[0]
+            bias = np.minimum(count * np.abs(1.0 - w) ** power, CAP) * np.abs(hh)
+            terms["remesh"] = _rel(bias, norm)
+    moved = min(spec.speed * spec.excursion(fresh) / spacing, 1.0)
     rms = norm / spec.k.size / spec.H  # the anomaly's rms over the mean depth
     terms["disorder"] = min(DISORDER_SCALE * disorder * moved / rms, DISORDER_SATURATION)
     relative = spec.H * spec.k.size / norm  # the mean depth over the anomaly's rms
@@ -263,12 +291,13 @@ def predict(
     def total(t):
         return min(math.sqrt(sum(x * x for x in t.values())), CAP)
 
-    mixing = spec.mixing(T)
+    mixing = spec.mixing(fresh)
     caveats = []
     if mixing > MIXING_CAVEAT:
+        within = "the run" if remesh is None else "the time between remeshes"
         caveats.append(
-            f"the flow advects its own vorticity fast enough to mix its particles within the "
-            f"run (mixing index {mixing:.2g}, above {MIXING_CAVEAT:g}): the particle noise "
+            f"the flow advects its own vorticity fast enough to mix its particles within "
+            f"{within} (mixing index {mixing:.2g}, above {MIXING_CAVEAT:g}): the particle noise "
             "that makes is not in this prediction (diagnostics.quality's u_U_rms_rel measures "
             "it during the run)"
         )

@@ -4,15 +4,18 @@ The search plans candidate settings (nothing is built): the particle count on a 
 doublings, a few kernels, two compositions, two CFL numbers, then single precision for the
 winner. For each combination of the others, the smallest count whose predicted depth error
 (:mod:`.predict`) meets the target is found by bisection (the error falls with the count);
-each is priced by :mod:`.cost`. Keys the scenario sets are not searched. The winner's keys
-are written into the scenario, and ``accuracy.choice`` records what was chosen, its
+each is priced by :mod:`.cost`. Keys the scenario sets are not searched. A flow that mixes
+its particles within the run (:data:`.predict.MIXING_CAVEAT`), whose particle noise the
+prediction does not hold, is remeshed often enough that it does not between remeshes
+(every candidate alike; trajectories.nc is then off, as a remesh requires). The winner's
+keys are written into the scenario, and ``accuracy.choice`` records what was chosen, its
 predicted error and cost, and the runner-up.
 """
 
 import itertools
 import os
 
-from . import core, cost
+from . import core, cost, predict
 from .errors import InputError
 from .plan import _physical_memory, make_plan
 from .scenario.schema import Time
@@ -37,6 +40,11 @@ SCHEMES = (Time.model_fields["scheme"].default, "verlet")
 CFLS = (0.25, 0.125)
 #: the tightest spectral tolerance the search sets (the schema's least)
 TOLERANCE_MIN = 1e-14
+#: the mixing index between two remeshes the search aims at, where a flow mixes its
+#: particles within the run: half the index above which the prediction says it would (on
+#: the random balanced preset, 16,384 particles, remeshes at mixing 0.12 and 0.23 measure
+#: 1.4 and 1.5 times the noise-free prediction; at 0.46, 2.8 times)
+REMESH_MIXING = predict.MIXING_CAVEAT / 2
 
 
 def _given(section):
@@ -73,6 +81,43 @@ def _candidate(sc, kernel, scheme, cfl, precision, count):
     if precision is not None:
         update["precision"] = precision
     return sc.model_copy(update=update)
+
+
+def _remeshed(sc, every_time):
+    """``sc`` remeshed every ``every_time`` (trajectories.nc off, which a remesh requires)."""
+    return sc.model_copy(
+        update={
+            "remesh": sc.remesh.model_copy(update={"every_time": every_time, "every_steps": None}),
+            "output": sc.output.model_copy(update={"trajectories": False}),
+        }
+    )
+
+
+def _remesh_time(scenario, params, counts):
+    """``(model time between remeshes, the run's mixing index, the index between
+    remeshes)`` that every candidate gets, or None: where the flow does not mix its
+    particles within the run, where the scenario sets a remesh cadence itself, or where
+    the run cannot be remeshed (a chain of particles among its loops)."""
+    if {"every_time", "every_steps"} & _given(scenario.remesh):
+        return None
+    probe = _candidate(scenario, None, None, None, None, counts[0])
+    try:
+        plan = make_plan(probe, params)
+    except InputError:
+        return None
+    pred = plan.accuracy.predicted_error
+    if pred is None or not pred["mixing"] > predict.MIXING_CAVEAT:
+        return None
+    every = plan.dt * plan.steps * REMESH_MIXING / pred["mixing"]
+    for _ in range(8):  # the excursion of the waves is not linear in time: check it
+        try:
+            between = make_plan(_remeshed(probe, every), params).accuracy.predicted_error
+        except InputError:
+            return None
+        if between is not None and between["mixing"] <= REMESH_MIXING * 1.05:
+            return every, pred["mixing"], between["mixing"]
+        every /= 2
+    return None
 
 
 def _price(sc, params, cap, target=None):
@@ -139,6 +184,9 @@ def _settings(sc):
         "time.scheme": sc.time.scheme,
         "time.cfl": sc.time.cfl,
         "precision": sc.precision,
+        "remesh.every_time": sc.remesh.every_time,
+        # (shown where a remesh turned it off)
+        "output.trajectories": None if sc.output.trajectories else False,
     }
 
 
@@ -167,11 +215,13 @@ def settle(scenario, params):
     schemes = (None,) if "scheme" in _given(t) else SCHEMES
     cfls = (None,) if {"dt", "cfl"} & _given(t) else CFLS
     fixed_precision = "precision" in _given(scenario)
+    remesh = _remesh_time(scenario, params, counts)
+    base = scenario if remesh is None else _remeshed(scenario, remesh[0])
     found, reachable = [], []
     for (kernel, _label), scheme, cfl in itertools.product(kernels, schemes, cfls):
 
         def price(count, kernel=kernel, scheme=scheme, cfl=cfl):
-            sc = _candidate(scenario, kernel, scheme, cfl, None, count)
+            sc = _candidate(base, kernel, scheme, cfl, None, count)
             return _price(sc, params, cap, None if kernel is None else target)
 
         best, low = _smallest(price, counts, target)
@@ -210,6 +260,11 @@ def settle(scenario, params):
         # (what the prediction leaves out for this scene: the chosen run may miss the target)
         "caveats": list(found[0][0].accuracy.predicted_error["caveats"]),
         "candidates": len(found),
+        # (why every candidate is remeshed: the mixing index over the run and between
+        # remeshes; None where they are not)
+        "remesh": None
+        if remesh is None
+        else {"every_time": remesh[0], "mixing_run": remesh[1], "mixing_between": remesh[2]},
     }
     return chosen.model_copy(update={"accuracy": acc.model_copy(update={"choice": choice})})
 
@@ -225,4 +280,5 @@ def _fixed(sc):
     out += [f"time.{k}" for k in ("scheme", "cfl", "dt") if k in _given(sc.time)]
     if "precision" in _given(sc):
         out.append("precision")
+    out += [f"remesh.{k}" for k in sorted(_given(sc.remesh))]
     return out

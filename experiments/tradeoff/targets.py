@@ -47,6 +47,10 @@ FRONT = (
     ("gauss-w1.5-direct", ["kernel.type=gaussian"]),
     ("default-verlet", ["time.scheme=verlet"]),
 )
+#: scenes that mix their particles within the run: the front remeshed too, every 0.25 (about
+#: what the search chooses for the random balanced flow)
+REMESHED = {"random"}
+REMESH = ["remesh.every_time=0.25", "output.trajectories=false"]
 COUNTS = (4096, 16384, 65536)
 #: front points skipped: too slow for what they would show
 SKIP = {("gauss-w1.5-direct", 65536), ("default-verlet", 65536), ("o4-w2", 65536)}
@@ -61,6 +65,8 @@ KEYS = (
     "time.scheme",
     "time.cfl",
     "precision",
+    "remesh.every_time",
+    "output.trajectories",
 )
 
 
@@ -116,9 +122,12 @@ def main(argv=None):
         d.mkdir(parents=True, exist_ok=True)
         base = extra + [f"time.t_end={T!r}", "time.steps=null"]
         points = []
-        for name, items in FRONT:
+        front = list(FRONT)
+        if scene in REMESHED:
+            front += [(f"{n}-remesh", items + REMESH) for n, items in FRONT]
+        for name, items in front:
             for n in COUNTS:
-                if (name, n) in SKIP:
+                if (name.removesuffix("-remesh"), n) in SKIP:
                     continue
                 run = f"{name}-n{n}"
                 print(f"targets: {scene} {run}", file=sys.stderr, flush=True)
@@ -200,7 +209,8 @@ def main(argv=None):
             + ", ".join(n for n, _ in FRONT)
             + " at "
             + ", ".join(f"{n:,}" for n in COUNTS)
-            + " particles, and the chosen runs themselves.",
+            + " particles (the random balanced flow's also remeshed every 0.25: "
+            "`-remesh`), and the chosen runs themselves.",
             "",
             END,
         ]

@@ -149,6 +149,13 @@ def announce_choice(scenario):
     lines = [f"accuracy.target_error={choice['target_error']:g}: chose {what(choice['chosen'])}"]
     if choice.get("runner_up"):
         lines.append(f"runner-up: {what(choice['runner_up'])}")
+    r = choice.get("remesh")
+    if r:
+        lines.append(
+            f"remeshed every {r['every_time']:.3g} (the flow's mixing index is "
+            f"{r['mixing_run']:.2g} over the run, {r['mixing_between']:.2g} between remeshes; "
+            "trajectories.nc is off, as a remesh requires)"
+        )
     lines += [f"caveat: {c}" for c in choice.get("caveats") or ()]
     for line in lines:
         click.echo(f"sphswe: {line}", err=True)

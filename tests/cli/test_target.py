@@ -120,3 +120,55 @@ def test_a_sweep_chooses_each_runs_settings_from_its_target(tmp_path):
         assert (
             run["scenario"]["particles"]["count"] == choice["chosen"]["settings"]["particles.count"]
         )
+
+
+RANDOM = ROOT / "experiments" / "random_balanced.yaml"
+
+
+def remesh_time(path, *sets):
+    from sphswe_cli import target
+    from sphswe_cli.scenario.resolve import load
+
+    sc, params, _ = load(path, list(sets))
+    return target._remesh_time(sc, params, target.COUNTS)
+
+
+def test_a_flow_that_mixes_its_particles_is_remeshed_and_a_steady_one_is_not():
+    from sphswe_cli import predict, target
+
+    run = ["time.t_end=2.0", "time.steps=null"]
+    every, mixing_run, mixing_between = remesh_time(RANDOM, *run)
+    assert mixing_run > predict.MIXING_CAVEAT
+    assert mixing_between <= target.REMESH_MIXING * 1.05
+    assert every < 2.0 * target.REMESH_MIXING / mixing_run * 1.01
+    # the steady vortex does not mix; a cadence the user sets is theirs; a chain of
+    # particles cannot be remeshed
+    assert remesh_time(VORTEX, "time.t_end=0.3", "time.steps=null") is None
+    assert remesh_time(RANDOM, *run, "remesh.every_time=0.5", "output.trajectories=false") is None
+    chain = "loops=[{kind: particles, shape: circle, radius: 0.2}]"
+    assert remesh_time(RANDOM, *run, chain) is None
+
+
+@pytest.mark.slow  # (a search of about 40 plans: 20 s)
+def test_the_chosen_run_of_a_mixing_flow_is_remeshed():
+    r = cli(
+        "validate",
+        RANDOM,
+        *SCENE[:2],
+        "--set",
+        "time.t_end=2",
+        "--set",
+        "time.steps=null",
+        "--target-error",
+        "1e-3",
+        "--json",
+    )
+    assert r.exit_code == 0, r.stderr
+    doc = json.loads(r.stdout)
+    c = doc["scenario"]["accuracy"]["choice"]
+    assert c["remesh"]["every_time"] == doc["scenario"]["remesh"]["every_time"]
+    assert doc["scenario"]["output"]["trajectories"] is False
+    assert doc["plan"]["remesh_every"] is not None
+    assert c["chosen"]["settings"]["remesh.every_time"] == c["remesh"]["every_time"]
+    assert not c["caveats"]  # the noise between remeshes is within the prediction's reach
+    assert "remeshed every" in r.stderr

@@ -141,3 +141,35 @@ def test_no_prediction_without_an_anomaly_to_be_relative_to():
     )
     at_rest = plan_of({"initial.depth": "1 + 0.01*cos(2*pi*x)"}).accuracy.predicted_error
     assert at_rest["depth"]["total"] > 0 and at_rest["velocity"] is None
+
+
+def test_a_remesh_resets_the_mixing_and_smooths_by_its_masses():
+    # the random balanced flow mixes its particles within 2 time units (index about 0.9)
+    flow = {
+        "initial.preset": "random_balanced",
+        "physics.f0": 1.0,
+        "time.steps": None,
+        "time.t_end": 2.0,
+        "kernel.type": "periodic_gaussian",
+        "kernel.order": 2,
+    }
+    plain = plan_of(flow).accuracy.predicted_error
+    assert plain["mixing"] > predict.MIXING_CAVEAT and plain["caveats"]
+    assert plain["depth"]["terms"]["remesh"] == 0.0
+    by = {}
+    for masses in ("lattice", "corrected", "interpolate"):
+        plan = plan_of({**flow, "remesh.every_time": 0.25, "remesh.masses": masses})
+        by[masses] = plan.accuracy.predicted_error
+        # the particles are put back on the lattice: what mixes them is a remesh interval
+        dt = plan.dt * plan.remesh_every
+        assert by[masses]["mixing"] == pytest.approx(
+            plain["mixing"] * dt / (plan.dt * plan.steps), rel=0.05
+        )
+        assert not by[masses]["caveats"]
+    # lattice masses smooth the depth by 1 - What per remesh, corrected ones by its square
+    lattice, corrected = (by[m]["depth"]["terms"]["remesh"] for m in ("lattice", "corrected"))
+    assert lattice > 10 * corrected > 0
+    assert by["interpolate"]["depth"]["terms"]["remesh"] == 0.0
+    # more remeshes, more smoothing
+    often = plan_of({**flow, "remesh.every_time": 0.125, "remesh.masses": "lattice"})
+    assert terms(often)["remesh"] == pytest.approx(2 * lattice, rel=0.2)
