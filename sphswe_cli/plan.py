@@ -1082,6 +1082,7 @@ def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectr
                 precision=sc.precision,
                 sums_tolerance=None if spectral is None else spectral.eps,
                 remesh=remesh,
+                vectors=vectors,
             )
     except (ArithmeticError, ValueError, np.linalg.LinAlgError):
         return None

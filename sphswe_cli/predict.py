@@ -35,6 +35,9 @@ CAP = 2.0
 #: ``SATURATION`` (the error of a field as large as the signal and unrelated to it)
 DISORDER_SCALE = 0.6
 DISORDER_SATURATION = 1.2
+#: ... and at most ``(strain / DISORDER_STRAIN) ** 2``: a lattice the flow does not deform
+#: samples no ripple (the vortex of `make tradeoff` strains by 0.27, a linear wave by 1e-5)
+DISORDER_STRAIN = 0.1
 #: the float32 floor, fitted on `make precision` (the demo's vortex, 145 and 1155 steps):
 #: ``SCALE * 2**-24 * steps ** POWER`` of the mean depth, over the anomaly's rms
 FLOAT32_SCALE = 16.0
@@ -51,6 +54,11 @@ MIXING_CAVEAT = 0.25
 SUMS_RMS = 0.1
 #: float64's rounding, relative, per sqrt(step), on the mean depth
 FLOAT64_ROUNDING = 2.0**-52
+#: the dispersion term takes the lattice's own frequency (:func:`lattice_frequency`) at
+#: this many of the strongest waves, down to this fraction of the strongest; the rest the
+#: continuum's
+LATTICE_WAVES = 512
+LATTICE_WAVES_FLOOR = 1e-6
 #: the power of the kernel's bias ``1 - What`` that one remesh leaves on the depth, by how
 #: it makes its masses (:mod:`.remesh`): lattice masses smooth once more, the Richardson
 #: step squares that, interpolated masses are the depth at every site
@@ -84,6 +92,10 @@ class Spectrum:
         self._weight = np.array([c0, self.H, self.H])[:, None, None]
         self._gg = np.sum(self._weight * np.abs(self._g) ** 2, axis=0)
         self.speed = float(np.max(np.hypot(u, v)))
+        #: the largest rate of deformation (the velocity gradient's symmetric part, its
+        #: Frobenius norm): what moves neighbours relative to one another
+        ux, uy, vx, vy = self.dx(u), self.dy(u), self.dx(v), self.dy(v)
+        self.deformation = float(np.max(np.sqrt(ux**2 + vy**2 + 0.5 * (uy + vx) ** 2)))
         #: the restoring force on a displaced particle: c0 times the depth's largest
         #: curvature (half its Laplacian)
         self.stiffness = 0.5 * c0 * float(np.max(np.abs(self.dx(self.dx(h)) + self.dy(self.dy(h)))))
@@ -165,6 +177,26 @@ def _waves(spec, tend):
     return amp
 
 
+def lattice_frequency(spec, kernel, vectors, amp, kmax, omega):
+    """``omega`` with the SPH frequency of the lattice itself where the waves ``amp`` are
+    strongest: ``omega^2 = f0^2 + k.D(k).k / k^2`` from the lattice's dynamical matrix, the
+    continuum's ``c0 H k^2 What(k)`` plus the lattice's aliasing (which a compact kernel's
+    short support makes comparable to its bias)."""
+    flat = amp.ravel() * (spec.k.ravel() <= kmax)
+    if not np.any(flat > 0):
+        return omega
+    order = np.argsort(flat)[::-1][:LATTICE_WAVES]
+    order = order[flat[order] > LATTICE_WAVES_FLOOR * flat[order[0]]]
+    kv = np.column_stack([spec.kx.ravel()[order], spec.ky.ravel()[order]])
+    a1, a2 = (np.asarray(a, float) for a in vectors)
+    cell = abs(a1[0] * a2[1] - a1[1] * a2[0])
+    D = core.dynamical_matrix(kernel, a1, a2, kv, spec.c0 * spec.H * cell)
+    along = np.einsum("ki,kij,kj->k", kv, D, kv) / np.sum(kv * kv, axis=1)
+    out = omega.copy().ravel()
+    out[order] = np.sqrt(spec.f0**2 + np.maximum(along, 0.0))
+    return out.reshape(omega.shape)
+
+
 def shells(k, power, kmax, floor=None):
     """``(centre, power)`` of :data:`SHELLS` shells of ``|k|`` (at their power-weighted mean
     ``|k|``) holding ``power`` (entries at or below ``floor``, by default 1e-30 of the
@@ -213,6 +245,7 @@ def predict(
     precision,
     sums_tolerance=None,
     remesh=None,
+    vectors=None,
 ):
     """The predicted error: ``{"depth": {"total", "terms"}, "velocity": {...}}``; None for
     a uniform initial depth, whose anomaly no error can be relative to.
@@ -222,7 +255,8 @@ def predict(
     (:func:`alias_ripple`) and the kernel's truncation, relative to the mean depth;
     ``precision``: ``float64`` or ``float32``; ``sums_tolerance``: the spectral sums'
     relative accuracy (the NUFFTs' tolerance; None for direct sums); ``remesh``: ``(steps
-    between remeshes, masses)`` of a remeshed run, or None.
+    between remeshes, masses)`` of a remeshed run, or None; ``vectors``: the lattice's
+    primitive vectors, for its own wave frequencies (None: the continuum's).
     """
     if not spec.norm_h > 0:
         return None
@@ -255,7 +289,10 @@ def predict(
     terms["kernel"] = _rel(np.maximum(bias0, response), norm)
     # the waves at the SPH frequency: their phase error over the run
     amp = _waves(spec, tend)
-    shift = np.minimum(np.abs(spec.omega(w) - omega) * T, CAP)
+    omega_sph = spec.omega(w)
+    if vectors is not None:
+        omega_sph = lattice_frequency(spec, kernel, vectors, amp, kmax, omega_sph)
+    shift = np.minimum(np.abs(omega_sph - omega) * T, CAP)
     terms["dispersion"] = PHASES * _rel(amp * shift, norm)
     centre, power = shells(spec.k, amp**2, kmax)
     if centre.size:
@@ -273,7 +310,9 @@ def predict(
             count = steps // remesh[0]
             bias = np.minimum(count * np.abs(1.0 - w) ** power, CAP) * np.abs(hh)
             terms["remesh"] = _rel(bias, norm)
-    moved = min(spec.speed * spec.excursion(fresh) / spacing, 1.0)
+    # (a lattice the flow does not deform moves as a whole and samples no ripple)
+    strained = (spec.deformation * spec.excursion(fresh) / DISORDER_STRAIN) ** 2
+    moved = min(spec.speed * spec.excursion(fresh) / spacing, strained, 1.0)
     rms = norm / spec.k.size / spec.H  # the anomaly's rms over the mean depth
     terms["disorder"] = min(DISORDER_SCALE * disorder * moved / rms, DISORDER_SATURATION)
     relative = spec.H * spec.k.size / norm  # the mean depth over the anomaly's rms

@@ -73,7 +73,13 @@ from .model import (
     State,
 )
 from .neighbours import check_support
-from .stability import LatticeModes, StabilityEstimate, balance_error, step_error
+from .stability import (
+    LatticeModes,
+    StabilityEstimate,
+    balance_error,
+    dynamical_matrix,
+    step_error,
+)
 from .sums import ParticleSums
 from .transforms import fourier_reach
 
@@ -115,6 +121,7 @@ __all__ = [
     "Kernel",
     "step_error",
     "balance_error",
+    "dynamical_matrix",
     "LatticeModes",
     "LoopSet",
     "Model",

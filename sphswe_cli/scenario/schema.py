@@ -691,9 +691,10 @@ class Accuracy(Section):
         gt=0,
         lt=1,
         description="The depth anomaly's relative L2 error wanted at the end: the plan then "
-        "chooses the particle count, the kernel, the composition and its step, and the "
-        "precision (keys the scenario sets stay fixed) for the cheapest predicted run that "
-        "reaches it; null to run the settings as given.",
+        "chooses the particle count, the kernel, the composition and its step, the "
+        "precision, and for a flow that mixes its particles within the run a remesh cadence "
+        "(keys the scenario sets stay fixed) for the cheapest predicted run that reaches "
+        "it; null to run the settings as given.",
     )
     max_memory_gib: float | None = Field(
         None,

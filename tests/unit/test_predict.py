@@ -173,3 +173,36 @@ def test_a_remesh_resets_the_mixing_and_smooths_by_its_masses():
     # more remeshes, more smoothing
     often = plan_of({**flow, "remesh.every_time": 0.125, "remesh.masses": "lattice"})
     assert terms(often)["remesh"] == pytest.approx(2 * lattice, rel=0.2)
+
+
+WAVE = {
+    "initial.preset": "inertia_gravity_wave",
+    "initial.params": {"amplitude": 1e-5},
+    "physics.f0": 1.0,
+    "time.steps": None,
+    "time.t_end": 1.0,
+    "time.scheme": "verlet",
+    "particles.count": 16384,
+}
+
+
+def test_dispersion_is_the_lattices_own_and_a_linear_wave_samples_no_ripple():
+    c4 = plan_of({**WAVE, "kernel.type": "wendland_c4", "kernel.support": 5})
+    kernel = core.make_kernel(c4.kernel, c4.support, **c4.kernel_params)
+    k = 2 * math.pi
+    a1, a2 = core.lattice_vectors("hex", 1.0, 1.0, *c4.lattice_shape)
+    cell = abs(a1[0] * a2[1] - a1[1] * a2[0])
+    D = core.dynamical_matrix(kernel, a1, a2, np.array([[k, 0.0]]), cell)[0]
+    exact = math.sqrt(1.0 + k * k)
+    lattice = abs(math.sqrt(1.0 + D[0, 0]) - exact)
+    w = float(np.real(core.spectral.transform(kernel, np.array([k]))[0]))
+    continuum = abs(math.sqrt(1.0 + k * k * w) - exact)
+    # the C4's aliasing cancels most of its bias at this count: the measured error at t = 1
+    # is 0.0010 (make tradeoff), the lattice's phase error 0.0018, the continuum's 0.0049
+    assert lattice < 0.5 * continuum
+    t = terms(c4)
+    T = c4.dt * c4.steps
+    # (a travelling wave of the continuum's polarisation: about its phase error)
+    assert 0.5 * lattice * T < t["dispersion"] < 1.5 * lattice * T
+    # the wave carries its lattice without deforming it (a strain of 1e-5): no disorder
+    assert t["disorder"] < 0.1 * t["dispersion"]
