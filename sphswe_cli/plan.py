@@ -1078,11 +1078,11 @@ def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectr
                 dt=dt,
                 steps=steps,
                 scheme=sc.time.scheme,
-                disorder=predict.alias_ripple(kernel, *vectors) + kernel.truncation,
+                truncation=float(kernel.truncation),
+                vectors=vectors,
                 precision=sc.precision,
                 sums_tolerance=None if spectral is None else spectral.eps,
                 remesh=remesh,
-                vectors=vectors,
             )
     except (ArithmeticError, ValueError, np.linalg.LinAlgError):
         return None

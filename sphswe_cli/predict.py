@@ -11,8 +11,9 @@ are independent and add in quadrature. docs/model.md §12 derives each:
   ``omega^2 = f0^2 + c0 H k^2 What(k)`` instead of the exact one;
 * ``time``: the composition's error on those waves, step by step, and the balanced
   flow's distance from the composition's own balance;
-* ``disorder``: the kernel's lattice ripple and cut-off, sampled as noise by the
-  particles the flow moves off the lattice: a law fitted once on measurements;
+* ``disorder``: the kernel's lattice ripple (on the lattice as the flow's strain deforms it)
+  and cut-off, sampled as noise by the particles the flow moves off the lattice: a law
+  fitted once on measurements;
 * ``remesh``: what the remeshes of a remeshed run smooth: the kernel's bias once per remesh
   with lattice masses, squared with corrected ones, nothing with interpolated ones (a
   remeshed run's disorder and mixing are counted over the time between remeshes only);
@@ -59,6 +60,9 @@ FLOAT64_ROUNDING = 2.0**-52
 #: continuum's
 LATTICE_WAVES = 512
 LATTICE_WAVES_FLOOR = 1e-6
+#: the ripple of the strained lattice: the largest over this many orientations of the
+#: flow's shear relative to the lattice rows, in [0, pi)
+SHEAR_ANGLES = 12
 #: the power of the kernel's bias ``1 - What`` that one remesh leaves on the depth, by how
 #: it makes its masses (:mod:`.remesh`): lattice masses smooth once more, the Richardson
 #: step squares that, interpolated masses are the depth at every site
@@ -220,16 +224,40 @@ def kernel_transform(kernel, k):
     return flat.reshape(np.shape(k))
 
 
+def _reciprocal_lengths(a1, a2, images):
+    B = 2.0 * math.pi * np.linalg.inv(np.array([a1, a2], float).T).T
+    m = np.arange(-images, images + 1)
+    M, N = np.meshgrid(m, m)
+    k = np.hypot(*(B @ np.stack([M.ravel(), N.ravel()])))
+    return k[k > 0]
+
+
 def alias_ripple(kernel, a1, a2, images=8):
     """The depth ripple of a perfect lattice of vectors ``a1``, ``a2`` at uniform depth,
     from the kernel's transform (Poisson summation): ``2 sum |What(G)|`` over the
     reciprocal lattice vectors ``G != 0`` up to ``images`` in each direction. It is the
     kernel's own, free of the spectral sums' tolerance."""
-    B = 2.0 * math.pi * np.linalg.inv(np.array([a1, a2], float).T).T
-    m = np.arange(-images, images + 1)
-    M, N = np.meshgrid(m, m)
-    k = np.hypot(*(B @ np.stack([M.ravel(), N.ravel()])))
-    return 2.0 * float(np.sum(np.abs(kernel_transform(kernel, k[k > 0]))))
+    k = _reciprocal_lengths(a1, a2, images)
+    return 2.0 * float(np.sum(np.abs(kernel_transform(kernel, k))))
+
+
+def strained_ripple(kernel, a1, a2, strain, images=8):
+    """The largest :func:`alias_ripple` of the lattice ``a1``, ``a2`` at rest and sheared
+    by ``strain`` (the Frobenius norm of the strain tensor: a simple shear of
+    ``sqrt(2) strain``) along any of :data:`SHEAR_ANGLES` directions. A lattice the flow
+    has deformed brings reciprocal vectors closer to the origin, where a narrow kernel's
+    transform is much larger (the Gaussian of width 1 spacing: 11 times the rest ripple at
+    the `make tradeoff` vortex's strain of 0.27)."""
+    a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
+    shear = math.sqrt(2.0) * strain
+    lattices = [np.eye(2)]
+    if shear > 0:
+        for angle in np.arange(SHEAR_ANGLES) * math.pi / SHEAR_ANGLES:
+            c, s = math.cos(angle), math.sin(angle)
+            R = np.array([[c, -s], [s, c]])
+            lattices.append(R @ np.array([[1.0, shear], [0.0, 1.0]]) @ R.T)
+    k = np.stack([_reciprocal_lengths(F @ a1, F @ a2, images) for F in lattices])
+    return 2.0 * float(np.max(np.sum(np.abs(kernel_transform(kernel, k)), axis=1)))
 
 
 def predict(
@@ -241,22 +269,22 @@ def predict(
     dt,
     steps,
     scheme,
-    disorder,
+    truncation,
+    vectors,
     precision,
     sums_tolerance=None,
     remesh=None,
-    vectors=None,
 ):
     """The predicted error: ``{"depth": {"total", "terms"}, "velocity": {...}}``; None for
     a uniform initial depth, whose anomaly no error can be relative to.
 
     ``spec``: the initial :class:`Spectrum`; ``masses``: the plan's mass rule;
-    ``spacing``: the particles' mean spacing; ``disorder``: the lattice's depth ripple
-    (:func:`alias_ripple`) and the kernel's truncation, relative to the mean depth;
+    ``spacing``: the particles' mean spacing; ``truncation``: the kernel's value at its
+    cut-off, relative to its peak; ``vectors``: the lattice's primitive vectors (its
+    ripple, :func:`strained_ripple`, and its own wave frequencies);
     ``precision``: ``float64`` or ``float32``; ``sums_tolerance``: the spectral sums'
     relative accuracy (the NUFFTs' tolerance; None for direct sums); ``remesh``: ``(steps
-    between remeshes, masses)`` of a remeshed run, or None; ``vectors``: the lattice's
-    primitive vectors, for its own wave frequencies (None: the continuum's).
+    between remeshes, masses)`` of a remeshed run, or None.
     """
     if not spec.norm_h > 0:
         return None
@@ -290,8 +318,7 @@ def predict(
     # the waves at the SPH frequency: their phase error over the run
     amp = _waves(spec, tend)
     omega_sph = spec.omega(w)
-    if vectors is not None:
-        omega_sph = lattice_frequency(spec, kernel, vectors, amp, kmax, omega_sph)
+    omega_sph = lattice_frequency(spec, kernel, vectors, amp, kmax, omega_sph)
     shift = np.minimum(np.abs(omega_sph - omega) * T, CAP)
     terms["dispersion"] = PHASES * _rel(amp * shift, norm)
     centre, power = shells(spec.k, amp**2, kmax)
@@ -311,8 +338,9 @@ def predict(
             bias = np.minimum(count * np.abs(1.0 - w) ** power, CAP) * np.abs(hh)
             terms["remesh"] = _rel(bias, norm)
     # (a lattice the flow does not deform moves as a whole and samples no ripple)
-    strained = (spec.deformation * spec.excursion(fresh) / DISORDER_STRAIN) ** 2
-    moved = min(spec.speed * spec.excursion(fresh) / spacing, strained, 1.0)
+    strain = spec.deformation * spec.excursion(fresh)
+    moved = min(spec.speed * spec.excursion(fresh) / spacing, (strain / DISORDER_STRAIN) ** 2, 1.0)
+    disorder = strained_ripple(kernel, *vectors, strain) + truncation
     rms = norm / spec.k.size / spec.H  # the anomaly's rms over the mean depth
     terms["disorder"] = min(DISORDER_SCALE * disorder * moved / rms, DISORDER_SATURATION)
     relative = spec.H * spec.k.size / norm  # the mean depth over the anomaly's rms

@@ -126,6 +126,40 @@ def test_alias_ripple_matches_the_measured_ripple_of_a_direct_kernel():
     assert predict.alias_ripple(kernel, a1, a2) == pytest.approx(measured, rel=0.5)
 
 
+def _summed_ripple(kernel, a1, a2, images=14, samples=600):
+    """The depth ripple of the lattice ``a1``, ``a2`` at uniform depth, summed in real
+    space at random points of a cell (no Poisson summation)."""
+    i, j = np.meshgrid(np.arange(-images, images + 1), np.arange(-images, images + 1))
+    sites = i.reshape(-1, 1) * a1 + j.reshape(-1, 1) * a2
+    cell = abs(a1[0] * a2[1] - a1[1] * a2[0])
+    u = np.random.default_rng(1).uniform(0.0, 1.0, (samples, 2))
+    x = u[:, :1] * a1 + u[:, 1:] * a2
+    r = np.hypot(x[:, None, 0] - sites[None, :, 0], x[:, None, 1] - sites[None, :, 1])
+    depth = cell * kernel.value(r).sum(axis=1)
+    return float(np.ptp(depth) / np.mean(depth))
+
+
+def test_a_sheared_lattice_ripples_as_its_real_space_sum_says():
+    a1, a2 = np.array([1.0, 0.0]), np.array([0.5, math.sqrt(3.0) / 2.0])
+    narrow = core.make_kernel("gaussian", 4.0, width=1.0)
+    wide = core.make_kernel("wendland_c4", 5.0)
+    c, s = math.cos(0.7), math.sin(0.7)
+    R = np.array([[c, -s], [s, c]])
+    F = R @ np.array([[1.0, 0.38], [0.0, 1.0]]) @ R.T  # a strain of 0.27
+    for kernel in (narrow, wide):
+        for b1, b2 in ((a1, a2), (F @ a1, F @ a2)):
+            summed = _summed_ripple(kernel, b1, b2)
+            assert predict.alias_ripple(kernel, b1, b2) == pytest.approx(summed, rel=0.5)
+    # the narrow Gaussian ripples far more on the strained lattice; the wide C4 hardly
+    rest = predict.alias_ripple(narrow, a1, a2)
+    assert predict.strained_ripple(narrow, a1, a2, 0.27) > 10 * rest
+    assert predict.strained_ripple(wide, a1, a2, 0.27) < 2 * predict.alias_ripple(wide, a1, a2)
+    assert predict.strained_ripple(narrow, a1, a2, 0.0) == rest
+    # a hexagonal lattice sheared along its rows by 2/sqrt(3) spacings is itself
+    whole = np.array([[1.0, 2.0 / math.sqrt(3.0)], [0.0, 1.0]])
+    assert predict.alias_ripple(narrow, whole @ a1, whole @ a2) == pytest.approx(rest, rel=1e-3)
+
+
 def test_float32_and_sums_floors():
     base = {"initial.depth": "1 + 0.01*cos(2*pi*x)"}
     t64, t32 = terms(plan_of(base)), terms(plan_of({**base, "precision": "float32"}))
