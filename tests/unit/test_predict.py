@@ -158,6 +158,11 @@ def test_a_sheared_lattice_ripples_as_its_real_space_sum_says():
     # a hexagonal lattice sheared along its rows by 2/sqrt(3) spacings is itself
     whole = np.array([[1.0, 2.0 / math.sqrt(3.0)], [0.0, 1.0]])
     assert predict.alias_ripple(narrow, whole @ a1, whole @ a2) == pytest.approx(rest, rel=1e-3)
+    # past a shear of SHEAR_MAX the particles have rearranged: the ripple is held there
+    # (and the wave numbers it is summed at stay bounded, however far the flow strains)
+    held = predict.strained_ripple(narrow, a1, a2, predict.SHEAR_MAX / math.sqrt(2.0))
+    assert predict.strained_ripple(narrow, a1, a2, 1e3) == held
+    assert held != predict.strained_ripple(narrow, a1, a2, 0.5 * predict.SHEAR_MAX)
 
 
 def test_float32_and_sums_floors():
