@@ -91,7 +91,7 @@ initial:
   balance: null
 # An accuracy to reach instead of settings.
 accuracy:
-  # The depth anomaly's relative L2 error wanted at the end: the plan then chooses the particle count, the kernel, the composition and its step, the precision, and for a flow that mixes its particles within the run a remesh cadence (keys the scenario sets stay fixed) for the cheapest predicted run that reaches it; null to run the settings as given.
+  # The depth anomaly's relative L2 error wanted at the end: the plan then chooses the particle count, the kernel, the composition and its step, the precision, and for a flow that mixes its particles within the run a remesh cadence (keys --set gives, and those the file sets to other than their defaults, stay fixed) for the cheapest predicted run that reaches it; null to run the settings as given.
   target_error: null
   # target_error only: the most memory a chosen run may take, in GiB (default: the machine's physical memory).
   max_memory_gib: null

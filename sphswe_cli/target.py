@@ -47,14 +47,19 @@ TOLERANCE_MIN = 1e-14
 REMESH_MIXING = predict.MIXING_CAVEAT / 2
 
 
-def _given(section):
-    """The keys of a section the scenario sets to other than null and their defaults (a
-    key written at its default, as `sphswe init` writes them all, is free to be chosen)."""
-    fields = type(section).model_fields
+def _given(sc, section=None):
+    """The keys of ``sc.<section>`` (of ``sc`` itself without one) set to other than null:
+    by ``--set``, at any value; by the file, at other than their defaults (a key written
+    at its default, as `sphswe init` writes them all, is free to be chosen)."""
+    obj = sc if section is None else getattr(sc, section)
+    prefix = "" if section is None else f"{section}."
+    fields = type(obj).model_fields
     out = set()
-    for k in section.model_fields_set & set(fields):
-        v = getattr(section, k)
-        if v is not None and v != fields[k].get_default(call_default_factory=True):
+    for k in obj.model_fields_set & set(fields):
+        v = getattr(obj, k)
+        if v is None:
+            continue
+        if prefix + k in sc._overridden or v != fields[k].get_default(call_default_factory=True):
             out.add(k)
     return out
 
@@ -98,7 +103,7 @@ def _remesh_time(scenario, params, counts):
     remeshes)`` that every candidate gets, or None: where the flow does not mix its
     particles within the run, where the scenario sets a remesh cadence itself, or where
     the run cannot be remeshed (a chain of particles among its loops)."""
-    if {"every_time", "every_steps"} & _given(scenario.remesh):
+    if {"every_time", "every_steps"} & _given(scenario, "remesh"):
         return None
     probe = _candidate(scenario, None, None, None, None, counts[0])
     try:
@@ -209,11 +214,11 @@ def settle(scenario, params):
         return scenario
     target = acc.target_error
     cap = acc.max_memory_gib * 2**30 if acc.max_memory_gib else _physical_memory()
-    p, t = scenario.particles, scenario.time
-    counts = (None,) if {"count", "spacing"} & _given(p) else COUNTS
-    kernels = [(None, "as given")] if _given(scenario.kernel) else [(k, n) for n, k in KERNELS]
-    schemes = (None,) if "scheme" in _given(t) else SCHEMES
-    cfls = (None,) if {"dt", "cfl"} & _given(t) else CFLS
+    counts = (None,) if {"count", "spacing"} & _given(scenario, "particles") else COUNTS
+    kernels = [(None, "as given")] if _given(scenario, "kernel") else [(k, n) for n, k in KERNELS]
+    time_keys = _given(scenario, "time")
+    schemes = (None,) if "scheme" in time_keys else SCHEMES
+    cfls = (None,) if {"dt", "cfl"} & time_keys else CFLS
     fixed_precision = "precision" in _given(scenario)
     remesh = _remesh_time(scenario, params, counts)
     base = scenario if remesh is None else _remeshed(scenario, remesh[0])
@@ -275,10 +280,10 @@ def _describe(sc):
 
 
 def _fixed(sc):
-    out = [f"particles.{k}" for k in ("count", "spacing") if k in _given(sc.particles)]
-    out += [f"kernel.{k}" for k in sorted(_given(sc.kernel))]
-    out += [f"time.{k}" for k in ("scheme", "cfl", "dt") if k in _given(sc.time)]
+    out = [f"particles.{k}" for k in ("count", "spacing") if k in _given(sc, "particles")]
+    out += [f"kernel.{k}" for k in sorted(_given(sc, "kernel"))]
+    out += [f"time.{k}" for k in ("scheme", "cfl", "dt") if k in _given(sc, "time")]
     if "precision" in _given(sc):
         out.append("precision")
-    out += [f"remesh.{k}" for k in sorted(_given(sc.remesh))]
+    out += [f"remesh.{k}" for k in sorted(_given(sc, "remesh"))]
     return out

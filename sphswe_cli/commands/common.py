@@ -122,7 +122,8 @@ target_error_option = click.option(
     type=click.FloatRange(min=0, max=1, min_open=True, max_open=True),
     default=None,
     help="Choose the cheapest settings predicted to reach this relative depth error "
-    "(accuracy.target_error; the keys the scenario sets stay fixed).",
+    "(accuracy.target_error; the keys --set gives, and those the file sets to other than "
+    "their defaults, stay fixed).",
 )
 
 

@@ -343,6 +343,7 @@ def resolve(data, overrides=(), where="scenario"):
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         raise InputError(format_validation_error(exc, where)) from None
+    scenario._overridden = frozenset(item.split("=", 1)[0].strip() for item in overrides)
     consts = initial_constants(scenario, where)
     params = None
     if module is not None:

@@ -11,7 +11,7 @@ import re
 from typing import Literal
 
 import cf_units
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from ..core import (
     DEFAULT_ORDER,
@@ -693,7 +693,8 @@ class Accuracy(Section):
         description="The depth anomaly's relative L2 error wanted at the end: the plan then "
         "chooses the particle count, the kernel, the composition and its step, the "
         "precision, and for a flow that mixes its particles within the run a remesh cadence "
-        "(keys the scenario sets stay fixed) for the cheapest predicted run that reaches "
+        "(keys --set gives, and those the file sets to other than their defaults, stay "
+        "fixed) for the cheapest predicted run that reaches "
         "it; null to run the settings as given.",
     )
     max_memory_gib: float | None = Field(
@@ -711,6 +712,10 @@ class Accuracy(Section):
 
 class Scenario(Section):
     """A complete run description."""
+
+    #: the dotted keys ``--set`` gave (``accuracy.target_error`` keeps them fixed at any
+    #: value, a default included; a key the file writes at its default stays free)
+    _overridden: frozenset = PrivateAttr(default_factory=frozenset)
 
     name: str = Field("", description="A title for the run (written to the files).")
     domain: Domain = Field(default_factory=Domain, description="The periodic box.")

@@ -55,6 +55,35 @@ def test_keys_the_user_sets_stay_fixed():
     assert set(choice(r.stdout)["fixed"]) >= {"particles.count", "time.scheme"}
 
 
+def test_a_key_set_on_the_command_line_at_its_default_stays_fixed(tmp_path):
+    # --set says what this run is to use, a default value included
+    given = ["--set", "particles.count=4096", "--set", "precision=float64"]
+    r = cli("validate", VORTEX, *SCENE, *given, "--target-error", "0.5", "--json")
+    assert r.exit_code == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["scenario"]["particles"]["count"] == 4096
+    assert doc["scenario"]["precision"] == "float64"
+    assert set(choice(r.stdout)["fixed"]) >= {"particles.count", "precision"}
+    # a file that writes every key at its default (as sphswe init does) leaves them free
+    scen = tmp_path / "s.yaml"
+    scen.write_text(
+        VORTEX.read_text().replace("count: 16384", "count: 4096") + "precision: float64\n"
+    )
+    r = cli(
+        "validate",
+        scen,
+        "--set",
+        "time.t_end=0.3",
+        "--set",
+        "time.steps=null",
+        "--target-error",
+        "0.5",
+        "--json",
+    )
+    assert r.exit_code == 0, r.stderr
+    assert choice(r.stdout)["fixed"] == []
+
+
 @pytest.mark.slow  # (a search of about 40 plans)
 def test_an_unreachable_target_is_refused_with_the_best_reachable():
     r = cli(
