@@ -1088,7 +1088,7 @@ def _predicted(sc, spectrum, kernel, masses, spacing, dt, steps, vectors, spectr
         return None
     if out is None:
         return None
-    numbers = [out["depth"]["total"], *out["depth"]["terms"].values(), out["mixing"]]
+    numbers = [out["depth"]["total"], *out["depth"]["terms"].values(), out["mixing"], out["strain"]]
     if out["velocity"]:
         numbers += [out["velocity"]["total"], *out["velocity"]["terms"].values()]
     return out if all(math.isfinite(x) for x in numbers) else None

@@ -50,6 +50,12 @@ TERMS = ("kernel", "dispersion", "time", "disorder", "remesh", "sums", "float32"
 #: above this mixing index (:meth:`Spectrum.mixing`) the flow disorders its particles within
 #: the run, and the noise that makes is not in the prediction (docs/model.md §12)
 MIXING_CAVEAT = 0.25
+#: above this strain of its lattice (the flow's largest rate of deformation times the
+#: excursion) the flow rearranges its particles, and the noise that can grow from it is not
+#: in the prediction (fitted: the dipole of docs/accuracy.md strained 1.2 and the demo's
+#: vortex 0.75 stay clean; the balanced_vortex preset strained 2.2 and the tight dipole 2.7
+#: rot, their noise the same at 16,384 and 65,536 particles; remeshed, they do not)
+STRAIN_CAVEAT = 1.5
 #: the spectral sums' rms error over their tolerance (a bound), fitted on the spectral
 #: Gaussian at tolerance 1e-4 and 65,536 particles (`make tradeoff`)
 SUMS_RMS = 0.1
@@ -366,6 +372,14 @@ def predict(
 
     mixing = spec.mixing(fresh)
     caveats = []
+    if strain > STRAIN_CAVEAT:
+        within = "the run" if remesh is None else "the time between remeshes"
+        caveats.append(
+            f"the flow strains its lattice by {strain:.2g} within {within} (above "
+            f"{STRAIN_CAVEAT:g}), enough to rearrange its particles: the particle noise that "
+            "can grow from it is not in this prediction (diagnostics.quality's u_U_rms_rel "
+            "measures it during the run; remeshing keeps it down)"
+        )
     if mixing > MIXING_CAVEAT:
         within = "the run" if remesh is None else "the time between remeshes"
         caveats.append(
@@ -376,6 +390,7 @@ def predict(
         )
     return {
         "mixing": mixing,
+        "strain": strain,
         "caveats": caveats,
         "depth": {"total": total(terms), "terms": terms},
         # (None where the initial flow is at rest: no velocity to be relative to)

@@ -5,9 +5,10 @@ doublings, a few kernels, two compositions, two CFL numbers, then single precisi
 winner. For each combination of the others, the smallest count whose predicted depth error
 (:mod:`.predict`) meets the target is found by bisection (the error falls with the count);
 each is priced by :mod:`.cost`. Keys the scenario sets are not searched. A flow that mixes
-its particles within the run (:data:`.predict.MIXING_CAVEAT`), whose particle noise the
-prediction does not hold, is remeshed often enough that it does not between remeshes
-(every candidate alike; trajectories.nc is then off, as a remesh requires). The winner's
+its particles within the run (:data:`.predict.MIXING_CAVEAT`), or strains its lattice past
+rearranging them (:data:`.predict.STRAIN_CAVEAT`), whose particle noise the prediction does
+not hold, is remeshed often enough that it does neither between remeshes (every candidate
+alike; trajectories.nc is then off, as a remesh requires). The winner's
 keys are written into the scenario, and ``accuracy.choice`` records what was chosen, its
 predicted error and cost, and the runner-up.
 """
@@ -45,6 +46,11 @@ TOLERANCE_MIN = 1e-14
 #: the random balanced preset, 16,384 particles, remeshes at mixing 0.12 and 0.23 measure
 #: 1.4 and 1.5 times the noise-free prediction; at 0.46, 2.8 times)
 REMESH_MIXING = predict.MIXING_CAVEAT / 2
+#: the lattice strain between two remeshes the search aims at, where the flow strains its
+#: lattice past :data:`.predict.STRAIN_CAVEAT` within the run: half of it (the balanced_vortex
+#: preset to t = 1, strain 2.2, at 16,384 particles: 8.3e-3 unremeshed, 9.5e-6 remeshed
+#: every 0.1, the noise-free prediction 1.3e-5)
+REMESH_STRAIN = predict.STRAIN_CAVEAT / 2
 
 
 def _given(sc, section=None):
@@ -99,10 +105,12 @@ def _remeshed(sc, every_time):
 
 
 def _remesh_time(scenario, params, counts):
-    """``(model time between remeshes, the run's mixing index, the index between
-    remeshes)`` that every candidate gets, or None: where the flow does not mix its
-    particles within the run, where the scenario sets a remesh cadence itself, or where
-    the run cannot be remeshed (a chain of particles among its loops)."""
+    """``{"every_time", "mixing_run", "mixing_between", "strain_run", "strain_between"}``:
+    the model time between remeshes that every candidate gets, and the flow's mixing index
+    and lattice strain over the run and between remeshes; or None: where the flow neither
+    mixes its particles nor strains its lattice past rearranging them within the run, where
+    the scenario sets a remesh cadence itself, or where the run cannot be remeshed (a chain
+    of particles among its loops)."""
     if {"every_time", "every_steps"} & _given(scenario, "remesh"):
         return None
     probe = _candidate(scenario, None, None, None, None, counts[0])
@@ -111,16 +119,29 @@ def _remesh_time(scenario, params, counts):
     except InputError:
         return None
     pred = plan.accuracy.predicted_error
-    if pred is None or not pred["mixing"] > predict.MIXING_CAVEAT:
+    if pred is None:
         return None
-    every = plan.dt * plan.steps * REMESH_MIXING / pred["mixing"]
+    over = max(pred["mixing"] / REMESH_MIXING, pred["strain"] / REMESH_STRAIN)
+    if not (pred["mixing"] > predict.MIXING_CAVEAT or pred["strain"] > predict.STRAIN_CAVEAT):
+        return None
+    every = plan.dt * plan.steps / over
     for _ in range(8):  # the excursion of the waves is not linear in time: check it
         try:
             between = make_plan(_remeshed(probe, every), params).accuracy.predicted_error
         except InputError:
             return None
-        if between is not None and between["mixing"] <= REMESH_MIXING * 1.05:
-            return every, pred["mixing"], between["mixing"]
+        if (
+            between is not None
+            and between["mixing"] <= REMESH_MIXING * 1.05
+            and between["strain"] <= REMESH_STRAIN * 1.05
+        ):
+            return {
+                "every_time": every,
+                "mixing_run": pred["mixing"],
+                "mixing_between": between["mixing"],
+                "strain_run": pred["strain"],
+                "strain_between": between["strain"],
+            }
         every /= 2
     return None
 
@@ -221,7 +242,7 @@ def settle(scenario, params):
     cfls = (None,) if {"dt", "cfl"} & time_keys else CFLS
     fixed_precision = "precision" in _given(scenario)
     remesh = _remesh_time(scenario, params, counts)
-    base = scenario if remesh is None else _remeshed(scenario, remesh[0])
+    base = scenario if remesh is None else _remeshed(scenario, remesh["every_time"])
     found, reachable = [], []
     for (kernel, _label), scheme, cfl in itertools.product(kernels, schemes, cfls):
 
@@ -265,11 +286,9 @@ def settle(scenario, params):
         # (what the prediction leaves out for this scene: the chosen run may miss the target)
         "caveats": list(found[0][0].accuracy.predicted_error["caveats"]),
         "candidates": len(found),
-        # (why every candidate is remeshed: the mixing index over the run and between
-        # remeshes; None where they are not)
-        "remesh": None
-        if remesh is None
-        else {"every_time": remesh[0], "mixing_run": remesh[1], "mixing_between": remesh[2]},
+        # (why every candidate is remeshed: the mixing index and the lattice's strain over
+        # the run and between remeshes; None where they are not)
+        "remesh": remesh,
     }
     return chosen.model_copy(update={"accuracy": acc.model_copy(update={"choice": choice})})
 

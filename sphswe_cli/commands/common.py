@@ -155,6 +155,7 @@ def announce_choice(scenario):
         lines.append(
             f"remeshed every {r['every_time']:.3g} (the flow's mixing index is "
             f"{r['mixing_run']:.2g} over the run, {r['mixing_between']:.2g} between remeshes; "
+            f"its lattice's strain {r['strain_run']:.2g} and {r['strain_between']:.2g}; "
             "trajectories.nc is off, as a remesh requires)"
         )
     lines += [f"caveat: {c}" for c in choice.get("caveats") or ()]

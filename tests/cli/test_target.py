@@ -166,16 +166,48 @@ def test_a_flow_that_mixes_its_particles_is_remeshed_and_a_steady_one_is_not():
     from sphswe_cli import predict, target
 
     run = ["time.t_end=2.0", "time.steps=null"]
-    every, mixing_run, mixing_between = remesh_time(RANDOM, *run)
-    assert mixing_run > predict.MIXING_CAVEAT
-    assert mixing_between <= target.REMESH_MIXING * 1.05
-    assert every < 2.0 * target.REMESH_MIXING / mixing_run * 1.01
+    r = remesh_time(RANDOM, *run)
+    assert r["mixing_run"] > predict.MIXING_CAVEAT
+    assert r["mixing_between"] <= target.REMESH_MIXING * 1.05
+    assert r["every_time"] < 2.0 * target.REMESH_MIXING / r["mixing_run"] * 1.01
     # the steady vortex does not mix; a cadence the user sets is theirs; a chain of
     # particles cannot be remeshed
     assert remesh_time(VORTEX, "time.t_end=0.3", "time.steps=null") is None
     assert remesh_time(RANDOM, *run, "remesh.every_time=0.5", "output.trajectories=false") is None
     chain = "loops=[{kind: particles, shape: circle, radius: 0.2}]"
     assert remesh_time(RANDOM, *run, chain) is None
+
+
+def test_a_vortex_that_strains_its_lattice_past_rearranging_it_is_remeshed():
+    from sphswe_cli import predict, target
+
+    # the balanced_vortex preset (amplitude 0.1, f0 = 1) does not mix (it is round) but
+    # shears its lattice by 2.2 to t = 1: unremeshed its particle noise is the error
+    # (8.3e-3 at 16,384 particles, the same at 65,536), remeshed every 0.1 it is 9.5e-6
+    vortex = ROOT / "experiments" / "balanced_vortex.yaml"
+    r = remesh_time(vortex, "time.t_end=1.0", "time.steps=null")
+    assert r["mixing_run"] < predict.MIXING_CAVEAT < predict.STRAIN_CAVEAT < r["strain_run"]
+    assert r["strain_between"] <= target.REMESH_STRAIN * 1.05
+    # half the time: strained 1.1, below the caveat
+    assert remesh_time(vortex, "time.t_end=0.5", "time.steps=null") is None
+    doc = json.loads(
+        cli(
+            "validate",
+            vortex,
+            "--set",
+            "time.t_end=1.0",
+            "--set",
+            "time.steps=null",
+            "--set",
+            "remesh.every_time=0.9",
+            "--set",
+            "output.trajectories=false",
+            "--json",
+        ).stdout
+    )
+    assert any(
+        "strains its lattice" in c for c in doc["plan"]["accuracy"]["predicted_error"]["caveats"]
+    )
 
 
 @pytest.mark.slow  # (a search of about 40 plans: 20 s)
