@@ -95,10 +95,18 @@ def _candidate(sc, kernel, scheme, cfl, precision, count):
 
 
 def _remeshed(sc, every_time):
-    """``sc`` remeshed every ``every_time`` (trajectories.nc off, which a remesh requires)."""
+    """``sc`` remeshed every ``every_time`` (trajectories.nc off, which a remesh requires),
+    with corrected masses unless the scenario chooses them: the fields a remesh samples
+    from disordered particles carry their noise, which the interpolation's deconvolution
+    amplifies by up to ``1 / What`` and the Richardson correction by at most 2 (the
+    balanced_vortex preset, order 6 at width 2.5, 16,384 particles, remeshed every 0.1 to
+    t = 1: 9.4e-3 interpolated, 5.6e-7 corrected)."""
+    remesh = {"every_time": every_time, "every_steps": None}
+    if "masses" not in _given(sc, "remesh"):
+        remesh["masses"] = "corrected"
     return sc.model_copy(
         update={
-            "remesh": sc.remesh.model_copy(update={"every_time": every_time, "every_steps": None}),
+            "remesh": sc.remesh.model_copy(update=remesh),
             "output": sc.output.model_copy(update={"trajectories": False}),
         }
     )
@@ -211,6 +219,7 @@ def _settings(sc):
         "time.cfl": sc.time.cfl,
         "precision": sc.precision,
         "remesh.every_time": sc.remesh.every_time,
+        "remesh.masses": sc.remesh.masses if sc.remesh.every_time is not None else None,
         # (shown where a remesh turned it off)
         "output.trajectories": None if sc.output.trajectories else False,
     }

@@ -67,6 +67,7 @@ KEYS = (
     "time.cfl",
     "precision",
     "remesh.every_time",
+    "remesh.masses",
     "output.trajectories",
 )
 

@@ -231,5 +231,7 @@ def test_the_chosen_run_of_a_mixing_flow_is_remeshed():
     assert doc["scenario"]["output"]["trajectories"] is False
     assert doc["plan"]["remesh_every"] is not None
     assert c["chosen"]["settings"]["remesh.every_time"] == c["remesh"]["every_time"]
+    assert c["chosen"]["settings"]["remesh.masses"] == "corrected"
+    assert doc["scenario"]["remesh"]["masses"] == "corrected"
     assert not c["caveats"]  # the noise between remeshes is within the prediction's reach
     assert "remeshed every" in r.stderr
