@@ -69,10 +69,10 @@ LATTICE_WAVES_FLOOR = 1e-6
 #: the ripple of the strained lattice: the largest over this many orientations of the
 #: flow's shear relative to the lattice rows, in [0, pi)
 SHEAR_ANGLES = 12
-#: the largest shear of the lattice the ripple is taken at: a unit shear along its rows
-#: maps a square lattice onto itself, and a flow that strains it further rearranges its
-#: particles rather than keeping an affine lattice (its noise is the disorder's law, not
-#: a ripple); it also bounds the wave numbers the transform is summed at
+#: the largest shear of the lattice the ripple is taken at: a flow that shears it further
+#: has rearranged its particles rather than kept an affine lattice (the long-horizon runs
+#: of docs/accuracy.md reach 1.7 and stay within the law); it also bounds the wave numbers
+#: the transform is summed at
 SHEAR_MAX = 2.0
 #: the power of the kernel's bias ``1 - What`` that one remesh leaves on the depth, by how
 #: it makes its masses (:mod:`.remesh`): lattice masses smooth once more, the Richardson
@@ -256,10 +256,9 @@ def strained_ripple(kernel, a1, a2, strain, images=8):
     """The largest :func:`alias_ripple` of the lattice ``a1``, ``a2`` at rest and sheared
     by ``strain`` (the Frobenius norm of the strain tensor: a simple shear of
     ``sqrt(2) strain``, at most :data:`SHEAR_MAX`) along any of :data:`SHEAR_ANGLES`
-    directions. A lattice the flow
-    has deformed brings reciprocal vectors closer to the origin, where a narrow kernel's
-    transform is much larger (the Gaussian of width 1 spacing: 11 times the rest ripple at
-    the `make tradeoff` vortex's strain of 0.27)."""
+    directions. A lattice the flow has deformed brings reciprocal vectors closer to the
+    origin, where a narrow kernel's transform is much larger (the Gaussian of width 1
+    spacing: 11 times the rest ripple at the `make tradeoff` vortex's strain of 0.27)."""
     a1, a2 = np.asarray(a1, float), np.asarray(a2, float)
     shear = min(math.sqrt(2.0) * strain, SHEAR_MAX)
     lattices = [np.eye(2)]
