@@ -18,6 +18,14 @@ def choice(out):
     return json.loads(out)["scenario"]["accuracy"]["choice"]
 
 
+def validate(path, *sets, target=None):
+    """``sphswe validate PATH --json`` with each of ``sets`` as a ``--set``."""
+    args = [a for item in sets for a in ("--set", item)]
+    if target is not None:
+        args += ["--target-error", str(target)]
+    return cli("validate", path, *args, "--json")
+
+
 @pytest.mark.slow  # (a search of about 20 plans: 15 s)
 def test_a_target_is_met_by_the_cheaper_of_the_candidates():
     r = cli("validate", VORTEX, *SCENE, "--target-error", "1e-3", "--json")
@@ -36,18 +44,7 @@ def test_a_target_is_met_by_the_cheaper_of_the_candidates():
 
 
 def test_keys_the_user_sets_stay_fixed():
-    r = cli(
-        "validate",
-        VORTEX,
-        *SCENE,
-        "--set",
-        "particles.count=8192",
-        "--set",
-        "time.scheme=verlet",
-        "--target-error",
-        "0.5",
-        "--json",
-    )
+    r = validate(VORTEX, *SCENE[1::2], "particles.count=8192", "time.scheme=verlet", target=0.5)
     assert r.exit_code == 0, r.stderr
     doc = json.loads(r.stdout)
     assert doc["scenario"]["particles"]["count"] == 8192
@@ -57,8 +54,7 @@ def test_keys_the_user_sets_stay_fixed():
 
 def test_a_key_set_on_the_command_line_at_its_default_stays_fixed(tmp_path):
     # --set says what this run is to use, a default value included
-    given = ["--set", "particles.count=4096", "--set", "precision=float64"]
-    r = cli("validate", VORTEX, *SCENE, *given, "--target-error", "0.5", "--json")
+    r = validate(VORTEX, *SCENE[1::2], "particles.count=4096", "precision=float64", target=0.5)
     assert r.exit_code == 0, r.stderr
     doc = json.loads(r.stdout)
     assert doc["scenario"]["particles"]["count"] == 4096
@@ -69,17 +65,7 @@ def test_a_key_set_on_the_command_line_at_its_default_stays_fixed(tmp_path):
     scen.write_text(
         VORTEX.read_text().replace("count: 16384", "count: 4096") + "precision: float64\n"
     )
-    r = cli(
-        "validate",
-        scen,
-        "--set",
-        "time.t_end=0.3",
-        "--set",
-        "time.steps=null",
-        "--target-error",
-        "0.5",
-        "--json",
-    )
+    r = validate(scen, "time.t_end=0.3", "time.steps=null", target=0.5)
     assert r.exit_code == 0, r.stderr
     assert choice(r.stdout)["fixed"] == []
 
@@ -190,20 +176,9 @@ def test_a_vortex_that_strains_its_lattice_past_rearranging_it_is_remeshed():
     assert r["strain_between"] <= target.REMESH_STRAIN * 1.05
     # half the time: strained 1.1, below the caveat
     assert remesh_time(vortex, "time.t_end=0.5", "time.steps=null") is None
+    run = ["time.t_end=1.0", "time.steps=null"]
     doc = json.loads(
-        cli(
-            "validate",
-            vortex,
-            "--set",
-            "time.t_end=1.0",
-            "--set",
-            "time.steps=null",
-            "--set",
-            "remesh.every_time=0.9",
-            "--set",
-            "output.trajectories=false",
-            "--json",
-        ).stdout
+        validate(vortex, *run, "remesh.every_time=0.9", "output.trajectories=false").stdout
     )
     assert any(
         "strains its lattice" in c for c in doc["plan"]["accuracy"]["predicted_error"]["caveats"]
